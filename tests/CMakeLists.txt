@@ -1,0 +1,17 @@
+find_package(GTest 1.12 REQUIRED)
+include(GoogleTest)
+
+# Fixtures and slow reference oracles shared by the suites.
+file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(breakup_test_support STATIC ${support_sources})
+target_include_directories(breakup_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(breakup_test_support PUBLIC breakup::engine GTest::gtest PRIVATE breakup_warnings breakup_fp)
+
+add_subdirectory(engine)
+add_subdirectory(samplers)
+add_subdirectory(io)
+add_subdirectory(campaign)
+
+if(BREAKUP_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

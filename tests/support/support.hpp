@@ -1,0 +1,23 @@
+#pragma once
+// Shared helpers for the test suites.
+#include <filesystem>
+#include <string>
+
+namespace breakup::test {
+
+/// Root of the source tree (set by CTest through BREAKUP_SOURCE_DIR, else the compile-time path).
+std::filesystem::path source_dir();
+
+/// Path of the built `breakup` executable (set by CTest through BREAKUP_BINARY).
+std::filesystem::path breakup_binary();
+
+/// A fresh, empty directory under the system temporary folder, unique per call.
+std::filesystem::path fresh_temp_dir(const std::string& tag);
+
+/// Writes `text` to `path` (creating parent directories) and returns the path.
+std::filesystem::path write_file(const std::filesystem::path& path, const std::string& text);
+
+/// Runs a shell command, returns its exit code; stdout+stderr are captured into `output`.
+int run_command(const std::string& command, std::string& output);
+
+}  // namespace breakup::test

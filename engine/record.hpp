@@ -1,0 +1,106 @@
+#pragma once
+// What one run records. One field list drives the HDF5 schema, CSV export and test diffs.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace breakup::engine {
+
+/// One recorded quantity of a body sample: `width` consecutive doubles in a sample row.
+struct SampleField {
+  std::string_view name;         ///< dataset name, with its unit suffix
+  int width;                     ///< 1 (scalar), 3 (vector) or 4 (quaternion wxyz)
+  std::string_view unit;         ///< SI unit string, "1" when dimensionless
+  std::string_view description;  ///< what it is, frame included
+};
+
+/// The body sample layout, in row order.
+inline constexpr std::array<SampleField, 18> kBodySampleFields{{
+    {"t_s", 1, "s", "flight time since the entry interface"},
+    {"altitude_m", 1, "m", "WGS-84 geodetic height of the centre of mass"},
+    {"latitude_deg", 1, "deg", "WGS-84 geodetic latitude"},
+    {"longitude_deg", 1, "deg", "longitude, east positive"},
+    {"speed_m_s", 1, "m/s", "Earth-relative speed |v_BF_F|"},
+    {"r_BF_F_m", 3, "m", "centre-of-mass position in the Earth-fixed frame (ECEF)"},
+    {"v_BF_F_m_s", 3, "m/s", "Earth-relative velocity in ECEF components"},
+    {"q_FB_wxyz", 4, "1", "attitude quaternion mapping body to ECEF components, scalar first"},
+    {"omega_B_rad_s", 3, "rad/s", "inertial angular velocity in body axes (what a rate gyro measures)"},
+    {"mach", 1, "1", "freestream Mach number"},
+    {"knudsen", 1, "1", "freestream Knudsen number on the body's largest extent"},
+    {"dynamic_pressure_Pa", 1, "Pa", "0.5 rho V^2"},
+    {"drag_N", 1, "N", "aerodynamic force component against the Earth-relative velocity"},
+    {"heat_flux_stag_W_m2", 1, "W/m^2", "stagnation-point heat flux"},
+    {"heat_flux_max_W_m2", 1, "W/m^2", "largest panel heat flux"},
+    {"temperature_K", 1, "K", "lumped body temperature"},
+    {"mass_kg", 1, "kg", "body mass"},
+    {"shadowed_fraction", 1, "1", "fraction of windward panel area shadowed from the flow"},
+}};
+
+/// Number of doubles in one sample row.
+constexpr std::size_t body_sample_width() {
+  std::size_t width = 0;
+  for (const auto& field : kBodySampleFields) width += static_cast<std::size_t>(field.width);
+  return width;
+}
+
+/// Offset of a field in a sample row; returns body_sample_width() if the name is unknown.
+constexpr std::size_t body_sample_offset(std::string_view name) {
+  std::size_t offset = 0;
+  for (const auto& field : kBodySampleFields) {
+    if (field.name == name) return offset;
+    offset += static_cast<std::size_t>(field.width);
+  }
+  return offset;
+}
+
+/// The time series of one body: `rows` samples of body_sample_width() doubles, row-major.
+struct BodyTrack {
+  std::string name;
+  std::vector<double> rows;
+  std::size_t sample_count() const { return rows.size() / body_sample_width(); }
+};
+
+/// Something that happened during a run (trigger fired, demise, termination).
+struct Event {
+  double t_s = 0.0;         ///< [s] flight time
+  double altitude_m = 0.0;  ///< [m] geodetic height of the body concerned
+  std::string kind;         ///< "termination", "demise", "fragmentation", ...
+  std::string body;         ///< body concerned
+  std::string detail;       ///< free text, e.g. "altitude 63 km reached"
+};
+
+/// How a run ended. Numerical/physical failure is a status, never a crash.
+enum class RunStatus : std::int32_t { completed = 0, failed_nonfinite = 1, failed_step_size = 2, failed_capacity = 3 };
+
+constexpr std::string_view to_string(RunStatus status) {
+  switch (status) {
+    case RunStatus::completed: return "completed";
+    case RunStatus::failed_nonfinite: return "failed_nonfinite";
+    case RunStatus::failed_step_size: return "failed_step_size";
+    case RunStatus::failed_capacity: return "failed_capacity";
+  }
+  return "unknown";
+}
+
+/// Engine work counters, written with the results.
+struct RunCounters {
+  std::uint64_t steps_accepted = 0;
+  std::uint64_t steps_rejected = 0;
+  std::uint64_t aero_evaluations = 0;
+  std::uint64_t shadow_rays = 0;
+};
+
+/// Everything a run produces.
+struct RunRecord {
+  std::vector<BodyTrack> bodies;
+  std::vector<Event> events;
+  RunStatus status = RunStatus::completed;
+  std::string message;  ///< human-readable reason for the status
+  RunCounters counters;
+  double wall_time_s = 0.0;  ///< [s] wall-clock time of the run (provenance, not a result)
+};
+
+}  // namespace breakup::engine

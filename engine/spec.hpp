@@ -100,6 +100,7 @@ struct EngineSettings {
   std::optional<PointMassAero> point_mass;  ///< set: skip the panel method for the body
   std::optional<double> nose_radius_m;      ///< [m] stagnation heat-flux radius; unset: half the smallest extent
   std::size_t max_steps = 10'000'000;       ///< capacity: the run fails with a status beyond it
+  double radiation_sink_temperature_K = 273.0;  ///< [K] bodies re-radiate towards this temperature (TITAN: 273 K)
 };
 
 struct TerminationSpec {

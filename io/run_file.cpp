@@ -1,0 +1,212 @@
+#include "io/run_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+#include <vector>
+
+#include "io/errors.hpp"
+#include "io/hdf5.hpp"
+
+namespace breakup::io {
+namespace {
+
+using engine::kBodySampleFields;
+
+H5Extent field_extent(std::size_t samples, int width) {
+  return H5Extent{samples, width == 1 ? 0 : static_cast<std::size_t>(width)};
+}
+
+void write_body(const H5Group& bodies, const engine::BodyTrack& track, const std::filesystem::path& path) {
+  const std::size_t row_width = engine::body_sample_width();
+  if (track.rows.size() % row_width != 0)
+    throw H5Error(path.string(), "/bodies/" + track.name,
+                  std::to_string(track.rows.size()) + " sample values, not a multiple of the row width " +
+                      std::to_string(row_width));
+  const H5Group body = bodies.create_group(track.name);
+  const std::size_t samples = track.sample_count();
+  std::vector<double> column;
+  std::size_t offset = 0;
+  for (const auto& field : kBodySampleFields) {
+    const auto width = static_cast<std::size_t>(field.width);
+    column.resize(samples * width);
+    for (std::size_t row = 0; row < samples; ++row)
+      for (std::size_t k = 0; k < width; ++k)
+        column[row * width + k] = track.rows[row * row_width + offset + k];
+    const H5Dataset dataset = body.write_dataset(field.name, column, field_extent(samples, field.width));
+    dataset.write_attribute("unit", field.unit);
+    dataset.write_attribute("description", field.description);
+    offset += width;
+  }
+}
+
+void write_events(const H5Group& root, const std::vector<engine::Event>& events) {
+  const H5Group group = root.create_group("events");
+  std::vector<double> numbers(events.size());
+  for (const auto& column : kEventNumberColumns) {
+    for (std::size_t row = 0; row < events.size(); ++row) numbers[row] = events[row].*column.member;
+    const H5Dataset dataset = group.write_dataset(column.name, numbers, H5Extent{events.size(), 0});
+    dataset.write_attribute("unit", column.unit);
+    dataset.write_attribute("description", column.description);
+  }
+  std::vector<std::string> texts(events.size());
+  for (const auto& column : kEventTextColumns) {
+    for (std::size_t row = 0; row < events.size(); ++row) texts[row] = events[row].*column.member;
+    group.write_strings(column.name, texts).write_attribute("description", column.description);
+  }
+}
+
+void write_content(const H5File& file, const engine::RunRecord& record, const RunFileMetadata& meta) {
+  const H5Group root = file.root();
+  root.write_attribute("schema_version", kRunFileSchemaVersion);
+  root.write_attribute("code_version", meta.code_version);
+  root.write_attribute("case_name", meta.case_name);
+  root.write_attribute("case_path", meta.case_path);
+  root.write_attribute("case_text", meta.case_text);
+  root.write_attribute("status", engine::to_string(record.status));
+  root.write_attribute("status_code", static_cast<std::int32_t>(record.status));
+  root.write_attribute("message", record.message);
+  root.write_attribute("wall_time_s", record.wall_time_s);
+  root.write_attribute("campaign_seed", meta.campaign_seed);
+  root.write_attribute("run_id", meta.run_id);
+  root.write_attribute("steps_accepted", record.counters.steps_accepted);
+  root.write_attribute("steps_rejected", record.counters.steps_rejected);
+  root.write_attribute("aero_evaluations", record.counters.aero_evaluations);
+  root.write_attribute("shadow_rays", record.counters.shadow_rays);
+  const H5Group bodies = root.create_group("bodies");
+  for (const auto& track : record.bodies) write_body(bodies, track, file.path());
+  write_events(root, record.events);
+}
+
+/// Flushes a file's or directory's data to the storage device.
+void fsync_path(const std::filesystem::path& path, int open_flags) {
+  const int fd = ::open(path.c_str(), open_flags | O_CLOEXEC);
+  if (fd < 0)
+    throw std::filesystem::filesystem_error("open for fsync", path,
+                                            std::error_code(errno, std::generic_category()));
+  const int status = ::fsync(fd);
+  const int fsync_errno = errno;
+  ::close(fd);
+  if (status != 0)
+    throw std::filesystem::filesystem_error("fsync", path,
+                                            std::error_code(fsync_errno, std::generic_category()));
+}
+
+engine::BodyTrack read_body(const H5Group& bodies, const std::string& name) {
+  const H5Group body = bodies.open_group(name);
+  engine::BodyTrack track{name, {}};
+  const std::size_t samples = body.open_dataset(kBodySampleFields.front().name).extent().rows;
+  const std::size_t row_width = engine::body_sample_width();
+  track.rows.resize(samples * row_width);
+  std::size_t offset = 0;
+  for (const auto& field : kBodySampleFields) {
+    const H5Dataset dataset = body.open_dataset(field.name);
+    const H5Extent expected = field_extent(samples, field.width);
+    const H5Extent found = dataset.extent();
+    if (!(found == expected))
+      throw H5Error(dataset.file(), dataset.path(),
+                    "shape [" + std::to_string(found.rows) + "," + std::to_string(found.columns) +
+                        "], expected [" + std::to_string(expected.rows) + "," +
+                        std::to_string(expected.columns) + "] (0 = 1-D)");
+    const std::vector<double> column = dataset.read_doubles();
+    const auto width = static_cast<std::size_t>(field.width);
+    for (std::size_t row = 0; row < samples; ++row)
+      for (std::size_t k = 0; k < width; ++k)
+        track.rows[row * row_width + offset + k] = column[row * width + k];
+    offset += width;
+  }
+  return track;
+}
+
+std::vector<engine::Event> read_events(const H5Group& root) {
+  const H5Group group = root.open_group("events");
+  const std::size_t count = group.open_dataset(kEventNumberColumns.front().name).extent().rows;
+  std::vector<engine::Event> events(count);
+  const auto require_rows = [&](const H5Dataset& dataset) {
+    const H5Extent found = dataset.extent();
+    if (!(found == H5Extent{count, 0}))
+      throw H5Error(dataset.file(), dataset.path(),
+                    "not a 1-D column of " + std::to_string(count) + " events");
+  };
+  for (const auto& column : kEventNumberColumns) {
+    const H5Dataset dataset = group.open_dataset(column.name);
+    require_rows(dataset);
+    const std::vector<double> values = dataset.read_doubles();
+    for (std::size_t row = 0; row < count; ++row) events[row].*column.member = values[row];
+  }
+  for (const auto& column : kEventTextColumns) {
+    const H5Dataset dataset = group.open_dataset(column.name);
+    require_rows(dataset);
+    std::vector<std::string> values = dataset.read_strings();
+    for (std::size_t row = 0; row < count; ++row) events[row].*column.member = std::move(values[row]);
+  }
+  return events;
+}
+
+engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadata* meta) {
+  const H5File file = H5File::open_read(path);
+  const H5Group root = file.root();
+  const auto version = root.read_attribute<std::int32_t>("schema_version");
+  if (version != kRunFileSchemaVersion)
+    throw H5Error(root.file(), "/@schema_version",
+                  "schema version " + std::to_string(version) + ", this program reads version " +
+                      std::to_string(kRunFileSchemaVersion));
+  engine::RunRecord record;
+  const auto status_code = root.read_attribute<std::int32_t>("status_code");
+  record.status = static_cast<engine::RunStatus>(status_code);
+  const std::string status = root.read_attribute<std::string>("status");
+  if (engine::to_string(record.status) == "unknown" || engine::to_string(record.status) != status)
+    throw H5Error(root.file(), "/@status_code",
+                  "status code " + std::to_string(status_code) + " does not match status \"" + status + "\"");
+  record.message = root.read_attribute<std::string>("message");
+  record.wall_time_s = root.read_attribute<double>("wall_time_s");
+  record.counters.steps_accepted = root.read_attribute<std::uint64_t>("steps_accepted");
+  record.counters.steps_rejected = root.read_attribute<std::uint64_t>("steps_rejected");
+  record.counters.aero_evaluations = root.read_attribute<std::uint64_t>("aero_evaluations");
+  record.counters.shadow_rays = root.read_attribute<std::uint64_t>("shadow_rays");
+  if (meta != nullptr) {
+    meta->code_version = root.read_attribute<std::string>("code_version");
+    meta->case_name = root.read_attribute<std::string>("case_name");
+    meta->case_path = root.read_attribute<std::string>("case_path");
+    meta->case_text = root.read_attribute<std::string>("case_text");
+    meta->campaign_seed = root.read_attribute<std::uint64_t>("campaign_seed");
+    meta->run_id = root.read_attribute<std::int64_t>("run_id");
+  }
+  const H5Group bodies = root.open_group("bodies");
+  for (const auto& name : bodies.child_names()) record.bodies.push_back(read_body(bodies, name));
+  record.events = read_events(root);
+  return record;
+}
+
+}  // namespace
+
+void write_run_file(const std::filesystem::path& path, const engine::RunRecord& record,
+                    const RunFileMetadata& meta) {
+  const std::filesystem::path directory = path.has_parent_path() ? path.parent_path() : ".";
+  const std::filesystem::path temporary =
+      directory / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  try {
+    H5File file = H5File::create(temporary);
+    write_content(file, record, meta);
+    file.close();
+    fsync_path(temporary, O_RDONLY);
+    std::filesystem::rename(temporary, path);
+  } catch (...) {
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw;
+  }
+  fsync_path(directory, O_RDONLY | O_DIRECTORY);
+}
+
+engine::RunRecord read_run_file(const std::filesystem::path& path, RunFileMetadata* meta) {
+  try {
+    return read_content(path, meta);
+  } catch (const H5Error& error) {
+    throw InputError(error.file, 0, 0, error.object, error.reason);
+  }
+}
+
+}  // namespace breakup::io

@@ -1,0 +1,386 @@
+// run.h5: bit-exact round trip, attributes, the h5py reader, atomic write, clear errors, the schema document.
+#include "io/run_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <tuple>
+
+#include "io/errors.hpp"
+#include "io/hdf5.hpp"
+#include "tests/support/support.hpp"
+
+namespace breakup::io {
+namespace {
+
+using engine::kBodySampleFields;
+
+/// Sample value of body `body`, row `row`, row position `column`: irrational values (every mantissa bit in
+/// use) spread over eight decades, so that any lossy conversion shows in a bitwise comparison.
+double sample_value(std::size_t body, std::size_t row, std::size_t column) {
+  const double phase =
+      0.1 * static_cast<double>(row) + 0.7 * static_cast<double>(column) + 1.3 * static_cast<double>(body);
+  return std::sin(phase) * std::pow(10.0, static_cast<double>(column % 8) - 3.0);
+}
+
+engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
+  engine::RunRecord record;
+  const std::size_t width = engine::body_sample_width();
+  for (const std::string name : {"equipped_bay", "rebr"}) {
+    engine::BodyTrack track{name, std::vector<double>(samples * width)};
+    for (std::size_t row = 0; row < samples; ++row)
+      for (std::size_t column = 0; column < width; ++column)
+        track.rows[row * width + column] = sample_value(record.bodies.size(), row, column);
+    record.bodies.push_back(std::move(track));
+  }
+  if (samples > 0) {  // values whose bits a careless conversion changes
+    auto& rows = record.bodies[0].rows;
+    rows[engine::body_sample_offset("mach")] = -0.0;
+    rows[engine::body_sample_offset("knudsen")] = std::numeric_limits<double>::infinity();
+    rows[engine::body_sample_offset("drag_N")] = std::numeric_limits<double>::quiet_NaN();
+    rows[engine::body_sample_offset("temperature_K")] = std::numeric_limits<double>::denorm_min();
+  }
+  const std::vector<std::string> kinds{"fragmentation", "release", "demise", "fragmentation", "termination"};
+  for (std::size_t k = 0; k < events; ++k) {
+    record.events.push_back(engine::Event{270.0 + 10.0 * static_cast<double>(k) + 1.0 / 3.0,
+                                          80.0e3 - 2.5e3 * static_cast<double>(k), kinds[k % kinds.size()],
+                                          k % 2 == 0 ? "equipped_bay" : "rebr",
+                                          k == 1 ? "" : "joint j" + std::to_string(k) + " fired at 73 km"});
+  }
+  record.status = engine::RunStatus::failed_step_size;
+  record.message = "step size 1e-9 s below dt_min_s";
+  record.counters = {123456, 789, 4242424242ULL, 18446744073709551615ULL};
+  record.wall_time_s = 0.1 + 0.2;
+  return record;
+}
+
+RunFileMetadata synthetic_metadata() {
+  RunFileMetadata meta;
+  meta.case_name = "sphere";
+  meta.case_path = "configs/examples/sphere.toml";
+  meta.case_text =
+      "name = \"sphere\"\n# density ρ in kg/m³, tabs\tand \"quotes\"\n\n[output]\ninterval_s = 0.5\n";
+  meta.code_version = "0.1.0+3f2a9c1";
+  meta.campaign_seed = 20121003;
+  meta.run_id = 57;
+  return meta;
+}
+
+std::vector<std::uint64_t> bits(const std::vector<double>& values) {
+  std::vector<std::uint64_t> out;
+  for (double value : values) out.push_back(std::bit_cast<std::uint64_t>(value));
+  return out;
+}
+
+std::vector<std::string> directory_entries(const std::filesystem::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    names.push_back(entry.path().filename().string());
+  return names;
+}
+
+/// Shortest decimal text that converts back to the same double.
+std::string exact_text(double value) {
+  std::array<char, 32> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  return std::string(buffer.data(), result.ptr);
+}
+
+class RunFileRoundTrip : public ::testing::TestWithParam<std::tuple<std::size_t, std::size_t>> {};
+
+// Oracle: what was written. The file stores IEEE float64 little-endian, the in-memory type on x86-64, so the
+// round trip must be the identity on bits (including -0, inf, NaN and subnormals).
+TEST_P(RunFileRoundTrip, IsBitExact) {
+  const auto [samples, event_count] = GetParam();
+  const auto dir = test::fresh_temp_dir("run_file");
+  const auto path = dir / "run.h5";
+  const engine::RunRecord written = synthetic_record(samples, event_count);
+  const RunFileMetadata meta_written = synthetic_metadata();
+  write_run_file(path, written, meta_written);
+  EXPECT_EQ(directory_entries(dir), std::vector<std::string>{"run.h5"});
+
+  RunFileMetadata meta;
+  const engine::RunRecord read = read_run_file(path, &meta);
+  ASSERT_EQ(read.bodies.size(), written.bodies.size());
+  for (std::size_t b = 0; b < written.bodies.size(); ++b) {
+    EXPECT_EQ(read.bodies[b].name, written.bodies[b].name);
+    EXPECT_EQ(read.bodies[b].sample_count(), samples);
+    EXPECT_EQ(bits(read.bodies[b].rows), bits(written.bodies[b].rows));
+  }
+  ASSERT_EQ(read.events.size(), event_count);
+  for (std::size_t k = 0; k < event_count; ++k) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(read.events[k].t_s),
+              std::bit_cast<std::uint64_t>(written.events[k].t_s));
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(read.events[k].altitude_m),
+              std::bit_cast<std::uint64_t>(written.events[k].altitude_m));
+    EXPECT_EQ(read.events[k].kind, written.events[k].kind);
+    EXPECT_EQ(read.events[k].body, written.events[k].body);
+    EXPECT_EQ(read.events[k].detail, written.events[k].detail);
+  }
+  EXPECT_EQ(read.status, written.status);
+  EXPECT_EQ(read.message, written.message);
+  EXPECT_EQ(read.counters.steps_accepted, written.counters.steps_accepted);
+  EXPECT_EQ(read.counters.steps_rejected, written.counters.steps_rejected);
+  EXPECT_EQ(read.counters.aero_evaluations, written.counters.aero_evaluations);
+  EXPECT_EQ(read.counters.shadow_rays, written.counters.shadow_rays);
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(read.wall_time_s),
+            std::bit_cast<std::uint64_t>(written.wall_time_s));
+  EXPECT_EQ(meta.case_name, meta_written.case_name);
+  EXPECT_EQ(meta.case_path, meta_written.case_path);
+  EXPECT_EQ(meta.case_text, meta_written.case_text);
+  EXPECT_EQ(meta.code_version, meta_written.code_version);
+  EXPECT_EQ(meta.campaign_seed, meta_written.campaign_seed);
+  EXPECT_EQ(meta.run_id, meta_written.run_id);
+}
+
+INSTANTIATE_TEST_SUITE_P(SamplesAndEvents, RunFileRoundTrip,
+                         ::testing::Combine(::testing::Values(std::size_t{0}, std::size_t{1000}),
+                                            ::testing::Values(std::size_t{0}, std::size_t{5})));
+
+// Oracle: the layout of docs/output.md (root attributes with their HDF5 types; one dataset per field of
+// engine::kBodySampleFields with its unit and description).
+TEST(RunFile, StoresAttributesAndFieldLayout) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  write_run_file(path, synthetic_record(1000, 5), synthetic_metadata());
+  const H5File file = H5File::open_read(path);
+  const H5Group root = file.root();
+  EXPECT_EQ(root.read_attribute<std::int32_t>("schema_version"), 1);
+  EXPECT_EQ(root.read_attribute<std::string>("status"), "failed_step_size");
+  EXPECT_EQ(root.read_attribute<std::int32_t>("status_code"), 2);
+  EXPECT_EQ(root.read_attribute<std::string>("code_version"), "0.1.0+3f2a9c1");
+  EXPECT_EQ(root.read_attribute<std::uint64_t>("campaign_seed"), 20121003u);
+  EXPECT_EQ(root.read_attribute<std::int64_t>("run_id"), 57);
+  EXPECT_EQ(root.read_attribute<std::uint64_t>("shadow_rays"), 18446744073709551615ULL);
+  EXPECT_EQ(root.read_attribute<double>("wall_time_s"), 0.1 + 0.2);
+  EXPECT_EQ(root.child_names(), (std::vector<std::string>{"bodies", "events"}));
+
+  const H5Group bodies = root.open_group("bodies");
+  EXPECT_EQ(bodies.child_names(), (std::vector<std::string>{"equipped_bay", "rebr"}));
+  const H5Group body = bodies.open_group("rebr");
+  std::vector<std::string> expected_names;
+  for (const auto& field : kBodySampleFields) {
+    expected_names.emplace_back(field.name);
+    const H5Dataset dataset = body.open_dataset(field.name);
+    EXPECT_EQ(dataset.extent(),
+              (H5Extent{1000, field.width == 1 ? 0u : static_cast<std::size_t>(field.width)}))
+        << field.name;
+    EXPECT_EQ(dataset.read_attribute<std::string>("unit"), field.unit);
+    EXPECT_EQ(dataset.read_attribute<std::string>("description"), field.description);
+  }
+  EXPECT_EQ(body.child_names(), expected_names);
+
+  // Fixed-length strings sized longest + 1: the longest detail is "joint j0 fired at 73 km" (23 characters).
+  const H5Group events = root.open_group("events");
+  const H5Dataset detail = events.open_dataset("detail");
+  EXPECT_EQ(detail.extent(), (H5Extent{5, 0}));
+  const H5Type type(H5Dget_type(detail.id()));
+  EXPECT_EQ(H5Tget_size(type.id()), 24u);
+  EXPECT_EQ(H5Tis_variable_str(type.id()), 0);
+}
+
+// Oracle: tests/io/read_run_file.py reads the file with h5py + numpy only and checks it against the
+// expectations passed here, all derived from kBodySampleFields and the synthetic record.
+TEST(RunFile, ReadableByH5py) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  const engine::RunRecord record = synthetic_record(1000, 5);
+  write_run_file(path, record, synthetic_metadata());
+
+  std::ostringstream command;
+  command << "/usr/bin/python3 " << (test::source_dir() / "tests/io/read_run_file.py") << " " << path
+          << " --compress-min-bytes " << kH5CompressMinBytes << " --deflate-level " << kH5DeflateLevel
+          << " --schema-version " << kRunFileSchemaVersion << " --events " << record.events.size();
+  for (const auto& body : record.bodies) command << " --body " << body.name << ":" << body.sample_count();
+  for (const auto& field : kBodySampleFields)
+    command << " --field " << field.name << ":" << field.width << ":" << field.unit;
+  for (const auto& column : kEventNumberColumns)
+    command << " --event-column " << column.name << ":" << column.unit;
+  for (const auto& column : kEventTextColumns) command << " --event-column " << column.name << ":-";
+  const std::size_t width = engine::body_sample_width();
+  for (const auto& [field, row, k] : {std::tuple{"altitude_m", 0, 0},
+                                      {"r_BF_F_m", 999, 2},
+                                      {"q_FB_wxyz", 500, 3},
+                                      {"mass_kg", 123, 0},
+                                      {"shadowed_fraction", 999, 0}}) {
+    const std::size_t index = static_cast<std::size_t>(row) * width + engine::body_sample_offset(field) + k;
+    command << " --value bodies/rebr/" << field << ":" << row << ":" << k << "="
+            << exact_text(record.bodies[1].rows[index]);
+  }
+  command << " --value events/t_s:4:0=" << exact_text(record.events[4].t_s)
+          << " --value events/kind:2:0=demise"
+          << " --value events/detail:1:0= --attr case_name=sphere --attr status=failed_step_size"
+          << " --attr status_code=2 --attr run_id=57 --attr wall_time_s=" << exact_text(record.wall_time_s)
+          << " --attr shadow_rays=18446744073709551615";
+  std::string output;
+  const int exit_code = test::run_command(command.str(), output);
+  EXPECT_EQ(exit_code, 0) << command.str() << "\n" << output;
+  EXPECT_NE(output.find("OK"), std::string::npos) << output;
+}
+
+// Oracle: the atomicity contract of write_run_file (reference campaign.md §B5): a writer that fails midway,
+// here on the second body's invalid HDF5 name after the first body was written, leaves neither run.h5 nor its
+// temporary.
+TEST(RunFile, FailedWriteLeavesNoFile) {
+  for (const std::string bad_name : {"", "a/b", "."}) {
+    const auto dir = test::fresh_temp_dir("run_file");
+    engine::RunRecord record = synthetic_record(10, 2);
+    record.bodies[1].name = bad_name;
+    try {
+      write_run_file(dir / "run.h5", record, synthetic_metadata());
+      ADD_FAILURE() << "no exception for body name \"" << bad_name << "\"";
+    } catch (const H5Error& error) {
+      EXPECT_NE(error.reason.find("invalid name \"" + bad_name + "\""), std::string::npos) << error.what();
+      EXPECT_NE(error.file.find(".run.h5.tmp-"), std::string::npos) << error.what();
+    }
+    EXPECT_TRUE(directory_entries(dir).empty()) << "body name \"" << bad_name << "\"";
+  }
+}
+
+TEST(RunFile, OverwritesAnExistingFileAtomically) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  write_run_file(path, synthetic_record(10, 5), synthetic_metadata());
+  write_run_file(path, synthetic_record(20, 0), synthetic_metadata());
+  EXPECT_EQ(read_run_file(path).bodies[0].sample_count(), 20u);
+  EXPECT_EQ(directory_entries(path.parent_path()), std::vector<std::string>{"run.h5"});
+}
+
+// Oracle: HDF5's superblock check reports "truncated file" when the end-of-file address stored in the
+// superblock lies beyond the real end of the file (reference campaign.md §B5 quotes this message).
+TEST(RunFile, TruncatedFileIsAnInputErrorNamingTheFile) {
+  const auto dir = test::fresh_temp_dir("run_file");
+  write_run_file(dir / "whole.h5", synthetic_record(1000, 5), synthetic_metadata());
+  std::ifstream in(dir / "whole.h5", std::ios::binary);
+  std::string head(100, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  const auto truncated = test::write_file(dir / "run.h5", head);
+  try {
+    read_run_file(truncated);
+    FAIL() << "no exception for a truncated file";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, truncated.string());
+    EXPECT_NE(error.message.find("truncated file"), std::string::npos) << error.what();
+    EXPECT_EQ(std::string(error.what()).rfind(truncated.string() + ": ", 0), 0u) << error.what();
+  }
+}
+
+TEST(RunFile, MissingFileIsAnInputError) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  try {
+    read_run_file(path);
+    FAIL() << "no exception for a missing file";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, path.string());
+    EXPECT_EQ(error.message, "no such file");
+  }
+}
+
+TEST(RunFile, OtherSchemaVersionIsAnInputError) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  write_run_file(path, synthetic_record(10, 1), synthetic_metadata());
+  {
+    const H5File file = H5File::open_read_write(path);
+    file.root().write_attribute("schema_version", std::int32_t{2});
+  }
+  try {
+    read_run_file(path);
+    FAIL() << "no exception for schema version 2";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, path.string());
+    EXPECT_EQ(error.key, "/@schema_version");
+    EXPECT_EQ(error.message, "schema version 2, this program reads version 1");
+  }
+}
+
+TEST(RunFile, MissingDatasetIsAnInputError) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  write_run_file(path, synthetic_record(10, 1), synthetic_metadata());
+  {
+    const H5File file = H5File::open_read_write(path);
+    file.root().open_group("bodies").open_group("rebr").remove("mach");
+  }
+  try {
+    read_run_file(path);
+    FAIL() << "no exception for a missing dataset";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, path.string());
+    EXPECT_EQ(error.key, "/bodies/rebr/mach");
+    EXPECT_EQ(error.message, "missing dataset");
+  }
+}
+
+// ---- docs/output.md against the code
+// ------------------------------------------------------------------------------
+
+/// Cells of the table rows ("| `name` | ... |") in the section of docs/output.md whose heading starts with
+/// `heading`, backticks and surrounding blanks removed.
+std::vector<std::vector<std::string>> doc_table(const std::string& heading) {
+  std::ifstream in(test::source_dir() / "docs/output.md");
+  EXPECT_TRUE(in) << "docs/output.md missing";
+  std::vector<std::vector<std::string>> rows;
+  bool inside = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("## ", 0) == 0) inside = line.rfind("## " + heading, 0) == 0;
+    if (!inside || line.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::string cell;
+    for (std::size_t i = 1; i < line.size(); ++i) {  // a Markdown "\|" is a bar inside a cell
+      if (line[i] == '\\' && i + 1 < line.size() && line[i + 1] == '|') {
+        cell += line[++i];
+        continue;
+      }
+      if (line[i] != '|') {
+        if (line[i] != '`') cell += line[i];
+        continue;
+      }
+      const auto first = cell.find_first_not_of(' ');
+      const auto last = cell.find_last_not_of(' ');
+      cells.push_back(first == std::string::npos ? "" : cell.substr(first, last - first + 1));
+      cell.clear();
+    }
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+TEST(RunFileDocs, BodyTableIsTheFieldList) {
+  const auto rows = doc_table("Body datasets");
+  ASSERT_EQ(rows.size(), kBodySampleFields.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& field = kBodySampleFields[i];
+    ASSERT_EQ(rows[i].size(), 4u);
+    EXPECT_EQ(rows[i][0], field.name);
+    EXPECT_EQ(rows[i][1], field.width == 1 ? "[n]" : "[n," + std::to_string(field.width) + "]") << field.name;
+    EXPECT_EQ(rows[i][2], field.unit) << field.name;
+    EXPECT_EQ(rows[i][3], field.description) << field.name;
+  }
+}
+
+TEST(RunFileDocs, AttributeAndEventTablesMatchAWrittenFile) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  write_run_file(path, synthetic_record(3, 2), synthetic_metadata());
+  const H5File file = H5File::open_read(path);
+  const H5Group root = file.root();
+
+  std::vector<std::string> documented;
+  for (const auto& row : doc_table("Root attributes")) documented.push_back(row.at(0));
+  EXPECT_EQ(documented, root.attribute_names());
+
+  documented.clear();
+  const auto event_rows = doc_table("Events");
+  for (const auto& row : event_rows) documented.push_back(row.at(0));
+  const H5Group events = root.open_group("events");
+  EXPECT_EQ(documented, events.child_names());
+  for (const auto& row : event_rows) {
+    const H5Dataset dataset = events.open_dataset(row.at(0));
+    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
+    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
+  }
+}
+
+}  // namespace
+}  // namespace breakup::io

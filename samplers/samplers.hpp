@@ -99,10 +99,10 @@ std::size_t choice_index(std::span<const double> weights, double u);
 
 /// Normal(mean, sigma), optionally truncated to [low, high] by inverse CDF (campaign.md §B2).
 struct Normal {
-  double mean = 0.0;           ///< [target unit] mean of the untruncated normal
-  double sigma = 1.0;          ///< [target unit] standard deviation of the untruncated normal, > 0
-  std::optional<double> low;   ///< [target unit] lower truncation bound, none = -inf
-  std::optional<double> high;  ///< [target unit] upper truncation bound, none = +inf
+  double mean = 0.0;   ///< [target unit] mean of the untruncated normal
+  double sigma = 1.0;  ///< [target unit] standard deviation of the untruncated normal, > 0
+  std::optional<double> low = std::nullopt;   ///< [target unit] lower truncation bound, none = -inf
+  std::optional<double> high = std::nullopt;  ///< [target unit] upper truncation bound, none = +inf
 };
 
 /// Uniform on (low, high).

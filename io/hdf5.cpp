@@ -429,7 +429,8 @@ H5Group H5File::root() const {
 void H5File::close() {
   const Where here{path_.string(), ""};
   check(H5Fflush(handle_.id(), H5F_SCOPE_LOCAL), here, "H5Fflush");
-  check(H5Fclose(handle_.release()), here, "closing the file");
+  check(H5Fclose(handle_.id()), here, "closing the file");
+  handle_.release();
 }
 
 }  // namespace breakup::io

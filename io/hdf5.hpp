@@ -17,10 +17,10 @@
 namespace breakup::io {
 
 /// An HDF5 library call failed, or a file does not have the expected structure.
-/// what() = "<file>:<object>: <reason>"; attributes are named "<object>@<attribute>".
+/// what() = "<file>:<object>: <reason>" (or "<file>: <reason>"); attributes are named "<object>@<attribute>".
 struct H5Error : std::runtime_error {
   H5Error(std::string file_, std::string object_, std::string reason_)
-      : std::runtime_error(file_ + ":" + object_ + ": " + reason_),
+      : std::runtime_error(file_ + (object_.empty() ? "" : ":" + object_) + ": " + reason_),
         file(std::move(file_)),
         object(std::move(object_)),
         reason(std::move(reason_)) {}
@@ -174,7 +174,7 @@ class H5File {
 
   const std::filesystem::path& path() const { return path_; }
   H5Group root() const;
-  /// Flushes and closes, reporting failure (the destructor closes silently).
+  /// Flushes and closes, reporting failure, e.g. objects still open (the destructor closes silently).
   void close();
 
  private:

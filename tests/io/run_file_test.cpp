@@ -313,6 +313,52 @@ TEST(RunFile, MissingDatasetIsAnInputError) {
   }
 }
 
+// ---- the HDF5 seam itself
+// ----------------------------------------------------------------------------------------
+
+// Oracle: the values written; integers are stored in the same-width standard types, so the extremes survive.
+TEST(H5Seam, IntegerDatasetsRoundTripWithTheirExtremes) {
+  const auto path = test::fresh_temp_dir("run_file") / "integers.h5";
+  const std::vector<std::int64_t> wide{std::numeric_limits<std::int64_t>::min(), -1, 0, 1,
+                                       std::numeric_limits<std::int64_t>::max(), 42};
+  std::vector<std::int32_t> narrow(3 * 4000);  // [4000,3] = 48000 bytes: chunked and compressed
+  for (std::size_t i = 0; i < narrow.size(); ++i) narrow[i] = static_cast<std::int32_t>(i * 2654435761u);
+  H5File written = H5File::create(path);
+  {
+    const H5Group root = written.root();
+    root.write_dataset("wide", wide, H5Extent{2, 3});
+    root.write_dataset("narrow", narrow, H5Extent{4000, 3});
+    EXPECT_THROW(written.close(), H5Error);  // the file-close degree is "semi": open objects are an error
+  }
+  written.close();
+  const H5File file = H5File::open_read(path);
+  const H5Group root = file.root();
+  EXPECT_EQ(root.open_dataset("wide").extent(), (H5Extent{2, 3}));
+  EXPECT_EQ(root.open_dataset("wide").read_int64(), wide);
+  EXPECT_EQ(root.open_dataset("narrow").read_int32(), narrow);
+}
+
+TEST(H5Seam, ErrorsNameTheFileAndTheObject) {
+  const auto path = test::fresh_temp_dir("run_file") / "names.h5";
+  H5File file = H5File::create(path);
+  const H5Group group = file.root().create_group("g");
+  group.write_strings("words", {"a", "bc"});
+  try {
+    group.open_dataset("words").read_doubles();
+    FAIL() << "no exception reading strings as doubles";
+  } catch (const H5Error& error) {
+    EXPECT_EQ(error.what(), path.string() + ":/g/words: dataset of another type class");
+  }
+  EXPECT_THROW(group.write_dataset("values", std::vector<double>(5), H5Extent{2, 3}), H5Error);
+  try {
+    group.create_group("g2").write_attribute("unit", std::string_view("m"));
+    group.open_group("g2").read_attribute<double>("unit");
+    FAIL() << "no exception reading a string attribute as a double";
+  } catch (const H5Error& error) {
+    EXPECT_EQ(error.object, "/g/g2@unit");
+  }
+}
+
 // ---- docs/output.md against the code
 // ------------------------------------------------------------------------------
 

@@ -1,0 +1,417 @@
+#include "engine/aerothermo.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <numbers>
+
+namespace breakup::engine {
+
+namespace {
+
+constexpr double sqrt_pi = 1.7724538509055160273;  // sqrt(pi)
+constexpr double sutherland_S_K = 110.4;           // [K] USSA-76 Sutherland constant (physics.md §1.6)
+constexpr double vhs_omega_air = 0.75;          // [-] VHS viscosity exponent of air (physics.md §3.1, §3.4)
+constexpr double dkr_constant_W_m2 = 1.1035e8;  // [W/m^2 m^0.5] Detra-Kemp-Riddell in SI (physics.md §3.1)
+constexpr double dkr_sea_level_density_kg_m3 = 1.225;
+constexpr double dkr_circular_speed_m_s = 7925.0;
+
+// ---- Monotone piecewise-cubic Hermite interpolation (PCHIP) ---------------------------------------------
+
+constexpr std::size_t max_knots = 12;
+
+struct Pchip {
+  std::size_t count = 0;
+  std::array<double, max_knots> x{};
+  std::array<double, max_knots> y{};
+  std::array<double, max_knots> slope{};
+};
+
+double sign(double v) {
+  return (v > 0.0) - (v < 0.0);
+}
+
+/// Shape-preserving end slope from the two end intervals (h0, d0 next to the end).
+double pchip_end_slope(double h0, double h1, double d0, double d1) {
+  const double s = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+  if (sign(s) != sign(d0)) return 0.0;
+  if (sign(d0) != sign(d1) && std::abs(s) > 3.0 * std::abs(d0)) return 3.0 * d0;
+  return s;
+}
+
+/// Slopes of the Fritsch-Carlson monotone interpolant (Fritsch-Butland weighted harmonic means).
+void pchip_fit(Pchip& p) {
+  const std::size_t n = p.count;
+  assert(n >= 3);
+  std::array<double, max_knots> h{};
+  std::array<double, max_knots> delta{};
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    h[k] = p.x[k + 1] - p.x[k];
+    delta[k] = (p.y[k + 1] - p.y[k]) / h[k];
+  }
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    if (delta[k - 1] * delta[k] <= 0.0) {
+      p.slope[k] = 0.0;
+    } else {
+      const double w1 = 2.0 * h[k] + h[k - 1];
+      const double w2 = h[k] + 2.0 * h[k - 1];
+      p.slope[k] = (w1 + w2) / (w1 / delta[k - 1] + w2 / delta[k]);
+    }
+  }
+  p.slope[0] = pchip_end_slope(h[0], h[1], delta[0], delta[1]);
+  p.slope[n - 1] = pchip_end_slope(h[n - 2], h[n - 3], delta[n - 2], delta[n - 3]);
+}
+
+/// Value at x, clamped to the knot range.
+double pchip_eval(const Pchip& p, double x) {
+  const std::size_t n = p.count;
+  if (x <= p.x[0]) return p.y[0];
+  if (x >= p.x[n - 1]) return p.y[n - 1];
+  std::size_t k = 0;
+  while (x > p.x[k + 1]) ++k;
+  const double h = p.x[k + 1] - p.x[k];
+  const double t = (x - p.x[k]) / h;
+  const double u = 1.0 - t;
+  return (1.0 + 2.0 * t) * u * u * p.y[k] + t * u * u * h * p.slope[k] +
+         t * t * (3.0 - 2.0 * t) * p.y[k + 1] - t * t * u * h * p.slope[k + 1];
+}
+
+// FOSTRAD DSMC calibrations of the heat-flux bridge (physics.md §3.3): (Kn, value) knots per nose radius.
+struct BridgeTable {
+  double radius_m;
+  std::size_t count;
+  std::array<std::array<double, 2>, max_knots> knots;
+};
+
+constexpr std::array<BridgeTable, 4> bridge_tables{{
+    {0.0875,
+     10,
+     {{{0.001, 0.0},
+       {0.0017, 0.028301},
+       {0.0063, 0.185826},
+       {0.0261, 0.436749},
+       {0.0583, 0.594931},
+       {0.2903, 0.811123},
+       {0.93, 0.905561},
+       {2.2, 0.937041},
+       {9.3, 0.974679},
+       {79.8, 0.974679}}}},
+    {0.664,
+     12,
+     {{{0.00103, 0.0},
+       {0.00357, 0.064249},
+       {0.014, 0.234197},
+       {0.0271, 0.370984},
+       {0.0547, 0.527461},
+       {0.109, 0.639378},
+       {0.206, 0.713892},
+       {0.404, 0.780311},
+       {1.54, 0.876490},
+       {5.03, 0.943005},
+       {24.1, 0.980311},
+       {100.0, 0.980311}}}},
+    {3.0,
+     12,
+     {{{0.001, 0.0},
+       {0.0033, 0.032985},
+       {0.0073, 0.085730},
+       {0.0161, 0.167257},
+       {0.0456, 0.342486},
+       {0.0788, 0.447153},
+       {0.3857, 0.714092},
+       {0.8532, 0.802795},
+       {2.5, 0.890752},
+       {7.0, 0.944434},
+       {20.0, 0.973270},
+       {100.0, 0.973270}}}},
+    {5.3,
+     12,
+     {{{0.001, 0.0},
+       {0.0033, 0.017846},
+       {0.0073, 0.045890},
+       {0.0161, 0.080790},
+       {0.04562, 0.198265},
+       {0.0788, 0.305769},
+       {0.3857, 0.652585},
+       {0.8532, 0.771307},
+       {2.5, 0.876757},
+       {7.0, 0.938378},
+       {20.0, 0.969189},
+       {100.0, 0.969189}}}},
+}};
+
+const std::array<Pchip, 4>& bridge_curves() {
+  static const std::array<Pchip, 4> curves = [] {
+    std::array<Pchip, 4> c{};
+    for (std::size_t i = 0; i < bridge_tables.size(); ++i) {
+      c[i].count = bridge_tables[i].count;
+      for (std::size_t k = 0; k < c[i].count; ++k) {
+        c[i].x[k] = std::log10(bridge_tables[i].knots[k][0]);
+        c[i].y[k] = bridge_tables[i].knots[k][1];
+      }
+      pchip_fit(c[i]);
+    }
+    return c;
+  }();
+  return curves;
+}
+
+// ---- Stagnation-point state ------------------------------------------------------------------------------
+
+struct Stagnation {
+  double mach;
+  double p02_Pa;  // Rayleigh pitot pressure
+  double total_temperature_K;
+};
+
+Stagnation stagnation_state(const GasState& gas, double speed_m_s) {
+  const double mach = speed_m_s / gas.speed_of_sound_m_s;
+  const double q = 0.5 * gas.density_kg_m3 * speed_m_s * speed_m_s;
+  return {mach, gas.pressure_Pa + cp_max_rayleigh(mach, gas.gamma) * q,
+          gas.temperature_K * (1.0 + 0.5 * (gas.gamma - 1.0) * mach * mach)};
+}
+
+/// Free-molecular heat flux with e = exp(-a^2) and f = 1 + erf(a) already evaluated.
+double fm_heat_flux(double flux_scale_W_m2, double energy_term, double a, double e, double f) {
+  return flux_scale_W_m2 * (energy_term * (e + sqrt_pi * a * f) - 0.5 * e);
+}
+
+}  // namespace
+
+double cp_max_rayleigh(double mach, double gamma) {
+  if (!(mach > 1.0)) return 1.0;
+  if (std::isinf(mach)) {
+    return std::pow((gamma + 1.0) * (gamma + 1.0) / (4.0 * gamma), gamma / (gamma - 1.0)) * 4.0 /
+           (gamma + 1.0);
+  }
+  const double m2 = mach * mach;
+  const double p02_over_p = std::pow(0.5 * (gamma + 1.0) * m2, gamma / (gamma - 1.0)) *
+                            std::pow((gamma + 1.0) / (2.0 * gamma * m2 - (gamma - 1.0)), 1.0 / (gamma - 1.0));
+  return (p02_over_p - 1.0) / (0.5 * gamma * m2);
+}
+
+double bridging_factor(double knudsen, double knudsen_continuum, double knudsen_free_molecular) {
+  const double x = (std::log(knudsen) - std::log(knudsen_continuum)) /
+                   (std::log(knudsen_free_molecular) - std::log(knudsen_continuum));
+  const double e = 0.5 * (1.0 + std::erf(4.0 * x - 2.0));
+  double c = x / e;
+  if (c > 1.0) {
+    c = 1.0 + 0.1508 * (c - 1.0);
+  } else if (c < 1.0) {
+    c = 1.0 + 1e-6 * (c - 1.0);
+  }
+  return e * c;
+}
+
+double stagnation_heat_flux_continuum(HeatFluxModel model, const GasState& gas, double speed_m_s,
+                                      double nose_radius_m, double wall_temperature_K,
+                                      const AeroSettings& settings) {
+  const double rho = gas.density_kg_m3;
+  const double v3 = speed_m_s * speed_m_s * speed_m_s;
+  switch (model) {
+    case HeatFluxModel::sutton_graves:
+      return settings.sutton_graves_k * std::sqrt(rho / nose_radius_m) * v3;
+    case HeatFluxModel::detra_kemp_riddell:
+      return dkr_constant_W_m2 / std::sqrt(nose_radius_m) * std::sqrt(rho / dkr_sea_level_density_kg_m3) *
+             std::pow(speed_m_s / dkr_circular_speed_m_s, 3.15);
+    case HeatFluxModel::scarab: {
+      const Stagnation st = stagnation_state(gas, speed_m_s);
+      const double mu0 =
+          gas.viscosity_Pa_s * std::pow(st.total_temperature_K / gas.temperature_K, vhs_omega_air);
+      const double reynolds0 = rho * speed_m_s * 2.0 * nose_radius_m / mu0;
+      return 2.1 / std::sqrt(reynolds0) * 0.5 * rho * v3;
+    }
+    case HeatFluxModel::van_driest: {
+      const Stagnation st = stagnation_state(gas, speed_m_s);
+      const double t0 = st.total_temperature_K;
+      const double t = gas.temperature_K;
+      const double rho_s = st.p02_Pa / (gas.gas_constant_J_kgK * t0);
+      const double mu_s =
+          gas.viscosity_Pa_s * std::pow(t0 / t, 1.5) * (t + sutherland_S_K) / (t0 + sutherland_S_K);
+      const double prandtl = gas.viscosity_Pa_s * gas.cp_J_kgK / gas.conductivity_W_mK;
+      const double velocity_gradient_1_s =
+          std::sqrt(2.0 * (st.p02_Pa - gas.pressure_Pa) / rho_s) / nose_radius_m;
+      return 0.763 * std::pow(prandtl, -0.6) * std::sqrt(rho_s * mu_s) * std::sqrt(velocity_gradient_1_s) *
+             gas.cp_J_kgK * (t0 - wall_temperature_K);
+    }
+  }
+  return 0.0;
+}
+
+double free_molecular_heat_flux(const GasState& gas, double speed_m_s, double sin_theta,
+                                double wall_temperature_K, double accommodation_thermal) {
+  const double rt = gas.gas_constant_J_kgK * gas.temperature_K;
+  const double s = speed_m_s / std::sqrt(2.0 * rt);
+  const double g = gas.gamma;
+  const double energy_term =
+      s * s + g / (g - 1.0) - (g + 1.0) / (2.0 * (g - 1.0)) * wall_temperature_K / gas.temperature_K;
+  const double a = s * sin_theta;
+  const double scale = accommodation_thermal * gas.pressure_Pa * std::sqrt(rt / (2.0 * std::numbers::pi));
+  return fm_heat_flux(scale, energy_term, a, std::exp(-a * a), 1.0 + std::erf(a));
+}
+
+double heat_flux_bridge(double knudsen, double nose_radius_m) {
+  const std::array<Pchip, 4>& curves = bridge_curves();
+  Pchip across_radius{};
+  across_radius.count = curves.size();
+  const double log_kn = std::log10(knudsen);
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    across_radius.x[i] = bridge_tables[i].radius_m;
+    across_radius.y[i] = std::clamp(pchip_eval(curves[i], log_kn), 0.0, 1.0);
+  }
+  pchip_fit(across_radius);
+  return std::clamp(pchip_eval(across_radius, nose_radius_m), 0.0, 1.0);
+}
+
+void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
+                         const AeroSettings& settings, AeroResult& out, PanelField* field) {
+  const std::size_t n = panels.area_m2.size();
+  assert(shadowed.empty() || shadowed.size() == n);
+  out = AeroResult{};
+  if (field != nullptr) {
+    field->pressure_Pa.assign(n, 0.0);
+    field->shear_Pa.assign(n, 0.0);
+    field->heat_flux_W_m2.assign(n, 0.0);
+  }
+  const GasState& gas = in.gas;
+  const double speed = in.v_air_B_m_s.norm();
+  if (!(speed > 0.0) || !(gas.density_kg_m3 > 0.0) || !(gas.temperature_K > 0.0) || !std::isfinite(speed))
+    return;
+
+  const Vec3 v_hat = in.v_air_B_m_s / speed;
+  const double q_inf = 0.5 * gas.density_kg_m3 * speed * speed;
+  const double knudsen = gas.mean_free_path_m / in.reference_length_m;
+  out.mach = speed / gas.speed_of_sound_m_s;
+  out.knudsen = knudsen;
+  out.dynamic_pressure_Pa = q_inf;
+
+  const double kn_c = settings.knudsen_continuum;
+  const double kn_fm = settings.knudsen_free_molecular;
+  const double kn_c_heat = settings.knudsen_continuum_heat;
+  // Pressure bridge: 0 continuum, 1 free molecular.
+  double b_p = 0.0;
+  if (knudsen >= kn_fm) {
+    out.regime = FlowRegime::free_molecular;
+    b_p = 1.0;
+  } else if (knudsen > kn_c) {
+    out.regime = FlowRegime::transitional;
+    b_p = bridging_factor(knudsen, kn_c, kn_fm);
+  }
+  const bool need_cont_p = b_p < 1.0;
+  const bool need_fm_p = b_p > 0.0;
+
+  // Heat flux: q = w_cont * q_cont_stag * lees + w_fm * q_fm, lees = max(0, K + (1 - K) sin theta).
+  double q_cont_stag = 0.0;
+  double w_fm_heat = 0.0;
+  if (knudsen >= kn_fm) {
+    w_fm_heat = 1.0;
+  } else if (knudsen > kn_c_heat) {
+    // St_cont at the density where Kn = kn_c_heat, times rho V^3 / 2 at the actual density.
+    const double density_scale = knudsen / kn_c_heat;
+    GasState continuum_end = gas;
+    continuum_end.density_kg_m3 *= density_scale;
+    continuum_end.pressure_Pa *= density_scale;
+    continuum_end.number_density_m3 *= density_scale;
+    continuum_end.mean_free_path_m /= density_scale;
+    w_fm_heat = heat_flux_bridge(knudsen, in.nose_radius_m);
+    q_cont_stag = (1.0 - w_fm_heat) / density_scale *
+                  stagnation_heat_flux_continuum(settings.heat_flux_model, continuum_end, speed,
+                                                 in.nose_radius_m, in.wall_temperature_K, settings);
+  } else {
+    q_cont_stag = stagnation_heat_flux_continuum(settings.heat_flux_model, gas, speed, in.nose_radius_m,
+                                                 in.wall_temperature_K, settings);
+  }
+  const bool need_fm_heat = w_fm_heat > 0.0;
+
+  // Free-molecular constants (physics.md §2.2, §3.1).
+  const double rt = gas.gas_constant_J_kgK * gas.temperature_K;
+  const double s = speed / std::sqrt(2.0 * rt);
+  const double inv_s2 = 1.0 / (s * s);
+  const double sigma_n = settings.accommodation_normal;
+  const double sqrt_tw = std::sqrt(in.wall_temperature_K / gas.temperature_K);
+  const double diffuse_term = 0.5 * sigma_n * sqrt_tw;
+  const double specular_term = (2.0 - sigma_n) / sqrt_pi;
+  const double shear_scale = settings.accommodation_tangential / (s * sqrt_pi) * q_inf;  // times cos(theta)
+  const double g = gas.gamma;
+  const double energy_term =
+      s * s + g / (g - 1.0) - (g + 1.0) / (2.0 * (g - 1.0)) * in.wall_temperature_K / gas.temperature_K;
+  const double fm_flux_scale =
+      w_fm_heat * settings.accommodation_thermal * gas.pressure_Pa * std::sqrt(rt / (2.0 * std::numbers::pi));
+  const double cp_max = cp_max_rayleigh(out.mach, gas.gamma);
+  const double lees_k = settings.lees_floor;
+  const double newtonian_p = (1.0 - b_p) * cp_max * q_inf;
+
+  // Stagnation heat flux: the panel formula at sin(theta) = 1.
+  {
+    double q = q_cont_stag;
+    if (need_fm_heat) q += fm_heat_flux(fm_flux_scale, energy_term, s, std::exp(-s * s), 1.0 + std::erf(s));
+    out.stagnation_heat_flux_W_m2 = q;
+  }
+
+  Vec3 force = Vec3::Zero();
+  Vec3 moment = Vec3::Zero();
+  double heat_rate = 0.0;
+  double wetted_area = 0.0;
+  double shadowed_area = 0.0;
+  double max_p = 0.0;
+  double max_tau = 0.0;
+  double max_q = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& normal = panels.normal[i];
+    const double sin_theta = -normal.dot(v_hat);
+    if (!(sin_theta > 0.0)) continue;
+    const double area = panels.area_m2[i];
+    if (!shadowed.empty() && shadowed[i] != 0) {
+      shadowed_area += area;
+      continue;
+    }
+    wetted_area += area;
+    double p = 0.0;
+    double q = 0.0;
+    double tau = 0.0;
+    Vec3 panel_force = Vec3::Zero();
+    if (need_cont_p) p = newtonian_p * sin_theta * sin_theta;
+    q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
+    if (need_fm_p || need_fm_heat) {
+      const double a = s * sin_theta;
+      const double e = std::exp(-a * a);
+      const double f = 1.0 + std::erf(a);
+      const double momentum_term = e + sqrt_pi * a * f;
+      if (need_fm_p) {
+        const double cp_fm = inv_s2 * ((specular_term * a + diffuse_term) * e +
+                                       ((2.0 - sigma_n) * (a * a + 0.5) + diffuse_term * sqrt_pi * a) * f);
+        p += b_p * cp_fm * q_inf;
+        // tau t_hat = tau_per_cos * (V_hat + sin(theta) n): V_hat's tangential part has length cos(theta).
+        const double tau_per_cos = b_p * shear_scale * momentum_term;
+        tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_theta * sin_theta));
+        panel_force = tau_per_cos * area * (v_hat + sin_theta * normal);
+      }
+      if (need_fm_heat) q += fm_flux_scale * (energy_term * momentum_term - 0.5 * e);
+    }
+    panel_force -= p * area * normal;
+    force += panel_force;
+    moment += (panels.centroid_m[i] - in.center_of_mass_B_m).cross(panel_force);
+    heat_rate += q * area;
+    max_p = std::max(max_p, p);
+    max_tau = std::max(max_tau, tau);
+    max_q = std::max(max_q, q);
+    if (field != nullptr) {
+      field->pressure_Pa[i] = p;
+      field->shear_Pa[i] = tau;
+      field->heat_flux_W_m2[i] = q;
+    }
+  }
+  out.force_B_N = force;
+  out.moment_B_Nm = moment;
+  out.heat_rate_W = heat_rate;
+  out.wetted_area_m2 = wetted_area;
+  out.shadowed_area_m2 = shadowed_area;
+  out.max_panel_pressure_Pa = max_p;
+  out.max_panel_shear_Pa = max_tau;
+  out.max_panel_heat_flux_W_m2 = max_q;
+}
+
+}  // namespace breakup::engine

@@ -1,0 +1,108 @@
+#pragma once
+// Per-panel aerothermodynamics (reference physics.md §2-3, §8): Modified Newtonian pressure with the
+// Rayleigh pitot Cp_max, Schaaf-Chambre free-molecular pressure and shear, erf Knudsen bridging (TITAN's
+// `bridging`), a stagnation heat flux spread as K + (1 - K) sin(theta), the free-molecular heat flux and
+// TITAN's nose-radius heat-flux bridging.
+//
+// Conventions:
+// - theta is the inclination of a panel to the flow: sin(theta) = n_out . (-V_hat), V_hat the direction
+//   the air moves relative to the body. Only windward (sin(theta) > 0), unshadowed panels are wetted;
+//   every other panel gets zero pressure, shear and heat (TITAN evaluates wetted facets only).
+// - Pressures are gauge (p_inf is not added). Force on panel i: F_i = (-p_i n_i + tau_i t_i) A_i, t_i the
+//   unit tangential projection of V_hat; moments about `center_of_mass_B_m` (physics.md §2.5).
+// - Pressure regime from Kn = mean free path / reference length: Kn <= knudsen_continuum continuum,
+//   Kn >= knudsen_free_molecular free molecular, in between p = p_cont + (p_fm - p_cont) B and
+//   tau = tau_fm B with B = bridging_factor (physics.md §2.4).
+// - Heat flux regime: Kn <= knudsen_continuum_heat continuum, Kn >= knudsen_free_molecular free
+//   molecular, in between TITAN's nose-radius bridging of Stanton numbers St = q / (rho V^3 / 2)
+//   (physics.md §3.3): St = St_cont + (St_fm - St_cont) B_q(Kn, R_N). TITAN evaluates St_cont at the
+//   altitude where Kn = knudsen_continuum_heat and St_fm where Kn = knudsen_free_molecular. Here, without
+//   an atmosphere inversion, the same idea at the current temperature and speed: the hard-sphere mean free
+//   path is inversely proportional to density, so St_cont is evaluated with the density (and pressure)
+//   scaled by Kn / knudsen_continuum_heat and St_fm with the density scaled by Kn / knudsen_free_molecular.
+//   St_fm is independent of density at fixed T and V, so only the continuum end point moves. The two
+//   readings differ by the temperature (and composition) change between the altitudes.
+// - B_q(Kn, R): for each of the four FOSTRAD calibration radii a monotone PCHIP curve (Fritsch-Carlson
+//   monotonicity with the Fritsch-Butland harmonic-mean slopes and the shape-preserving three-point end
+//   slopes, as MATLAB's and scipy's pchip) through the (log10 Kn, value) knots, Kn clamped to the knot
+//   range (every table ends flat, so this equals extrapolation), clipped to [0, 1]; then a PCHIP across the
+//   four radii (in R, clamped to [0.0875, 5.3] m). The knots span five decades at roughly even log spacing,
+//   so log10 Kn gives each cubic piece a comparable share of the curve; a PCHIP in Kn itself differs by at
+//   most 0.022 in B_q on these tables (scipy 1.10 comparison).
+// - The stagnation heat flux reported is the same bridged expression at sin(theta) = 1, so it equals the
+//   value of a panel facing the flow.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/gas.hpp"
+#include "engine/mesh.hpp"
+#include "engine/spec.hpp"
+
+namespace breakup::engine {
+
+enum class FlowRegime { continuum, transitional, free_molecular };
+
+struct AeroInput {
+  GasState gas;                            ///< freestream state
+  Vec3 v_air_B_m_s = Vec3::Zero();         ///< [m/s] air velocity relative to the body, body axes
+  double wall_temperature_K = 300.0;       ///< [K] surface temperature (free-molecular and van Driest)
+  double reference_length_m = 1.0;         ///< [m] Knudsen length: largest bounding-box extent of the body
+  double nose_radius_m = 1.0;              ///< [m] stagnation heat-flux radius
+  Vec3 center_of_mass_B_m = Vec3::Zero();  ///< [m] moment reference point, body axes
+};
+
+struct AeroResult {
+  Vec3 force_B_N = Vec3::Zero();              ///< [N] aerodynamic force, body axes
+  Vec3 moment_B_Nm = Vec3::Zero();            ///< [N m] moment about the centre of mass, body axes
+  double mach = 0.0;                          ///< [-] freestream Mach number
+  double knudsen = 0.0;                       ///< [-] mean free path / reference length
+  FlowRegime regime = FlowRegime::continuum;  ///< pressure regime (heat flux has its own continuum limit)
+  double dynamic_pressure_Pa = 0.0;           ///< [Pa] rho V^2 / 2
+  double stagnation_heat_flux_W_m2 = 0.0;     ///< [W/m^2] heat flux of a panel facing the flow
+  double heat_rate_W = 0.0;                   ///< [W] sum of q_i A_i over wetted panels
+  double max_panel_pressure_Pa = 0.0;         ///< [Pa] largest panel gauge pressure
+  double max_panel_shear_Pa = 0.0;            ///< [Pa] largest panel shear stress
+  double max_panel_heat_flux_W_m2 = 0.0;      ///< [W/m^2] largest panel heat flux
+  double wetted_area_m2 = 0.0;                ///< [m^2] windward area that is visible to the flow
+  double shadowed_area_m2 = 0.0;              ///< [m^2] windward area that is shadowed
+};
+
+/// Optional per-panel output (resized by evaluate_aerothermo to the panel count).
+struct PanelField {
+  std::vector<double> pressure_Pa;     ///< [Pa] gauge pressure
+  std::vector<double> shear_Pa;        ///< [Pa] shear stress magnitude
+  std::vector<double> heat_flux_W_m2;  ///< [W/m^2] convective heat flux
+};
+
+/// Loads and heat of one body. `shadowed[i] != 0`: panel i receives no load and no heat; an empty span
+/// means nothing is shadowed (otherwise its size must equal the panel count). A zero speed, density or
+/// temperature gives a zero result. Allocates nothing unless `field` is given.
+void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
+                         const AeroSettings& settings, AeroResult& out, PanelField* field = nullptr);
+
+/// [-] Modified Newtonian stagnation pressure coefficient (p02 - p_inf) / q_inf with the Rayleigh pitot
+/// p02 (physics.md §2.1); 1 for M <= 1 (TITAN); the M -> infinity limit for an infinite Mach number.
+double cp_max_rayleigh(double mach, double gamma);
+
+/// [-] TITAN's erf bridging function of physics.md §2.4, exactly; meaningful for Kn_c < Kn < Kn_fm.
+double bridging_factor(double knudsen, double knudsen_continuum, double knudsen_free_molecular);
+
+/// [W/m^2] Continuum stagnation-point heat flux of the chosen correlation (physics.md §3.1). van Driest
+/// takes Pr = mu cp / k and cp from the freestream, rho_s = p02 / (R T0), mu_s from Sutherland's law
+/// (S = 110.4 K) scaled from the freestream viscosity, T0 the perfect-gas total temperature. SCARAB
+/// uses the VHS exponent omega = 0.75 for air.
+double stagnation_heat_flux_continuum(HeatFluxModel model, const GasState& gas, double speed_m_s,
+                                      double nose_radius_m, double wall_temperature_K,
+                                      const AeroSettings& settings);
+
+/// [W/m^2] Free-molecular heat flux on a panel of inclination sin(theta) (physics.md §3.1, last item):
+/// alpha p sqrt(R T / (2 pi)) {[s^2 + g/(g-1) - (g+1)/(2(g-1)) Tw/T] [e^-a^2 + sqrt(pi) a (1 + erf a)]
+/// - e^-a^2 / 2}, a = s sin(theta), s = V / sqrt(2 R T).
+double free_molecular_heat_flux(const GasState& gas, double speed_m_s, double sin_theta,
+                                double wall_temperature_K, double accommodation_thermal);
+
+/// [-] Nose-radius heat-flux bridging B_q(Kn, R_N) of physics.md §3.3 (see the header comment).
+double heat_flux_bridge(double knudsen, double nose_radius_m);
+
+}  // namespace breakup::engine

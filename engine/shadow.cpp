@@ -1,0 +1,250 @@
+#include "engine/shadow.hpp"
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <algorithm>
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace breakup::engine {
+
+namespace {
+
+constexpr double origin_lift_relative = 1e-5;  // [-] of the body scale; see the header
+constexpr unsigned int rays_per_stream = 256;  // one rtcOccluded1M call (12 KiB of rays on the stack)
+
+struct Body {
+  RTCScene scene = nullptr;
+  RTCGeometry instance = nullptr;
+  Mat3 R_OB = Mat3::Identity();
+  Vec3 r_BO_O_m = Vec3::Zero();
+  double radius_m = 0.0;  // largest vertex distance from the body origin
+  bool pose_dirty = true;
+};
+
+/// Restores the caller's MXCSR on scope exit; sets flush-to-zero and denormals-are-zero for Embree.
+class FlushDenormalsScope {
+ public:
+  FlushDenormalsScope() : saved_(_mm_getcsr()) {
+    _mm_setcsr(saved_ | _MM_FLUSH_ZERO_ON | _MM_DENORMALS_ZERO_ON);
+  }
+  ~FlushDenormalsScope() { _mm_setcsr(saved_); }
+  FlushDenormalsScope(const FlushDenormalsScope&) = delete;
+  FlushDenormalsScope& operator=(const FlushDenormalsScope&) = delete;
+
+ private:
+  unsigned int saved_;
+};
+
+}  // namespace
+
+struct ShadowScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene top = nullptr;
+  std::vector<Body> bodies;
+  bool needs_commit = true;
+  std::string error;
+
+  static void on_error(void* user, RTCError code, const char* message) {
+    auto* self = static_cast<Impl*>(user);
+    if (!self->error.empty()) return;
+    self->error = "Embree error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+  }
+
+  [[nodiscard]] bool usable() const { return device != nullptr && top != nullptr; }
+
+  ~Impl() {
+    for (Body& body : bodies) {
+      if (body.instance) rtcReleaseGeometry(body.instance);
+      if (body.scene) rtcReleaseScene(body.scene);
+    }
+    if (top) rtcReleaseScene(top);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+ShadowScene::ShadowScene(const char* device_config) : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.device = rtcNewDevice(device_config);
+  if (!s.device) {
+    s.error = "rtcNewDevice failed (" + std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")";
+    return;
+  }
+  rtcSetDeviceErrorFunction(s.device, &Impl::on_error, &s);
+  s.top = rtcNewScene(s.device);
+  if (!s.top) return;
+  rtcSetSceneFlags(s.top, RTC_SCENE_FLAG_DYNAMIC);
+  rtcSetSceneBuildQuality(s.top, RTC_BUILD_QUALITY_LOW);
+}
+
+ShadowScene::~ShadowScene() = default;
+ShadowScene::ShadowScene(ShadowScene&&) noexcept = default;
+ShadowScene& ShadowScene::operator=(ShadowScene&&) noexcept = default;
+
+int ShadowScene::add_body(const TriangleMesh& mesh_B) {
+  Impl& s = *impl_;
+  Body body;
+  for (const Vec3& v : mesh_B.vertices_m) {
+    if (v.allFinite()) body.radius_m = std::max(body.radius_m, v.norm());
+  }
+  const int index = static_cast<int>(s.bodies.size());
+  if (!s.usable()) {
+    s.bodies.push_back(body);
+    return index;
+  }
+  body.scene = rtcNewScene(s.device);
+  rtcSetSceneBuildQuality(body.scene, RTC_BUILD_QUALITY_HIGH);
+  if (!mesh_B.triangles.empty()) {
+    RTCGeometry triangles = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vertices =
+        static_cast<float*>(rtcSetNewGeometryBuffer(triangles, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                    3 * sizeof(float), mesh_B.vertices_m.size()));
+    auto* indices = static_cast<unsigned int*>(
+        rtcSetNewGeometryBuffer(triangles, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned int), mesh_B.triangles.size()));
+    if (vertices && indices) {
+      for (std::size_t i = 0; i < mesh_B.vertices_m.size(); ++i) {
+        for (int k = 0; k < 3; ++k) vertices[3 * i + k] = static_cast<float>(mesh_B.vertices_m[i][k]);
+      }
+      for (std::size_t t = 0; t < mesh_B.triangles.size(); ++t) {
+        for (int k = 0; k < 3; ++k) indices[3 * t + k] = mesh_B.triangles[t][k];
+      }
+    }
+    rtcCommitGeometry(triangles);
+    rtcAttachGeometry(body.scene, triangles);
+    rtcReleaseGeometry(triangles);  // the scene holds it
+  }
+  rtcCommitScene(body.scene);
+
+  body.instance = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_INSTANCE);
+  rtcSetGeometryInstancedScene(body.instance, body.scene);
+  rtcSetGeometryTimeStepCount(body.instance, 1);
+  const unsigned int geometry_id = rtcAttachGeometry(s.top, body.instance);
+  assert(geometry_id == static_cast<unsigned int>(index));
+  (void)geometry_id;
+  s.bodies.push_back(body);
+  s.needs_commit = true;
+  return index;
+}
+
+void ShadowScene::set_pose(int body, const Mat3& R_OB, const Vec3& r_BO_O_m) {
+  Impl& s = *impl_;
+  assert(body >= 0 && body < body_count());
+  Body& b = s.bodies[static_cast<std::size_t>(body)];
+  b.R_OB = R_OB;
+  b.r_BO_O_m = r_BO_O_m;
+  b.pose_dirty = true;
+  s.needs_commit = true;
+}
+
+void ShadowScene::set_enabled(int body, bool enabled) {
+  Impl& s = *impl_;
+  assert(body >= 0 && body < body_count());
+  Body& b = s.bodies[static_cast<std::size_t>(body)];
+  if (b.instance) {
+    if (enabled) {
+      rtcEnableGeometry(b.instance);
+    } else {
+      rtcDisableGeometry(b.instance);
+    }
+  }
+  s.needs_commit = true;
+}
+
+void ShadowScene::commit() {
+  Impl& s = *impl_;
+  if (!s.usable()) return;
+  for (Body& b : s.bodies) {
+    if (!b.pose_dirty || !b.instance) continue;
+    std::array<float, 12> column_major{};  // 3x4: columns R e_x, R e_y, R e_z, translation
+    for (int c = 0; c < 3; ++c) {
+      for (int r = 0; r < 3; ++r)
+        column_major[static_cast<std::size_t>(3 * c + r)] = static_cast<float>(b.R_OB(r, c));
+    }
+    for (int r = 0; r < 3; ++r)
+      column_major[static_cast<std::size_t>(9 + r)] = static_cast<float>(b.r_BO_O_m[r]);
+    rtcSetGeometryTransform(b.instance, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, column_major.data());
+    rtcCommitGeometry(b.instance);
+    b.pose_dirty = false;
+  }
+  rtcCommitScene(s.top);
+  s.needs_commit = false;
+}
+
+std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
+                                          std::span<std::uint8_t> flags) const {
+  const Impl& s = *impl_;
+  assert(body >= 0 && body < body_count());
+  assert(flags.size() == panels_B.normal.size());
+  std::fill(flags.begin(), flags.end(), std::uint8_t{0});
+  if (!s.usable() || s.bodies.empty()) return 0;
+  assert(!s.needs_commit && "ShadowScene::commit() after changes");
+
+  const Body& b = s.bodies[static_cast<std::size_t>(body)];
+  const double flow_norm = flow_dir_B.norm();
+  if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return 0;
+  const Vec3 flow_hat_B = flow_dir_B / flow_norm;
+  const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
+  if (!upstream_O.allFinite()) return 0;
+  const double lift_m = origin_lift_relative * (b.radius_m + b.r_BO_O_m.norm());
+  const float dir_x = static_cast<float>(upstream_O.x());
+  const float dir_y = static_cast<float>(upstream_O.y());
+  const float dir_z = static_cast<float>(upstream_O.z());
+
+  FlushDenormalsScope denormals;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+
+  std::array<RTCRay, rays_per_stream> rays;
+  unsigned int pending = 0;
+  std::size_t cast = 0;
+  auto flush = [&] {
+    rtcOccluded1M(s.top, &context, rays.data(), pending, sizeof(RTCRay));
+    for (unsigned int k = 0; k < pending; ++k) {
+      if (rays[k].tfar < 0.0f) flags[rays[k].id] = 1;
+    }
+    cast += pending;
+    pending = 0;
+  };
+
+  const std::size_t n = panels_B.normal.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& normal_B = panels_B.normal[i];
+    if (!(normal_B.dot(flow_hat_B) < 0.0)) continue;
+    const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
+    if (!origin_O.allFinite()) continue;
+    RTCRay& ray = rays[pending];
+    ray.org_x = static_cast<float>(origin_O.x());
+    ray.org_y = static_cast<float>(origin_O.y());
+    ray.org_z = static_cast<float>(origin_O.z());
+    ray.tnear = 0.0f;
+    ray.dir_x = dir_x;
+    ray.dir_y = dir_y;
+    ray.dir_z = dir_z;
+    ray.time = 0.0f;
+    ray.tfar = std::numeric_limits<float>::infinity();
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = static_cast<unsigned int>(i);
+    ray.flags = 0;
+    if (++pending == rays_per_stream) flush();
+  }
+  if (pending > 0) flush();
+  return cast;
+}
+
+std::string_view ShadowScene::first_error() const {
+  return impl_->error;
+}
+
+int ShadowScene::body_count() const {
+  return static_cast<int>(impl_->bodies.size());
+}
+
+}  // namespace breakup::engine

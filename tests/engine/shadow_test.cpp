@@ -1,0 +1,308 @@
+// Flow shadowing with Embree against geometry with known shadows and a brute-force ray/triangle oracle.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/aerothermo.hpp"
+#include "engine/mesh.hpp"
+#include "engine/primitives.hpp"
+#include "engine/shadow.hpp"
+
+namespace breakup::engine {
+namespace {
+
+constexpr double pi = std::numbers::pi;
+
+Mat3 rotation(double angle_rad, const Vec3& axis) {
+  return Eigen::AngleAxisd(angle_rad, axis.normalized()).matrix();
+}
+
+std::size_t count_windward(const PanelSet& panels, const Vec3& flow_dir) {
+  std::size_t n = 0;
+  for (const Vec3& normal : panels.normal) n += normal.dot(flow_dir) < 0.0 ? 1 : 0;
+  return n;
+}
+
+/// Windward area projected on the plane normal to the flow, split into shadowed and total.
+std::pair<double, double> projected_shadowed_and_total(const PanelSet& panels, const Vec3& flow_dir,
+                                                       const std::vector<std::uint8_t>& flags) {
+  double shadowed = 0.0;
+  double total = 0.0;
+  const Vec3 f = flow_dir.normalized();
+  for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+    const double sin_theta = -panels.normal[i].dot(f);
+    if (sin_theta <= 0.0) continue;
+    total += sin_theta * panels.area_m2[i];
+    if (flags[i] != 0) shadowed += sin_theta * panels.area_m2[i];
+  }
+  return {shadowed, total};
+}
+
+TEST(ShadowScene, ConvexBodyAloneHasNoShadow) {
+  // A ray leaving a convex surface outwards never meets the surface again.
+  const TriangleMesh sphere = make_sphere(1.0, 4);
+  const PanelSet panels = compute_panels(sphere);
+  ShadowScene scene;
+  const int body = scene.add_body(sphere);
+  scene.set_pose(body, rotation(0.7, Vec3(1.0, 2.0, -0.5)), Vec3(0.3, -0.2, 0.1));
+  scene.commit();
+  std::vector<std::uint8_t> flags(panels.normal.size(), 7);
+  for (const Vec3& flow : {Vec3(-1.0, 0.0, 0.0), Vec3(0.3, -0.8, 0.52), Vec3(0.0, 0.0, 1.0)}) {
+    const std::size_t rays = scene.compute_shadowed(body, panels, flow, flags);
+    EXPECT_EQ(rays, count_windward(panels, flow));
+    for (const std::uint8_t f : flags) ASSERT_EQ(f, 0);
+  }
+  // A box too (flat faces meeting at convex edges).
+  const TriangleMesh box = make_box(Vec3(1.0, 2.0, 0.5));
+  const PanelSet box_panels = compute_panels(box);
+  ShadowScene box_scene;
+  const int b = box_scene.add_body(box);
+  box_scene.commit();
+  std::vector<std::uint8_t> box_flags(box_panels.normal.size());
+  box_scene.compute_shadowed(b, box_panels, Vec3(-1.0, -1.0, -1.0), box_flags);
+  for (const std::uint8_t f : box_flags) EXPECT_EQ(f, 0);
+  EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+TEST(ShadowScene, SphereBehindSquarePlate) {
+  // A square plate of side 2a (a < R) upstream of a sphere of radius R, centred on the flow axis: the
+  // shadowed part of the windward projected area is 4 a^2 / (pi R^2). Icosphere with 6 subdivisions
+  // (81 920 facets): a facet is shadowed or not by its centroid, so the shadow edge is resolved to a facet
+  // size (0.016 R), which averages out along the square's perimeter: tolerance 0.5 % (the brief's).
+  const double radius = 1.0;
+  const double a = 0.6;
+  const TriangleMesh sphere = make_sphere(radius, 6);
+  const PanelSet panels = compute_panels(sphere);
+  ShadowScene scene;
+  const int plate = scene.add_body(make_box(Vec3(0.02, 2.0 * a, 2.0 * a)));
+  const int ball = scene.add_body(sphere);
+  scene.set_pose(plate, Mat3::Identity(), Vec3(3.0, 0.0, 0.0));  // upstream: the air moves along -x
+  const Mat3 R_OB = rotation(1.1, Vec3(0.2, 1.0, 0.4));          // the sphere's body axes turned: same answer
+  scene.set_pose(ball, R_OB, Vec3::Zero());
+  scene.commit();
+  const Vec3 flow_O(-1.0, 0.0, 0.0);
+  const Vec3 flow_B = R_OB.transpose() * flow_O;
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  const std::size_t rays = scene.compute_shadowed(ball, panels, flow_B, flags);
+  EXPECT_EQ(rays, count_windward(panels, flow_B));
+  const auto [shadowed, total] = projected_shadowed_and_total(panels, flow_B, flags);
+  const double expected = 4.0 * a * a / (pi * radius * radius);
+  EXPECT_NEAR(shadowed / total, expected, 0.005 * expected);
+  RecordProperty("shadowed_fraction", std::to_string(shadowed / total));
+
+  // Disabled, the plate casts no shadow.
+  scene.set_enabled(plate, false);
+  scene.commit();
+  scene.compute_shadowed(ball, panels, flow_B, flags);
+  for (const std::uint8_t f : flags) ASSERT_EQ(f, 0);
+  EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+// ---- Brute-force oracle
+// -------------------------------------------------------------------------------------
+
+struct OracleHit {
+  bool hit = false;
+  bool ambiguous = false;  // within the tolerance of an edge, of the ray origin, or parallel to a triangle
+};
+
+/// Moller-Trumbore in double against every triangle (already in O). A ray counts as ambiguous when some
+/// triangle's barycentric coordinates are within `edge_margin` of its boundary, or the hit distance is
+/// within `near_margin_m` of the origin, or the ray is within 1e-9 of parallel to a triangle it crosses the
+/// plane of near the triangle: there float Embree and the double oracle may legitimately disagree.
+OracleHit oracle_occluded(const Vec3& origin, const Vec3& dir,
+                          const std::vector<std::array<Vec3, 3>>& triangles) {
+  constexpr double edge_margin = 1e-5;
+  constexpr double near_margin_m = 1e-5;
+  OracleHit result;
+  for (const auto& tri : triangles) {
+    const Vec3 e1 = tri[1] - tri[0];
+    const Vec3 e2 = tri[2] - tri[0];
+    const Vec3 p = dir.cross(e2);
+    const double det = e1.dot(p);
+    const double scale = e1.norm() * e2.norm();
+    if (std::abs(det) < 1e-9 * scale) continue;  // parallel: no proper crossing
+    const Vec3 s = origin - tri[0];
+    const double u = s.dot(p) / det;
+    const Vec3 q = s.cross(e1);
+    const double v = dir.dot(q) / det;
+    const double t = e2.dot(q) / det;
+    const double w = 1.0 - u - v;
+    const double inside_margin = std::min({u, v, w});
+    if (t < -near_margin_m) continue;
+    if (std::abs(inside_margin) < edge_margin || std::abs(t) < near_margin_m) {
+      if (inside_margin > -edge_margin) result.ambiguous = true;
+      continue;
+    }
+    if (inside_margin > 0.0 && t > 0.0) result.hit = true;
+  }
+  return result;
+}
+
+/// Triangle soup of `count` random triangles of size ~0.5 m in a 2 m cube (uniform doubles from the raw
+/// mt19937 output, which the standard fixes, not from a std:: distribution).
+TriangleMesh random_soup(std::mt19937& rng, int count) {
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  TriangleMesh mesh;
+  for (int k = 0; k < count; ++k) {
+    const Vec3 centre(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0));
+    const auto first = static_cast<std::uint32_t>(mesh.vertices_m.size());
+    for (int j = 0; j < 3; ++j) {
+      mesh.vertices_m.push_back(centre +
+                                0.3 * Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)));
+    }
+    mesh.triangles.push_back({first, first + 1, first + 2});
+  }
+  return mesh;
+}
+
+TEST(ShadowScene, AgreesWithBruteForceOracle) {
+  // Two random triangle soups (self-shadowing and mutual shadowing) at random poses, many flow directions;
+  // the oracle reproduces the documented ray: origin lifted along the normal by 1e-5 of the body scale.
+  std::mt19937 rng(20240611u);
+  const TriangleMesh soup_a = random_soup(rng, 80);
+  const TriangleMesh soup_b = random_soup(rng, 80);
+  const std::array<Mat3, 2> R{rotation(0.4, Vec3(1.0, -1.0, 0.3)), rotation(2.1, Vec3(0.0, 1.0, 1.0))};
+  const std::array<Vec3, 2> r{Vec3(0.2, 0.1, -0.3), Vec3(0.9, -0.6, 0.5)};
+  ShadowScene scene;
+  const std::array<int, 2> ids{scene.add_body(soup_a), scene.add_body(soup_b)};
+  for (int k = 0; k < 2; ++k)
+    scene.set_pose(ids[static_cast<std::size_t>(k)], R[static_cast<std::size_t>(k)],
+                   r[static_cast<std::size_t>(k)]);
+  scene.commit();
+
+  std::vector<std::array<Vec3, 3>> triangles_O;
+  const std::array<const TriangleMesh*, 2> meshes{&soup_a, &soup_b};
+  for (std::size_t k = 0; k < 2; ++k) {
+    for (const auto& t : meshes[k]->triangles) {
+      triangles_O.push_back({R[k] * meshes[k]->vertices_m[t[0]] + r[k],
+                             R[k] * meshes[k]->vertices_m[t[1]] + r[k],
+                             R[k] * meshes[k]->vertices_m[t[2]] + r[k]});
+    }
+  }
+  const PanelSet panels = compute_panels(soup_a);
+  double body_radius = 0.0;
+  for (const Vec3& v : soup_a.vertices_m) body_radius = std::max(body_radius, v.norm());
+  const double lift = 1e-5 * (body_radius + r[0].norm());
+
+  std::size_t compared = 0;
+  std::size_t ambiguous = 0;
+  std::size_t hits = 0;
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  for (int trial = 0; trial < 200; ++trial) {
+    const double z = 2.0 * (static_cast<double>(rng()) / 4294967296.0) - 1.0;
+    const double phi = 2.0 * pi * (static_cast<double>(rng()) / 4294967296.0);
+    const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+    scene.compute_shadowed(ids[0], panels, flow_B, flags);
+    for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+      if (!(panels.normal[i].dot(flow_B) < 0.0)) {
+        EXPECT_EQ(flags[i], 0);
+        continue;
+      }
+      const Vec3 origin = R[0] * (panels.centroid_m[i] + lift * panels.normal[i]) + r[0];
+      const OracleHit expected = oracle_occluded(origin, -(R[0] * flow_B), triangles_O);
+      if (expected.ambiguous) {
+        ++ambiguous;
+        continue;
+      }
+      ++compared;
+      hits += expected.hit ? 1 : 0;
+      EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
+    }
+  }
+  RecordProperty("compared", static_cast<int>(compared));
+  RecordProperty("ambiguous", static_cast<int>(ambiguous));
+  RecordProperty("hits", static_cast<int>(hits));
+  EXPECT_GT(compared, 5000u);
+  EXPECT_GT(hits, compared / 10);             // the soups really do shadow themselves and each other
+  EXPECT_LT(ambiguous, compared / 1000 + 1);  // edge cases are rare
+}
+
+TEST(ShadowScene, BodyInsideClosedHollowBoxGetsNoLoad) {
+  // Every upstream ray from the inner sphere meets the box walls, so the sphere gets zero force and heat;
+  // the box's inner walls are shadowed by its outer walls, so the box loads like a solid box.
+  const TriangleMesh hollow = make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.1, std::nullopt);
+  const TriangleMesh ball = make_sphere(0.5, 3);
+  const PanelSet hollow_panels = compute_panels(hollow);
+  const PanelSet ball_panels = compute_panels(ball);
+  const PanelSet solid_panels = compute_panels(make_box(Vec3(2.0, 2.0, 2.0)));
+  ShadowScene scene;
+  const int box_id = scene.add_body(hollow);
+  const int ball_id = scene.add_body(ball);
+  scene.set_pose(box_id, rotation(0.3, Vec3(0.0, 0.0, 1.0)), Vec3(0.05, 0.0, 0.0));
+  scene.set_pose(ball_id, rotation(0.3, Vec3(0.0, 0.0, 1.0)), Vec3(0.1, 0.2, -0.1));
+  scene.commit();
+
+  GasState gas;  // 70 km USSA-76 (physics.md §1.3) in the free-molecular regime via a tiny L_ref below
+  gas.temperature_K = 219.59;
+  gas.density_kg_m3 = 8.2829e-5;
+  gas.gamma = 1.4;
+  gas.gas_constant_J_kgK = 287.053;
+  gas.pressure_Pa = gas.density_kg_m3 * gas.gas_constant_J_kgK * gas.temperature_K;
+  gas.speed_of_sound_m_s = std::sqrt(1.4 * gas.gas_constant_J_kgK * gas.temperature_K);
+  gas.cp_J_kgK = 3.5 * gas.gas_constant_J_kgK;
+  gas.viscosity_Pa_s = 1.4377e-5;
+  gas.conductivity_W_mK = 0.0197;
+  gas.mean_free_path_m = 9.81e-4;
+  for (const Vec3& flow : {Vec3(-1.0, 0.0, 0.0), Vec3(0.5, -0.7, 0.2), Vec3(0.0, 0.0, 1.0)}) {
+    std::vector<std::uint8_t> ball_flags(ball_panels.normal.size());
+    std::vector<std::uint8_t> box_flags(hollow_panels.normal.size());
+    EXPECT_EQ(scene.compute_shadowed(ball_id, ball_panels, flow, ball_flags),
+              count_windward(ball_panels, flow));
+    scene.compute_shadowed(box_id, hollow_panels, flow, box_flags);
+    for (const double knudsen : {1e-4, 1.0, 1e3}) {
+      AeroInput in;
+      in.gas = gas;
+      in.v_air_B_m_s = 7500.0 * flow.normalized();
+      in.reference_length_m = gas.mean_free_path_m / knudsen;
+      AeroResult r;
+      evaluate_aerothermo(ball_panels, ball_flags, in, AeroSettings{}, r);
+      EXPECT_EQ(r.force_B_N, Vec3::Zero());
+      EXPECT_EQ(r.heat_rate_W, 0.0);
+      EXPECT_EQ(r.wetted_area_m2, 0.0);
+      AeroResult hollow_result, solid_result;
+      evaluate_aerothermo(hollow_panels, box_flags, in, AeroSettings{}, hollow_result);
+      evaluate_aerothermo(solid_panels, {}, in, AeroSettings{}, solid_result);
+      EXPECT_NEAR((hollow_result.force_B_N - solid_result.force_B_N).norm(), 0.0,
+                  1e-12 * solid_result.force_B_N.norm());
+      EXPECT_NEAR(hollow_result.heat_rate_W, solid_result.heat_rate_W, 1e-12 * solid_result.heat_rate_W);
+    }
+  }
+}
+
+TEST(ShadowScene, NonFiniteInputsCastNothingAndMovesKeepWorking) {
+  const TriangleMesh sphere = make_sphere(1.0, 2);
+  PanelSet panels = compute_panels(sphere);
+  ShadowScene original;
+  const int body = original.add_body(sphere);
+  original.commit();
+  ShadowScene scene = std::move(original);
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(scene.compute_shadowed(body, panels, Vec3(nan, 0.0, 1.0), flags), 0u);
+  EXPECT_EQ(scene.compute_shadowed(body, panels, Vec3::Zero(), flags), 0u);
+  const Vec3 flow(0.0, 0.0, -1.0);
+  const std::size_t windward = count_windward(panels, flow);
+  std::size_t poisoned = 0;
+  for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+    if (panels.normal[i].dot(flow) < 0.0 && poisoned < 3) {
+      panels.centroid_m[i].x() = nan;  // a NaN ray would abort inside Embree
+      ++poisoned;
+    }
+  }
+  EXPECT_EQ(scene.compute_shadowed(body, panels, flow, flags), windward - 3);
+  for (const std::uint8_t f : flags) EXPECT_EQ(f, 0);
+  EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+}  // namespace
+}  // namespace breakup::engine

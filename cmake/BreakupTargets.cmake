@@ -28,7 +28,7 @@ endfunction()
 
 # breakup_test_folder(<module>): every tests/<module>/*_test.cpp becomes one GoogleTest executable.
 function(breakup_test_folder module)
-  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "USES_CLI" "" "DEPS" ${ARGN})
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   foreach(test_source ${tests})
     get_filename_component(test_name ${test_source} NAME_WE)
@@ -36,7 +36,11 @@ function(breakup_test_folder module)
     add_executable(${target} ${test_source})
     target_link_libraries(${target} PRIVATE breakup::${module} ${ARG_DEPS} breakup_test_support
                                             GTest::gtest_main breakup_warnings breakup_fp)
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
-      PROPERTIES ENVIRONMENT "BREAKUP_SOURCE_DIR=${PROJECT_SOURCE_DIR};BREAKUP_BINARY=$<TARGET_FILE:breakup>")
+    # Only suites that drive the command line depend on (and wait for) the `breakup` executable.
+    set(environment "BREAKUP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    if(ARG_USES_CLI)
+      string(APPEND environment ";BREAKUP_BINARY=$<TARGET_FILE:breakup>")
+    endif()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${environment}")
   endforeach()
 endfunction()

@@ -16,8 +16,9 @@ constexpr double kWgs84EquatorialRadius_m = 6378137.0;
 
 Vec3 geodetic_to_ecef(const Geodetic& point) {
   Vec3 r_F_m;
-  GeographicLib::Geocentric::WGS84().Forward(point.latitude_rad * kDegPerRad, point.longitude_rad * kDegPerRad,
-                                              point.height_m, r_F_m.x(), r_F_m.y(), r_F_m.z());
+  GeographicLib::Geocentric::WGS84().Forward(point.latitude_rad * kDegPerRad,
+                                             point.longitude_rad * kDegPerRad, point.height_m, r_F_m.x(),
+                                             r_F_m.y(), r_F_m.z());
   return r_F_m;
 }
 
@@ -26,7 +27,7 @@ Geodetic ecef_to_geodetic(const Vec3& r_F_m) {
   double longitude_deg = 0.0;
   Geodetic point;
   GeographicLib::Geocentric::WGS84().Reverse(r_F_m.x(), r_F_m.y(), r_F_m.z(), latitude_deg, longitude_deg,
-                                              point.height_m);
+                                             point.height_m);
   point.latitude_rad = latitude_deg / kDegPerRad;
   point.longitude_rad = longitude_deg / kDegPerRad;
   return point;

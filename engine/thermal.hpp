@@ -19,6 +19,7 @@ struct ThermalRates {
 /// Rates of the lumped model. Below the melt temperature the net heat warms the body; at or above it with net
 /// heating, the temperature holds and the net heat melts mass at net / latent heat.
 ThermalRates lumped_thermal_rates(const Material& material, double temperature_K, double mass_kg,
-                                  double absorbed_heat_W, double radiating_area_m2, double sink_temperature_K);
+                                  double absorbed_heat_W, double radiating_area_m2,
+                                  double sink_temperature_K);
 
 }  // namespace breakup::engine

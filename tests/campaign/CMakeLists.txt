@@ -1,1 +1,1 @@
-breakup_test_folder(campaign)
+breakup_test_folder(campaign USES_CLI)

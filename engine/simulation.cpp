@@ -1,0 +1,423 @@
+#include "engine/simulation.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "engine/shadow.hpp"
+#include "engine/thermal.hpp"
+
+namespace breakup::engine {
+
+namespace {
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+// Flat ODE state of one body: r(3) v(3) q(4, wxyz) omega(3) T m.
+constexpr int kBodyStateSize = 15;
+using BodyVector = Eigen::Matrix<double, kBodyStateSize, 1>;
+
+BodyVector pack(const BodyState& body) {
+  BodyVector y;
+  y.segment<3>(0) = body.r_BF_F_m;
+  y.segment<3>(3) = body.v_BF_F_m_s;
+  y.segment<4>(6) << body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z();
+  y.segment<3>(10) = body.omega_BI_B_rad_s;
+  y(13) = body.temperature_K;
+  y(14) = body.mass_kg;
+  return y;
+}
+
+void unpack(const BodyVector& y, BodyState& body) {
+  body.r_BF_F_m = y.segment<3>(0);
+  body.v_BF_F_m_s = y.segment<3>(3);
+  body.q_FB = Quat(y(6), y(7), y(8), y(9)).normalized();
+  body.omega_BI_B_rad_s = y.segment<3>(10);
+  body.temperature_K = y(13);
+  body.mass_kg = std::max(y(14), 0.0);
+}
+
+Vec3 earth_rate_F(const Model& model) {
+  return Vec3(0.0, 0.0, model.environment.earth_rate_rad_s);
+}
+
+// Point-mass drag coefficient: constant, or interpolated in Mach or log10(Kn), clamped at the table ends.
+double point_mass_cd(const PointMassAero& aero, double mach, double knudsen) {
+  if (aero.cd_table.empty()) return aero.cd;
+  const double x = aero.table_variable == PointMassAero::Variable::mach ? mach : std::log10(knudsen);
+  return interpolate_clamped(aero.cd_table, x);
+}
+
+BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyState& body,
+                    Workspace& workspace) {
+  BodyLoads loads;
+  loads.geodetic = ecef_to_geodetic(body.r_BF_F_m);
+  loads.gas = model.atmosphere.at(loads.geodetic.height_m, model.environment.density_factor);
+  loads.speed_m_s = body.v_BF_F_m_s.norm();
+  const Vec3 v_air_B =
+      -(body.q_FB.conjugate() * body.v_BF_F_m_s);  // the atmosphere co-rotates with the Earth
+
+  Vec3 force_B = Vec3::Zero();
+  if (body_model.point_mass) {
+    AeroResult& out = loads.aero;
+    const double speed = v_air_B.norm();
+    out.mach = speed / loads.gas.speed_of_sound_m_s;
+    out.knudsen = loads.gas.mean_free_path_m / body_model.reference_length_m;
+    out.dynamic_pressure_Pa = 0.5 * loads.gas.density_kg_m3 * speed * speed;
+    const double cd = point_mass_cd(*body_model.point_mass, out.mach, out.knudsen);
+    if (speed > 0.0)
+      force_B = out.dynamic_pressure_Pa * cd * body_model.point_mass->reference_area_m2 * v_air_B / speed;
+    out.force_B_N = force_B;
+    out.moment_B_Nm = Vec3::Zero();
+    out.stagnation_heat_flux_W_m2 =
+        stagnation_heat_flux_continuum(model.engine.aero.heat_flux_model, loads.gas, speed,
+                                       body_model.nose_radius_m, body.temperature_K, model.engine.aero);
+  } else {
+    const AeroInput input{.gas = loads.gas,
+                          .v_air_B_m_s = v_air_B,
+                          .wall_temperature_K = body.temperature_K,
+                          .reference_length_m = body_model.reference_length_m,
+                          .nose_radius_m = body_model.nose_radius_m,
+                          .center_of_mass_B_m = Vec3::Zero()};
+    evaluate_aerothermo(body_model.panels_B, body.shadowed, input, model.engine.aero, loads.aero);
+    ++workspace.aero_evaluations;
+    force_B = loads.aero.force_B_N;
+  }
+  loads.force_F_N = body.q_FB * force_B;
+  loads.drag_N = loads.speed_m_s > 0.0 ? -loads.force_F_N.dot(body.v_BF_F_m_s) / loads.speed_m_s : 0.0;
+  return loads;
+}
+
+// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5).
+BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
+                      BodyState& scratch, Workspace& workspace) {
+  BodyVector dy = BodyVector::Zero();
+  unpack(y, scratch);
+  if (scratch.demised) return dy;
+  const BodyLoads loads = loads_for(model, body_model, scratch, workspace);
+  const Vec3 omega_E_F = earth_rate_F(model);
+  const Vec3& r = scratch.r_BF_F_m;
+  const Vec3& v = scratch.v_BF_F_m_s;
+  const double mass = std::max(scratch.mass_kg, 1e-12 * body_model.mass_kg);
+
+  dy.segment<3>(0) = v;
+  dy.segment<3>(3) = loads.force_F_N / mass + gravity_F(r, model.environment) - 2.0 * omega_E_F.cross(v) -
+                     omega_E_F.cross(omega_E_F.cross(r));
+
+  // Attitude relative to ECEF: the body turns at omega_BI minus the Earth's rate, both in body axes.
+  const Vec3& omega_BI_B = scratch.omega_BI_B_rad_s;
+  const Vec3 omega_BF_B = omega_BI_B - scratch.q_FB.conjugate() * omega_E_F;
+  const Quat q(y(6), y(7), y(8), y(9));
+  const Quat q_dot = q * Quat(0.0, omega_BF_B.x(), omega_BF_B.y(), omega_BF_B.z());
+  dy.segment<4>(6) << 0.5 * q_dot.w(), 0.5 * q_dot.x(), 0.5 * q_dot.y(), 0.5 * q_dot.z();
+
+  // Euler's equations; melting scales the inertia with the mass (shape kept, density reduced, as TITAN does).
+  const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
+  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm - omega_BI_B.cross(inertia * omega_BI_B));
+
+  if (!body_model.point_mass) {
+    const ThermalRates rates =
+        lumped_thermal_rates(body_model.material, scratch.temperature_K, mass, loads.aero.heat_rate_W,
+                             body_model.surface_area_m2, model.engine.radiation_sink_temperature_K);
+    dy(13) = rates.temperature_K_s;
+    dy(14) = rates.mass_kg_s;
+  }
+  return dy;
+}
+
+}  // namespace
+
+struct StageBuffers {
+  std::vector<std::array<BodyVector, 7>> k;  // per body, per stage
+  std::vector<BodyVector> y0, y_new, y_err;
+  std::vector<BodyState> scratch;
+  explicit StageBuffers(std::size_t bodies)
+      : k(bodies), y0(bodies), y_new(bodies), y_err(bodies), scratch(bodies) {}
+};
+
+namespace {
+
+// Dormand-Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2).
+constexpr std::array<std::array<double, 6>, 7> kDopriA{{
+    {0, 0, 0, 0, 0, 0},
+    {1.0 / 5, 0, 0, 0, 0, 0},
+    {3.0 / 40, 9.0 / 40, 0, 0, 0, 0},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0},
+    {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
+}};
+constexpr std::array<double, 7> kDopriError{71.0 / 57600,      0,          -71.0 / 16695, 71.0 / 1920,
+                                            -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+
+// One trial step of size dt from buffers.y0. Fills y_new (and y_err for dopri5). k[0] must hold f(y0).
+void trial_step(const Model& model, Workspace& workspace, StageBuffers& b, double dt) {
+  const std::size_t n = model.bodies.size();
+  if (model.engine.integrator == Integrator::rk4) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const BodyModel& bm = model.bodies[i];
+      auto& k = b.k[i];
+      k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], b.scratch[i], workspace);
+      k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], b.scratch[i], workspace);
+      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], b.scratch[i], workspace);
+      b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
+      b.y_err[i].setZero();
+    }
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const BodyModel& bm = model.bodies[i];
+    auto& k = b.k[i];
+    for (int stage = 1; stage < 7; ++stage) {
+      BodyVector y = b.y0[i];
+      for (int j = 0; j < stage; ++j) {
+        if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
+      }
+      if (stage == 6) b.y_new[i] = y;
+      k[stage] = derivative(model, bm, y, b.scratch[i], workspace);
+    }
+    b.y_err[i].setZero();
+    for (int j = 0; j < 7; ++j) b.y_err[i] += (dt * kDopriError[j]) * k[j];
+  }
+}
+
+double error_norm(const Model& model, const StageBuffers& b) {
+  double sum = 0.0;
+  int count = 0;
+  for (std::size_t i = 0; i < b.y0.size(); ++i) {
+    for (int c = 0; c < kBodyStateSize; ++c) {
+      const double scale =
+          model.engine.atol + model.engine.rtol * std::max(std::abs(b.y0[i](c)), std::abs(b.y_new[i](c)));
+      const double e = b.y_err[i](c) / scale;
+      sum += e * e;
+      ++count;
+    }
+  }
+  return std::sqrt(sum / count);
+}
+
+bool all_finite(const StageBuffers& b) {
+  return std::all_of(b.y_new.begin(), b.y_new.end(), [](const BodyVector& y) { return y.allFinite(); });
+}
+
+double lowest_altitude_m(const State& state) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const BodyState& body : state.bodies) {
+    if (!body.demised) lowest = std::min(lowest, ecef_to_geodetic(body.r_BF_F_m).height_m);
+  }
+  return lowest;
+}
+
+double lowest_altitude_m(const StageBuffers& b) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < b.y_new.size(); ++i) {
+    if (b.y_new[i](14) > 0.0) lowest = std::min(lowest, ecef_to_geodetic(b.y_new[i].segment<3>(0)).height_m);
+  }
+  return lowest;
+}
+
+void commit(const StageBuffers& b, State& state) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) unpack(b.y_new[i], state.bodies[i]);
+}
+
+void fail(RunRecord& record, RunStatus status, std::string message) {
+  record.status = status;
+  record.message = std::move(message);
+}
+
+}  // namespace
+
+Workspace::Workspace(const Model& model)
+    : shadow_scene_(std::make_unique<ShadowScene>()),
+      stages_(std::make_unique<StageBuffers>(model.bodies.size())) {
+  for (const BodyModel& body : model.bodies) shadow_scene_->add_body(body.mesh_B);
+  shadow_scene_->commit();
+}
+
+Workspace::~Workspace() = default;
+
+BodyLoads body_loads(const Model& model, const State& state, std::size_t index, Workspace& workspace) {
+  return loads_for(model, model.bodies[index], state.bodies[index], workspace);
+}
+
+void update_shadowing(const Model& model, State& state, Workspace& workspace) {
+  if (!model.engine.aero.shadowing) return;
+  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
+    const BodyModel& body_model = model.bodies[i];
+    BodyState& body = state.bodies[i];
+    if (body_model.point_mass || body.demised) continue;
+    // One body: its own frame is the floating origin, so the pose is the identity.
+    const Vec3 flow_dir_B = -(body.q_FB.conjugate() * body.v_BF_F_m_s).normalized();
+    if (!flow_dir_B.allFinite()) continue;
+    workspace.shadow_rays += workspace.shadow_scene().compute_shadowed(
+        static_cast<int>(i), body_model.panels_B, flow_dir_B, body.shadowed);
+  }
+}
+
+void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
+  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
+    const BodyState& body = state.bodies[i];
+    const BodyLoads loads = body_loads(model, state, i, workspace);
+    const double windward_area = loads.aero.wetted_area_m2 + loads.aero.shadowed_area_m2;
+    std::vector<double>& rows = record.bodies[i].rows;
+    const std::size_t start = rows.size();
+    rows.resize(start + body_sample_width());
+    double* row = rows.data() + start;
+    auto put = [&](std::string_view name, std::initializer_list<double> values) {
+      std::copy(values.begin(), values.end(), row + body_sample_offset(name));
+    };
+    put("t_s", {state.t_s});
+    put("altitude_m", {loads.geodetic.height_m});
+    put("latitude_deg", {loads.geodetic.latitude_rad * kDegPerRad});
+    put("longitude_deg", {loads.geodetic.longitude_rad * kDegPerRad});
+    put("speed_m_s", {loads.speed_m_s});
+    put("r_BF_F_m", {body.r_BF_F_m.x(), body.r_BF_F_m.y(), body.r_BF_F_m.z()});
+    put("v_BF_F_m_s", {body.v_BF_F_m_s.x(), body.v_BF_F_m_s.y(), body.v_BF_F_m_s.z()});
+    put("q_FB_wxyz", {body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z()});
+    put("omega_B_rad_s", {body.omega_BI_B_rad_s.x(), body.omega_BI_B_rad_s.y(), body.omega_BI_B_rad_s.z()});
+    put("mach", {loads.aero.mach});
+    put("knudsen", {loads.aero.knudsen});
+    put("dynamic_pressure_Pa", {loads.aero.dynamic_pressure_Pa});
+    put("drag_N", {loads.drag_N});
+    put("heat_flux_stag_W_m2", {loads.aero.stagnation_heat_flux_W_m2});
+    put("heat_flux_max_W_m2", {loads.aero.max_panel_heat_flux_W_m2});
+    put("temperature_K", {body.temperature_K});
+    put("mass_kg", {body.mass_kg});
+    put("shadowed_fraction", {windward_area > 0.0 ? loads.aero.shadowed_area_m2 / windward_area : 0.0});
+  }
+}
+
+StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
+  const EngineSettings& settings = model.engine;
+  const std::size_t n = model.bodies.size();
+  StageBuffers& b = workspace.stages();
+
+  update_shadowing(model, state, workspace);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.y0[i] = pack(state.bodies[i]);
+    b.scratch[i] = state.bodies[i];
+    b.k[i][0] = derivative(model, model.bodies[i], b.y0[i], b.scratch[i], workspace);
+  }
+
+  const double next_output_s = static_cast<double>(state.output_index) * model.output.interval_s;
+  const double stop_time_s = std::min(next_output_s, model.termination.time_s);
+  const bool adaptive = settings.integrator == Integrator::dopri5;
+  // rk4 steps on the grid n * dt_s (exact times, no accumulated sum); dopri5 takes what the error control
+  // allows.
+  const double next_grid_s = static_cast<double>(state.fixed_steps + 1) * settings.dt_s;
+  double proposal =
+      adaptive ? (state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s) : next_grid_s - state.t_s;
+  if (adaptive) proposal = std::min(proposal, settings.dt_max_s);
+
+  for (;;) {
+    const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
+    const double dt = lands_on_stop ? stop_time_s - state.t_s : proposal;
+    trial_step(model, workspace, b, dt);
+    if (!all_finite(b)) {
+      fail(record, RunStatus::failed_nonfinite,
+           "non-finite state at t = " + std::to_string(state.t_s) + " s");
+      return StepOutcome::failed;
+    }
+    double growth = 1.0;
+    if (adaptive) {
+      const double err = error_norm(model, b);
+      growth = err > 0.0 ? std::clamp(0.9 * std::pow(err, -0.2), 0.2, 5.0) : 5.0;
+      if (err > 1.0) {
+        ++record.counters.steps_rejected;
+        proposal = dt * growth;
+        if (proposal < settings.dt_min_s) {
+          fail(record, RunStatus::failed_step_size,
+               "step size fell below engine.dt_min_s = " + std::to_string(settings.dt_min_s) + " s at t = " +
+                   std::to_string(state.t_s) + " s; loosen engine.rtol/atol or lower dt_min_s");
+          return StepOutcome::failed;
+        }
+        continue;
+      }
+    }
+    ++record.counters.steps_accepted;
+    if (record.counters.steps_accepted > settings.max_steps) {
+      fail(record, RunStatus::failed_capacity,
+           "more than engine.max_steps = " + std::to_string(settings.max_steps) +
+               " steps; raise engine.max_steps");
+      return StepOutcome::failed;
+    }
+
+    // Termination altitude crossed inside the step: find the crossing by the Illinois method on the step
+    // length.
+    if (lowest_altitude_m(b) < model.termination.altitude_m) {
+      double lo = 0.0, f_lo = lowest_altitude_m(state) - model.termination.altitude_m;
+      double hi = dt, f_hi = lowest_altitude_m(b) - model.termination.altitude_m;
+      int side = 0;
+      double tau = hi;
+      for (int iteration = 0; iteration < 100; ++iteration) {
+        tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+        trial_step(model, workspace, b, tau);
+        const double f = lowest_altitude_m(b) - model.termination.altitude_m;
+        if (std::abs(f) <= settings.event_tolerance_m) break;
+        if (f > 0.0) {
+          lo = tau, f_lo = f;
+          if (side == -1) f_hi *= 0.5;
+          side = -1;
+        } else {
+          hi = tau, f_hi = f;
+          if (side == 1) f_lo *= 0.5;
+          side = 1;
+        }
+      }
+      commit(b, state);
+      state.t_s += tau;
+      state.finished = true;
+      record.events.push_back(
+          {state.t_s, lowest_altitude_m(state), "termination", model.bodies.front().name,
+           "termination altitude " + std::to_string(model.termination.altitude_m / 1000.0) + " km reached"});
+      return StepOutcome::finished;
+    }
+
+    commit(b, state);
+    state.dt_next_s = std::min(dt * growth, settings.dt_max_s);
+    if (lands_on_stop) {
+      state.t_s = stop_time_s;  // exact: output times are integer multiples of the interval
+      if (stop_time_s == next_output_s) {
+        record_sample(model, state, workspace, record);
+        ++state.output_index;
+      }
+      if (stop_time_s >= model.termination.time_s) {
+        state.finished = true;
+        record.events.push_back({state.t_s, lowest_altitude_m(state), "termination",
+                                 model.bodies.front().name,
+                                 "time limit " + std::to_string(model.termination.time_s) + " s reached"});
+        return StepOutcome::finished;
+      }
+      // Keep the step the error control wanted, not the one shortened to land on the output time.
+      if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
+    } else if (adaptive) {
+      state.t_s += dt;
+    } else {
+      state.t_s = next_grid_s;
+    }
+    // An output time that coincides with a grid time up to rounding completes that grid step.
+    if (!adaptive && std::abs(state.t_s - next_grid_s) <= 1e-9 * settings.dt_s) ++state.fixed_steps;
+    return StepOutcome::advanced;
+  }
+}
+
+RunRecord run(const Model& model, State& state, Workspace& workspace) {
+  RunRecord record;
+  for (const BodyModel& body : model.bodies) record.bodies.push_back({body.name, {}});
+  record_sample(model, state, workspace, record);
+  ++state.output_index;
+  while (!state.finished) {
+    if (step(model, state, workspace, record) == StepOutcome::failed) break;
+  }
+  const BodyTrack& first = record.bodies.front();
+  if (first.rows[(first.sample_count() - 1) * body_sample_width()] != state.t_s) {
+    record_sample(model, state, workspace, record);  // the final state, wherever the run ended
+  }
+  record.counters.aero_evaluations = workspace.aero_evaluations;
+  record.counters.shadow_rays = workspace.shadow_rays;
+  return record;
+}
+
+}  // namespace breakup::engine

@@ -1,6 +1,8 @@
 // Designs (Monte Carlo, Latin hypercube, Sobol) and the per-run sampler.
+#include <algorithm>
 #include <bit>
 #include <cassert>
+#include <limits>
 #include <set>
 #include <type_traits>
 #include <utility>
@@ -29,6 +31,8 @@ constexpr std::uint64_t kFeistelRounds = 6;
 // Latin hypercube stratum count limit: the jitter keeps >= 19 bits and each round input fits a draw index.
 constexpr std::uint64_t kLatinHypercubeMaxRuns = std::uint64_t{1} << 32;
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
 /// (k + 1/2) 2^-52 with k the top 52 bits of `bits`, as Stream::uniform01.
 double open_unit_from_bits(std::uint64_t bits) {
   return (static_cast<double>(bits >> 12) + 0.5) * 0x1p-52;
@@ -51,8 +55,8 @@ void transform(const Distribution& distribution, std::span<const double> u, Samp
         using D = std::decay_t<decltype(d)>;
         if constexpr (std::is_same_v<D, Normal>) {
           const double z = (d.low || d.high) ? truncated_standard_normal(
-                                                   u[0], d.low ? (*d.low - d.mean) / d.sigma : -HUGE_VAL,
-                                                   d.high ? (*d.high - d.mean) / d.sigma : HUGE_VAL)
+                                                   u[0], d.low ? (*d.low - d.mean) / d.sigma : -kInfinity,
+                                                   d.high ? (*d.high - d.mean) / d.sigma : kInfinity)
                                              : inverse_normal_cdf(u[0]);
           double x = d.mean + d.sigma * z;
           // Rounding guard on mean + sigma z (ulps), as in truncated_standard_normal.

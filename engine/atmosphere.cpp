@@ -126,9 +126,12 @@ std::vector<Atmosphere::Node> make_nodes(std::span<const AtmosphereRow> rows) {
       node.dtemperature_dz = (next.temperature_K - row.temperature_K) / dz;
       node.dmolar_mass_dz = (next.molar_mass_kg_mol - row.molar_mass_kg_mol) / dz;
       node.dgamma_dz = (next.gamma - row.gamma) / dz;
+    } else {  // the top row: the last segment's scale height, for extrapolation
+      const AtmosphereRow& previous = rows[i - 1];
+      node.dlog_density_dz =
+          std::log(row.density_kg_m3 / previous.density_kg_m3) / (row.altitude_m - previous.altitude_m);
     }
   }
-  nodes.back().dlog_density_dz = nodes[nodes.size() - 2].dlog_density_dz;
   return nodes;
 }
 

@@ -169,7 +169,9 @@ class Reader {
     double value = 0.0;
     const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
     if (error != std::errc() || end != text.data() + text.size() || !std::isfinite(value)) {
-      fail(line_number, field.column, name(key), "'" + std::string(field.text) + "' is not a finite number");
+      std::string what = "'";  // appended piecewise: g++ 12 -O2 warns falsely (-Wrestrict) on "'" + string
+      what.append(field.text).append("' is not a finite number");
+      fail(line_number, field.column, name(key), what);
     }
     return value;
   }

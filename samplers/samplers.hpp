@@ -154,9 +154,10 @@ enum class Design {
 /// hypercube: <= 2^32), and the Sobol dimension limit of the Boost direction-number table.
 std::string validate(const std::vector<Parameter>& parameters, std::uint64_t run_count, Design design);
 
-/// One parameter's values for one run: `standard` has dimension() entries (the N(0,1) variate for a normal,
-/// the uniform u for uniform and choice, Shoemake's u1, u2, u3 for a quaternion, the n N(0,1) variates z for
-/// a multivariate normal); `physical` has value_width() entries in the target's unit.
+/// One parameter's values for one run: `standard` has dimension() entries (the standard variate z = (x -
+/// mean) / sigma for a normal, truncated or not; the uniform u for uniform and choice, Shoemake's u1, u2, u3
+/// for a quaternion, the n N(0,1) variates z for a multivariate normal); `physical` has value_width() entries
+/// in the target's unit.
 struct Sample {
   std::vector<double> standard;
   std::vector<double> physical;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <numbers>
 #include <string>
@@ -140,6 +141,12 @@ double solid_angle(const Vec3& a, const Vec3& b, const Vec3& c) {
   const double numerator = a.dot(b.cross(c));
   const double denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
   return 2.0 * std::atan2(numerator, denominator);
+}
+
+std::string short_number(double value) {
+  std::array<char, 32> text{};
+  std::snprintf(text.data(), text.size(), "%.3g", value);
+  return text.data();
 }
 
 std::string count_text(std::size_t n, const char* singular, const char* plural) {
@@ -292,7 +299,7 @@ MeshDiagnosis diagnose_and_repair(TriangleMesh& mesh, double weld_tolerance_m) {
   if (mesh.vertices_m.size() < vertices_before) {
     diagnosis.repairs.push_back("welded " +
                                 count_text(vertices_before - mesh.vertices_m.size(), "vertex", "vertices") +
-                                " onto coincident ones (tolerance " + std::to_string(weld_tolerance_m) +
+                                " onto coincident ones (tolerance " + short_number(weld_tolerance_m) +
                                 " m), leaving " + std::to_string(mesh.vertices_m.size()));
   }
 
@@ -502,7 +509,7 @@ MeshDiagnosis diagnose_and_repair(TriangleMesh& mesh, double weld_tolerance_m) {
   if (boundary_edges == 0 && non_manifold_edges == 0 && conflicting_edges == 0) {
     const double volume = compute_mass_properties(mesh).volume_m3;
     if (!(volume > 0.0)) {
-      diagnosis.problems.push_back("encloses no volume (" + std::to_string(volume) + " m^3)");
+      diagnosis.problems.push_back("encloses no volume (" + short_number(volume) + " m^3)");
     }
   }
   return diagnosis;

@@ -1,0 +1,164 @@
+#include "io/mesh_file.hpp"
+
+#include <assimp/MemoryIOWrapper.h>
+#include <assimp/config.h>
+#include <assimp/mesh.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <assimp/Importer.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <string>
+#include <system_error>
+
+namespace breakup::io {
+
+namespace {
+
+[[noreturn]] void fail(const std::filesystem::path& path, const std::string& what) {
+  throw MeshError(path.string() + ": " + what);
+}
+
+std::string join(const std::vector<std::string>& parts) {
+  std::string text;
+  for (const std::string& part : parts) text += (text.empty() ? "" : "; ") + part;
+  return text;
+}
+
+/// Merges the triangles of all meshes of an imported scene (already pre-transformed, so every mesh is
+/// in the file's frame). Returns the number of point and line primitives skipped (they bound no volume).
+std::size_t merge_triangles(const aiScene& scene, double scale_m, engine::TriangleMesh& into) {
+  std::size_t skipped = 0;
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[m];
+    const auto offset = static_cast<std::uint32_t>(into.vertices_m.size());
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D& p = mesh.mVertices[v];
+      into.vertices_m.emplace_back(scale_m * static_cast<double>(p.x), scale_m * static_cast<double>(p.y),
+                                   scale_m * static_cast<double>(p.z));
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) {
+        ++skipped;
+        continue;
+      }
+      into.triangles.push_back(
+          {offset + face.mIndices[0], offset + face.mIndices[1], offset + face.mIndices[2]});
+    }
+  }
+  return skipped;
+}
+
+/// assimp 5.2 decides binary STL only when the size is exactly 84 + 50 n, and otherwise takes a file
+/// whose header starts with "solid" (as many CAD exporters write even in binary files) for ASCII, then
+/// fails with an unrelated message; and its ASCII reader knows only lower-case keywords. Binary files
+/// (those with a NUL byte: never in text) are cut after the n-th facet and ASCII files are lower-cased
+/// before parsing. Returns the repair to report, if any.
+std::optional<std::string> normalise_stl(const std::filesystem::path& path, std::string& bytes) {
+  constexpr std::size_t header_bytes = 84;
+  constexpr std::size_t facet_bytes = 50;
+  if (bytes.find('\0') == std::string::npos) {
+    std::transform(bytes.begin(), bytes.end(), bytes.begin(),
+                   [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); });
+    if (bytes.find("facet") == std::string::npos) fail(path, "the ASCII STL holds no facets");
+    return std::nullopt;
+  }
+  if (bytes.size() < header_bytes) fail(path, "binary STL shorter than its 84-byte header");
+  std::uint32_t facets = 0;
+  std::memcpy(&facets, bytes.data() + 80, sizeof facets);  // little-endian, as the format and x86-64
+  const std::size_t expected = header_bytes + facet_bytes * static_cast<std::size_t>(facets);
+  if (bytes.size() < expected) {
+    fail(path, "binary STL truncated: the header announces " + std::to_string(facets) + " facets (" +
+                   std::to_string(expected) + " bytes) but the file has " + std::to_string(bytes.size()) +
+                   " bytes");
+  }
+  if (bytes.size() == expected) return std::nullopt;
+  const std::size_t extra = bytes.size() - expected;
+  bytes.resize(expected);
+  return "ignored " + std::to_string(extra) + " bytes after the last of the " + std::to_string(facets) +
+         " facets of the binary STL";
+}
+
+bool has_stl_extension(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); });
+  return extension == ".stl";
+}
+
+}  // namespace
+
+engine::TriangleMesh load_mesh_file(const std::filesystem::path& path, double scale_m,
+                                    std::vector<std::string>& repairs) {
+  if (!(scale_m > 0.0) || !std::isfinite(scale_m)) {
+    fail(path, "mesh scale must be a positive finite number of metres per file unit, got " +
+                   std::to_string(scale_m));
+  }
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    fail(path, std::filesystem::exists(path, error) ? "not a regular file" : "no such mesh file");
+  }
+  std::ifstream file(path, std::ios::binary);
+  if (!file) fail(path, "cannot open the mesh file for reading");
+
+  Assimp::Importer importer;
+  // Only positions matter: without normals, texture coordinates and colours, JoinIdenticalVertices can
+  // merge the corners that STL and flat-shaded exports duplicate per face.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS | aiComponent_COLORS |
+                                  aiComponent_TEXCOORDS | aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
+                                  aiComponent_TEXTURES | aiComponent_LIGHTS | aiComponent_CAMERAS |
+                                  aiComponent_MATERIALS);
+  const unsigned flags = aiProcess_RemoveComponent | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_PreTransformVertices;
+  const aiScene* scene = nullptr;
+  if (has_stl_extension(path)) {
+    std::string bytes{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+    if (!file.good() && !file.eof()) fail(path, "cannot read the mesh file");
+    if (const std::optional<std::string> repair = normalise_stl(path, bytes)) repairs.push_back(*repair);
+    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, "stl");
+  } else {
+    scene = importer.ReadFile(path.string(), flags);
+  }
+  if (scene == nullptr) {
+    // assimp names a memory buffer with a placeholder; the file name is already in front.
+    std::string reason = importer.GetErrorString();
+    const std::string placeholder = std::string(AI_MEMORYIO_MAGIC_FILENAME) + ".stl";
+    for (std::size_t at = reason.find(placeholder); at != std::string::npos; at = reason.find(placeholder)) {
+      reason.replace(at, placeholder.size(), "the file");
+    }
+    fail(path, "cannot read the mesh: " + reason);
+  }
+  if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0) fail(path, "the mesh file is incomplete");
+
+  engine::TriangleMesh mesh;
+  const std::size_t skipped = merge_triangles(*scene, scale_m, mesh);
+  if (mesh.triangles.empty()) fail(path, "the file holds no triangles");
+  if (skipped > 0) {
+    repairs.push_back("ignored " + std::to_string(skipped) +
+                      " point or line primitives (they bound no volume)");
+  }
+
+  // assimp stores coordinates as float (ai_real): corners that an exporter wrote with slightly different
+  // digits can land a few float steps apart, far more than 1e-9 of the size. Weld at whichever is larger.
+  const engine::Aabb box = engine::bounding_box(mesh);
+  const double largest_coordinate_m = box.min_m.cwiseAbs().cwiseMax(box.max_m.cwiseAbs()).maxCoeff();
+  const double float_steps_m =
+      8.0 * static_cast<double>(std::numeric_limits<float>::epsilon()) * largest_coordinate_m;
+  const double weld_tolerance_m = std::max(1e-9 * (box.max_m - box.min_m).norm(), float_steps_m);
+  const engine::MeshDiagnosis diagnosis = engine::diagnose_and_repair(mesh, weld_tolerance_m);
+  if (!diagnosis.problems.empty()) fail(path, "unusable mesh: " + join(diagnosis.problems));
+  repairs.insert(repairs.end(), diagnosis.repairs.begin(), diagnosis.repairs.end());
+  return mesh;
+}
+
+}  // namespace breakup::io

@@ -1,0 +1,271 @@
+// Mesh files through assimp: each format of a known box, repairs reported, bad files named.
+#include "io/mesh_file.hpp"
+
+#include "engine/mesh.hpp"
+#include "tests/support/support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace breakup::io {
+namespace {
+
+using engine::Vec3;
+
+// The test box: [0, 1] x [0, 2] x [0, 3], so V = 1 * 2 * 3 = 6 and the centroid is (0.5, 1, 1.5).
+const std::array<Vec3, 8> corners = [] {
+  std::array<Vec3, 8> c;
+  for (int k = 0; k < 8; ++k)
+    c[static_cast<std::size_t>(k)] = Vec3((k & 1) ? 1.0 : 0.0, (k & 2) ? 2.0 : 0.0, (k & 4) ? 3.0 : 0.0);
+  return c;
+}();
+
+// Six faces as quads of corner indices, counter-clockwise seen from outside.
+constexpr std::array<std::array<int, 4>, 6> faces{{{0, 4, 6, 2},    // -x
+                                                   {1, 3, 7, 5},    // +x
+                                                   {0, 1, 5, 4},    // -y
+                                                   {2, 6, 7, 3},    // +y
+                                                   {0, 2, 3, 1},    // -z
+                                                   {4, 5, 7, 6}}};  // +z
+
+/// The 12 triangles of the box; `reversed_triangle` (if in 0..11) is written with the wrong winding.
+std::vector<std::array<Vec3, 3>> box_triangles(int reversed_triangle) {
+  std::vector<std::array<Vec3, 3>> triangles;
+  for (const auto& q : faces) {
+    for (const auto& t : {std::array<int, 3>{q[0], q[1], q[2]}, std::array<int, 3>{q[0], q[2], q[3]}}) {
+      triangles.push_back({corners[static_cast<std::size_t>(t[0])], corners[static_cast<std::size_t>(t[1])],
+                           corners[static_cast<std::size_t>(t[2])]});
+      if (static_cast<int>(triangles.size()) - 1 == reversed_triangle)
+        std::swap(triangles.back()[1], triangles.back()[2]);
+    }
+  }
+  return triangles;
+}
+
+std::string ascii_stl(int reversed_triangle) {
+  std::ostringstream out;
+  out << "solid box\n";
+  for (const auto& t : box_triangles(reversed_triangle)) {
+    out << "  facet normal 0 0 0\n    outer loop\n";
+    for (const Vec3& p : t) out << "      vertex " << p.x() << " " << p.y() << " " << p.z() << "\n";
+    out << "    endloop\n  endfacet\n";
+  }
+  out << "endsolid box\n";
+  return out.str();
+}
+
+/// Binary STL (80-byte header, uint32 count, per facet 12 little-endian floats and a uint16). The header
+/// starts with "solid", as many CAD exporters write it: a reader must not take it for ASCII.
+void write_binary_stl(const std::filesystem::path& path, int reversed_triangle) {
+  const auto triangles = box_triangles(reversed_triangle);
+  std::string bytes(80, ' ');
+  bytes.replace(0, 24, "solid exported by a CAD ");
+  const auto append = [&bytes](const void* data, std::size_t size) {
+    bytes.append(static_cast<const char*>(data), size);
+  };
+  const auto count = static_cast<std::uint32_t>(triangles.size());
+  append(&count, sizeof count);
+  for (const auto& t : triangles) {
+    std::array<float, 12> values{};
+    for (std::size_t v = 0; v < 3; ++v) {
+      for (std::size_t axis = 0; axis < 3; ++axis)
+        values[3 + 3 * v + axis] = static_cast<float>(t[v][static_cast<Eigen::Index>(axis)]);
+    }
+    append(values.data(), sizeof values);
+    const std::uint16_t attributes = 0;
+    append(&attributes, sizeof attributes);
+  }
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+std::string read_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// OBJ with shared vertices and quad faces (1-based indices); face `reversed_face` has the wrong winding.
+std::string obj(int reversed_face) {
+  std::ostringstream out;
+  out << "# box\no box\n";
+  for (const Vec3& p : corners) out << "v " << p.x() << " " << p.y() << " " << p.z() << "\n";
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    std::array<int, 4> q = faces[f];
+    if (static_cast<int>(f) == reversed_face) std::swap(q[1], q[3]);
+    out << "f " << q[0] + 1 << " " << q[1] + 1 << " " << q[2] + 1 << " " << q[3] + 1 << "\n";
+  }
+  return out.str();
+}
+
+std::string ply() {
+  std::ostringstream out;
+  out << "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n"
+         "element face 6\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const Vec3& p : corners) out << p.x() << " " << p.y() << " " << p.z() << "\n";
+  for (const auto& q : faces) out << "4 " << q[0] << " " << q[1] << " " << q[2] << " " << q[3] << "\n";
+  return out.str();
+}
+
+void expect_box(const engine::TriangleMesh& mesh, double scale) {
+  EXPECT_EQ(mesh.triangles.size(), 12U);
+  EXPECT_EQ(mesh.vertices_m.size(), 8U);
+  const engine::MassProperties props = engine::compute_mass_properties(mesh);
+  const double volume = 6.0 * scale * scale * scale;
+  EXPECT_NEAR(props.volume_m3, volume, 1e-12 * volume);
+  EXPECT_LE((props.centroid_m - scale * Vec3(0.5, 1.0, 1.5)).norm(), 1e-12 * scale);
+}
+
+bool contains(const std::vector<std::string>& messages, const std::string& fragment) {
+  for (const std::string& m : messages) {
+    if (m.find(fragment) != std::string::npos) return true;
+  }
+  return false;
+}
+
+std::string load_error(const std::filesystem::path& path) {
+  std::vector<std::string> repairs;
+  try {
+    load_mesh_file(path, 1.0, repairs);
+  } catch (const MeshError& e) {
+    return e.what();
+  }
+  return "no MeshError";
+}
+
+TEST(MeshFile, AsciiStlIsWeldedAndReoriented) {
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "box.stl", ascii_stl(5));
+  std::vector<std::string> repairs;
+  const engine::TriangleMesh mesh = load_mesh_file(path, 1.0, repairs);
+  expect_box(mesh, 1.0);
+  EXPECT_TRUE(contains(repairs, "re-oriented 1 of 12 triangles")) << ::testing::PrintToString(repairs);
+}
+
+TEST(MeshFile, CornersWrittenOneFloatStepApartAreWelded) {
+  // An exporter printing each facet's corners separately may round them differently: "3" and
+  // "3.0000002" are adjacent floats (float epsilon 1.19e-7), 2.4e-7 m apart - a hundred times more than
+  // 1e-9 of this box's 3.7 m diagonal.
+  std::string text = ascii_stl(-1);
+  std::size_t replaced = 0;
+  for (std::size_t at = text.find(" 3\n"); at != std::string::npos && replaced < 6;
+       at = text.find(" 3\n", at + 1)) {
+    if (replaced++ % 2 == 0) text.replace(at, 3, " 3.0000002\n");
+  }
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "rounded.stl", text);
+  std::vector<std::string> repairs;
+  const engine::TriangleMesh mesh = load_mesh_file(path, 1.0, repairs);
+  EXPECT_EQ(mesh.triangles.size(), 12U);
+  EXPECT_EQ(mesh.vertices_m.size(), 8U);
+  // The weld keeps the first copy seen, possibly a displaced one: a corner moved by d changes the volume
+  // by at most d times the area around it, so |dV| <= 2.4e-7 m * 22 m^2 (the box's whole surface).
+  EXPECT_NEAR(engine::compute_mass_properties(mesh).volume_m3, 6.0, 2.4e-7 * 22.0);
+}
+
+TEST(MeshFile, BinaryStlWithASolidHeader) {
+  const auto path = test::fresh_temp_dir("mesh_file") / "box.stl";
+  write_binary_stl(path, -1);
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(path, 1.0, repairs), 1.0);
+  EXPECT_FALSE(contains(repairs, "re-oriented")) << ::testing::PrintToString(repairs);
+}
+
+TEST(MeshFile, BinaryStlWithTrailingBytesIsNotTakenForAscii) {
+  // assimp 5.2 reads such a file (size != 84 + 50 n, header "solid...") as ASCII and finds no meshes.
+  const auto dir = test::fresh_temp_dir("mesh_file");
+  write_binary_stl(dir / "exact.stl", -1);
+  const auto padded =
+      test::write_file(dir / "padded.STL", read_bytes(dir / "exact.stl") + std::string(4, '\0'));
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(padded, 1.0, repairs), 1.0);
+  EXPECT_EQ(repairs,
+            std::vector<std::string>{"ignored 4 bytes after the last of the 12 facets of the binary STL"});
+
+  const std::string exact = read_bytes(dir / "exact.stl");
+  const auto truncated = test::write_file(dir / "truncated.stl", exact.substr(0, exact.size() - 10));
+  EXPECT_EQ(load_error(truncated),
+            truncated.string() +
+                ": binary STL truncated: the header announces 12 facets (684 bytes) but the "
+                "file has 674 bytes");
+}
+
+TEST(MeshFile, UpperCaseAsciiStl) {
+  std::string text = ascii_stl(-1);
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](char c) { return static_cast<char>(std::toupper(c)); });
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "upper.stl", text);
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(path, 1.0, repairs), 1.0);
+}
+
+TEST(MeshFile, ObjQuadsAreTriangulatedAndScaled) {
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "box.obj", obj(2));
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(path, 1e-3, repairs), 1e-3);  // millimetres
+  EXPECT_TRUE(contains(repairs, "re-oriented 2 of 12 triangles")) << ::testing::PrintToString(repairs);
+}
+
+TEST(MeshFile, AsciiPly) {
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "box.ply", ply());
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(path, 1.0, repairs), 1.0);
+  EXPECT_TRUE(repairs.empty()) << ::testing::PrintToString(repairs);
+}
+
+TEST(MeshFile, InsideOutFileIsFlipped) {
+  std::string text = obj(-1);
+  // Every face reversed: the whole box is inside out.
+  std::ostringstream reversed;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("f ", 0) == 0) {
+      std::istringstream f(line.substr(2));
+      std::vector<std::string> ids{std::istream_iterator<std::string>(f),
+                                   std::istream_iterator<std::string>()};
+      line = "f " + ids[3] + " " + ids[2] + " " + ids[1] + " " + ids[0];
+    }
+    reversed << line << "\n";
+  }
+  const auto path = test::write_file(test::fresh_temp_dir("mesh_file") / "inside_out.obj", reversed.str());
+  std::vector<std::string> repairs;
+  expect_box(load_mesh_file(path, 1.0, repairs), 1.0);
+  EXPECT_TRUE(contains(repairs, "inside out")) << ::testing::PrintToString(repairs);
+}
+
+TEST(MeshFile, MissingGarbageAndOpenFilesNameTheFile) {
+  const auto dir = test::fresh_temp_dir("mesh_file");
+  const auto missing = dir / "missing.stl";
+  EXPECT_NE(load_error(missing).find(missing.string() + ": no such mesh file"), std::string::npos)
+      << load_error(missing);
+
+  const auto garbage = test::write_file(dir / "garbage.stl", "this is not a mesh \x01\x02\x03 at all\n");
+  const std::string garbage_error = load_error(garbage);
+  EXPECT_EQ(garbage_error.rfind(garbage.string() + ": ", 0), 0U) << garbage_error;
+
+  const auto no_facets = test::write_file(dir / "no_facets.stl", "solid empty\nendsolid empty\n");
+  EXPECT_EQ(load_error(no_facets), no_facets.string() + ": the ASCII STL holds no facets");
+
+  std::string open_box = obj(-1);
+  open_box.erase(open_box.rfind("f "));  // drop the last face (+z)
+  const auto open = test::write_file(dir / "open.obj", open_box);
+  const std::string open_error = load_error(open);
+  EXPECT_NE(open_error.find(open.string() + ": unusable mesh: not closed: 4 boundary edges"),
+            std::string::npos)
+      << open_error;
+
+  const auto box = test::write_file(dir / "box.obj", obj(-1));
+  std::vector<std::string> repairs;
+  EXPECT_THROW(load_mesh_file(box, 0.0, repairs), MeshError);
+  EXPECT_THROW(load_mesh_file(dir, 1.0, repairs), MeshError);
+}
+
+}  // namespace
+}  // namespace breakup::io

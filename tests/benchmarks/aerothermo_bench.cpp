@@ -1,0 +1,136 @@
+// One full aerothermal evaluation (shadow rays + panel loads + heat) of a sphere, and its two parts.
+// Issue 2 §10 targets on one core: <= 0.2 ms at 3,164 facets, <= 10 ms at 100,000 facets.
+// Geodesic spheres of frequency f (each icosahedron face cut into f^2 triangles): f = 13 gives 3,380
+// facets (closest to 3,164), f = 71 gives 100,820. Run: taskset -c 0 ./aerothermo_bench
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "engine/aerothermo.hpp"
+#include "engine/mesh.hpp"
+#include "engine/shadow.hpp"
+
+namespace breakup::engine {
+namespace {
+
+TriangleMesh geodesic_sphere(double radius_m, int frequency) {
+  const double phi = (1.0 + std::sqrt(5.0)) / 2.0;
+  const std::array<Vec3, 12> v{Vec3(-1, phi, 0), Vec3(1, phi, 0), Vec3(-1, -phi, 0), Vec3(1, -phi, 0),
+                               Vec3(0, -1, phi), Vec3(0, 1, phi), Vec3(0, -1, -phi), Vec3(0, 1, -phi),
+                               Vec3(phi, 0, -1), Vec3(phi, 0, 1), Vec3(-phi, 0, -1), Vec3(-phi, 0, 1)};
+  const std::array<std::array<int, 3>, 20> faces{
+      {{0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+       {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+       {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}}};
+  TriangleMesh mesh;
+  const int f = frequency;
+  for (const auto& face : faces) {
+    const Vec3& a = v[static_cast<std::size_t>(face[0])];
+    const Vec3& b = v[static_cast<std::size_t>(face[1])];
+    const Vec3& c = v[static_cast<std::size_t>(face[2])];
+    const auto first = static_cast<std::uint32_t>(mesh.vertices_m.size());
+    auto index = [&](int i, int j) {  // row i from a towards b, column j towards c, j <= f - i
+      return first + static_cast<std::uint32_t>(i * (f + 1) - i * (i - 1) / 2 + j);
+    };
+    for (int i = 0; i <= f; ++i) {
+      for (int j = 0; j <= f - i; ++j) {
+        const Vec3 p = a + (b - a) * (static_cast<double>(i) / f) + (c - a) * (static_cast<double>(j) / f);
+        mesh.vertices_m.push_back(radius_m * p.normalized());
+      }
+    }
+    for (int i = 0; i < f; ++i) {
+      for (int j = 0; j < f - i; ++j) {
+        mesh.triangles.push_back({index(i, j), index(i + 1, j), index(i, j + 1)});
+        if (j + 1 < f - i) mesh.triangles.push_back({index(i + 1, j), index(i + 1, j + 1), index(i, j + 1)});
+      }
+    }
+  }
+  // Make the winding outward where the face list has it the other way round.
+  for (auto& t : mesh.triangles) {
+    const Vec3& p0 = mesh.vertices_m[t[0]];
+    const Vec3 n = (mesh.vertices_m[t[1]] - p0).cross(mesh.vertices_m[t[2]] - p0);
+    if (n.dot(p0) < 0.0) std::swap(t[1], t[2]);
+  }
+  return mesh;
+}
+
+GasState air_70km() {  // physics.md §1.3, USSA-76 at 70 km
+  GasState g;
+  g.temperature_K = 219.59;
+  g.density_kg_m3 = 8.2829e-5;
+  g.gamma = 1.4;
+  g.gas_constant_J_kgK = 287.053;
+  g.pressure_Pa = g.density_kg_m3 * g.gas_constant_J_kgK * g.temperature_K;
+  g.cp_J_kgK = 3.5 * g.gas_constant_J_kgK;
+  g.speed_of_sound_m_s = std::sqrt(1.4 * g.gas_constant_J_kgK * g.temperature_K);
+  g.viscosity_Pa_s = 1.4377e-5;
+  g.conductivity_W_mK = 0.0197;
+  g.mean_free_path_m = 9.81e-4;
+  return g;
+}
+
+struct Fixture {
+  TriangleMesh mesh;
+  PanelSet panels;
+  ShadowScene scene;
+  int body = 0;
+  std::vector<std::uint8_t> flags;
+  AeroInput in;
+
+  Fixture(int frequency, double knudsen)
+      : mesh(geodesic_sphere(1.0, frequency)), panels(compute_panels(mesh)) {
+    body = scene.add_body(mesh);
+    scene.commit();
+    flags.resize(panels.normal.size());
+    in.gas = air_70km();
+    in.v_air_B_m_s = Vec3(-0.3, 0.5, -0.81).normalized() * 7500.0;
+    in.reference_length_m = in.gas.mean_free_path_m / knudsen;
+  }
+};
+
+// Knudsen 1e-4: continuum (no erf/exp per panel); 1.0: transitional (both models per panel).
+void BM_FullEvaluation(benchmark::State& state) {
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) == 0 ? 1e-4 : 1.0);
+  const AeroSettings settings;
+  AeroResult result;
+  std::size_t rays = 0;
+  for (auto _ : state) {
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags);
+    evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+}
+
+void BM_ShadowRays(benchmark::State& state) {
+  Fixture fx(static_cast<int>(state.range(0)), 1.0);
+  std::size_t rays = 0;
+  for (auto _ : state) {
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags);
+    benchmark::DoNotOptimize(fx.flags.data());
+  }
+  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+}
+
+void BM_PanelLoads(benchmark::State& state) {
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) == 0 ? 1e-4 : 1.0);
+  const AeroSettings settings;
+  AeroResult result;
+  for (auto _ : state) {
+    evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
+    benchmark::DoNotOptimize(result);
+  }
+  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
+}
+
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ShadowRays)->Arg(13)->Arg(71)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace breakup::engine

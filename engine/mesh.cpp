@@ -114,14 +114,13 @@ std::size_t drop_unreferenced_vertices(TriangleMesh& mesh) {
   return removed;
 }
 
-bool is_degenerate(const TriangleMesh& mesh, const Triangle& t, double tolerance_m) {
-  if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return true;
+/// Height over the longest edge within the tolerance: a sliver thinner than the weld tolerance.
+bool has_no_area(const TriangleMesh& mesh, const Triangle& t, double tolerance_m) {
   const Vec3& a = mesh.vertices_m[t[0]];
   const Vec3& b = mesh.vertices_m[t[1]];
   const Vec3& c = mesh.vertices_m[t[2]];
   const double twice_area = (b - a).cross(c - a).norm();
   const double longest_edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-  // Height over the longest edge: a sliver thinner than the weld tolerance has no area to speak of.
   return twice_area <= tolerance_m * longest_edge;
 }
 
@@ -303,16 +302,11 @@ MeshDiagnosis diagnose_and_repair(TriangleMesh& mesh, double weld_tolerance_m) {
                                 " m), leaving " + std::to_string(mesh.vertices_m.size()));
   }
 
-  // 2. Degenerate and duplicate triangles.
-  const std::size_t triangles_before = mesh.triangles.size();
-  std::erase_if(mesh.triangles, [&mesh, weld_tolerance_m](const Triangle& t) {
-    return is_degenerate(mesh, t, weld_tolerance_m);
-  });
-  const std::size_t degenerate = triangles_before - mesh.triangles.size();
-  if (degenerate > 0) {
-    diagnosis.repairs.push_back("removed " + count_text(degenerate, "degenerate (zero-area) triangle",
-                                                        "degenerate (zero-area) triangles"));
-  }
+  // 2. Degenerate and duplicate triangles. A triangle with a repeated corner (an edge collapsed by the
+  // weld) goes. A sliver with three distinct corners goes only where that opens no edge: inside a closed
+  // surface (filling a T-junction) it is part of the topology and, with no area, harmless.
+  std::size_t degenerate = static_cast<std::size_t>(std::erase_if(
+      mesh.triangles, [](const Triangle& t) { return t[0] == t[1] || t[1] == t[2] || t[0] == t[2]; }));
   {
     std::vector<std::pair<Triangle, std::uint32_t>> sorted_corners;
     sorted_corners.reserve(mesh.triangles.size());
@@ -337,6 +331,34 @@ MeshDiagnosis diagnose_and_repair(TriangleMesh& mesh, double weld_tolerance_m) {
       diagnosis.repairs.push_back("removed " +
                                   count_text(duplicates, "duplicate triangle", "duplicate triangles"));
     }
+  }
+  {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+    edges.reserve(3 * mesh.triangles.size());
+    const auto edge = [](const Triangle& t, std::size_t k) {
+      const std::uint32_t from = t[k];
+      const std::uint32_t to = t[(k + 1) % 3];
+      return std::pair{std::min(from, to), std::max(from, to)};
+    };
+    for (const Triangle& t : mesh.triangles) {
+      for (std::size_t k = 0; k < 3; ++k) edges.push_back(edge(t, k));
+    }
+    std::sort(edges.begin(), edges.end());
+    const auto opens_an_edge = [&edges, &edge](const Triangle& t) {
+      for (std::size_t k = 0; k < 3; ++k) {
+        const auto [first, last] = std::equal_range(edges.begin(), edges.end(), edge(t, k));
+        if (last - first == 2) return true;
+      }
+      return false;
+    };
+    degenerate += static_cast<std::size_t>(
+        std::erase_if(mesh.triangles, [&mesh, weld_tolerance_m, &opens_an_edge](const Triangle& t) {
+          return has_no_area(mesh, t, weld_tolerance_m) && !opens_an_edge(t);
+        }));
+  }
+  if (degenerate > 0) {
+    diagnosis.repairs.push_back("removed " + count_text(degenerate, "degenerate (zero-area) triangle",
+                                                        "degenerate (zero-area) triangles"));
   }
   const std::size_t unreferenced = drop_unreferenced_vertices(mesh);
   if (unreferenced > 0) {

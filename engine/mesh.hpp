@@ -81,13 +81,15 @@ RigidMass rigid_mass(const MassProperties& properties, double density_kg_m3);
 RigidMass combine(const RigidMass& a, const RigidMass& b);
 
 /// Checks a mesh and repairs what is unambiguous, in this order: welds vertices closer than
-/// `weld_tolerance_m` (0 welds exact duplicates only), drops unreferenced vertices, removes degenerate
-/// triangles (repeated vertex, or height below the tolerance) and duplicate triangles (same three
-/// vertices, first kept), makes the winding consistent across each edge-connected shell, then orients
-/// each shell so that its normals point out of the solid (a shell nested an odd number of times inside
-/// others is a cavity and points inwards). Problems reported: empty mesh, non-finite vertices, indices
-/// out of range, boundary edges ("not closed"), edges shared by more than two triangles, non-orientable
-/// shells, zero or negative enclosed volume.
+/// `weld_tolerance_m` (0 welds exact duplicates only), removes degenerate triangles (a repeated vertex;
+/// or a height below the tolerance where removing it opens no edge, e.g. a dangling sliver) and
+/// duplicate triangles (same three vertices, first kept), drops unreferenced vertices, makes the
+/// winding consistent across each edge-connected shell, then orients each shell so that its normals
+/// point out of the solid (a shell nested an odd number of times inside others is a cavity and points
+/// inwards). Zero-area slivers inside a closed surface are kept (zero normal and area in compute_panels).
+/// Problems reported: empty mesh, non-finite vertices, indices out of range, boundary edges ("not
+/// closed"), edges shared by more than two triangles, non-orientable shells, zero or negative enclosed
+/// volume.
 MeshDiagnosis diagnose_and_repair(TriangleMesh& mesh, double weld_tolerance_m);
 
 }  // namespace breakup::engine

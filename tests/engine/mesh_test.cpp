@@ -282,6 +282,24 @@ TEST(Repair, RemovesDegenerateAndDuplicateTriangles) {
   EXPECT_EQ(box.vertices_m.size(), 8U);
 }
 
+TEST(Repair, KeepsASliverThatClosesTheSurface) {
+  // Split the box edge under triangles 0 and (its neighbour across the edge) with a T-junction: the
+  // triangle on one side is cut in two at the edge midpoint m, and the zero-area triangle (a, m, b) fills
+  // the other side's edge. Removing it would open three edges; the solid is unchanged with it.
+  TriangleMesh box = make_box(Vec3(1.0, 2.0, 3.0));
+  const auto [a, b, c] = box.triangles[0];
+  box.vertices_m.push_back(0.5 * (box.vertices_m[a] + box.vertices_m[b]));
+  const auto m = static_cast<std::uint32_t>(box.vertices_m.size() - 1);
+  box.triangles[0] = {a, m, c};
+  box.triangles.push_back({m, b, c});
+  box.triangles.push_back({a, b, m});  // edge b->a is the neighbour's; a->b and the halves close here
+  const MeshDiagnosis diagnosis = diagnose_and_repair(box, 1e-9);
+  EXPECT_TRUE(diagnosis.problems.empty()) << ::testing::PrintToString(diagnosis.problems);
+  EXPECT_TRUE(diagnosis.repairs.empty()) << ::testing::PrintToString(diagnosis.repairs);
+  EXPECT_EQ(box.triangles.size(), 14U);
+  EXPECT_NEAR(compute_mass_properties(box).volume_m3, 6.0, 1e-12);
+}
+
 TEST(Repair, ReportsBadInputWithoutCrashing) {
   TriangleMesh empty;
   EXPECT_EQ(diagnose_and_repair(empty, 0.0).problems, std::vector<std::string>{"empty mesh: no triangles"});

@@ -1,10 +1,14 @@
 #pragma once
-// breakup::campaign: the command line and, later, the campaign driver.
+// breakup::campaign: the `breakup` command line and (later) the campaign driver.
+#include <string>
 
 namespace breakup::campaign {
 
 /// Entry point of the `breakup` executable. Returns the process exit code:
-/// 0 success, 1 a run ended with a failure status, 2 bad input (nothing written).
+/// 0 success, 1 a run ended with a failure status, 2 bad input or usage (nothing written).
 int main(int argc, char** argv);
+
+/// "<project version>+<git commit>" of this build, stored with every result.
+std::string version();
 
 }  // namespace breakup::campaign

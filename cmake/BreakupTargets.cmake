@@ -1,8 +1,9 @@
 # Compiler flags for our own targets only: third-party headers come in as SYSTEM includes.
+# (-Wnull-dereference is left out: g++ 12 reports false positives inside libstdc++ once optimising.)
 add_library(breakup_warnings INTERFACE)
 target_compile_options(breakup_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
-  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough -Werror)
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough -Werror)
 
 # Bitwise-reproducible floating point: no fused multiply-add contraction, no fast-math, no -march=native.
 add_library(breakup_fp INTERFACE)

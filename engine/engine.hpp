@@ -8,6 +8,7 @@
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
 #include "engine/record.hpp"
+#include "engine/shadow.hpp"
 #include "engine/simulation.hpp"
 #include "engine/spec.hpp"
 #include "engine/thermal.hpp"

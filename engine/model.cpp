@@ -41,6 +41,10 @@ Model build_model(const CaseSpec& spec) {
   const Aabb box = bounding_box(body.mesh_B);
   body.nose_radius_m = spec.engine.nose_radius_m.value_or(0.5 * (box.max_m - box.min_m).minCoeff());
   body.point_mass = spec.engine.point_mass;
+  if (body.point_mass && body.point_mass->table_variable == PointMassAero::Variable::knudsen) {
+    for (auto& row : body.point_mass->cd_table)
+      row.first = std::log10(row.first);  // interpolated in log10 Kn
+  }
   model.bodies.push_back(std::move(body));
   return model;
 }

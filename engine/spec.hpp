@@ -35,7 +35,7 @@ struct PointMassAero {
   double reference_area_m2 = 0.0;  ///< [m^2] drag reference area
   double cd = 0.0;                 ///< [-] constant drag coefficient, used when the table is empty
   enum class Variable { mach, knudsen } table_variable = Variable::mach;  ///< abscissa of `cd_table`
-  std::vector<std::pair<double, double>> cd_table;  ///< (Mach or Kn, Cd) piecewise linear (log10 Kn for knudsen)
+  std::vector<std::pair<double, double>> cd_table;  ///< (Mach or Kn, Cd); interpolated linearly in Mach or in log10 Kn
 };
 
 /// Attitude at the entry interface: q_NB maps body components to local North-East-Down components.

@@ -380,7 +380,7 @@ std::vector<double> ConfigTable::numbers(std::string_view key, const toml::node&
   values.reserve(count);
   for (std::size_t i = 0; i < count; ++i) {
     const std::string element_key = std::string(key) + "[" + std::to_string(i) + "]";
-    values.push_back(to_number(element_key, *array->get(i), range));
+    values.push_back(to_number(element_key, (*array)[i], range));
   }
   return values;
 }
@@ -410,11 +410,11 @@ std::vector<std::pair<double, double>> ConfigTable::ascending_pairs(std::string_
   pairs.reserve(array->size());
   for (std::size_t i = 0; i < array->size(); ++i) {
     const std::string element_key = std::string(key) + "[" + std::to_string(i) + "]";
-    const toml::node& element = *array->get(i);
+    const toml::node& element = (*array)[i];
     const toml::array* pair = element.as_array();
     if (pair == nullptr || pair->size() != 2) throw wrong_type(element_key, element, "an [x, y] pair");
-    const double x = to_number(element_key + "[0]", *pair->get(0), x_range);
-    const double y = to_number(element_key + "[1]", *pair->get(1), y_range);
+    const double x = to_number(element_key + "[0]", (*pair)[0], x_range);
+    const double y = to_number(element_key + "[1]", (*pair)[1], y_range);
     if (!pairs.empty() && !(x > pairs.back().first)) {
       throw error_at(element, path(element_key),
                      "x values must be strictly ascending (" + format_number(x) + " follows " +
@@ -448,8 +448,8 @@ std::vector<ConfigTable> ConfigTable::table_array(std::string_view key) const {
   tables.reserve(array->size());
   for (std::size_t i = 0; i < array->size(); ++i) {
     const std::string element_key = std::string(key) + "[" + std::to_string(i) + "]";
-    const toml::table* element = array->get(i)->as_table();
-    if (element == nullptr) throw wrong_type(element_key, *array->get(i), "a table");
+    const toml::table* element = (*array)[i].as_table();
+    if (element == nullptr) throw wrong_type(element_key, (*array)[i], "a table");
     tables.push_back(document_->make_table(*element, path(element_key), schema(key) + "[]"));
   }
   return tables;

@@ -1,0 +1,110 @@
+// `breakup run CASE -o DIR`: one deterministic run, written to DIR/run.h5, with a one-screen summary.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "campaign/campaign.hpp"
+#include "campaign/cli_common.hpp"
+#include "campaign/json.hpp"
+#include "engine/engine.hpp"
+#include "io/io.hpp"
+
+namespace breakup::campaign {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+namespace {
+
+double peak_of(const engine::BodyTrack& track, std::string_view field, bool vector_norm = false) {
+  const std::size_t width = engine::body_sample_width();
+  const std::size_t offset = engine::body_sample_offset(field);
+  double peak = 0.0;
+  for (std::size_t row = 0; row < track.sample_count(); ++row) {
+    const double* v = track.rows.data() + row * width + offset;
+    peak = std::max(peak, vector_norm ? std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) : v[0]);
+  }
+  return peak;
+}
+
+double last_of(const engine::BodyTrack& track, std::string_view field) {
+  return track
+      .rows[(track.sample_count() - 1) * engine::body_sample_width() + engine::body_sample_offset(field)];
+}
+
+void print_run_summary(const engine::CaseSpec& spec, const engine::Model& model,
+                       const engine::RunRecord& record, const fs::path& output) {
+  std::printf("case      %s (%s)\n", spec.name.c_str(), spec.source_path.c_str());
+  std::printf("status    %s%s%s\n", std::string(engine::to_string(record.status)).c_str(),
+              record.message.empty() ? "" : ": ", record.message.c_str());
+  std::printf(
+      "steps     %llu accepted, %llu rejected; %llu aero evaluations, %llu shadow rays; %.3f s wall\n",
+      static_cast<unsigned long long>(record.counters.steps_accepted),
+      static_cast<unsigned long long>(record.counters.steps_rejected),
+      static_cast<unsigned long long>(record.counters.aero_evaluations),
+      static_cast<unsigned long long>(record.counters.shadow_rays), record.wall_time_s);
+  std::printf("events\n");
+  for (const engine::Event& event : record.events) {
+    std::printf("  t = %9.3f s  h = %8.3f km  %-12s %-12s %s\n", event.t_s, event.altitude_m / 1000.0,
+                event.kind.c_str(), event.body.c_str(), event.detail.c_str());
+  }
+  std::printf("bodies\n");
+  for (std::size_t i = 0; i < record.bodies.size(); ++i) {
+    const engine::BodyTrack& track = record.bodies[i];
+    if (track.sample_count() == 0) continue;
+    std::printf("  %s: mass %.6g kg, %zu samples\n", track.name.c_str(), model.bodies[i].mass_kg,
+                track.sample_count());
+    std::printf(
+        "    peak |omega| %.4g deg/s, peak stagnation heat flux %.4g W/m^2, peak temperature %.1f K\n",
+        peak_of(track, "omega_B_rad_s", true) / kRadPerDeg, peak_of(track, "heat_flux_stag_W_m2"),
+        peak_of(track, "temperature_K"));
+    std::printf(
+        "    final: t %.3f s, altitude %.4f km, lat %.4f deg, lon %.4f deg, speed %.2f m/s, Mach %.2f, %.1f "
+        "K\n",
+        last_of(track, "t_s"), last_of(track, "altitude_m") / 1000.0, last_of(track, "latitude_deg"),
+        last_of(track, "longitude_deg"), last_of(track, "speed_m_s"), last_of(track, "mach"),
+        last_of(track, "temperature_K"));
+  }
+  std::printf("output    %s\n", (output / "run.h5").c_str());
+}
+
+}  // namespace
+
+int command_run(const std::vector<std::string>& args) {
+  po::options_description options("breakup run options");
+  std::string case_file, output;
+  bool force = false;
+  options.add_options()("case", po::value(&case_file)->required(), "case file (TOML)")(
+      "output,o", po::value(&output)->required(), "output directory (gets run.h5)")(
+      "force", po::bool_switch(&force), "overwrite a non-empty output directory");
+  po::positional_options_description positional;
+  positional.add("case", 1);
+  po::variables_map values;
+  if (!parse_options("run", "CASE -o DIR [--force]", options, positional, args, values)) return kExitOk;
+
+  const engine::CaseSpec spec = io::load_case(case_file);
+  check_output_directory(output, force);
+  const engine::Model model = engine::build_model(spec);
+  engine::State state = engine::initial_state(model);
+  engine::Workspace workspace(model);
+  const auto start = std::chrono::steady_clock::now();
+  engine::RunRecord record = engine::run(model, state, workspace);
+  record.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  fs::create_directories(output);
+  io::RunFileMetadata metadata;
+  metadata.case_name = spec.name;
+  metadata.case_path = spec.source_path;
+  metadata.case_text = spec.source_text;
+  metadata.code_version = version();
+  io::write_run_file(fs::path(output) / "run.h5", record, metadata);
+  print_run_summary(spec, model, record, output);
+  return record.status == engine::RunStatus::completed ? kExitOk : kExitRunFailed;
+}
+
+}  // namespace breakup::campaign

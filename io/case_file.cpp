@@ -1,10 +1,12 @@
 #include "io/case_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <numbers>
 #include <optional>
+#include <set>
 
 #include "engine/frames.hpp"
 #include "engine/primitives.hpp"
@@ -414,6 +416,379 @@ EngineInput read_engine(const std::optional<ConfigTable>& table, const fs::path&
   return input;
 }
 
+// ---- overrides (applied to the case text, so that every value goes through the parser's checks) ----
+
+/// Array-of-tables sections whose elements an override addresses by name ("joint.<name>....").
+bool is_named_array(std::string_view key) {
+  return key == "component" || key == "joint" || key == "release" || key == "body_name";
+}
+
+/// The key naming an element of a named array: "component" for [[release]], "name" otherwise.
+std::string_view element_name_key(std::string_view array_key) {
+  return array_key == "release" ? "component" : "name";
+}
+
+/// Case keys that do not take numbers; an override cannot target them.
+bool is_non_numeric_key(std::string_view schema) {
+  static const std::set<std::string, std::less<>> keys{"name",
+                                                       "materials_file",
+                                                       "component",
+                                                       "component[].name",
+                                                       "component[].shape",
+                                                       "component[].shape.type",
+                                                       "component[].shape.open_face",
+                                                       "component[].mesh",
+                                                       "component[].material",
+                                                       "initial",
+                                                       "initial.attitude",
+                                                       "environment",
+                                                       "environment.atmosphere",
+                                                       "environment.atmosphere.table",
+                                                       "environment.gravity",
+                                                       "engine",
+                                                       "engine.integrator",
+                                                       "engine.heat_flux_model",
+                                                       "engine.shadowing",
+                                                       "engine.point_mass",
+                                                       "engine.point_mass.cd_table",
+                                                       "engine.point_mass.table_variable",
+                                                       "termination",
+                                                       "output",
+                                                       "joint",
+                                                       "joint[].name",
+                                                       "joint[].components",
+                                                       "joint[].trigger",
+                                                       "joint[].trigger.component",
+                                                       "release",
+                                                       "release[].component",
+                                                       "release[].trigger",
+                                                       "release[].trigger.component",
+                                                       "body_name",
+                                                       "body_name[].name",
+                                                       "body_name[].contains",
+                                                       "collision",
+                                                       "collision.stabilisation"};
+  return keys.count(schema) != 0;
+}
+
+/// How many numbers a numeric case key takes.
+std::size_t numeric_width(std::string_view schema) {
+  if (schema == "initial.attitude.quaternion_wxyz") return 4;
+  for (std::string_view vector_key : {"initial.angular_velocity_deg_s", "component[].position_m",
+                                      "component[].orientation_deg", "component[].shape.size_m"}) {
+    if (schema == vector_key) return 3;
+  }
+  return 1;
+}
+
+/// Keys an override of `schema` replaces: the alternatives the parser rejects next to it.
+std::vector<std::string_view> keys_replaced_by(std::string_view schema) {
+  if (schema == "initial.attitude.quaternion_wxyz") return {"roll_deg", "pitch_deg", "yaw_deg"};
+  if (schema == "component[].mass_kg") return {"density_kg_m3"};
+  if (schema == "component[].density_kg_m3") return {"mass_kg"};
+  return {};
+}
+
+std::vector<std::string> split_key_path(std::string_view key_path) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t dot = key_path.find('.', start);
+    parts.emplace_back(key_path.substr(start, dot == std::string_view::npos ? dot : dot - start));
+    if (dot == std::string_view::npos) return parts;
+    start = dot + 1;
+  }
+}
+
+/// Where an override lands in a parsed case: the value it replaces, or the table it is added to.
+struct OverrideTarget {
+  const toml::table* table = nullptr;     ///< the deepest existing table on the path
+  std::vector<std::string> missing_keys;  ///< keys from `table` down to the value, when the value is absent
+  const toml::node* value = nullptr;      ///< the value replaced; nullptr when absent
+  std::string schema;                     ///< e.g. "joint[].trigger.altitude_km"
+};
+
+OverrideTarget resolve_override(const toml::table& root, const std::string& file, std::string_view key_path,
+                                std::size_t width) {
+  const auto fail = [&](const std::string& message) {
+    return InputError(file, 0, 0, std::string(key_path), "cannot override: " + message);
+  };
+  const std::vector<std::string> parts = split_key_path(key_path);
+  OverrideTarget target;
+  target.table = &root;
+  std::string walked;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const std::string& key = parts[i];
+    if (key.empty()) throw fail("empty key in the path");
+    walked += (walked.empty() ? "" : ".") + key;
+    target.schema += (target.schema.empty() ? "" : ".") + key;
+    const toml::node* node = target.table->get(key);
+    if (is_named_array(target.schema)) {
+      const toml::array* elements = node == nullptr ? nullptr : node->as_array();
+      if (elements == nullptr) throw fail("the case has no [[" + key + "]]");
+      // The element is named by the next parts; a name may itself contain dots.
+      const std::string_view name_key = element_name_key(key);
+      const toml::table* found = nullptr;
+      std::string names;
+      for (const toml::node& element : *elements) {
+        const toml::table* table = element.as_table();
+        const auto name = table == nullptr ? std::nullopt : (*table)[name_key].value<std::string>();
+        if (!name) continue;
+        names += (names.empty() ? "" : ", ") + *name;
+        std::string candidate;
+        for (std::size_t j = i + 1; j + 1 < parts.size() && found == nullptr; ++j) {
+          candidate += (candidate.empty() ? "" : ".") + parts[j];
+          if (candidate == *name) {
+            found = table;
+            walked += "." + candidate;
+            i = j;
+          }
+        }
+        if (found != nullptr) break;
+      }
+      if (found == nullptr) {
+        throw fail("no [[" + key + "]] with " + std::string(name_key) + " \"" +
+                   (i + 1 < parts.size() ? parts[i + 1] : std::string()) + "\"; the case has: " + names);
+      }
+      target.table = found;
+      target.schema += "[]";
+      continue;
+    }
+    if (node == nullptr) {
+      target.missing_keys.assign(parts.begin() + static_cast<long>(i), parts.end());
+      for (std::size_t j = i + 1; j < parts.size(); ++j) target.schema += "." + parts[j];
+      break;
+    }
+    if (i + 1 == parts.size()) {
+      target.value = node;
+      break;
+    }
+    target.table = node->as_table();
+    if (target.table == nullptr) throw fail(walked + " is not a table in this case");
+  }
+  if ((target.value == nullptr && target.missing_keys.empty()) ||
+      (target.value != nullptr && target.value->is_table())) {
+    throw fail("names a section, not a value");
+  }
+
+  const std::vector<std::string> known = case_keys();
+  if (std::find(known.begin(), known.end(), target.schema) == known.end()) {
+    throw fail("not a case-file key (docs/config.md lists them)");
+  }
+  if (is_non_numeric_key(target.schema)) throw fail("the key does not take numbers");
+  // A trigger is one quantity: an override can change its value, not add another quantity.
+  if (!target.missing_keys.empty() && (target.schema.rfind("joint[].trigger.", 0) == 0 ||
+                                       target.schema.rfind("release[].trigger.", 0) == 0)) {
+    throw fail("the trigger in the case is not on " + target.missing_keys.back());
+  }
+  const std::size_t expected = numeric_width(target.schema);
+  if (width != expected) {
+    throw fail("takes " + std::to_string(expected) + (expected == 1 ? " number" : " numbers") + ", not " +
+               std::to_string(width));
+  }
+  return target;
+}
+
+/// A replacement of `removed` characters at `offset` of the original text by `inserted`.
+struct TextEdit {
+  std::size_t offset = 0;
+  std::size_t removed = 0;
+  std::string inserted;
+  std::string key_path;  ///< the override that made it
+};
+
+/// Byte offset of a 1-based (line, column) in `text`.
+std::size_t offset_of(const std::string& text, toml::source_position position) {
+  std::size_t offset = 0;
+  for (toml::source_index line = 1; line < position.line && offset != std::string::npos; ++line) {
+    offset = text.find('\n', offset);
+    if (offset != std::string::npos) ++offset;
+  }
+  return offset == std::string::npos ? text.size() : std::min(text.size(), offset + position.column - 1);
+}
+
+std::string toml_value(std::span<const double> values) {
+  if (values.size() == 1) return format_number(values[0]);
+  std::string text = "[";
+  for (std::size_t i = 0; i < values.size(); ++i) text += (i == 0 ? "" : ", ") + format_number(values[i]);
+  return text + "]";
+}
+
+std::string dotted(const std::vector<std::string>& keys) {
+  std::string text;
+  for (const std::string& key : keys) text += (text.empty() ? "" : ".") + key;
+  return text;
+}
+
+/// The edits that put `values` at `target` in `text`.
+void plan_override(const std::string& text, const toml::table& root, const OverrideTarget& target,
+                   std::string_view key_path, std::span<const double> values, std::vector<TextEdit>& edits) {
+  const std::string path(key_path);
+  const std::string value_text = toml_value(values);
+  if (target.value != nullptr) {
+    const std::size_t begin = offset_of(text, target.value->source().begin);
+    edits.push_back({begin, offset_of(text, target.value->source().end) - begin, value_text, path});
+  }
+  const std::string entry = dotted(target.missing_keys) + " = " + value_text;
+  // Alternatives the new value replaces.
+  const std::vector<std::string_view> replaced =
+      target.missing_keys.size() == 1 ? keys_replaced_by(target.schema) : std::vector<std::string_view>{};
+  const auto is_replaced = [&](std::string_view key) {
+    return std::find(replaced.begin(), replaced.end(), key) != replaced.end();
+  };
+  const bool replaces_any = std::any_of(target.table->begin(), target.table->end(),
+                                        [&](const auto& item) { return is_replaced(item.first.str()); });
+  if (replaces_any && target.table->is_inline()) {
+    // Rewritten whole: the kept entries as written, then the new one.
+    std::string rewritten = "{ ";
+    for (const auto& [key, value] : *target.table) {
+      if (is_replaced(key.str())) continue;
+      const std::size_t begin = offset_of(text, key.source().begin);
+      rewritten += text.substr(begin, offset_of(text, value.source().end) - begin) + ", ";
+    }
+    const std::size_t begin = offset_of(text, target.table->source().begin);
+    edits.push_back(
+        {begin, offset_of(text, target.table->source().end) - begin, rewritten + entry + " }", path});
+    return;
+  }
+  if (replaces_any) {
+    for (const auto& [key, value] : *target.table) {
+      if (!is_replaced(key.str())) continue;
+      const std::size_t key_begin = offset_of(text, key.source().begin);
+      const std::size_t newline = key_begin == 0 ? std::string::npos : text.rfind('\n', key_begin - 1);
+      const std::size_t begin = newline == std::string::npos ? 0 : newline + 1;
+      edits.push_back({begin, offset_of(text, value.source().end) - begin, "", path});
+    }
+  }
+  if (target.value != nullptr) return;
+
+  if (target.table == &root) {
+    edits.push_back({0, 0, entry + "\n", path});
+  } else if (target.table->is_inline()) {
+    const std::size_t close = offset_of(text, target.table->source().end) - 1;
+    edits.push_back({close, 0, (target.table->empty() ? " " : ", ") + entry + " ", path});
+  } else {
+    const std::size_t header = offset_of(text, target.table->source().begin);
+    const std::size_t line_end = text.find('\n', header);
+    edits.push_back({line_end == std::string::npos ? text.size() : line_end + 1, 0,
+                     std::string(line_end == std::string::npos ? "\n" : "") + entry + "\n", path});
+  }
+}
+
+std::string apply_edits(const std::string& text, std::vector<TextEdit>& edits) {
+  // Insertions before removals at the same offset.
+  std::stable_sort(edits.begin(), edits.end(), [](const TextEdit& a, const TextEdit& b) {
+    return a.offset != b.offset ? a.offset < b.offset : a.removed < b.removed;
+  });
+  std::string result;
+  std::size_t at = 0;
+  for (const TextEdit& edit : edits) {
+    result.append(text, at, edit.offset - at);
+    result += edit.inserted;
+    at = edit.offset + edit.removed;
+  }
+  result.append(text, at, std::string::npos);
+  return result;
+}
+
+/// True if `node` holds exactly `values` (a number, or an array of them).
+bool holds(const toml::node* node, std::span<const double> values) {
+  if (node == nullptr) return false;
+  if (values.size() == 1) return node->value<double>() == values[0];
+  const toml::array* array = node->as_array();
+  if (array == nullptr || array->size() != values.size()) return false;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if ((*array)[i].value<double>() != values[i]) return false;
+  }
+  return true;
+}
+
+/// The overridden text of a case, and how to map positions in it back to the file.
+struct OverriddenText {
+  std::string text;
+  std::vector<TextEdit> edits;  ///< sorted by offset in the original text
+};
+
+OverriddenText override_text(const std::string& file, const std::string& text,
+                             std::span<const CaseOverride> overrides) {
+  OverriddenText result{text, {}};
+  if (overrides.empty()) return result;
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error&) {
+    return result;  // the parser reports the malformed TOML itself
+  }
+  std::set<std::string> seen;
+  for (const CaseOverride& entry : overrides) {
+    if (!seen.insert(entry.key_path).second) {
+      throw InputError(file, 0, 0, entry.key_path, "cannot override: the key is overridden twice");
+    }
+    for (double value : entry.values) {
+      if (!std::isfinite(value))
+        throw InputError(file, 0, 0, entry.key_path, "cannot override: non-finite value");
+    }
+    const OverrideTarget target = resolve_override(root, file, entry.key_path, entry.values.size());
+    plan_override(text, root, target, entry.key_path, entry.values, result.edits);
+  }
+  result.text = apply_edits(text, result.edits);
+
+  // The edits must say what they mean: the new text has every override where it was asked for.
+  const auto unapplied = [&](const std::string& key_path, const std::string& why) {
+    return InputError(file, 0, 0, key_path,
+                      "cannot override: this file's layout does not take the key (" + why +
+                          "); write the key into the file, then override it");
+  };
+  toml::table check;
+  try {
+    check = toml::parse(result.text, file);
+  } catch (const toml::parse_error& error) {
+    throw unapplied(overrides.front().key_path, std::string(error.description()));
+  }
+  for (const CaseOverride& entry : overrides) {
+    const OverrideTarget landed = resolve_override(check, file, entry.key_path, entry.values.size());
+    if (!holds(landed.value, entry.values)) throw unapplied(entry.key_path, "the value did not land there");
+    for (std::string_view key : keys_replaced_by(landed.schema)) {
+      if (landed.table->contains(key)) throw unapplied(entry.key_path, std::string(key) + " is still there");
+    }
+  }
+  return result;
+}
+
+/// `error` with its position mapped from the overridden text back to the case file, naming the override
+/// when the position lies in a value an override wrote.
+InputError map_error(const InputError& error, const OverriddenText& overridden, const std::string& original) {
+  if (overridden.edits.empty() || error.line <= 0) return error;
+  const std::size_t position =
+      offset_of(overridden.text, {static_cast<toml::source_index>(error.line),
+                                  static_cast<toml::source_index>(std::max(error.column, 1))});
+  std::ptrdiff_t shift = 0;
+  std::size_t original_offset = position;
+  std::string set_by;
+  for (const TextEdit& edit : overridden.edits) {
+    const auto start = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(edit.offset) + shift);
+    if (position < start) break;
+    if (position < start + edit.inserted.size()) {
+      original_offset = edit.offset;
+      set_by = edit.key_path;
+      shift = 0;
+      break;
+    }
+    shift += static_cast<std::ptrdiff_t>(edit.inserted.size()) - static_cast<std::ptrdiff_t>(edit.removed);
+  }
+  if (set_by.empty())
+    original_offset = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(position) - shift);
+  const int line = 1 + static_cast<int>(std::count(
+                           original.begin(), original.begin() + static_cast<long>(original_offset), '\n'));
+  const std::size_t newline =
+      original_offset == 0 ? std::string::npos : original.rfind('\n', original_offset - 1);
+  const std::size_t line_start = newline == std::string::npos ? 0 : newline + 1;
+  const int column = error.column <= 0 ? 0 : static_cast<int>(original_offset - line_start) + 1;
+  return InputError(
+      error.file, line, column, error.key,
+      set_by.empty() ? error.message : error.message + " (value set by the override " + set_by + ")");
+}
+
 // ---- the whole case ----
 
 fs::path find_materials_file(const ConfigTable& root, const fs::path& case_dir) {
@@ -490,9 +865,26 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
 
 }  // namespace
 
-engine::CaseSpec load_case(const fs::path& case_file) {
+engine::CaseSpec load_case(const fs::path& case_file, std::span<const CaseOverride> overrides) {
   const auto document = ConfigDocument::load(case_file.string());
-  return parse_case(*document, case_file);
+  if (overrides.empty()) return parse_case(*document, case_file);
+  const OverriddenText overridden = override_text(case_file.string(), document->text(), overrides);
+  try {
+    ConfigDocument changed(case_file.string(), overridden.text);
+    return parse_case(changed, case_file);
+  } catch (const InputError& error) {
+    if (error.file != case_file.string()) throw;
+    throw map_error(error, overridden, document->text());
+  }
+}
+
+void validate_override_target(const fs::path& case_file, std::string_view key_path, std::size_t width) {
+  const auto document = ConfigDocument::load(case_file.string());
+  const toml::table root = toml::parse(document->text(), case_file.string());
+  resolve_override(root, case_file.string(), key_path, width);
+  // Any numbers prove the layout takes the key; the values themselves are checked when a run loads them.
+  const CaseOverride probe{std::string(key_path), std::vector<double>(width, 1.0)};
+  override_text(case_file.string(), document->text(), std::span(&probe, 1));
 }
 
 std::vector<std::string> keys_looked_up(const fs::path& case_file) {

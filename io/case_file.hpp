@@ -2,16 +2,38 @@
 // The case file: one deterministic run described in TOML, parsed once into engine::CaseSpec (SI units,
 // radians). Keys and units are documented in docs/config.md.
 #include <filesystem>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "engine/spec.hpp"
 
 namespace breakup::io {
 
+/// One value replaced (or added) before the case is validated, e.g. by a campaign sample.
+struct CaseOverride {
+  /// Case-file key path, in the file's units: "initial.altitude_km", "initial.attitude.quaternion_wxyz".
+  /// [[component]], [[joint]] and [[body_name]] elements are addressed by their name, [[release]] elements
+  /// by their component: "joint.propulsion_bay.trigger.altitude_km", "release.rebr.trigger.altitude_km".
+  std::string key_path;
+  std::vector<double> values;  ///< one number, or the elements of an array value
+};
+
 /// Reads and validates a case file, its material library, component meshes and tables. Any bad input
 /// throws InputError naming file:line:column and the key path; nothing is half-read.
-engine::CaseSpec load_case(const std::filesystem::path& case_file);
+/// `overrides` are applied to the file's text before anything is checked, so an overridden value meets
+/// the same range checks and unit conversions as a written one (an error at it names the override). A
+/// quaternion_wxyz override replaces Euler angles; mass_kg replaces density_kg_m3 and vice versa.
+/// CaseSpec::source_text is then the text as run: the file with the overrides written in.
+engine::CaseSpec load_case(const std::filesystem::path& case_file,
+                           std::span<const CaseOverride> overrides = {});
+
+/// Throws InputError naming the case file and `key_path` unless an override of `width` numbers at
+/// `key_path` can be applied to this case (the key exists in the schema, takes that many numbers, and
+/// the case has the element and section it addresses, e.g. a joint of that name with an altitude trigger).
+void validate_override_target(const std::filesystem::path& case_file, std::string_view key_path,
+                              std::size_t width);
 
 /// Every key path the case parser accepts ("initial.altitude_km", "component[].shape.radius_m"),
 /// including the section and inline tables themselves ("initial", "component[].shape").

@@ -8,6 +8,8 @@
 #include <numbers>
 #include <set>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "engine/mesh.hpp"
 #include "io/config_reader.hpp"
@@ -19,6 +21,7 @@ namespace breakup::io {
 namespace {
 
 namespace fs = std::filesystem;
+using engine::Vec3;
 using test::fresh_temp_dir;
 using test::source_dir;
 using test::write_file;
@@ -560,6 +563,118 @@ TEST(CaseFileErrors, WhatNamesFileLineColumnKey) {
                "a.toml:3:7: initial.altitude_km: bad");
   EXPECT_STREQ(InputError("a.toml", 3, 0, "k", "bad").what(), "a.toml:3: k: bad");
   EXPECT_STREQ(InputError("a.toml", 0, 0, "", "cannot open").what(), "a.toml: cannot open");
+}
+
+// ---- overrides (the campaign's hook) ----
+
+/// The InputError `load_case` raises for `overrides` on `text`.
+InputError override_error(const std::string& text, const std::vector<CaseOverride>& overrides) {
+  const fs::path file = write_case(text, "override_bad");
+  try {
+    load_case(file, overrides);
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, file.string());
+    return error;
+  }
+  ADD_FAILURE() << "no InputError for the override " << overrides.front().key_path;
+  return InputError("", 0, 0, "", "");
+}
+
+TEST(CaseOverrides, ReplaceAndAddValuesInFileUnits) {
+  const fs::path file = write_case(kBase, "override");
+  // kBase has no [environment] and no angular velocity: both are added; the altitude is replaced.
+  const std::vector<CaseOverride> overrides{{"initial.altitude_km", {100.5}},
+                                            {"environment.density_factor", {1.25}},
+                                            {"initial.angular_velocity_deg_s", {1.0, -2.0, 3.0}},
+                                            {"termination.time_s", {50}}};
+  const engine::CaseSpec spec = load_case(file, overrides);
+  EXPECT_EQ(spec.initial.altitude_m, 100.5e3);  // km -> m, as for a written value
+  EXPECT_EQ(spec.environment.density_factor, 1.25);
+  EXPECT_EQ(spec.initial.omega_BI_B_rad_s, (Vec3(1.0, -2.0, 3.0) * kDegree));
+  EXPECT_EQ(spec.termination.time_s, 50.0);
+  EXPECT_EQ(spec.initial.latitude_rad, 10.0 * kDegree);  // untouched
+  // The text as run has the overrides written in, and nothing else changed.
+  EXPECT_NE(spec.source_text.find("altitude_km = 100.5\n"), std::string::npos) << spec.source_text;
+  EXPECT_NE(spec.source_text.find("angular_velocity_deg_s = [1, -2, 3]"), std::string::npos);
+  EXPECT_NE(spec.source_text.find("heading_deg = 90.0\n"), std::string::npos);
+  // No overrides: the file as written.
+  EXPECT_EQ(load_case(file).source_text, kBase);
+}
+
+TEST(CaseOverrides, QuaternionReplacesEulerAngles) {
+  // [1, 1, 1, 1] normalised is (1/2, 1/2, 1/2, 1/2), whatever the file's Euler angles were.
+  const std::array<double, 4> half{0.5, 0.5, 0.5, 0.5};
+  const std::vector<CaseOverride> quaternion{{"initial.attitude.quaternion_wxyz", {1.0, 1.0, 1.0, 1.0}}};
+  const std::string inline_euler =
+      replaced(kBase, "heading_deg = 90.0\n",
+               "heading_deg = 90.0\nattitude = { roll_deg = 30, pitch_deg = 20, yaw_deg = 10 }\n");
+  EXPECT_EQ(load_case(write_case(inline_euler), quaternion).initial.q_NB_wxyz, half);
+  const std::string table_euler =
+      kBase + "[initial.attitude]\nroll_deg = 30.0\npitch_deg = 20.0\nyaw_deg = 10.0\n";
+  EXPECT_EQ(load_case(write_case(table_euler), quaternion).initial.q_NB_wxyz, half);
+  EXPECT_EQ(load_case(write_case(kBase), quaternion).initial.q_NB_wxyz, half);  // no attitude at all
+}
+
+TEST(CaseOverrides, ComponentsAreAddressedByName) {
+  // mass_kg replaces the file's density: density * volume = mass (<= 1 ulp).
+  const std::string text =
+      replaced(kBase, "material = \"test_metal\"", "material = \"test_metal\"\ndensity_kg_m3 = 1234.5");
+  const engine::CaseSpec spec =
+      load_case(write_case(text), std::vector<CaseOverride>{{"component.ball.mass_kg", {4.0}}});
+  const engine::ComponentSpec& ball = spec.components.at(0);
+  EXPECT_DOUBLE_EQ(ball.density_kg_m3 * engine::compute_mass_properties(ball.mesh).volume_m3, 4.0);
+}
+
+TEST(CaseOverrides, BadValuesMeetTheParsersChecksAtTheirLine) {
+  // initial.altitude_km must be in [0, 1000]: the error is at the overridden value's line and names it.
+  const InputError range = override_error(kBase, {{"initial.altitude_km", {2000.0}}});
+  EXPECT_EQ(range.line, position_of(kBase, "altitude_km = 120.0").first) << range.what();
+  EXPECT_EQ(range.key, "initial.altitude_km");
+  EXPECT_NE(range.message.find("out of range"), std::string::npos) << range.what();
+  EXPECT_NE(range.message.find("set by the override initial.altitude_km"), std::string::npos) << range.what();
+
+  // An added line does not move the positions of errors below it: termination.time_s = -1 stays at its line.
+  const std::string bad_time = replaced(kBase, "time_s = 100.0", "time_s = -1.0");
+  const InputError shifted = override_error(bad_time, {{"initial.angular_velocity_deg_s", {0.0, 0.0, 1.0}}});
+  EXPECT_EQ(shifted.line, position_of(bad_time, "time_s = -1.0").first) << shifted.what();
+  EXPECT_EQ(shifted.column, position_of(bad_time, "-1.0").second) << shifted.what();
+  EXPECT_EQ(shifted.key, "termination.time_s");
+}
+
+TEST(CaseOverrides, TargetsTheCaseCannotTake) {
+  const fs::path file = write_case(kBase, "override_targets");
+  // Each: key path, width, a part of the message.
+  const std::vector<std::tuple<std::string, std::size_t, std::string>> bad{
+      {"initial.altitud_km", 1, "not a case-file key"},
+      {"initial.angular_velocity_deg_s", 1, "takes 3 numbers, not 1"},
+      {"initial.altitude_km", 2, "takes 1 number, not 2"},
+      {"engine.integrator", 1, "does not take numbers"},
+      {"component.nosuch.mass_kg", 1, "no [[component]] with name \"nosuch\"; the case has: ball"},
+      {"joint.bay.trigger.altitude_km", 1, "the case has no [[joint]]"},
+      {"initial.altitude_km.x", 1, "initial.altitude_km is not a table"},
+      {"initial", 1, "names a section"},
+  };
+  for (const auto& [key_path, width, message] : bad) {
+    try {
+      validate_override_target(file, key_path, width);
+      ADD_FAILURE() << "accepted " << key_path;
+    } catch (const InputError& error) {
+      EXPECT_EQ(error.file, file.string());
+      EXPECT_EQ(error.key, key_path);
+      EXPECT_NE(error.message.find(message), std::string::npos) << error.what();
+    }
+  }
+  for (const auto& [key_path, width] :
+       std::vector<std::pair<std::string, std::size_t>>{{"initial.altitude_km", 1},
+                                                        {"environment.density_factor", 1},
+                                                        {"initial.angular_velocity_deg_s", 3},
+                                                        {"initial.attitude.quaternion_wxyz", 4},
+                                                        {"component.ball.density_kg_m3", 1}}) {
+    EXPECT_NO_THROW(validate_override_target(file, key_path, width)) << key_path;
+  }
+  const InputError twice =
+      override_error(kBase, {{"initial.altitude_km", {100.0}}, {"initial.altitude_km", {90.0}}});
+  EXPECT_NE(twice.message.find("overridden twice"), std::string::npos) << twice.what();
 }
 
 // ---- the parser reads exactly the documented keys ----

@@ -174,7 +174,8 @@ Stagnation stagnation_state(const GasState& gas, double speed_m_s) {
           gas.temperature_K * (1.0 + 0.5 * (gas.gamma - 1.0) * mach * mach)};
 }
 
-/// Free-molecular heat flux with e = exp(-a^2) and f = 1 + erf(a) already evaluated.
+/// Free-molecular heat flux with e = exp(-a^2) and f = 1 + erf(a) = erfc(-a) already evaluated (erfc keeps
+/// f accurate on the lee side, where 1 + erf(a) would cancel).
 double fm_heat_flux(double flux_scale_W_m2, double energy_term, double a, double e, double f) {
   return flux_scale_W_m2 * (energy_term * (e + sqrt_pi * a * f) - 0.5 * e);
 }
@@ -250,7 +251,26 @@ double free_molecular_heat_flux(const GasState& gas, double speed_m_s, double si
       s * s + g / (g - 1.0) - (g + 1.0) / (2.0 * (g - 1.0)) * wall_temperature_K / gas.temperature_K;
   const double a = s * sin_theta;
   const double scale = accommodation_thermal * gas.pressure_Pa * std::sqrt(rt / (2.0 * std::numbers::pi));
-  return fm_heat_flux(scale, energy_term, a, std::exp(-a * a), 1.0 + std::erf(a));
+  return fm_heat_flux(scale, energy_term, a, std::exp(-a * a), std::erfc(-a));
+}
+
+bool leeward_panels_loaded(double knudsen, const AeroSettings& settings) {
+  return knudsen > settings.knudsen_continuum || knudsen > settings.knudsen_continuum_heat;
+}
+
+Vec3 force_coefficients(const AeroResult& result, double reference_area_m2) {
+  const double scale = result.dynamic_pressure_Pa * reference_area_m2;
+  if (!(result.dynamic_pressure_Pa > 0.0) || !(reference_area_m2 > 0.0) || !std::isfinite(scale))
+    return Vec3::Zero();
+  return result.force_B_N / scale;
+}
+
+DragLift split_drag_lift(const Vec3& force_coefficient_B, const Vec3& v_air_B_m_s) {
+  const double speed = v_air_B_m_s.norm();
+  if (!(speed > 0.0) || !std::isfinite(speed)) return {};
+  const Vec3 drag_direction = v_air_B_m_s / speed;
+  const double drag = force_coefficient_B.dot(drag_direction);
+  return {drag, force_coefficient_B - drag * drag_direction};
 }
 
 double heat_flux_bridge(double knudsen, double nose_radius_m) {
@@ -325,6 +345,7 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
                                                  in.wall_temperature_K, settings);
   }
   const bool need_fm_heat = w_fm_heat > 0.0;
+  const bool load_leeward = leeward_panels_loaded(knudsen, settings);
 
   // Free-molecular constants (physics.md §2.2, §3.1).
   const double rt = gas.gas_constant_J_kgK * gas.temperature_K;
@@ -347,7 +368,7 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   // Stagnation heat flux: the panel formula at sin(theta) = 1.
   {
     double q = q_cont_stag;
-    if (need_fm_heat) q += fm_heat_flux(fm_flux_scale, energy_term, s, std::exp(-s * s), 1.0 + std::erf(s));
+    if (need_fm_heat) q += fm_heat_flux(fm_flux_scale, energy_term, s, std::exp(-s * s), std::erfc(-s));
     out.stagnation_heat_flux_W_m2 = q;
   }
 
@@ -362,23 +383,27 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& normal = panels.normal[i];
     const double sin_theta = -normal.dot(v_hat);
-    if (!(sin_theta > 0.0)) continue;
+    const bool windward = sin_theta > 0.0;
+    if (!windward && !load_leeward) continue;
     const double area = panels.area_m2[i];
+    if (!(area > 0.0)) continue;
     if (!shadowed.empty() && shadowed[i] != 0) {
-      shadowed_area += area;
+      if (windward) shadowed_area += area;
       continue;
     }
-    wetted_area += area;
     double p = 0.0;
     double q = 0.0;
     double tau = 0.0;
     Vec3 panel_force = Vec3::Zero();
-    if (need_cont_p) p = newtonian_p * sin_theta * sin_theta;
-    q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
+    if (windward) {
+      wetted_area += area;
+      if (need_cont_p) p = newtonian_p * sin_theta * sin_theta;
+      q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
+    }
     if (need_fm_p || need_fm_heat) {
       const double a = s * sin_theta;
       const double e = std::exp(-a * a);
-      const double f = 1.0 + std::erf(a);
+      const double f = std::erfc(-a);
       const double momentum_term = e + sqrt_pi * a * f;
       if (need_fm_p) {
         const double cp_fm = inv_s2 * ((specular_term * a + diffuse_term) * e +

@@ -6,8 +6,17 @@
 //
 // Conventions:
 // - theta is the inclination of a panel to the flow: sin(theta) = n_out . (-V_hat), V_hat the direction
-//   the air moves relative to the body. Only windward (sin(theta) > 0), unshadowed panels are wetted;
-//   every other panel gets zero pressure, shear and heat (TITAN evaluates wetted facets only).
+//   the air moves relative to the body. Windward panels have sin(theta) > 0, leeward ones sin(theta) <= 0.
+// - Which panels are loaded: a panel flagged in `shadowed` gets nothing. Windward unflagged panels get the
+//   Newtonian and the free-molecular parts, bridged. Leeward unflagged panels have no continuum part
+//   (Modified Newtonian), so in continuum flow they get nothing (TITAN's rule), but whenever a free-molecular
+//   part is blended in (leeward_panels_loaded) they get the Schaaf-Chambre pressure and shear and the
+//   free-molecular heat flux with their negative a = s sin(theta), times the same bridge as windward panels:
+//   p = B p_fm, tau = B tau_fm, q = B_q q_fm. This is the lee-side term that TITAN drops (physics.md §2.2),
+//   about 1/(2 s^2) of the sphere Cd. The flags for leeward panels must then come from a visibility test
+//   (ShadowScene with ShadowRays::all_panels); an empty span means every panel is exposed. The
+//   free-molecular heat flux of a panel can be negative (net cooling) when the wall is much hotter than
+//   the gas and the panel sees little of the flow.
 // - Pressures are gauge (p_inf is not added). Force on panel i: F_i = (-p_i n_i + tau_i t_i) A_i, t_i the
 //   unit tangential projection of V_hat; moments about `center_of_mass_B_m` (physics.md §2.5).
 // - Pressure regime from Kn = mean free path / reference length: Kn <= knudsen_continuum continuum,
@@ -68,6 +77,12 @@ struct AeroResult {
   double shadowed_area_m2 = 0.0;              ///< [m^2] windward area that is shadowed
 };
 
+/// Aerodynamic force coefficient split along the air velocity.
+struct DragLift {
+  double drag = 0.0;           ///< [-] C_D: component along the air velocity relative to the body
+  Vec3 lift_B = Vec3::Zero();  ///< [-] C_L vector: the rest, perpendicular to the air velocity, body axes
+};
+
 /// Optional per-panel output (resized by evaluate_aerothermo to the panel count).
 struct PanelField {
   std::vector<double> pressure_Pa;     ///< [Pa] gauge pressure
@@ -80,6 +95,18 @@ struct PanelField {
 /// temperature gives a zero result. Allocates nothing unless `field` is given.
 void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
                          const AeroSettings& settings, AeroResult& out, PanelField* field = nullptr);
+
+/// Whether evaluate_aerothermo loads unflagged leeward panels at this Knudsen number: true when a
+/// free-molecular part enters the pressure (Kn > knudsen_continuum) or the heat flux
+/// (Kn > knudsen_continuum_heat). Shadow rays for leeward panels are needed exactly then.
+bool leeward_panels_loaded(double knudsen, const AeroSettings& settings);
+
+/// [-] Force coefficient C_F = F / (q_inf A), body axes; zero when q_inf or A is not positive.
+Vec3 force_coefficients(const AeroResult& result, double reference_area_m2);
+
+/// Splits a force coefficient (body axes) into drag along `v_air_B_m_s` (the air velocity relative to the
+/// body, any length > 0) and the perpendicular lift vector; all zero for a zero or non-finite velocity.
+DragLift split_drag_lift(const Vec3& force_coefficient_B, const Vec3& v_air_B_m_s);
 
 /// [-] Modified Newtonian stagnation pressure coefficient (p02 - p_inf) / q_inf with the Rayleigh pitot
 /// p02 (physics.md §2.1); 1 for M <= 1 (TITAN); the M -> infinity limit for an infinite Mach number.

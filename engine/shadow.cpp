@@ -9,6 +9,7 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -16,8 +17,9 @@ namespace breakup::engine {
 
 namespace {
 
-constexpr double origin_lift_relative = 1e-5;  // [-] of the body scale; see the header
-constexpr unsigned int rays_per_stream = 256;  // one rtcOccluded1M call (12 KiB of rays on the stack)
+constexpr double origin_lift_relative = 1e-5;       // [-] of the body scale; see the header
+constexpr unsigned int rays_per_stream = 256;       // one rtcOccluded1M call (12 KiB of rays on the stack)
+constexpr double convex_tolerance_relative = 1e-6;  // [-] of the largest extent; see the header
 
 struct Body {
   RTCScene scene = nullptr;
@@ -25,8 +27,94 @@ struct Body {
   Mat3 R_OB = Mat3::Identity();
   Vec3 r_BO_O_m = Vec3::Zero();
   double radius_m = 0.0;  // largest vertex distance from the body origin
+  bool convex = false;
+  bool enabled = true;            // as last requested
+  bool enabled_committed = true;  // as the committed top-level scene has it
   bool pose_dirty = true;
 };
+
+std::size_t find_root(std::vector<std::size_t>& parent, std::size_t i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+/// One closed, consistently wound, edge-connected shell with every edge convex (see the header).
+bool is_convex_shell(const TriangleMesh& mesh) {
+  const std::size_t n = mesh.triangles.size();
+  if (n < 4) return false;
+  const std::size_t vertex_count = mesh.vertices_m.size();
+  for (const auto& t : mesh.triangles) {
+    for (const std::uint32_t v : t) {
+      if (v >= vertex_count || !mesh.vertices_m[v].allFinite()) return false;
+    }
+  }
+  struct Edge {
+    std::uint32_t lo, hi;  // vertex indices, lo < hi
+    std::uint32_t triangle;
+    std::uint8_t corner;  // the triangle's vertex opposite the edge (0, 1, 2)
+    bool forward;         // the triangle runs lo -> hi
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * n);
+  for (std::size_t t = 0; t < n; ++t) {
+    const auto& tri = mesh.triangles[t];
+    for (std::uint8_t k = 0; k < 3; ++k) {
+      const std::uint32_t a = tri[(k + 1) % 3];
+      const std::uint32_t b = tri[(k + 2) % 3];
+      if (a == b) return false;
+      edges.push_back({std::min(a, b), std::max(a, b), static_cast<std::uint32_t>(t), k, a < b});
+    }
+  }
+  std::sort(edges.begin(), edges.end(),
+            [](const Edge& x, const Edge& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
+
+  double tolerance_m = 0.0;
+  {
+    Vec3 lo = mesh.vertices_m[mesh.triangles[0][0]];
+    Vec3 hi = lo;
+    for (const auto& t : mesh.triangles) {
+      for (const std::uint32_t v : t) {
+        lo = lo.cwiseMin(mesh.vertices_m[v]);
+        hi = hi.cwiseMax(mesh.vertices_m[v]);
+      }
+    }
+    tolerance_m = convex_tolerance_relative * (hi - lo).maxCoeff();
+  }
+  // Signed distance of `point` in front of triangle t's plane, or 0 for a degenerate triangle.
+  const auto height_above = [&mesh](std::uint32_t t, const Vec3& point) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3& a = mesh.vertices_m[tri[0]];
+    const Vec3 normal = (mesh.vertices_m[tri[1]] - a).cross(mesh.vertices_m[tri[2]] - a);
+    const double length = normal.norm();
+    return length > 0.0 ? (point - a).dot(normal) / length : 0.0;
+  };
+
+  std::vector<std::size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  std::size_t shells = n;
+  for (std::size_t e = 0; e < edges.size(); e += 2) {
+    // Closed and manifold: every edge is used by exactly two triangles, in opposite directions.
+    if (e + 1 >= edges.size()) return false;
+    const Edge& x = edges[e];
+    const Edge& y = edges[e + 1];
+    if (x.lo != y.lo || x.hi != y.hi || x.forward == y.forward) return false;
+    if (e + 2 < edges.size() && edges[e + 2].lo == x.lo && edges[e + 2].hi == x.hi) return false;
+    const Vec3& opposite_x = mesh.vertices_m[mesh.triangles[x.triangle][x.corner]];
+    const Vec3& opposite_y = mesh.vertices_m[mesh.triangles[y.triangle][y.corner]];
+    if (height_above(x.triangle, opposite_y) > tolerance_m) return false;
+    if (height_above(y.triangle, opposite_x) > tolerance_m) return false;
+    const std::size_t root_x = find_root(parent, x.triangle);
+    const std::size_t root_y = find_root(parent, y.triangle);
+    if (root_x != root_y) {
+      parent[root_x] = root_y;
+      --shells;
+    }
+  }
+  return shells == 1;
+}
 
 /// Restores the caller's MXCSR on scope exit; sets flush-to-zero and denormals-are-zero for Embree.
 class FlushDenormalsScope {
@@ -93,6 +181,7 @@ int ShadowScene::add_body(const TriangleMesh& mesh_B) {
   for (const Vec3& v : mesh_B.vertices_m) {
     if (v.allFinite()) body.radius_m = std::max(body.radius_m, v.norm());
   }
+  body.convex = is_convex_shell(mesh_B);
   const int index = static_cast<int>(s.bodies.size());
   if (!s.usable()) {
     s.bodies.push_back(body);
@@ -147,6 +236,7 @@ void ShadowScene::set_enabled(int body, bool enabled) {
   Impl& s = *impl_;
   assert(body >= 0 && body < body_count());
   Body& b = s.bodies[static_cast<std::size_t>(body)];
+  b.enabled = enabled;
   if (b.instance) {
     if (enabled) {
       rtcEnableGeometry(b.instance);
@@ -161,6 +251,7 @@ void ShadowScene::commit() {
   Impl& s = *impl_;
   if (!s.usable()) return;
   for (Body& b : s.bodies) {
+    b.enabled_committed = b.enabled;
     if (!b.pose_dirty || !b.instance) continue;
     std::array<float, 12> column_major{};  // 3x4: columns R e_x, R e_y, R e_z, translation
     for (int c = 0; c < 3; ++c) {
@@ -178,7 +269,7 @@ void ShadowScene::commit() {
 }
 
 std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
-                                          std::span<std::uint8_t> flags) const {
+                                          std::span<std::uint8_t> flags, ShadowRays rays_for) const {
   const Impl& s = *impl_;
   assert(body >= 0 && body < body_count());
   assert(flags.size() == panels_B.normal.size());
@@ -187,20 +278,23 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   assert(!s.needs_commit && "ShadowScene::commit() after changes");
 
   const Body& b = s.bodies[static_cast<std::size_t>(body)];
+  bool others_enabled = false;
+  for (std::size_t k = 0; k < s.bodies.size(); ++k) {
+    if (k != static_cast<std::size_t>(body) && s.bodies[k].enabled_committed) others_enabled = true;
+  }
+  if (!others_enabled && (b.convex || !b.enabled_committed)) return 0;
+
   const double flow_norm = flow_dir_B.norm();
   if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return 0;
   const Vec3 flow_hat_B = flow_dir_B / flow_norm;
   const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
   if (!upstream_O.allFinite()) return 0;
   const double lift_m = origin_lift_relative * (b.radius_m + b.r_BO_O_m.norm());
-  const float dir_x = static_cast<float>(upstream_O.x());
-  const float dir_y = static_cast<float>(upstream_O.y());
-  const float dir_z = static_cast<float>(upstream_O.z());
+  const bool leeward_rays = rays_for == ShadowRays::all_panels;
 
   FlushDenormalsScope denormals;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
   std::array<RTCRay, rays_per_stream> rays;
   unsigned int pending = 0;
@@ -214,29 +308,43 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     pending = 0;
   };
 
+  // Pass 0: windward panels, parallel (coherent) rays upstream. Pass 1: leeward panels, each along its
+  // own normal (incoherent).
   const std::size_t n = panels_B.normal.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3& normal_B = panels_B.normal[i];
-    if (!(normal_B.dot(flow_hat_B) < 0.0)) continue;
-    const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
-    if (!origin_O.allFinite()) continue;
-    RTCRay& ray = rays[pending];
-    ray.org_x = static_cast<float>(origin_O.x());
-    ray.org_y = static_cast<float>(origin_O.y());
-    ray.org_z = static_cast<float>(origin_O.z());
-    ray.tnear = 0.0f;
-    ray.dir_x = dir_x;
-    ray.dir_y = dir_y;
-    ray.dir_z = dir_z;
-    ray.time = 0.0f;
-    ray.tfar = std::numeric_limits<float>::infinity();
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = static_cast<unsigned int>(i);
-    ray.flags = 0;
-    if (++pending == rays_per_stream) flush();
+  for (int pass = 0; pass < (leeward_rays ? 2 : 1); ++pass) {
+    const bool windward_pass = pass == 0;
+    context.flags =
+        windward_pass ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3& normal_B = panels_B.normal[i];
+      const bool windward = normal_B.dot(flow_hat_B) < 0.0;
+      if (windward != windward_pass || !(normal_B.squaredNorm() > 0.0)) continue;
+      const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
+      const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
+      if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
+      RTCRay& ray = rays[pending];
+      ray.org_x = static_cast<float>(origin_O.x());
+      ray.org_y = static_cast<float>(origin_O.y());
+      ray.org_z = static_cast<float>(origin_O.z());
+      ray.tnear = 0.0f;
+      ray.dir_x = static_cast<float>(direction_O.x());
+      ray.dir_y = static_cast<float>(direction_O.y());
+      ray.dir_z = static_cast<float>(direction_O.z());
+      ray.time = 0.0f;
+      ray.tfar = std::numeric_limits<float>::infinity();
+      ray.mask = 0xFFFFFFFFu;
+      ray.id = static_cast<unsigned int>(i);
+      ray.flags = 0;
+      if (++pending == rays_per_stream) flush();
+    }
+    if (pending > 0) flush();
   }
-  if (pending > 0) flush();
   return cast;
+}
+
+bool ShadowScene::is_convex(int body) const {
+  assert(body >= 0 && body < body_count());
+  return impl_->bodies[static_cast<std::size_t>(body)].convex;
 }
 
 std::string_view ShadowScene::first_error() const {

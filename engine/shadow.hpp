@@ -6,13 +6,31 @@
 // bodies in a local floating origin O. The caller keeps O near the bodies (metres from them, never ECEF):
 // Embree is single precision, so centroids are transformed to O in double and only then rounded to float.
 //
-// Rays: from each windward panel centroid (n . flow_dir < 0) upstream along -flow_dir, against every
-// enabled body, the source body included (a concave body may shadow itself). The origin is lifted off the
-// source triangle along its outward normal by 1e-5 of the body's scale (its largest vertex distance from
-// the body origin plus the distance of that origin from O): about 100 float ulps, so the source triangle
-// lies behind the ray (t < 0) even at grazing incidence, while a neighbour meeting it at a concave edge still
-// can shadow it. Rays with a non-finite origin or direction are not cast (Embree aborts on NaN). Tracing uses
-// rtcOccluded1M streams with the coherent flag under FTZ/DAZ; the caller's MXCSR is restored afterwards.
+// Visibility rule (one occlusion ray per panel from its centroid, against every enabled body, the source
+// body included: a concave body may shadow itself):
+// - windward panel (n . flow_dir < 0): the ray goes upstream, along -flow_dir (physics.md §2, TITAN);
+// - leeward panel (n . flow_dir >= 0, n != 0), only with ShadowRays::all_panels: in rarefied flow molecules
+//   reach it from the open half-space above it, so the ray goes along its own outward normal n.
+// flags[i] = 1 means the ray of panel i is blocked. A single ray is a crude visibility test: a leeward
+// panel that sees half of the sky past a neighbour counts as fully exposed or fully blocked depending on
+// what lies straight above its centroid, and the free-molecular flux reaching it is not reduced by what
+// the incoming molecules' thermal spread would have met. It does give the right answer in the limits that
+// matter: a body sealed inside another gets no flow, a convex body alone is fully exposed, and the lee side
+// of a body in another's wake is blocked where that body covers it.
+//
+// The ray origin is lifted off the source triangle along its outward normal by 1e-5 of the body's scale
+// (its largest vertex distance from the body origin plus the distance of that origin from O): about 100
+// float ulps, so the source triangle lies behind the ray (t < 0) even at grazing incidence, while a
+// neighbour meeting it at a concave edge still can shadow it. Rays with a non-finite origin or direction,
+// and panels with a zero normal, are not cast (Embree aborts on NaN). Tracing uses rtcOccluded1M streams
+// with the coherent flag under FTZ/DAZ; the caller's MXCSR is restored afterwards.
+//
+// Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
+// edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's
+// plane, within 1e-6 of the largest bounding-box extent: flatter dents than that are below the ray lift
+// anyway). When the queried body is the only enabled one and convex (or no body is enabled),
+// compute_shadowed returns all-zero flags and casts no ray: a convex body cannot block its own upstream or
+// normal rays.
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -22,6 +40,12 @@
 #include "engine/mesh.hpp"
 
 namespace breakup::engine {
+
+/// Which panels get a visibility ray (see the header comment).
+enum class ShadowRays {
+  windward_only,  ///< continuum: Modified Newtonian loads windward panels only
+  all_panels,     ///< transitional and free molecular: leeward panels carry Schaaf-Chambre loads too
+};
 
 class ShadowScene {
  public:
@@ -45,12 +69,16 @@ class ShadowScene {
   /// Applies pose and enable changes; required before compute_shadowed after any change.
   void commit();
 
-  /// flags[i] = 1 if windward panel i of `body` is blocked upstream, 0 otherwise (leeward panels get 0:
-  /// the panel method zeroes them anyway). `flow_dir_B` is the direction the air moves, in body axes
-  /// (any length > 0). `flags.size()` must equal the panel count. Returns the number of rays cast.
+  /// flags[i] = 1 if the visibility ray of panel i of `body` is blocked, 0 otherwise (and 0 for every
+  /// leeward panel with ShadowRays::windward_only). `flow_dir_B` is the direction the air moves, in body
+  /// axes (any length > 0). `flags.size()` must equal the panel count. Returns the number of rays cast
+  /// (0 under the convex shortcut).
   std::size_t compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
-                               std::span<std::uint8_t> flags) const;
+                               std::span<std::uint8_t> flags,
+                               ShadowRays rays = ShadowRays::windward_only) const;
 
+  /// Whether add_body found the body's mesh convex (see the header comment).
+  [[nodiscard]] bool is_convex(int body) const;
   /// The first error Embree reported (empty if none). A failed device makes every call a no-op.
   [[nodiscard]] std::string_view first_error() const;
   [[nodiscard]] int body_count() const;

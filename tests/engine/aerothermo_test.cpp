@@ -1,6 +1,7 @@
 // Panel aerothermodynamics against the closed forms and tables of reference physics.md §2-3.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -8,6 +9,7 @@
 #include <limits>
 #include <new>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "engine/aerothermo.hpp"
@@ -277,37 +279,44 @@ GasState gas_with_speed_ratio(double s) {
   return air(t, 1e-10);
 }
 
-/// Slow oracle: the §2.2 Cp and C_tau integrated over a sphere in latitude strips (Simpson, 4000
+/// [-] The §2.2 Schaaf-Chambre Cp and C_tau written out term by term (sigma_n = sigma_t = 1 unless given).
+double schaaf_chambre_cp(double s, double sin_theta, double tw_ratio, double sigma_n = 1.0) {
+  const double a = s * sin_theta;
+  return (((2.0 - sigma_n) / std::sqrt(pi) * a + 0.5 * sigma_n * std::sqrt(tw_ratio)) * std::exp(-a * a) +
+          ((2.0 - sigma_n) * (a * a + 0.5) + 0.5 * sigma_n * std::sqrt(pi) * std::sqrt(tw_ratio) * a) *
+              (1.0 + std::erf(a))) /
+         (s * s);
+}
+double schaaf_chambre_c_tau(double s, double sin_theta) {
+  const double a = s * sin_theta;
+  const double cos_theta = std::sqrt(1.0 - sin_theta * sin_theta);
+  return cos_theta / (s * std::sqrt(pi)) * (std::exp(-a * a) + std::sqrt(pi) * a * (1.0 + std::erf(a)));
+}
+
+/// Slow oracle: the §2.2 Cp and C_tau integrated over the whole sphere in latitude strips (Simpson, 4000
 /// intervals). Drag per unit q pi R^2 = 2 int (Cp sin(theta) + C_tau cos(theta)) cos(theta) d theta over
-/// theta in [-pi/2, pi/2] (the whole sphere) or [0, pi/2] (windward half only).
-double sphere_cd_by_quadrature(double s, double tw_ratio, bool windward_only) {
+/// theta in [-pi/2, pi/2].
+double sphere_cd_by_quadrature(double s, double tw_ratio) {
   const auto integrand = [&](double theta) {
-    const double a = s * std::sin(theta);
-    const double e = std::exp(-a * a);
-    const double f = 1.0 + std::erf(a);
-    const double cp = ((a / std::sqrt(pi) + 0.5 * std::sqrt(tw_ratio)) * e +
-                       ((a * a + 0.5) + 0.5 * std::sqrt(pi) * std::sqrt(tw_ratio) * a) * f) /
-                      (s * s);
-    const double c_tau = std::cos(theta) / (s * std::sqrt(pi)) * (e + std::sqrt(pi) * a * f);
-    return 2.0 * (cp * std::sin(theta) + c_tau * std::cos(theta)) * std::cos(theta);
+    const double sin_theta = std::sin(theta);
+    return 2.0 *
+           (schaaf_chambre_cp(s, sin_theta, tw_ratio) * sin_theta +
+            schaaf_chambre_c_tau(s, sin_theta) * std::cos(theta)) *
+           std::cos(theta);
   };
-  const double lo = windward_only ? 0.0 : -pi / 2.0;
-  const double hi = pi / 2.0;
   const int n = 4000;
-  const double h = (hi - lo) / n;
-  double sum = integrand(lo) + integrand(hi);
-  for (int k = 1; k < n; ++k) sum += (k % 2 == 1 ? 4.0 : 2.0) * integrand(lo + k * h);
+  const double h = pi / n;
+  double sum = integrand(-pi / 2.0) + integrand(pi / 2.0);
+  for (int k = 1; k < n; ++k) sum += (k % 2 == 1 ? 4.0 : 2.0) * integrand(-pi / 2.0 + k * h);
   return sum * h / 3.0;
 }
 
 TEST(SchaafChambre, SphereDragTable) {
-  // physics.md §2.3: diffuse, fully accommodated free-molecular sphere Cd (reference pi R^2), 4 digits.
-  // That table integrates the whole sphere; like TITAN (physics.md §2.2) we load wetted (windward) panels
-  // only, which drops the lee-side thermal flux, about 1/(2 s^2) in Cd (0.9 % at s = 5, 0.04 % at
-  // s = 25.7). So: (1) the quadrature oracle over the whole sphere reproduces the table, (2) the panel sum
-  // matches the oracle over the windward half, (3) the panel sum meets the table within 0.2 % where the
-  // lee side is below that (s >= 20). Icosphere with 6 subdivisions (81 920 facets): its projected area
-  // is 8e-5 below pi R^2 (measured).
+  // physics.md §2.3: diffuse, fully accommodated free-molecular sphere Cd (reference pi R^2), 4 digits;
+  // the table integrates the whole sphere, lee side included. (1) The quadrature oracle reproduces the
+  // table to its rounding. (2) The panel sum on an icosphere with 6 subdivisions (81 920 facets), every
+  // panel exposed, meets the table within 0.2 % (issue 2 §9) at every s: measured relative errors are
+  // -5.7e-5 to -8.7e-5 (the projected area of the mesh is 8e-5 below pi R^2; the table rounds to 2.5e-5).
   const double radius = 1.0;
   const PanelSet panels = compute_panels(make_sphere(radius, 6));
   struct Row {
@@ -318,11 +327,12 @@ TEST(SchaafChambre, SphereDragTable) {
                                {20.0, 2.0641, 2.1371},
                                {25.7, 2.0490, 2.1058},
                                {30.0, 2.0416, 2.0903}};
+  double worst = 0.0;
+  std::string errors;
   for (const Row& row : table) {
     for (const double tw_ratio : {1.0, 5.0}) {
       const double expected = tw_ratio == 1.0 ? row.cd_tw1 : row.cd_tw5;
-      EXPECT_NEAR(sphere_cd_by_quadrature(row.s, tw_ratio, false), expected, 5e-5)
-          << row.s << " " << tw_ratio;
+      EXPECT_NEAR(sphere_cd_by_quadrature(row.s, tw_ratio), expected, 5e-5) << row.s << " " << tw_ratio;
 
       const GasState gas = gas_with_speed_ratio(row.s);
       AeroInput in = input_at_knudsen(gas, 7500.0, 1e3);
@@ -331,19 +341,84 @@ TEST(SchaafChambre, SphereDragTable) {
       evaluate_aerothermo(panels, {}, in, AeroSettings{}, r);
       ASSERT_EQ(r.regime, FlowRegime::free_molecular);
       const double cd = drag_along(r, in.v_air_B_m_s) / (r.dynamic_pressure_Pa * pi * radius * radius);
-      const double windward = sphere_cd_by_quadrature(row.s, tw_ratio, true);
-      // Faceting error: 3e-4 for the smooth part, plus a first-order term where the wetted-only rule cuts the
-      // integrand at the equator (a jump of about 2 C_tau(a = 0) = 2/(s sqrt(pi))): facet size h = 0.016 rad
-      // times half that jump.
-      const double facet_rad = 0.016;
-      const double tolerance = 3e-4 * windward + facet_rad / (row.s * std::sqrt(pi));
-      EXPECT_NEAR(cd, windward, tolerance) << "s " << row.s << " Tw/T " << tw_ratio;
-      if (row.s >= 20.0) {
-        EXPECT_NEAR(cd, expected, 2e-3 * expected) << "s " << row.s << " Tw/T " << tw_ratio;
-      }
+      EXPECT_NEAR(cd, expected, 2e-3 * expected) << "s " << row.s << " Tw/T " << tw_ratio;
+      worst = std::max(worst, std::abs(cd / expected - 1.0));
+      errors += " " + std::to_string(cd / expected - 1.0);
       EXPECT_NEAR(r.force_B_N.head<2>().norm(), 0.0, 1e-9 * r.force_B_N.norm());  // no side force
     }
   }
+  RecordProperty("worst_relative_error", std::to_string(worst));
+  RecordProperty("relative_errors", errors);
+}
+
+TEST(SchaafChambre, LeeSideOfAPlate) {
+  // physics.md §2.2: a leeward panel (a = s sin(theta) < 0) carries the Schaaf-Chambre pressure and shear
+  // with its negative a in free-molecular flow (s = 2 so that the lee terms are sizeable). The hand
+  // evaluation of the §2.2 formula at s = 2, sin(theta) = -0.3, Tw/T = 1 gives Cp = 0.0606762 and
+  // C_tau = 0.0743764 (evaluated offline with /usr/bin/python3, math.erf).
+  const double s = 2.0;
+  const GasState gas = gas_with_speed_ratio(s);
+  AeroInput in = input_at_knudsen(gas, 7500.0, 1e3);
+  in.wall_temperature_K = gas.temperature_K;
+  const double sin_theta = -0.3;
+  // Air along -z: sin(theta) = n_z.
+  const Vec3 normal(std::sqrt(1.0 - sin_theta * sin_theta), 0.0, sin_theta);
+  AeroResult r;
+  PanelField field;
+  evaluate_aerothermo(single_panel(normal), {}, in, AeroSettings{}, r, &field);
+  const double q = r.dynamic_pressure_Pa;
+  EXPECT_NEAR(field.pressure_Pa[0] / q, schaaf_chambre_cp(s, sin_theta, 1.0), 1e-12);
+  EXPECT_NEAR(field.pressure_Pa[0] / q, 0.0606762, 5e-8);
+  EXPECT_NEAR(field.shear_Pa[0] / q, schaaf_chambre_c_tau(s, sin_theta), 1e-12);
+  EXPECT_NEAR(field.shear_Pa[0] / q, 0.0743764, 5e-8);
+  // F = (-p n + tau t_hat) A, t_hat the tangential projection of V_hat (physics.md §2.2).
+  const Vec3 v_hat(0.0, 0.0, -1.0);
+  const Vec3 t_hat = (v_hat - v_hat.dot(normal) * normal).normalized();
+  const Vec3 expected_force = -field.pressure_Pa[0] * normal + field.shear_Pa[0] * t_hat;
+  EXPECT_NEAR((r.force_B_N - expected_force).norm(), 0.0, 1e-12 * q);
+  // Free-molecular heat flux with the same negative inclination (physics.md §3.1).
+  EXPECT_NEAR(field.heat_flux_W_m2[0],
+              free_molecular_heat_flux(gas, 7500.0, sin_theta, gas.temperature_K, 1.0),
+              1e-12 * std::abs(field.heat_flux_W_m2[0]));
+  EXPECT_EQ(r.wetted_area_m2, 0.0);  // wetted and shadowed areas count windward panels only
+
+  // A two-sided plate normal to the flow: the back face (a = -s) pushes upstream by Cp(-s) q A.
+  PanelSet two_sided = single_panel(Vec3(0.0, 0.0, 1.0));
+  two_sided.centroid_m.push_back(Vec3::Zero());
+  two_sided.normal.push_back(Vec3(0.0, 0.0, -1.0));
+  two_sided.area_m2.push_back(1.0);
+  evaluate_aerothermo(two_sided, {}, in, AeroSettings{}, r);
+  EXPECT_NEAR(-r.force_B_N.z() / q, schaaf_chambre_cp(s, 1.0, 1.0) - schaaf_chambre_cp(s, -1.0, 1.0), 1e-12);
+  // A shadow flag on the back face removes its load.
+  const std::vector<std::uint8_t> back_blocked{0, 1};
+  evaluate_aerothermo(two_sided, back_blocked, in, AeroSettings{}, r);
+  EXPECT_NEAR(-r.force_B_N.z() / q, schaaf_chambre_cp(s, 1.0, 1.0), 1e-12);
+
+  // Continuum: the lee side stays at zero (Modified Newtonian, physics.md §2.1).
+  evaluate_aerothermo(single_panel(normal), {}, input_at_knudsen(gas, 7500.0, 1e-4), AeroSettings{}, r);
+  EXPECT_EQ(r.force_B_N, Vec3::Zero());
+  EXPECT_EQ(r.heat_rate_W, 0.0);
+}
+
+TEST(SchaafChambre, LeeSideTermsStayAccurateDeepInTheWake) {
+  // For a << 0, 1 + erf(a) and e^-a^2 + sqrt(pi) a (1 + erf a) cancel; with erfc the panel values keep
+  // their asymptotic form: C_tau / cos(theta) -> e^-a^2 / (2 a^2 s sqrt(pi)) (1 - 3/(2 a^2) + ...), from
+  // the erfc expansion erfc(x) = e^-x^2 / (x sqrt(pi)) (1 - 1/(2x^2) + 3/(4x^4) - ...). At a = -20
+  // the first two terms hold to 2.4e-5 relative (the next one is 15/(4 a^4)).
+  const double s = 20.0;
+  const GasState gas = gas_with_speed_ratio(s);
+  const AeroInput in = input_at_knudsen(gas, 7500.0, 1e3);
+  const double sin_theta = -1.0 + 1e-9;  // cos(theta) > 0 so that shear exists
+  AeroResult r;
+  PanelField field;
+  evaluate_aerothermo(single_panel(Vec3(std::sqrt(1.0 - sin_theta * sin_theta), 0.0, sin_theta)), {}, in,
+                      AeroSettings{}, r, &field);
+  const double a = s * sin_theta;
+  const double cos_theta = std::sqrt(1.0 - sin_theta * sin_theta);
+  const double asymptotic =
+      cos_theta * std::exp(-a * a) / (2.0 * a * a * s * std::sqrt(pi)) * (1.0 - 3.0 / (2.0 * a * a));
+  EXPECT_GT(field.shear_Pa[0], 0.0);
+  EXPECT_NEAR(field.shear_Pa[0] / r.dynamic_pressure_Pa, asymptotic, 1e-4 * asymptotic);
 }
 
 TEST(SchaafChambre, FlatPlateNormal) {
@@ -411,6 +486,44 @@ TEST(Bridging, PressureAndShearFollowTheDocumentedBlend) {
   EXPECT_NEAR((mid.force_B_N - expected_force).norm(), 0.0, 1e-12 * fm.force_B_N.norm());
 }
 
+TEST(Bridging, LeewardPanelsGetTheBridgedFreeMolecularPart) {
+  // Header rule: a leeward panel has no continuum part, so p = B p_fm, tau = B tau_fm, q = B_q q_fm
+  // (physics.md §2.4, §3.3), and nothing at all in continuum.
+  const GasState gas = ussa70km();
+  const PanelSet lee = single_panel(Vec3(0.6, 0.0, -0.2));
+  const AeroSettings settings;
+  AeroResult cont, fm, mid;
+  PanelField fm_field, mid_field;
+  evaluate_aerothermo(lee, {}, input_at_knudsen(gas, 7500.0, 1e-4), settings, cont);
+  evaluate_aerothermo(lee, {}, input_at_knudsen(gas, 7500.0, 1e3), settings, fm, &fm_field);
+  evaluate_aerothermo(lee, {}, input_at_knudsen(gas, 7500.0, 1.0), settings, mid, &mid_field);
+  EXPECT_EQ(cont.force_B_N, Vec3::Zero());
+  EXPECT_EQ(cont.heat_rate_W, 0.0);
+  const double b = bridging_factor(1.0, 1e-3, 100.0);
+  EXPECT_GT(fm_field.pressure_Pa[0], 0.0);
+  EXPECT_NEAR(mid_field.pressure_Pa[0], b * fm_field.pressure_Pa[0], 1e-12 * fm_field.pressure_Pa[0]);
+  EXPECT_NEAR(mid_field.shear_Pa[0], b * fm_field.shear_Pa[0], 1e-12 * fm_field.shear_Pa[0]);
+  EXPECT_NEAR((mid.force_B_N - b * fm.force_B_N).norm(), 0.0, 1e-12 * fm.force_B_N.norm());
+  const double q_fm = free_molecular_heat_flux(gas, 7500.0, -0.2 / std::sqrt(0.4), 300.0, 1.0);
+  EXPECT_NEAR(mid_field.heat_flux_W_m2[0], heat_flux_bridge(1.0, 1.0) * q_fm, 1e-12 * std::abs(q_fm));
+  // Between knudsen_continuum and knudsen_continuum_heat only the pressure has a free-molecular part.
+  PanelField low_field;
+  AeroResult low;
+  evaluate_aerothermo(lee, {}, input_at_knudsen(gas, 7500.0, 1e-2), settings, low, &low_field);
+  EXPECT_GT(low_field.pressure_Pa[0], 0.0);
+  EXPECT_EQ(low_field.heat_flux_W_m2[0], 0.0);
+}
+
+TEST(Bridging, LeewardPanelsLoadedAboveEitherContinuumLimit) {
+  AeroSettings settings;  // knudsen_continuum 1e-3, knudsen_continuum_heat 5e-2
+  EXPECT_FALSE(leeward_panels_loaded(1e-3, settings));
+  EXPECT_TRUE(leeward_panels_loaded(1.1e-3, settings));
+  EXPECT_TRUE(leeward_panels_loaded(1e3, settings));
+  settings.knudsen_continuum = 0.1;
+  EXPECT_FALSE(leeward_panels_loaded(0.05, settings));
+  EXPECT_TRUE(leeward_panels_loaded(0.06, settings));
+}
+
 TEST(Bridging, HeatFluxUsesEndPointStantonNumbers) {
   // The header's construction of physics.md §3.3: St = St_cont(rho Kn/Kn_c) + (St_fm - St_cont(...)) B_q,
   // St_fm density-independent; checked against an explicit evaluation with a hand-scaled gas.
@@ -472,6 +585,46 @@ TEST(Shadowing, ShadowedPanelsGetNothing) {
   EXPECT_EQ(r.wetted_area_m2, 0.0);
   EXPECT_NEAR(r.shadowed_area_m2, 2.0 * pi, 0.05 * 2.0 * pi);  // the windward half of the sphere
   for (const double q : field.heat_flux_W_m2) EXPECT_EQ(q, 0.0);
+}
+
+// ---- Coefficients
+// ------------------------------------------------------------------------------------------
+
+TEST(ForceCoefficients, NewtonianSphere) {
+  // physics.md §2.3: Newtonian sphere C_D = Cp_max / 2 = 0.9197 (reference pi R^2, Cp_max = 1.83937 at
+  // M -> infinity). Cold gas (T = 10 K, M = 118) puts Cp_max within 1e-5 of the limit; on an icosphere
+  // with 7 subdivisions (327 680 facets) the measured C_D is 0.919641, 4.8e-5 below Cp_max / 2 (the
+  // inscribed facets' projected area deficit): tolerance 1e-4, with the table's rounding 5e-5.
+  const double radius = 0.8;
+  const PanelSet panels = compute_panels(make_sphere(radius, 7));
+  AeroInput in = input_at_knudsen(air(10.0, 1e-3), 7500.0, 1e-6);
+  in.v_air_B_m_s = Vec3(2.0, -3.0, -6.0).normalized() * 7500.0;
+  AeroResult r;
+  evaluate_aerothermo(panels, {}, in, AeroSettings{}, r);
+  const Vec3 c = force_coefficients(r, pi * radius * radius);
+  const DragLift split = split_drag_lift(c, in.v_air_B_m_s);
+  EXPECT_NEAR(split.drag, 0.9197, 1e-4);
+  RecordProperty("drag_coefficient", std::to_string(split.drag));
+  // A sphere has no lift; the facets leave 3.6e-7 for this oblique flow (measured): tolerance 1e-5.
+  EXPECT_NEAR(split.lift_B.norm(), 0.0, 1e-5);
+  EXPECT_NEAR((split.drag * in.v_air_B_m_s.normalized() + split.lift_B - c).norm(), 0.0, 1e-15);
+  EXPECT_EQ(force_coefficients(r, 0.0), Vec3::Zero());
+  EXPECT_EQ(split_drag_lift(c, Vec3::Zero()).drag, 0.0);
+}
+
+TEST(ForceCoefficients, PlateAtIncidenceSplitsIntoDragAndLift) {
+  // physics.md §2.3: Newtonian plate at incidence alpha: CD = Cp_max sin^3 alpha, CL = Cp_max sin^2 alpha
+  // cos alpha (one-sided plate of unit area, reference area 1).
+  const AeroInput in = input_at_knudsen(ussa70km(), 7500.0, 1e-5);
+  const double cp_max = cp_max_rayleigh(7500.0 / in.gas.speed_of_sound_m_s, 1.4);
+  const double alpha = 0.5;
+  AeroResult r;
+  evaluate_aerothermo(single_panel(Vec3(std::cos(alpha), 0.0, std::sin(alpha))), {}, in, AeroSettings{}, r);
+  const DragLift split = split_drag_lift(force_coefficients(r, 1.0), in.v_air_B_m_s);
+  const double sa = std::sin(alpha);
+  EXPECT_NEAR(split.drag, cp_max * sa * sa * sa, 1e-12);
+  EXPECT_NEAR(split.lift_B.norm(), cp_max * sa * sa * std::cos(alpha), 1e-12);
+  EXPECT_NEAR(split.lift_B.dot(in.v_air_B_m_s), 0.0, 1e-9);
 }
 
 // ---- Moments ----------------------------------------------------------------------------------------------

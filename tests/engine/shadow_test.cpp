@@ -45,30 +45,132 @@ std::pair<double, double> projected_shadowed_and_total(const PanelSet& panels, c
   return {shadowed, total};
 }
 
-TEST(ShadowScene, ConvexBodyAloneHasNoShadow) {
-  // A ray leaving a convex surface outwards never meets the surface again.
+TEST(ShadowScene, ConvexBodyAloneCastsNoRays) {
+  // A ray leaving a convex surface outwards (upstream from a windward panel, or along a leeward panel's
+  // normal) never meets the surface again, so the convex shortcut is exact: all zero, no ray cast.
   const TriangleMesh sphere = make_sphere(1.0, 4);
   const PanelSet panels = compute_panels(sphere);
   ShadowScene scene;
   const int body = scene.add_body(sphere);
+  EXPECT_TRUE(scene.is_convex(body));
   scene.set_pose(body, rotation(0.7, Vec3(1.0, 2.0, -0.5)), Vec3(0.3, -0.2, 0.1));
   scene.commit();
   std::vector<std::uint8_t> flags(panels.normal.size(), 7);
   for (const Vec3& flow : {Vec3(-1.0, 0.0, 0.0), Vec3(0.3, -0.8, 0.52), Vec3(0.0, 0.0, 1.0)}) {
-    const std::size_t rays = scene.compute_shadowed(body, panels, flow, flags);
-    EXPECT_EQ(rays, count_windward(panels, flow));
-    for (const std::uint8_t f : flags) ASSERT_EQ(f, 0);
+    for (const ShadowRays rays : {ShadowRays::windward_only, ShadowRays::all_panels}) {
+      EXPECT_EQ(scene.compute_shadowed(body, panels, flow, flags, rays), 0u);
+      for (const std::uint8_t f : flags) ASSERT_EQ(f, 0);
+    }
   }
-  // A box too (flat faces meeting at convex edges).
+  // A box too (flat faces meeting at convex edges: coplanar triangle pairs are within the tolerance).
   const TriangleMesh box = make_box(Vec3(1.0, 2.0, 0.5));
   const PanelSet box_panels = compute_panels(box);
   ShadowScene box_scene;
   const int b = box_scene.add_body(box);
+  EXPECT_TRUE(box_scene.is_convex(b));
   box_scene.commit();
-  std::vector<std::uint8_t> box_flags(box_panels.normal.size());
-  box_scene.compute_shadowed(b, box_panels, Vec3(-1.0, -1.0, -1.0), box_flags);
+  std::vector<std::uint8_t> box_flags(box_panels.normal.size(), 7);
+  EXPECT_EQ(
+      box_scene.compute_shadowed(b, box_panels, Vec3(-1.0, -1.0, -1.0), box_flags, ShadowRays::all_panels),
+      0u);
   for (const std::uint8_t f : box_flags) EXPECT_EQ(f, 0);
   EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+TEST(ShadowScene, ConvexityDetection) {
+  // Not convex: a tube (concave inner wall), a hollow box (two shells, the inner one inward), an open
+  // mesh, two disjoint spheres in one mesh (each shell convex, the union not), and a sphere with one vertex
+  // pushed inwards by 1 % of the radius (a dent well above the 1e-6 tolerance).
+  ShadowScene scene;
+  EXPECT_FALSE(scene.is_convex(scene.add_body(make_hollow_cylinder(1.0, 0.8, 2.0, 32))));
+  EXPECT_FALSE(scene.is_convex(scene.add_body(make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.1, std::nullopt))));
+  EXPECT_FALSE(scene.is_convex(scene.add_body(make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.1, 0))));
+  TriangleMesh open = make_box(Vec3(1.0, 1.0, 1.0));
+  open.triangles.pop_back();
+  EXPECT_FALSE(scene.is_convex(scene.add_body(open)));
+  TriangleMesh two = make_sphere(1.0, 2);
+  TriangleMesh other = make_sphere(1.0, 2);
+  transform_mesh(other, Mat3::Identity(), Vec3(3.0, 0.0, 0.0));
+  append_mesh(two, other);
+  EXPECT_FALSE(scene.is_convex(scene.add_body(two)));
+  TriangleMesh dented = make_sphere(1.0, 3);
+  dented.vertices_m[0] *= 0.99;
+  EXPECT_FALSE(scene.is_convex(scene.add_body(dented)));
+  EXPECT_TRUE(scene.is_convex(scene.add_body(make_cylinder(1.0, 2.0, 64))));
+  EXPECT_TRUE(scene.is_convex(scene.add_body(make_frustum(1.0, 0.3, 2.0, 48))));
+  EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+TEST(ShadowScene, RaysAreCastUnlessTheQueriedConvexBodyIsAlone) {
+  // Concave body alone: one ray per windward panel (windward_only) or per panel (all_panels). Two convex
+  // bodies: rays again; disabling the other one brings the shortcut back.
+  const TriangleMesh tube = make_hollow_cylinder(1.0, 0.8, 2.0, 32);
+  const PanelSet tube_panels = compute_panels(tube);
+  ShadowScene scene;
+  const int tube_id = scene.add_body(tube);
+  scene.commit();
+  const Vec3 flow(0.3, -1.0, 0.2);
+  std::vector<std::uint8_t> tube_flags(tube_panels.normal.size());
+  EXPECT_EQ(scene.compute_shadowed(tube_id, tube_panels, flow, tube_flags),
+            count_windward(tube_panels, flow));
+  EXPECT_EQ(scene.compute_shadowed(tube_id, tube_panels, flow, tube_flags, ShadowRays::all_panels),
+            tube_panels.normal.size());
+
+  const TriangleMesh sphere = make_sphere(1.0, 3);
+  const PanelSet panels = compute_panels(sphere);
+  ShadowScene pair;
+  const int first = pair.add_body(sphere);
+  const int second = pair.add_body(sphere);
+  pair.set_pose(second, Mat3::Identity(), Vec3(5.0, 0.0, 0.0));
+  pair.commit();
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  EXPECT_EQ(pair.compute_shadowed(first, panels, flow, flags), count_windward(panels, flow));
+  EXPECT_EQ(pair.compute_shadowed(first, panels, flow, flags, ShadowRays::all_panels), panels.normal.size());
+  pair.set_enabled(second, false);
+  pair.commit();
+  EXPECT_EQ(pair.compute_shadowed(first, panels, flow, flags, ShadowRays::all_panels), 0u);
+  EXPECT_TRUE(pair.first_error().empty()) << pair.first_error();
+}
+
+TEST(ShadowScene, LeeSideInAnotherBodysWake) {
+  // Sphere of radius R at the origin, the air moving along -x, a square plate (side 2a) at x = -d behind
+  // it. A leeward panel's normal ray from R n meets the plane x = -d at (n_y, n_z) d / |n_x| (n_x < 0),
+  // so it is blocked iff both |n_y| and |n_z| are below a |n_x| / d: the slow analytic oracle. Panels
+  // within 1e-3 of that boundary (the centroid sits inside the sphere by the sagitta) are not compared.
+  const double a = 1.5;
+  const double d = 3.0;
+  const TriangleMesh sphere = make_sphere(1.0, 4);
+  const PanelSet panels = compute_panels(sphere);
+  ShadowScene scene;
+  const int ball = scene.add_body(sphere);
+  const int plate = scene.add_body(make_box(Vec3(0.02, 2.0 * a, 2.0 * a)));
+  scene.set_pose(plate, Mat3::Identity(), Vec3(-d, 0.0, 0.0));
+  scene.commit();
+  const Vec3 flow(-1.0, 0.0, 0.0);
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  scene.compute_shadowed(ball, panels, flow, flags, ShadowRays::all_panels);
+  std::size_t blocked = 0;
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+    const Vec3& n = panels.normal[i];
+    if (n.dot(flow) < 0.0) {
+      EXPECT_EQ(flags[i], 0) << i;  // windward: nothing upstream
+      continue;
+    }
+    if (!(n.x() < 0.0)) {
+      EXPECT_EQ(flags[i], 0) << i;  // the normal ray never reaches x = -d
+      continue;
+    }
+    const double limit = a * std::abs(n.x()) / d;
+    const double margin = std::max(std::abs(n.y()), std::abs(n.z())) - limit;
+    if (std::abs(margin) < 1e-3) continue;
+    ++compared;
+    const bool expected = margin < 0.0;
+    blocked += expected ? 1 : 0;
+    EXPECT_EQ(flags[i] != 0, expected) << i;
+  }
+  EXPECT_GT(blocked, compared / 10);
+  EXPECT_GT(compared, panels.normal.size() / 3);
 }
 
 TEST(ShadowScene, SphereBehindSquarePlate) {
@@ -96,6 +198,11 @@ TEST(ShadowScene, SphereBehindSquarePlate) {
   const double expected = 4.0 * a * a / (pi * radius * radius);
   EXPECT_NEAR(shadowed / total, expected, 0.005 * expected);
   RecordProperty("shadowed_fraction", std::to_string(shadowed / total));
+  // With leeward rays too: the windward flags are the same and no leeward normal ray meets the plate.
+  std::vector<std::uint8_t> all_flags(panels.normal.size());
+  EXPECT_EQ(scene.compute_shadowed(ball, panels, flow_B, all_flags, ShadowRays::all_panels),
+            panels.normal.size());
+  EXPECT_EQ(all_flags, flags);
 
   // Disabled, the plate casts no shadow.
   scene.set_enabled(plate, false);
@@ -194,27 +301,34 @@ TEST(ShadowScene, AgreesWithBruteForceOracle) {
   for (const Vec3& v : soup_a.vertices_m) body_radius = std::max(body_radius, v.norm());
   const double lift = 1e-5 * (body_radius + r[0].norm());
 
+  // Odd trials use ShadowRays::all_panels: leeward rays go along the panel's own normal.
   std::size_t compared = 0;
   std::size_t ambiguous = 0;
   std::size_t hits = 0;
+  std::size_t leeward_compared = 0;
   std::vector<std::uint8_t> flags(panels.normal.size());
   for (int trial = 0; trial < 200; ++trial) {
     const double z = 2.0 * (static_cast<double>(rng()) / 4294967296.0) - 1.0;
     const double phi = 2.0 * pi * (static_cast<double>(rng()) / 4294967296.0);
     const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
-    scene.compute_shadowed(ids[0], panels, flow_B, flags);
+    const bool all_panels = trial % 2 == 1;
+    scene.compute_shadowed(ids[0], panels, flow_B, flags,
+                           all_panels ? ShadowRays::all_panels : ShadowRays::windward_only);
     for (std::size_t i = 0; i < panels.normal.size(); ++i) {
-      if (!(panels.normal[i].dot(flow_B) < 0.0)) {
+      const bool windward = panels.normal[i].dot(flow_B) < 0.0;
+      if (!windward && !all_panels) {
         EXPECT_EQ(flags[i], 0);
         continue;
       }
       const Vec3 origin = R[0] * (panels.centroid_m[i] + lift * panels.normal[i]) + r[0];
-      const OracleHit expected = oracle_occluded(origin, -(R[0] * flow_B), triangles_O);
+      const Vec3 direction = windward ? Vec3(-(R[0] * flow_B)) : Vec3(R[0] * panels.normal[i]);
+      const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
       if (expected.ambiguous) {
         ++ambiguous;
         continue;
       }
       ++compared;
+      leeward_compared += windward ? 0 : 1;
       hits += expected.hit ? 1 : 0;
       EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
     }
@@ -223,13 +337,15 @@ TEST(ShadowScene, AgreesWithBruteForceOracle) {
   RecordProperty("ambiguous", static_cast<int>(ambiguous));
   RecordProperty("hits", static_cast<int>(hits));
   EXPECT_GT(compared, 5000u);
+  EXPECT_GT(leeward_compared, compared / 5);
   EXPECT_GT(hits, compared / 10);             // the soups really do shadow themselves and each other
   EXPECT_LT(ambiguous, compared / 1000 + 1);  // edge cases are rare
 }
 
 TEST(ShadowScene, BodyInsideClosedHollowBoxGetsNoLoad) {
-  // Every upstream ray from the inner sphere meets the box walls, so the sphere gets zero force and heat;
-  // the box's inner walls are shadowed by its outer walls, so the box loads like a solid box.
+  // Every upstream or normal ray from the inner sphere meets the box walls, so the sphere gets zero force
+  // and heat in every regime; the box's inner walls are shadowed by its outer walls (windward) or by the
+  // opposite wall (leeward), so the box loads like a solid box.
   const TriangleMesh hollow = make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.1, std::nullopt);
   const TriangleMesh ball = make_sphere(0.5, 3);
   const PanelSet hollow_panels = compute_panels(hollow);
@@ -256,10 +372,14 @@ TEST(ShadowScene, BodyInsideClosedHollowBoxGetsNoLoad) {
   for (const Vec3& flow : {Vec3(-1.0, 0.0, 0.0), Vec3(0.5, -0.7, 0.2), Vec3(0.0, 0.0, 1.0)}) {
     std::vector<std::uint8_t> ball_flags(ball_panels.normal.size());
     std::vector<std::uint8_t> box_flags(hollow_panels.normal.size());
-    EXPECT_EQ(scene.compute_shadowed(ball_id, ball_panels, flow, ball_flags),
-              count_windward(ball_panels, flow));
-    scene.compute_shadowed(box_id, hollow_panels, flow, box_flags);
     for (const double knudsen : {1e-4, 1.0, 1e3}) {
+      // What the simulation passes: leeward rays whenever leeward panels carry loads.
+      const ShadowRays rays =
+          leeward_panels_loaded(knudsen, AeroSettings{}) ? ShadowRays::all_panels : ShadowRays::windward_only;
+      EXPECT_EQ(
+          scene.compute_shadowed(ball_id, ball_panels, flow, ball_flags, rays),
+          rays == ShadowRays::all_panels ? ball_panels.normal.size() : count_windward(ball_panels, flow));
+      scene.compute_shadowed(box_id, hollow_panels, flow, box_flags, rays);
       AeroInput in;
       in.gas = gas;
       in.v_air_B_m_s = 7500.0 * flow.normalized();
@@ -284,6 +404,9 @@ TEST(ShadowScene, NonFiniteInputsCastNothingAndMovesKeepWorking) {
   PanelSet panels = compute_panels(sphere);
   ShadowScene original;
   const int body = original.add_body(sphere);
+  // A second body far off, so that the convex shortcut does not apply and rays are cast.
+  const int far_box = original.add_body(make_box(Vec3(0.1, 0.1, 0.1)));
+  original.set_pose(far_box, Mat3::Identity(), Vec3(50.0, 0.0, 0.0));
   original.commit();
   ShadowScene scene = std::move(original);
   std::vector<std::uint8_t> flags(panels.normal.size());
@@ -300,6 +423,9 @@ TEST(ShadowScene, NonFiniteInputsCastNothingAndMovesKeepWorking) {
     }
   }
   EXPECT_EQ(scene.compute_shadowed(body, panels, flow, flags), windward - 3);
+  for (const std::uint8_t f : flags) EXPECT_EQ(f, 0);
+  EXPECT_EQ(scene.compute_shadowed(body, panels, flow, flags, ShadowRays::all_panels),
+            panels.normal.size() - 3);
   for (const std::uint8_t f : flags) EXPECT_EQ(f, 0);
   EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
 }

@@ -26,6 +26,8 @@ const std::map<std::string, Subcommand>& subcommands() {
       {"run", {"one deterministic run of a case -> DIR/run.h5", command_run}},
       {"inspect", {"mass properties, bounding boxes and mesh repairs of a case", command_inspect}},
       {"aero", {"aerothermodynamics of a case's body at one condition or over a sweep", command_aero}},
+      {"report", {"campaign statistics (/stats, CSV) and the HTML report of DIR", command_report}},
+      {"compare", {"which of two campaigns explains measured data better", command_compare}},
   };
   return table;
 }

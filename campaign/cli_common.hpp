@@ -34,5 +34,7 @@ void check_output_directory(const std::filesystem::path& directory, bool force);
 int command_run(const std::vector<std::string>& args);
 int command_inspect(const std::vector<std::string>& args);
 int command_aero(const std::vector<std::string>& args);
+int command_report(const std::vector<std::string>& args);
+int command_compare(const std::vector<std::string>& args);
 
 }  // namespace breakup::campaign

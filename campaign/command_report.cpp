@@ -1,0 +1,99 @@
+// `breakup report DIR`: campaign statistics into DIR/campaign.h5 /stats and DIR/report/csv, then the figures
+// and DIR/report/index.html by scripts/report.py; for a run directory (run.h5 only) the single-run figures.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "campaign/cli_common.hpp"
+#include "campaign/report.hpp"
+#include "io/errors.hpp"
+#include "io/hdf5.hpp"
+
+namespace breakup::campaign {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  for (std::string item; std::getline(stream, item, ',');) {
+    if (!item.empty()) items.push_back(item);
+  }
+  return items;
+}
+
+}  // namespace
+
+int command_report(const std::vector<std::string>& args) {
+  po::options_description options("breakup report options");
+  std::string directory, measured, bodies, script;
+  double saturation_limit = 0.0;
+  bool no_figures = false;
+  ReportOptions report;
+  options.add_options()("directory", po::value(&directory)->required(),
+                        "campaign directory (campaign.h5) or run directory (run.h5)")(
+      "measured", po::value(&measured),
+      "measured data CSV: time_s or altitude_km, then <body>.<quantity> columns")(
+      "saturation-limit", po::value(&saturation_limit),
+      "measurements at or above this value (in the quantity's unit) are lower bounds, e.g. 300 deg/s")(
+      "bodies", po::value(&bodies),
+      "bodies of the study's figure set, comma separated (default: the first two)")(
+      "bootstrap", po::value(&report.bootstrap_resamples)->default_value(1000), "bootstrap resamples B")(
+      "memory-mb", po::value<std::size_t>()->default_value(256), "memory budget of the band pass [MiB]")(
+      "script", po::value(&script), "report.py to run (default: scripts/report.py of the source tree)")(
+      "no-figures", po::bool_switch(&no_figures), "statistics and CSV only, no figures or HTML");
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("report", "DIR [--measured FILE.csv] [--saturation-limit X] [--bodies a,b]", options,
+                     positional, args, values)) {
+    return kExitOk;
+  }
+  report.directory = directory;
+  if (!measured.empty()) report.measured_csv = measured;
+  if (values.count("saturation-limit")) report.saturation_limit = saturation_limit;
+  report.figure_bodies = split_list(bodies);
+  report.memory_budget_bytes = values["memory-mb"].as<std::size_t>() << 20;
+  if (!script.empty()) report.script = script;
+  report.draw_figures = !no_figures;
+
+  const bool campaign = fs::exists(report.directory / "campaign.h5");
+  if (!campaign && !fs::exists(report.directory / "run.h5")) {
+    throw UsageError(directory + ": holds neither campaign.h5 nor run.h5");
+  }
+  if (campaign) {
+    try {
+      const ReportSummary summary = compute_statistics(report);
+      std::printf("statistics  %lld runs (%lld completed), %zu bodies, %zu scalars -> %s /stats, %s\n",
+                  static_cast<long long>(summary.runs), static_cast<long long>(summary.completed),
+                  summary.bodies, summary.scalars, (report.directory / "campaign.h5").c_str(),
+                  (report.directory / "report" / "csv").c_str());
+      if (summary.under_supported_points > 0) {
+        std::printf(
+            "note        %zu band grid points have fewer live runs than the 3-sigma percentile band needs "
+            "(2218)\n",
+            summary.under_supported_points);
+      }
+    } catch (const io::H5Error& error) {
+      throw io::InputError(error.file, 0, 0, error.object, error.reason);
+    }
+  } else if (report.measured_csv) {
+    throw UsageError(directory + ": --measured needs a campaign directory (campaign.h5)");
+  }
+  if (!report.draw_figures) return kExitOk;
+  const int status = run_report_script(report);
+  if (status != 0) {
+    std::cerr << "error: report.py exited with status " << status << "\n";
+    return kExitBadInput;
+  }
+  std::printf("report      %s\n", (report.directory / "report" / "index.html").c_str());
+  return kExitOk;
+}
+
+}  // namespace breakup::campaign

@@ -1,0 +1,1129 @@
+#include "campaign/report.hpp"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "io/csv.hpp"
+#include "io/errors.hpp"
+#include "io/hdf5.hpp"
+#include "samplers/samplers.hpp"
+
+extern char** environ;
+
+namespace breakup::campaign {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::int32_t kStatsSchemaVersion = 1;
+constexpr std::int32_t kStatusCompleted = 0;
+constexpr std::int32_t kStatusMissing = 14;
+
+// ---------------------------------------------------------------------------------------------------------------
+// Configuration
+// ---------------------------------------------------------------------------------------------------------------
+
+std::vector<double> range_grid(const toml::table& table, const std::string& key, double scale,
+                               const std::string& file, std::vector<double> fallback) {
+  const toml::node* node = table.get(key);
+  if (node == nullptr) return fallback;
+  const auto fail = [&](const std::string& message) {
+    const auto& where = node->source().begin;
+    return io::InputError(file, static_cast<int>(where.line), static_cast<int>(where.column),
+                          "statistics." + key, message);
+  };
+  const toml::table* range = node->as_table();
+  if (range == nullptr) throw fail("expected a table {start, stop, step}");
+  const auto number = [&](const char* name) {
+    const toml::node* value = range->get(name);
+    if (value == nullptr || !(value->is_number())) throw fail(std::string("missing number '") + name + "'");
+    return value->value<double>().value();
+  };
+  const double start = number("start"), stop = number("stop"), step = number("step");
+  if (step == 0.0 || (stop - start) / step < 0.0)
+    throw fail("step must be non-zero and lead from start to stop");
+  const auto count = static_cast<std::size_t>(std::floor((stop - start) / step + 1e-9)) + 1;
+  if (count > 10'000'000) throw fail("more than 10^7 grid points");
+  std::vector<double> grid(count);
+  for (std::size_t i = 0; i < count; ++i) grid[i] = (start + static_cast<double>(i) * step) * scale;
+  return grid;
+}
+
+std::vector<double> default_grid(double start, double stop, double step, double scale) {
+  const auto count = static_cast<std::size_t>(std::floor((stop - start) / step + 1e-9)) + 1;
+  std::vector<double> grid(count);
+  for (std::size_t i = 0; i < count; ++i) grid[i] = (start + static_cast<double>(i) * step) * scale;
+  return grid;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Reading campaign.h5
+// ---------------------------------------------------------------------------------------------------------------
+
+/// Every column of one body over all runs (the rows of run k are offsets[k] .. offsets[k+1]-1).
+struct BodyColumns {
+  std::string name;
+  std::vector<std::int64_t> offsets;
+  std::vector<double> t_s, altitude_m, latitude_deg, longitude_deg, speed_m_s, r_BF_F_m, v_BF_F_m_s,
+      q_FB_wxyz, omega_B_rad_s, drag_N, heat_flux_stag_W_m2, heat_flux_max_W_m2, temperature_K, mass_kg;
+
+  TrackView view(std::size_t run) const {
+    const auto first = static_cast<std::size_t>(offsets[run]);
+    const auto count = static_cast<std::size_t>(offsets[run + 1] - offsets[run]);
+    TrackView track;
+    track.samples = count;
+    auto at = [&](const std::vector<double>& column, std::size_t width) {
+      return column.empty() ? nullptr : column.data() + first * width;
+    };
+    track.t_s = at(t_s, 1);
+    track.altitude_m = at(altitude_m, 1);
+    track.latitude_deg = at(latitude_deg, 1);
+    track.longitude_deg = at(longitude_deg, 1);
+    track.speed_m_s = at(speed_m_s, 1);
+    track.r_BF_F_m = at(r_BF_F_m, 3);
+    track.v_BF_F_m_s = at(v_BF_F_m_s, 3);
+    track.q_FB_wxyz = at(q_FB_wxyz, 4);
+    track.omega_B_rad_s = at(omega_B_rad_s, 3);
+    track.drag_N = at(drag_N, 1);
+    track.heat_flux_stag_W_m2 = at(heat_flux_stag_W_m2, 1);
+    track.heat_flux_max_W_m2 = at(heat_flux_max_W_m2, 1);
+    track.temperature_K = at(temperature_K, 1);
+    track.mass_kg = at(mass_kg, 1);
+    return track;
+  }
+};
+
+BodyColumns read_body(const io::H5Group& bodies, const std::string& name, std::size_t runs,
+                      bool with_vectors) {
+  const io::H5Group group = bodies.open_group(name);
+  BodyColumns body;
+  body.name = name;
+  body.offsets = group.open_dataset("run_offset").read_int64();
+  if (body.offsets.size() != runs + 1) {
+    throw io::H5Error(
+        group.file(), group.path() + "/run_offset",
+        "expected " + std::to_string(runs + 1) + " entries, found " + std::to_string(body.offsets.size()));
+  }
+  const auto rows = static_cast<std::size_t>(body.offsets.back());
+  auto read = [&](const char* field, std::size_t width) {
+    const io::H5Dataset dataset = group.open_dataset(field);
+    std::vector<double> values = dataset.read_doubles();
+    if (values.size() != rows * width) {
+      throw io::H5Error(group.file(), dataset.path(),
+                        "expected " + std::to_string(rows * width) + " values (run_offset), found " +
+                            std::to_string(values.size()));
+    }
+    return values;
+  };
+  body.t_s = read("t_s", 1);
+  body.altitude_m = read("altitude_m", 1);
+  body.latitude_deg = read("latitude_deg", 1);
+  body.longitude_deg = read("longitude_deg", 1);
+  body.speed_m_s = read("speed_m_s", 1);
+  if (with_vectors) {
+    body.r_BF_F_m = read("r_BF_F_m", 3);
+    body.v_BF_F_m_s = read("v_BF_F_m_s", 3);
+  }
+  body.q_FB_wxyz = read("q_FB_wxyz", 4);
+  body.omega_B_rad_s = read("omega_B_rad_s", 3);
+  body.drag_N = read("drag_N", 1);
+  body.heat_flux_stag_W_m2 = read("heat_flux_stag_W_m2", 1);
+  body.heat_flux_max_W_m2 = read("heat_flux_max_W_m2", 1);
+  body.temperature_K = read("temperature_K", 1);
+  body.mass_kg = read("mass_kg", 1);
+  return body;
+}
+
+struct CampaignData {
+  io::H5File file;
+  std::size_t runs = 0;
+  std::uint64_t seed = 0;
+  std::string campaign_text;
+  std::vector<std::int32_t> status;
+  std::vector<std::string> bodies;
+};
+
+CampaignData open_campaign(const fs::path& path, bool writable) {
+  CampaignData data{writable ? io::H5File::open_read_write(path) : io::H5File::open_read(path), 0, 0, {}, {}, {}};
+  const io::H5Group root = data.file.root();
+  data.runs = static_cast<std::size_t>(root.read_attribute<std::int64_t>("run_count"));
+  data.seed = root.read_attribute<std::uint64_t>("seed");
+  data.campaign_text = root.read_attribute<std::string>("campaign_text");
+  data.status = root.open_group("runs").open_dataset("status").read_int32();
+  if (data.status.size() != data.runs) {
+    throw io::H5Error(path.string(), "/runs/status",
+                      "expected run_count = " + std::to_string(data.runs) + " entries");
+  }
+  if (root.contains("bodies")) data.bodies = root.open_group("bodies").child_names();
+  return data;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Bands over a grid, a block of grid points at a time
+// ---------------------------------------------------------------------------------------------------------------
+
+struct BandSeries {
+  std::vector<std::int64_t> live;
+  std::vector<std::int32_t> support;
+  std::vector<double> mean, std, min, max, percentiles;  // percentiles [G, 7]
+
+  explicit BandSeries(std::size_t points)
+      : live(points),
+        support(points),
+        mean(points),
+        std(points),
+        min(points),
+        max(points),
+        percentiles(points * kBandProbabilities.size()) {}
+
+  void set(std::size_t g, const BandPoint& point) {
+    live[g] = point.live;
+    support[g] = supported_sigma_level(point.live);
+    mean[g] = point.mean;
+    std[g] = point.std;
+    min[g] = point.min;
+    max[g] = point.max;
+    std::copy(point.percentiles.begin(), point.percentiles.end(),
+              percentiles.begin() + static_cast<std::ptrdiff_t>(g * 7));
+  }
+};
+
+/// fill(run, grid_block, out) writes out[q * grid_block.size() + g] for every quantity q of the pass.
+template <class Fill>
+std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs, std::size_t quantities,
+                                  std::size_t memory_budget_bytes, Fill&& fill) {
+  std::vector<BandSeries> series(quantities, BandSeries(grid.size()));
+  if (grid.empty() || quantities == 0) return series;
+  const std::size_t per_point = std::max<std::size_t>(1, quantities * runs * sizeof(double));
+  const std::size_t block = std::clamp<std::size_t>(memory_budget_bytes / per_point, 1, grid.size());
+  std::vector<double> values(quantities * block * runs);  // [q][g][run]
+  std::vector<double> row(quantities * block);
+  for (std::size_t g0 = 0; g0 < grid.size(); g0 += block) {
+    const std::size_t length = std::min(block, grid.size() - g0);
+    for (std::size_t run = 0; run < runs; ++run) {
+      fill(run, grid.subspan(g0, length), std::span<double>(row.data(), quantities * length));
+      for (std::size_t q = 0; q < quantities; ++q) {
+        for (std::size_t g = 0; g < length; ++g) values[(q * block + g) * runs + run] = row[q * length + g];
+      }
+    }
+    for (std::size_t q = 0; q < quantities; ++q) {
+      for (std::size_t g = 0; g < length; ++g) {
+        series[q].set(g0 + g,
+                      summarize_values(std::span<double>(values.data() + (q * block + g) * runs, runs)));
+      }
+    }
+  }
+  return series;
+}
+
+constexpr std::array<BodyQuantity, kBodyQuantityCount> kAllBodyQuantities{BodyQuantity::omega_norm_deg_s,
+                                                                          BodyQuantity::omega_x_deg_s,
+                                                                          BodyQuantity::omega_y_deg_s,
+                                                                          BodyQuantity::omega_z_deg_s,
+                                                                          BodyQuantity::roll_deg,
+                                                                          BodyQuantity::pitch_deg,
+                                                                          BodyQuantity::yaw_deg,
+                                                                          BodyQuantity::speed_m_s,
+                                                                          BodyQuantity::altitude_km,
+                                                                          BodyQuantity::temperature_K,
+                                                                          BodyQuantity::heat_flux_max_W_m2,
+                                                                          BodyQuantity::heat_flux_stag_W_m2,
+                                                                          BodyQuantity::drag_N,
+                                                                          BodyQuantity::mass_kg};
+
+/// Quantities of the altitude axis: all but altitude itself.
+std::vector<BodyQuantity> altitude_quantities() {
+  std::vector<BodyQuantity> list;
+  for (const BodyQuantity q : kAllBodyQuantities) {
+    if (q != BodyQuantity::altitude_km) list.push_back(q);
+  }
+  return list;
+}
+
+/// Value edges of the time-binned marginal histograms (attitude and rates, the study's figures).
+struct HistogramSpec {
+  BodyQuantity quantity;
+  double low, high;
+  int bins;
+};
+constexpr std::array<HistogramSpec, 7> kHistogramSpecs{{
+    {BodyQuantity::roll_deg, -180.0, 180.0, 72},
+    {BodyQuantity::pitch_deg, -90.0, 90.0, 36},
+    {BodyQuantity::yaw_deg, -180.0, 180.0, 72},
+    {BodyQuantity::omega_x_deg_s, -400.0, 400.0, 80},
+    {BodyQuantity::omega_y_deg_s, -400.0, 400.0, 80},
+    {BodyQuantity::omega_z_deg_s, -400.0, 400.0, 80},
+    {BodyQuantity::omega_norm_deg_s, 0.0, 500.0, 50},
+}};
+
+struct TimeBinnedMarginals {
+  std::vector<std::vector<Histogram>> histograms;  // [spec][time bin]
+  std::vector<std::int64_t> live_runs, ended_before;
+};
+
+std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const double> grid,
+                                        std::size_t runs, std::size_t budget,
+                                        std::span<const double> bin_edges, TimeBinnedMarginals& marginals) {
+  const std::size_t bins = bin_edges.size() - 1;
+  std::vector<int> bin_of(grid.size(), -1);
+  for (std::size_t g = 0; g < grid.size(); ++g) {
+    for (std::size_t b = 0; b < bins; ++b) {
+      if (grid[g] >= bin_edges[b] &&
+          (grid[g] < bin_edges[b + 1] || (b + 1 == bins && grid[g] == bin_edges[b + 1]))) {
+        bin_of[g] = static_cast<int>(b);
+      }
+    }
+  }
+  marginals.histograms.assign(kHistogramSpecs.size(), {});
+  for (std::size_t s = 0; s < kHistogramSpecs.size(); ++s) {
+    const auto& spec = kHistogramSpecs[s];
+    marginals.histograms[s].assign(bins, Histogram(even_edges(spec.low, spec.high, spec.bins)));
+  }
+  marginals.live_runs.assign(bins, 0);
+  marginals.ended_before.assign(bins, 0);
+  std::vector<std::vector<bool>> live_in_bin(runs, std::vector<bool>(bins, false));
+  std::vector<GridLocation> locations(grid.size());
+  auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
+    const TrackView track = body.view(run);
+    const std::size_t g0 = static_cast<std::size_t>(block.data() - grid.data());
+    const std::span<GridLocation> at(locations.data(), block.size());
+    locate_in_time({track.t_s, track.samples}, block, at);
+    for (std::size_t q = 0; q < kAllBodyQuantities.size(); ++q) {
+      for (std::size_t g = 0; g < block.size(); ++g) {
+        out[q * block.size() + g] = body_quantity_at(track, kAllBodyQuantities[q], at[g]);
+      }
+    }
+    for (std::size_t g = 0; g < block.size(); ++g) {
+      const int b = bin_of[g0 + g];
+      if (b < 0 || !at[g].live()) continue;
+      live_in_bin[run][static_cast<std::size_t>(b)] = true;
+      for (std::size_t s = 0; s < kHistogramSpecs.size(); ++s) {
+        const auto q = static_cast<std::size_t>(kHistogramSpecs[s].quantity);
+        marginals.histograms[s][static_cast<std::size_t>(b)].add(out[q * block.size() + g]);
+      }
+    }
+  };
+  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, fill);
+  for (std::size_t run = 0; run < runs; ++run) {
+    const TrackView track = body.view(run);
+    for (std::size_t b = 0; b < bins; ++b) {
+      marginals.live_runs[b] += live_in_bin[run][b] ? 1 : 0;
+      marginals.ended_before[b] += (track.samples > 0 && track.t_s[track.samples - 1] < bin_edges[b]) ? 1 : 0;
+    }
+  }
+  return series;
+}
+
+std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<const double> grid,
+                                            std::size_t runs, std::size_t budget) {
+  const std::vector<BodyQuantity> quantities = altitude_quantities();
+  std::vector<GridLocation> locations(grid.size());
+  auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
+    const TrackView track = body.view(run);
+    const std::span<GridLocation> at(locations.data(), block.size());
+    locate_in_altitude({track.altitude_m, track.samples}, block, at);
+    for (std::size_t q = 0; q < quantities.size(); ++q) {
+      for (std::size_t g = 0; g < block.size(); ++g)
+        out[q * block.size() + g] = body_quantity_at(track, quantities[q], at[g]);
+    }
+  };
+  return band_pass(grid, runs, quantities.size(), budget, fill);
+}
+
+double time_at(const TrackView& track, const GridLocation& at) {
+  if (!at.live()) return kNaN;
+  const auto i = static_cast<std::size_t>(at.index);
+  return at.weight == 0.0 ? track.t_s[i] : (1.0 - at.weight) * track.t_s[i] + at.weight * track.t_s[i + 1];
+}
+
+std::vector<BandSeries> pair_bands(const BodyColumns& a, const BodyColumns& b, std::span<const double> grid,
+                                   bool altitude_axis, std::size_t runs, std::size_t budget) {
+  std::vector<GridLocation> locations(grid.size());
+  auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
+    const TrackView ta = a.view(run);
+    const TrackView tb = b.view(run);
+    const std::span<GridLocation> at(locations.data(), block.size());
+    if (altitude_axis) locate_in_altitude({ta.altitude_m, ta.samples}, block, at);
+    for (std::size_t q = 0; q < kPairQuantityCount; ++q) {
+      for (std::size_t g = 0; g < block.size(); ++g) {
+        const double t = altitude_axis ? time_at(ta, at[g]) : block[g];
+        out[q * block.size() + g] =
+            std::isnan(t) ? kNaN : pair_quantity_at(ta, tb, static_cast<PairQuantity>(q), t);
+      }
+    }
+  };
+  return band_pass(grid, runs, kPairQuantityCount, budget, fill);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------------------------------
+
+void write_doubles(const io::H5Group& group, std::string_view name, const std::vector<double>& values,
+                   std::size_t columns = 0) {
+  group.write_dataset(name, values, {columns == 0 ? values.size() : values.size() / columns, columns});
+}
+void write_int64(const io::H5Group& group, std::string_view name, const std::vector<std::int64_t>& values,
+                 std::size_t columns = 0) {
+  group.write_dataset(name, values, {columns == 0 ? values.size() : values.size() / columns, columns});
+}
+
+void write_series(const io::H5Group& parent, std::string_view name, const BandSeries& series,
+                  std::string_view unit) {
+  const io::H5Group group = parent.create_group(name);
+  group.write_attribute("unit", unit);
+  write_int64(group, "live", series.live);
+  group.write_dataset("support", series.support, {series.support.size(), 0});
+  write_doubles(group, "mean", series.mean);
+  write_doubles(group, "std", series.std);
+  write_doubles(group, "min", series.min);
+  write_doubles(group, "max", series.max);
+  write_doubles(group, "percentiles", series.percentiles, kBandProbabilities.size());
+}
+
+std::string number(double value) {
+  if (std::isnan(value)) return "nan";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
+}
+
+constexpr std::array<std::string_view, 7> kPercentileLabels{"p00135", "p02275", "p15866", "p50",
+                                                            "p84134", "p97725", "p99865"};
+
+/// CSV of several band series over one grid: abscissa, then per series live, support, mean, std, min, max,
+/// p*.
+std::string bands_csv(const std::string& abscissa_name, std::span<const double> abscissa,
+                      double abscissa_scale, const std::vector<std::string>& names,
+                      const std::vector<const BandSeries*>& series) {
+  std::ostringstream out;
+  out << abscissa_name;
+  for (const std::string& name : names) {
+    out << ',' << name << ".live," << name << ".support," << name << ".mean," << name << ".std," << name
+        << ".min," << name << ".max";
+    for (const auto label : kPercentileLabels) out << ',' << name << '.' << label;
+  }
+  out << '\n';
+  for (std::size_t g = 0; g < abscissa.size(); ++g) {
+    out << number(abscissa[g] * abscissa_scale);
+    for (const BandSeries* s : series) {
+      out << ',' << s->live[g] << ',' << s->support[g] << ',' << number(s->mean[g]) << ','
+          << number(s->std[g]) << ',' << number(s->min[g]) << ',' << number(s->max[g]);
+      for (std::size_t k = 0; k < 7; ++k) out << ',' << number(s->percentiles[g * 7 + k]);
+    }
+    out << '\n';
+  }
+  return out.str();
+}
+
+std::uint32_t bootstrap_slot(std::string_view name) {
+  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a 64
+  for (const char c : name) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 1099511628211ull;
+  }
+  return samplers::kFirstPostProcessingSlot + static_cast<std::uint32_t>(hash % 0xFFFFu);
+}
+
+std::size_t under_supported(const BandSeries& series) {
+  std::size_t count = 0;
+  for (std::size_t g = 0; g < series.live.size(); ++g)
+    count += (series.live[g] > 0 && series.support[g] < 3) ? 1 : 0;
+  return count;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Scalars, failures, sensitivity
+// ---------------------------------------------------------------------------------------------------------------
+
+struct InputColumns {
+  std::string name;            // parameter
+  std::size_t width = 1;       // columns
+  std::vector<double> values;  // [N, width]
+};
+
+void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& stats,
+                                   const ReportOptions& options, const fs::path& csv_directory,
+                                   ReportSummary& summary) {
+  const io::H5Group root = data.file.root();
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> scalars;
+  if (root.contains("scalars")) {
+    const io::H5Group group = root.open_group("scalars");
+    for (const std::string& name : group.child_names()) {
+      std::vector<double> values = group.open_dataset(name).read_doubles();
+      if (values.size() != data.runs) {
+        throw io::H5Error(group.file(), group.path() + "/" + name, "expected run_count values");
+      }
+      for (std::size_t k = 0; k < data.runs; ++k) {
+        if (data.status[k] != kStatusCompleted) values[k] = kNaN;  // only completed runs define results
+      }
+      names.push_back(name);
+      scalars.push_back(std::move(values));
+    }
+  }
+  summary.scalars = names.size();
+
+  // Failure fraction: failed / (runs that ran), missing runs (never ran) excluded.
+  {
+    std::map<std::int32_t, std::int64_t> by_code;
+    std::int64_t ran = 0, failed = 0;
+    for (const std::int32_t s : data.status) {
+      ++by_code[s];
+      if (s == kStatusMissing) continue;
+      ++ran;
+      failed += s != kStatusCompleted ? 1 : 0;
+    }
+    const io::H5Group group = stats.create_group("failures");
+    const Interval ci = clopper_pearson(failed, ran);
+    group.write_attribute("runs_ran", ran);
+    group.write_attribute("runs_failed", failed);
+    group.write_attribute("fraction",
+                          ran > 0 ? static_cast<double>(failed) / static_cast<double>(ran) : kNaN);
+    group.write_attribute("fraction_low", ci.low);
+    group.write_attribute("fraction_high", ci.high);
+    group.write_attribute("confidence", 0.95);
+    std::vector<std::int32_t> codes;
+    std::vector<std::int64_t> counts;
+    std::ostringstream csv;
+    csv << "status_code,count\n";
+    for (const auto& [code, count] : by_code) {
+      codes.push_back(code);
+      counts.push_back(count);
+      csv << code << ',' << count << '\n';
+    }
+    group.write_dataset("status_codes", codes, {codes.size(), 0});
+    write_int64(group, "status_counts", counts);
+    csv << "# failed " << failed << " of " << ran << ", fraction "
+        << number(ran > 0 ? double(failed) / double(ran) : kNaN) << ", 95% Clopper-Pearson ["
+        << number(ci.low) << ", " << number(ci.high) << "]\n";
+    io::write_text_file_atomically(csv_directory / "failures.csv", csv.str());
+  }
+
+  // Moments, percentiles with bootstrap intervals, convergence.
+  const std::size_t s_count = names.size();
+  std::vector<std::int64_t> count(s_count);
+  std::vector<double> mean(s_count), mean_low(s_count), mean_high(s_count), sd(s_count), sd_low(s_count),
+      sd_high(s_count), lowest(s_count), highest(s_count), pct(s_count * 7), pct_low(s_count * 7),
+      pct_high(s_count * 7);
+  const io::H5Group scalar_group = stats.create_group("scalars");
+  const io::H5Group convergence_group = stats.create_group("convergence");
+  std::ostringstream scalars_csv, convergence_csv;
+  scalars_csv << "scalar,count,mean,mean_low,mean_high,std,std_low,std_high,min,max";
+  for (const auto label : kPercentileLabels)
+    scalars_csv << ',' << label << ',' << label << "_low," << label << "_high";
+  scalars_csv << '\n';
+  convergence_csv << "scalar,count,mean,std,mean_half_width,mean_cov\n";
+  const SampleStatistics band_percentiles = [](std::span<double> sample, std::span<double> out) {
+    std::sort(sample.begin(), sample.end());
+    for (std::size_t k = 0; k < 7; ++k) out[k] = percentile_type7(sample, kBandProbabilities[k]);
+  };
+  for (std::size_t s = 0; s < s_count; ++s) {
+    const MomentSummary m = summarize_moments(scalars[s]);
+    count[s] = m.count;
+    mean[s] = m.mean;
+    mean_low[s] = m.mean_interval.low;
+    mean_high[s] = m.mean_interval.high;
+    sd[s] = m.std;
+    sd_low[s] = m.std_interval.low;
+    sd_high[s] = m.std_interval.high;
+    lowest[s] = m.min;
+    highest[s] = m.max;
+    std::vector<double> finite;
+    for (const double v : scalars[s]) {
+      if (std::isfinite(v)) finite.push_back(v);
+    }
+    std::vector<double> sorted = finite;
+    std::sort(sorted.begin(), sorted.end());
+    const BootstrapSettings bootstrap{options.bootstrap_resamples, 0.95, data.seed, bootstrap_slot(names[s])};
+    const auto intervals = bootstrap_intervals(finite, band_percentiles, 7, bootstrap);
+    for (std::size_t k = 0; k < 7; ++k) {
+      pct[s * 7 + k] = percentile_type7(sorted, kBandProbabilities[k]);
+      pct_low[s * 7 + k] = intervals[k].low;
+      pct_high[s * 7 + k] = intervals[k].high;
+    }
+    scalars_csv << names[s] << ',' << count[s] << ',' << number(mean[s]) << ',' << number(mean_low[s]) << ','
+                << number(mean_high[s]) << ',' << number(sd[s]) << ',' << number(sd_low[s]) << ','
+                << number(sd_high[s]) << ',' << number(lowest[s]) << ',' << number(highest[s]);
+    for (std::size_t k = 0; k < 7; ++k) {
+      scalars_csv << ',' << number(pct[s * 7 + k]) << ',' << number(pct_low[s * 7 + k]) << ','
+                  << number(pct_high[s * 7 + k]);
+    }
+    scalars_csv << '\n';
+    const auto rows = convergence_table(scalars[s]);
+    std::vector<std::int64_t> c_count;
+    std::vector<double> c_mean, c_std, c_half, c_cov;
+    for (const ConvergenceRow& row : rows) {
+      c_count.push_back(row.count);
+      c_mean.push_back(row.mean);
+      c_std.push_back(row.std);
+      c_half.push_back(row.mean_half_width);
+      c_cov.push_back(row.mean_cov);
+      convergence_csv << names[s] << ',' << row.count << ',' << number(row.mean) << ',' << number(row.std)
+                      << ',' << number(row.mean_half_width) << ',' << number(row.mean_cov) << '\n';
+    }
+    const io::H5Group table = convergence_group.create_group(names[s]);
+    write_int64(table, "count", c_count);
+    write_doubles(table, "mean", c_mean);
+    write_doubles(table, "std", c_std);
+    write_doubles(table, "mean_half_width", c_half);
+    write_doubles(table, "mean_cov", c_cov);
+  }
+  scalar_group.write_attribute("confidence", 0.95);
+  scalar_group.write_attribute("bootstrap_resamples", static_cast<std::int64_t>(options.bootstrap_resamples));
+  scalar_group.write_strings("names", names);
+  write_int64(scalar_group, "count", count);
+  write_doubles(scalar_group, "mean", mean);
+  write_doubles(scalar_group, "mean_low", mean_low);
+  write_doubles(scalar_group, "mean_high", mean_high);
+  write_doubles(scalar_group, "std", sd);
+  write_doubles(scalar_group, "std_low", sd_low);
+  write_doubles(scalar_group, "std_high", sd_high);
+  write_doubles(scalar_group, "min", lowest);
+  write_doubles(scalar_group, "max", highest);
+  write_doubles(scalar_group, "percentiles", pct, 7);
+  write_doubles(scalar_group, "percentiles_low", pct_low, 7);
+  write_doubles(scalar_group, "percentiles_high", pct_high, 7);
+  io::write_text_file_atomically(csv_directory / "scalars.csv", scalars_csv.str());
+  io::write_text_file_atomically(csv_directory / "convergence.csv", convergence_csv.str());
+
+  // Sensitivity against the standard-space inputs (independent scalars per column; groups = parameters).
+  std::vector<InputColumns> inputs;
+  if (root.contains("inputs_standard")) {
+    const io::H5Group group = root.open_group("inputs_standard");
+    for (const std::string& name : group.child_names()) {
+      const io::H5Dataset dataset = group.open_dataset(name);
+      const io::H5Extent extent = dataset.extent();
+      if (extent.rows != data.runs)
+        throw io::H5Error(group.file(), dataset.path(), "expected run_count rows");
+      inputs.push_back({name, std::max<std::size_t>(1, extent.columns), dataset.read_doubles()});
+    }
+  }
+  std::vector<std::string> input_columns, groups;
+  for (const InputColumns& input : inputs) {
+    groups.push_back(input.name);
+    for (std::size_t c = 0; c < input.width; ++c) {
+      input_columns.push_back(input.width == 1 ? input.name : input.name + "[" + std::to_string(c) + "]");
+    }
+  }
+  const std::size_t c_total = input_columns.size();
+  std::vector<double> spearman(s_count * c_total, kNaN), binned(s_count * c_total, kNaN),
+      ranked(s_count * c_total, kNaN), grouped(s_count * groups.size(), kNaN);
+  std::vector<std::int64_t> used(s_count, 0);
+  std::map<std::pair<std::size_t, std::vector<bool>>, std::vector<std::size_t>> neighbour_cache;
+  for (std::size_t s = 0; s < s_count; ++s) {
+    std::vector<bool> mask(data.runs, false);
+    std::vector<std::size_t> rows;
+    for (std::size_t k = 0; k < data.runs; ++k) {
+      bool ok = std::isfinite(scalars[s][k]);
+      for (const InputColumns& input : inputs) {
+        for (std::size_t c = 0; c < input.width && ok; ++c)
+          ok = std::isfinite(input.values[k * input.width + c]);
+      }
+      mask[k] = ok;
+      if (ok) rows.push_back(k);
+    }
+    used[s] = static_cast<std::int64_t>(rows.size());
+    std::vector<double> y;
+    for (const std::size_t k : rows) y.push_back(scalars[s][k]);
+    std::size_t column = 0;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      const InputColumns& input = inputs[i];
+      std::vector<double> points;
+      for (const std::size_t k : rows) {
+        for (std::size_t c = 0; c < input.width; ++c) points.push_back(input.values[k * input.width + c]);
+      }
+      for (std::size_t c = 0; c < input.width; ++c, ++column) {
+        std::vector<double> x;
+        for (std::size_t r = 0; r < rows.size(); ++r) x.push_back(points[r * input.width + c]);
+        spearman[s * c_total + column] = spearman_correlation(x, y);
+        binned[s * c_total + column] = sobol_first_order_binned(x, y);
+        ranked[s * c_total + column] = sobol_first_order_rank(x, y);
+      }
+      auto key = std::make_pair(i, mask);
+      auto found = neighbour_cache.find(key);
+      if (found == neighbour_cache.end()) {
+        found = neighbour_cache.emplace(std::move(key), nearest_neighbours(points, input.width)).first;
+      }
+      grouped[s * groups.size() + i] = sobol_first_order_neighbours(y, found->second);
+    }
+  }
+  const io::H5Group sensitivity = stats.create_group("sensitivity");
+  sensitivity.write_attribute("inputs", "standard-space draws /inputs_standard, one group per parameter");
+  sensitivity.write_strings("scalars", names);
+  sensitivity.write_strings("input_columns", input_columns);
+  sensitivity.write_strings("groups", groups);
+  write_int64(sensitivity, "count", used);
+  if (s_count > 0 && c_total > 0) {
+    write_doubles(sensitivity, "spearman", spearman, c_total);
+    write_doubles(sensitivity, "sobol_binned", binned, c_total);
+    write_doubles(sensitivity, "sobol_rank", ranked, c_total);
+    write_doubles(sensitivity, "sobol_group", grouped, groups.size());
+  }
+  std::ostringstream csv;
+  csv << "scalar,input,count,spearman,sobol_binned,sobol_rank\n";
+  for (std::size_t s = 0; s < s_count; ++s) {
+    for (std::size_t c = 0; c < c_total; ++c) {
+      csv << names[s] << ',' << input_columns[c] << ',' << used[s] << ',' << number(spearman[s * c_total + c])
+          << ',' << number(binned[s * c_total + c]) << ',' << number(ranked[s * c_total + c]) << '\n';
+    }
+  }
+  io::write_text_file_atomically(csv_directory / "sensitivity.csv", csv.str());
+  std::ostringstream group_csv;
+  group_csv << "scalar,group,count,sobol_group\n";
+  for (std::size_t s = 0; s < s_count; ++s) {
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      group_csv << names[s] << ',' << groups[g] << ',' << used[s] << ','
+                << number(grouped[s * groups.size() + g]) << '\n';
+    }
+  }
+  io::write_text_file_atomically(csv_directory / "sensitivity_groups.csv", group_csv.str());
+}
+
+void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluation>& evaluations,
+                    std::optional<double> saturation_limit, const fs::path& csv_directory) {
+  const io::H5Group group = stats.create_group("measured");
+  if (saturation_limit) group.write_attribute("saturation_limit", *saturation_limit);
+  group.write_attribute(
+      "score", "ln Gaussian KDE density (Silverman bandwidth) per point; saturated: ln P(Y >= limit)");
+  for (const MeasuredEvaluation& e : evaluations) {
+    const io::H5Group series = group.create_group(e.series.column);
+    series.write_attribute("body", e.series.body);
+    series.write_attribute("quantity", name_of(e.series.quantity));
+    series.write_attribute("axis", e.series.against_altitude ? "altitude_m" : "time_s");
+    series.write_attribute("points_compared", e.points_compared);
+    series.write_attribute("log_likelihood", e.log_likelihood);
+    for (int k = 1; k <= 3; ++k) {
+      series.write_attribute("inside_sigma_" + std::to_string(k),
+                             e.inside_sigma[static_cast<std::size_t>(k - 1)]);
+      series.write_attribute("inside_percentile_" + std::to_string(k),
+                             e.inside_percentile[static_cast<std::size_t>(k - 1)]);
+    }
+    const std::size_t n = e.points.size();
+    std::vector<double> abscissa(n), value(n), mean(n), sd(n), z(n), rank(n), score(n), pct(n * 7);
+    std::vector<std::int64_t> live(n);
+    std::vector<std::int32_t> saturated(n);
+    std::ostringstream csv;
+    csv << (e.series.against_altitude ? "altitude_km" : "time_s")
+        << ",value,saturated,live,mean,std,z,percentile_rank,log_score";
+    for (const auto label : kPercentileLabels) csv << ',' << label;
+    csv << '\n';
+    for (std::size_t i = 0; i < n; ++i) {
+      const MeasuredPoint& p = e.points[i];
+      abscissa[i] = p.abscissa;
+      value[i] = p.value;
+      saturated[i] = p.saturated ? 1 : 0;
+      live[i] = p.band.live;
+      mean[i] = p.band.mean;
+      sd[i] = p.band.std;
+      z[i] = p.z;
+      rank[i] = p.percentile_rank;
+      score[i] = p.log_score;
+      std::copy(p.band.percentiles.begin(), p.band.percentiles.end(),
+                pct.begin() + static_cast<std::ptrdiff_t>(i * 7));
+      csv << number(e.series.against_altitude ? p.abscissa / 1000.0 : p.abscissa) << ',' << number(p.value)
+          << ',' << saturated[i] << ',' << live[i] << ',' << number(mean[i]) << ',' << number(sd[i]) << ','
+          << number(z[i]) << ',' << number(rank[i]) << ',' << number(score[i]);
+      for (std::size_t k = 0; k < 7; ++k) csv << ',' << number(pct[i * 7 + k]);
+      csv << '\n';
+    }
+    write_doubles(series, "abscissa", abscissa);
+    write_doubles(series, "value", value);
+    series.write_dataset("saturated", saturated, {n, 0});
+    write_int64(series, "live", live);
+    write_doubles(series, "mean", mean);
+    write_doubles(series, "std", sd);
+    write_doubles(series, "percentiles", pct, 7);
+    write_doubles(series, "z", z);
+    write_doubles(series, "percentile_rank", rank);
+    write_doubles(series, "log_score", score);
+    io::write_text_file_atomically(csv_directory / ("measured_" + e.series.column + ".csv"), csv.str());
+  }
+}
+
+BodyQuantity quantity_named(const std::string& name, bool& found) {
+  for (const BodyQuantity q : kAllBodyQuantities) {
+    if (name_of(q) == name) {
+      found = true;
+      return q;
+    }
+  }
+  found = false;
+  return BodyQuantity::omega_norm_deg_s;
+}
+
+}  // namespace
+
+StatisticsConfig parse_statistics_config(const std::string& campaign_text, const std::string& file) {
+  StatisticsConfig config;
+  config.time_grid_s = default_grid(0.0, 365.0, 0.5, 1.0);
+  config.altitude_grid_m = default_grid(130.0, 60.0, -0.25, 1000.0);
+  toml::table document;
+  try {
+    document = toml::parse(campaign_text, file);
+  } catch (const toml::parse_error& error) {
+    const auto& where = error.source().begin;
+    throw io::InputError(file, static_cast<int>(where.line), static_cast<int>(where.column), "",
+                         std::string(error.description()));
+  }
+  const toml::table* statistics = document["statistics"].as_table();
+  if (statistics == nullptr) return config;
+  config.time_grid_s = range_grid(*statistics, "time_grid_s", 1.0, file, config.time_grid_s);
+  config.altitude_grid_m = range_grid(*statistics, "altitude_grid_km", 1000.0, file, config.altitude_grid_m);
+  if (config.time_grid_s.size() > 1 && config.time_grid_s[1] < config.time_grid_s[0]) {
+    throw io::InputError(file, 0, 0, "statistics.time_grid_s", "must ascend (step > 0)");
+  }
+  if (config.altitude_grid_m.size() > 1 && config.altitude_grid_m[1] > config.altitude_grid_m[0]) {
+    throw io::InputError(file, 0, 0, "statistics.altitude_grid_km", "must descend (step < 0)");
+  }
+  if (const toml::array* bins = (*statistics)["time_bins_s"].as_array()) {
+    std::vector<double> edges;
+    for (const toml::node& edge : *bins) {
+      if (!edge.is_number() || (!edges.empty() && !(edge.value<double>().value() > edges.back()))) {
+        const auto& where = edge.source().begin;
+        throw io::InputError(file, static_cast<int>(where.line), static_cast<int>(where.column),
+                             "statistics.time_bins_s", "expected strictly ascending numbers");
+      }
+      edges.push_back(edge.value<double>().value());
+    }
+    if (edges.size() < 2)
+      throw io::InputError(file, 0, 0, "statistics.time_bins_s", "needs at least two edges");
+    config.time_bin_edges_s = edges;
+  }
+  if (const toml::array* pairs = (*statistics)["pairs"].as_array()) {
+    for (const toml::node& pair : *pairs) {
+      const toml::array* names = pair.as_array();
+      if (names == nullptr || names->size() != 2 || !(*names)[0].is_string() || !(*names)[1].is_string()) {
+        const auto& where = pair.source().begin;
+        throw io::InputError(file, static_cast<int>(where.line), static_cast<int>(where.column),
+                             "statistics.pairs", "expected [\"body_a\", \"body_b\"]");
+      }
+      config.pairs.emplace_back(*(*names)[0].value<std::string>(), *(*names)[1].value<std::string>());
+    }
+  }
+  return config;
+}
+
+std::vector<MeasuredSeries> read_measured_csv(const fs::path& path) {
+  const io::CsvTable table = io::read_csv(path);
+  const bool altitude = table.columns.front() == "altitude_km";
+  if (!altitude && table.columns.front() != "time_s") {
+    throw io::InputError(table.file, 1, 1, table.columns.front(),
+                         "the first column must be time_s or altitude_km");
+  }
+  std::vector<MeasuredSeries> all;
+  for (std::size_t c = 1; c < table.columns.size(); ++c) {
+    const std::string& column = table.columns[c];
+    const auto dot = column.find('.');
+    bool known = false;
+    const BodyQuantity quantity = dot == std::string::npos ? BodyQuantity::omega_norm_deg_s
+                                                           : quantity_named(column.substr(dot + 1), known);
+    if (!known || dot == 0) {
+      std::string list;
+      for (const BodyQuantity q : kAllBodyQuantities)
+        list += (list.empty() ? "" : ", ") + std::string(name_of(q));
+      throw io::InputError(table.file, 1, static_cast<int>(c + 1), column,
+                           "expected <body>.<quantity> with quantity one of: " + list);
+    }
+    MeasuredSeries series;
+    series.column = column;
+    series.body = column.substr(0, dot);
+    series.quantity = quantity;
+    series.against_altitude = altitude;
+    for (std::size_t r = 0; r < table.rows.size(); ++r) {
+      series.abscissa.push_back(altitude ? table.rows[r][0] * 1000.0 : table.rows[r][0]);
+      series.values.push_back(table.rows[r][c]);
+      series.lines.push_back(table.lines[r]);
+    }
+    all.push_back(std::move(series));
+  }
+  return all;
+}
+
+std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_file,
+                                                      const std::vector<MeasuredSeries>& series,
+                                                      std::optional<double> saturation_limit) {
+  const CampaignData data = open_campaign(campaign_file, false);
+  const io::H5Group bodies = data.file.root().open_group("bodies");
+  std::vector<MeasuredEvaluation> evaluations;
+  for (const MeasuredSeries& s : series) {
+    if (std::find(data.bodies.begin(), data.bodies.end(), s.body) == data.bodies.end()) {
+      throw io::InputError(s.column, 0, 0, s.body, "no such body in " + campaign_file.string());
+    }
+    const BodyColumns body = read_body(bodies, s.body, data.runs, false);
+    const std::size_t n = s.abscissa.size();
+    // grid order: ascending time or descending altitude, mapped back to the CSV's order
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return s.against_altitude ? s.abscissa[a] > s.abscissa[b] : s.abscissa[a] < s.abscissa[b];
+    });
+    std::vector<double> grid(n);
+    for (std::size_t i = 0; i < n; ++i) grid[i] = s.abscissa[order[i]];
+    std::vector<double> values(n * data.runs);  // [point][run]
+    std::vector<GridLocation> at(n);
+    for (std::size_t run = 0; run < data.runs; ++run) {
+      const TrackView track = body.view(run);
+      if (s.against_altitude) {
+        locate_in_altitude({track.altitude_m, track.samples}, grid, at);
+      } else {
+        locate_in_time({track.t_s, track.samples}, grid, at);
+      }
+      for (std::size_t i = 0; i < n; ++i)
+        values[order[i] * data.runs + run] = body_quantity_at(track, s.quantity, at[i]);
+    }
+    MeasuredEvaluation e;
+    e.series = s;
+    std::array<std::int64_t, 3> in_sigma{}, in_percentile{};
+    for (std::size_t i = 0; i < n; ++i) {
+      MeasuredPoint p;
+      p.abscissa = s.abscissa[i];
+      p.value = s.values[i];
+      p.saturated = saturation_limit.has_value() && p.value >= *saturation_limit;
+      const std::span<double> live_values(values.data() + i * data.runs, data.runs);
+      p.band = summarize_values(live_values);  // live values now sorted at the front
+      const std::span<const double> sorted(live_values.data(), static_cast<std::size_t>(p.band.live));
+      if (p.band.live >= 2) {
+        ++e.points_compared;
+        const double observed = p.saturated ? *saturation_limit : p.value;
+        p.z = (p.value - p.band.mean) / p.band.std;
+        p.percentile_rank = percentile_rank(sorted, observed);
+        const double bandwidth = silverman_bandwidth(sorted);
+        p.log_score = p.saturated ? kde_log_survival(sorted, observed, bandwidth)
+                                  : kde_log_density(sorted, observed, bandwidth);
+        e.log_likelihood += p.log_score;
+        for (std::size_t k = 0; k < 3; ++k) {
+          const double half = static_cast<double>(k + 1) * p.band.std;
+          const double p_low = p.band.percentiles[2 - k], p_high = p.band.percentiles[4 + k];
+          // a saturated (lower-bound) point is consistent with a band that reaches its limit
+          const bool sigma =
+              p.saturated ? p.band.mean + half >= observed : std::abs(p.value - p.band.mean) <= half;
+          const bool percentile = p.saturated ? p_high >= observed : (p_low <= p.value && p.value <= p_high);
+          in_sigma[k] += sigma ? 1 : 0;
+          in_percentile[k] += percentile ? 1 : 0;
+        }
+      }
+      e.points.push_back(p);
+    }
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double compared = static_cast<double>(e.points_compared);
+      e.inside_sigma[k] = e.points_compared > 0 ? static_cast<double>(in_sigma[k]) / compared : kNaN;
+      e.inside_percentile[k] =
+          e.points_compared > 0 ? static_cast<double>(in_percentile[k]) / compared : kNaN;
+    }
+    evaluations.push_back(std::move(e));
+  }
+  return evaluations;
+}
+
+ReportSummary compute_statistics(const ReportOptions& options) {
+  const fs::path campaign_file = options.directory / "campaign.h5";
+  std::vector<MeasuredEvaluation> measured;  // first: HDF5 refuses a second, read-only open of an open file
+  if (options.measured_csv) {
+    measured = evaluate_measurements(campaign_file, read_measured_csv(*options.measured_csv),
+                                     options.saturation_limit);
+  }
+  CampaignData data = open_campaign(campaign_file, true);
+  const StatisticsConfig config =
+      parse_statistics_config(data.campaign_text, campaign_file.string() + "@campaign_text");
+  for (const auto& [a, b] : config.pairs) {
+    for (const std::string& name : {a, b}) {
+      if (std::find(data.bodies.begin(), data.bodies.end(), name) == data.bodies.end()) {
+        throw io::InputError(campaign_file.string() + "@campaign_text", 0, 0, "statistics.pairs",
+                             "no body named '" + name + "' in /bodies");
+      }
+    }
+  }
+  const fs::path csv_directory = options.directory / "report" / "csv";
+  fs::create_directories(csv_directory);
+
+  ReportSummary summary;
+  summary.runs = static_cast<std::int64_t>(data.runs);
+  summary.completed = std::count(data.status.begin(), data.status.end(), kStatusCompleted);
+  summary.bodies = data.bodies.size();
+
+  const io::H5Group root = data.file.root();
+  if (root.contains("stats")) root.remove("stats");
+  const io::H5Group stats = root.create_group("stats");
+  stats.write_attribute("schema_version", kStatsSchemaVersion);
+  stats.write_attribute("percentile_definition", "Hyndman-Fan type 7 (linear, numpy default)");
+  stats.write_attribute("run_count", static_cast<std::int64_t>(data.runs));
+  stats.write_attribute("completed_runs", summary.completed);
+  stats.write_attribute("complete", std::int32_t{0});
+  write_doubles(stats, "band_probabilities", {kBandProbabilities.begin(), kBandProbabilities.end()});
+  write_doubles(stats, "time_grid_s", config.time_grid_s);
+  write_doubles(stats, "altitude_grid_m", config.altitude_grid_m);
+  write_doubles(stats, "time_bin_edges_s", config.time_bin_edges_s);
+  std::vector<double> sigma_support_runs;
+  for (int k = 1; k <= 3; ++k) {
+    sigma_support_runs.push_back(static_cast<double>(
+        order_statistic_minimum_runs(kBandProbabilities[static_cast<std::size_t>(3 + k)])));
+  }
+  write_doubles(stats, "support_minimum_runs", sigma_support_runs);
+
+  std::optional<io::H5Group> bodies_group;  // absent when no run recorded a body
+  if (!data.bodies.empty()) bodies_group.emplace(root.open_group("bodies"));
+  const io::H5Group bands = stats.create_group("bands");
+  const io::H5Group hist = stats.create_group("hist");
+  std::ostringstream hist_csv;
+  hist_csv << "body,quantity,time_low_s,time_high_s,value_low,value_high,count\n";
+  std::ostringstream hist_totals_csv;
+  hist_totals_csv
+      << "body,quantity,time_low_s,time_high_s,underflow,overflow,live_samples,live_runs,ended_before\n";
+  const std::vector<BodyQuantity> h_quantities = altitude_quantities();
+  for (const std::string& name : data.bodies) {
+    const BodyColumns body = read_body(*bodies_group, name, data.runs, false);
+    TimeBinnedMarginals marginals;
+    const auto time_series = body_time_bands(body, config.time_grid_s, data.runs, options.memory_budget_bytes,
+                                             config.time_bin_edges_s, marginals);
+    const auto altitude_series =
+        body_altitude_bands(body, config.altitude_grid_m, data.runs, options.memory_budget_bytes);
+    const io::H5Group body_group = bands.create_group(name);
+    const io::H5Group time_group = body_group.create_group("time");
+    const io::H5Group altitude_group = body_group.create_group("altitude");
+    std::vector<std::string> time_names, altitude_names;
+    std::vector<const BandSeries*> time_ptrs, altitude_ptrs;
+    for (std::size_t q = 0; q < kAllBodyQuantities.size(); ++q) {
+      write_series(time_group, name_of(kAllBodyQuantities[q]), time_series[q],
+                   unit_of(kAllBodyQuantities[q]));
+      time_names.emplace_back(name_of(kAllBodyQuantities[q]));
+      time_ptrs.push_back(&time_series[q]);
+      summary.under_supported_points += under_supported(time_series[q]);
+    }
+    for (std::size_t q = 0; q < h_quantities.size(); ++q) {
+      write_series(altitude_group, name_of(h_quantities[q]), altitude_series[q], unit_of(h_quantities[q]));
+      altitude_names.emplace_back(name_of(h_quantities[q]));
+      altitude_ptrs.push_back(&altitude_series[q]);
+      summary.under_supported_points += under_supported(altitude_series[q]);
+    }
+    io::write_text_file_atomically(csv_directory / ("bands_time_" + name + ".csv"),
+                                   bands_csv("time_s", config.time_grid_s, 1.0, time_names, time_ptrs));
+    io::write_text_file_atomically(
+        csv_directory / ("bands_altitude_" + name + ".csv"),
+        bands_csv("altitude_km", config.altitude_grid_m, 1e-3, altitude_names, altitude_ptrs));
+
+    const io::H5Group hist_body = hist.create_group(name);
+    const std::size_t bins = config.time_bin_edges_s.size() - 1;
+    for (std::size_t s = 0; s < kHistogramSpecs.size(); ++s) {
+      const auto quantity_name = name_of(kHistogramSpecs[s].quantity);
+      const io::H5Group group = hist_body.create_group(quantity_name);
+      group.write_attribute("unit", unit_of(kHistogramSpecs[s].quantity));
+      const auto& histograms = marginals.histograms[s];
+      std::vector<std::int64_t> counts, underflow, overflow, live_samples;
+      for (std::size_t b = 0; b < bins; ++b) {
+        const Histogram& h = histograms[b];
+        counts.insert(counts.end(), h.counts.begin(), h.counts.end());
+        underflow.push_back(h.underflow);
+        overflow.push_back(h.overflow);
+        live_samples.push_back(h.total());
+        for (std::size_t v = 0; v < h.counts.size(); ++v) {
+          hist_csv << name << ',' << quantity_name << ',' << number(config.time_bin_edges_s[b]) << ','
+                   << number(config.time_bin_edges_s[b + 1]) << ',' << number(h.edges[v]) << ','
+                   << number(h.edges[v + 1]) << ',' << h.counts[v] << '\n';
+        }
+        hist_totals_csv << name << ',' << quantity_name << ',' << number(config.time_bin_edges_s[b]) << ','
+                        << number(config.time_bin_edges_s[b + 1]) << ',' << h.underflow << ',' << h.overflow
+                        << ',' << h.total() << ',' << marginals.live_runs[b] << ','
+                        << marginals.ended_before[b] << '\n';
+      }
+      write_int64(group, "counts", counts, histograms.front().counts.size());
+      write_doubles(group, "edges", histograms.front().edges);
+      write_int64(group, "underflow", underflow);
+      write_int64(group, "overflow", overflow);
+      write_int64(group, "live_samples", live_samples);
+      write_int64(group, "live_runs", marginals.live_runs);
+      write_int64(group, "ended_before", marginals.ended_before);
+    }
+  }
+  io::write_text_file_atomically(csv_directory / "hist.csv", hist_csv.str());
+  io::write_text_file_atomically(csv_directory / "hist_totals.csv", hist_totals_csv.str());
+
+  const io::H5Group pairs = stats.create_group("pairs");
+  for (const auto& [a_name, b_name] : config.pairs) {
+    const BodyColumns a = read_body(*bodies_group, a_name, data.runs, true);
+    const BodyColumns b = read_body(*bodies_group, b_name, data.runs, true);
+    const std::string pair_name = a_name + "__" + b_name;
+    const io::H5Group pair = pairs.create_group(pair_name);
+    pair.write_attribute("body_a", a_name);
+    pair.write_attribute("body_b", b_name);
+    std::vector<std::string> names;
+    for (std::size_t q = 0; q < kPairQuantityCount; ++q)
+      names.emplace_back(name_of(static_cast<PairQuantity>(q)));
+    for (const bool altitude_axis : {false, true}) {
+      const auto& grid = altitude_axis ? config.altitude_grid_m : config.time_grid_s;
+      const auto series = pair_bands(a, b, grid, altitude_axis, data.runs, options.memory_budget_bytes);
+      const io::H5Group axis = pair.create_group(altitude_axis ? "altitude" : "time");
+      std::vector<const BandSeries*> ptrs;
+      for (std::size_t q = 0; q < kPairQuantityCount; ++q) {
+        write_series(axis, names[q], series[q], "m/s or m");
+        ptrs.push_back(&series[q]);
+      }
+      io::write_text_file_atomically(
+          csv_directory /
+              ("pairs_" + std::string(altitude_axis ? "altitude_" : "time_") + pair_name + ".csv"),
+          bands_csv(altitude_axis ? "altitude_km" : "time_s", grid, altitude_axis ? 1e-3 : 1.0, names, ptrs));
+    }
+  }
+
+  write_scalars_and_sensitivity(data, stats, options, csv_directory, summary);
+  write_measured(stats, measured, options.saturation_limit, csv_directory);
+  stats.write_attribute("complete", std::int32_t{1});
+  return summary;
+}
+
+fs::path find_report_script(const std::optional<fs::path>& option) {
+  if (option) return *option;
+  if (const char* source = std::getenv("BREAKUP_SOURCE_DIR")) {
+    const fs::path candidate = fs::path(source) / "scripts" / "report.py";
+    if (fs::exists(candidate)) return candidate;
+  }
+  std::error_code error;
+  fs::path directory = fs::read_symlink("/proc/self/exe", error).parent_path();
+  while (!error && !directory.empty()) {
+    const fs::path candidate = directory / "scripts" / "report.py";
+    if (fs::exists(candidate)) return candidate;
+    if (directory == directory.root_path()) break;
+    directory = directory.parent_path();
+  }
+  throw io::InputError("scripts/report.py", 0, 0, "", "not found beside the executable; pass --script");
+}
+
+int run_report_script(const ReportOptions& options) {
+  const fs::path script = find_report_script(options.script);
+  std::vector<std::string> arguments{"/usr/bin/python3", script.string(), options.directory.string()};
+  if (!options.figure_bodies.empty()) {
+    std::string list;
+    for (const std::string& body : options.figure_bodies) list += (list.empty() ? "" : ",") + body;
+    arguments.push_back("--bodies");
+    arguments.push_back(list);
+  }
+  if (options.saturation_limit) {
+    arguments.push_back("--saturation-limit");
+    arguments.push_back(number(*options.saturation_limit));
+  }
+  std::vector<char*> argv;
+  for (std::string& argument : arguments) argv.push_back(argument.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return 127;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return 127;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace breakup::campaign

@@ -1,0 +1,530 @@
+#!/usr/bin/python3
+"""Figures and an offline HTML page for a campaign (DIR/campaign.h5 with /stats, written by `breakup report`)
+or for one run (DIR/run.h5). Writes DIR/report/*.png and DIR/report/index.html. Headless (Agg); the same input
+gives byte-identical files (no dates, no software tag in the PNGs). Layout of /stats: docs/statistics.md."""
+import argparse
+import html
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import h5py  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+FIGURE_SIZE_IN = (10.0, 6.0)
+TALL_FIGURE_SIZE_IN = (10.0, 12.0)
+DPI = 100  # figures are 1000 x 600 px, tall ones 1000 x 1200 px
+SIGMA_LABELS = ("1 sigma", "2 sigma", "3 sigma")
+BAND_COLOURS = ("#2b6cb0", "#63b3ed", "#bee3f8")
+plt.rcParams.update({"font.size": 9, "svg.hashsalt": "breakup", "path.simplify": False})
+
+
+def text(value):
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def save(fig, directory, name, figures):
+    path = os.path.join(directory, name)
+    fig.savefig(path, dpi=DPI, metadata={"Software": None})
+    plt.close(fig)
+    figures.append(name)
+    return name
+
+
+def draw_band(ax, x, group, label_prefix="", vertical=False):
+    """Percentile bands (shaded, P(Phi(-k))..P(Phi(k))), mean +-k std (dashed) and the median of a /stats band."""
+    live = group["live"][:]
+    mean, std, p = group["mean"][:], group["std"][:], group["percentiles"][:]
+    mask = live > 0
+    if not mask.any():
+        ax.text(0.5, 0.5, "no live runs", transform=ax.transAxes, ha="center")
+        return
+    xs = x[mask]
+    for k in (3, 2, 1):
+        low, high = p[mask, 3 - k], p[mask, 3 + k]
+        if vertical:
+            ax.fill_betweenx(xs, low, high, color=BAND_COLOURS[k - 1], lw=0, label=f"{label_prefix}P band {k} sigma")
+        else:
+            ax.fill_between(xs, low, high, color=BAND_COLOURS[k - 1], lw=0, label=f"{label_prefix}P band {k} sigma")
+    for k in (1, 2, 3):
+        style = dict(color="#1a202c", lw=0.6, ls=(0, (4, 2 * k)))
+        lo, hi = mean[mask] - k * std[mask], mean[mask] + k * std[mask]
+        if vertical:
+            ax.plot(lo, xs, **style, label=f"{label_prefix}mean +-{k} std")
+            ax.plot(hi, xs, **style)
+        else:
+            ax.plot(xs, lo, **style, label=f"{label_prefix}mean +-{k} std")
+            ax.plot(xs, hi, **style)
+    if vertical:
+        ax.plot(p[mask, 3], xs, color="#c53030", lw=1.0, label=f"{label_prefix}median")
+    else:
+        ax.plot(xs, p[mask, 3], color="#c53030", lw=1.0, label=f"{label_prefix}median")
+    unsupported = mask & (group["support"][:] < 3)
+    if unsupported.any():
+        note = f"3-sigma P band under-supported at {unsupported.sum()} of {mask.sum()} points"
+        ax.text(0.01, 0.99, note, transform=ax.transAxes, va="top", fontsize=7, color="#9b2c2c")
+
+
+def measured_series(stats, body, quantity, axis):
+    if "measured" not in stats:
+        return None
+    for name, group in stats["measured"].items():
+        if text(group.attrs["body"]) == body and text(group.attrs["quantity"]) == quantity and text(
+                group.attrs["axis"]) == axis:
+            return group
+    return None
+
+
+def overlay_measured(ax, group, vertical=False, scale=1.0):
+    if group is None:
+        return
+    x = group["abscissa"][:] * scale
+    y = group["value"][:]
+    saturated = group["saturated"][:] == 1
+    if vertical:
+        ax.plot(y[~saturated], x[~saturated], "k.", ms=3, label="measured")
+        if saturated.any():
+            ax.plot(y[saturated], x[saturated], "k^", ms=3, label="measured (saturated: lower bound)")
+    else:
+        ax.plot(x[~saturated], y[~saturated], "k.", ms=3, label="measured")
+        if saturated.any():
+            ax.plot(x[saturated], y[saturated], "k^", ms=3, label="measured (saturated: lower bound)")
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Campaign report
+# ------------------------------------------------------------------------------------------------------------
+
+
+def campaign_figures(f, out, bodies, figures, notes):
+    stats = f["stats"]
+    t = stats["time_grid_s"][:]
+    h_km = stats["altitude_grid_m"][:] / 1000.0
+    bands = stats["bands"]
+    for body in bodies:
+        if body not in bands:
+            notes.append(f"body '{html.escape(body)}' has no bands (not in /bodies)")
+            continue
+        b = bands[body]
+        fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
+        draw_band(ax, h_km, b["altitude/omega_norm_deg_s"], vertical=True)
+        overlay_measured(ax, measured_series(stats, body, "omega_norm_deg_s", "altitude_m"), vertical=True,
+                         scale=1e-3)
+        ax.set_xlabel("|omega| [deg/s]")
+        ax.set_ylabel("altitude [km]")
+        ax.set_title(f"{body}: rotation-rate magnitude against altitude")
+        ax.legend(loc="lower right", fontsize=7)
+        save(fig, out, f"omega_altitude_{body}.png", figures)
+
+        for name, quantities, unit, title in (
+                ("attitude_time", ("roll_deg", "pitch_deg", "yaw_deg"), "deg", "roll / pitch / yaw (3-2-1, body to NED)"),
+                ("rates_time", ("omega_x_deg_s", "omega_y_deg_s", "omega_z_deg_s"), "deg/s", "body-axis rates")):
+            fig, axes = plt.subplots(3, 1, figsize=TALL_FIGURE_SIZE_IN, sharex=True)
+            for ax, quantity in zip(axes, quantities):
+                draw_band(ax, t, b["time/" + quantity])
+                overlay_measured(ax, measured_series(stats, body, quantity, "time_s"))
+                ax.set_ylabel(f"{quantity} [{unit}]")
+            axes[0].set_title(f"{body}: {title} against time")
+            axes[-1].set_xlabel("time [s]")
+            axes[0].legend(loc="upper right", fontsize=7)
+            save(fig, out, f"{name}_{body}.png", figures)
+
+        fig, axes = plt.subplots(3, 1, figsize=TALL_FIGURE_SIZE_IN, sharey=True)
+        for ax, quantity, label in zip(axes, ("temperature_K", "heat_flux_max_W_m2", "drag_N"),
+                                       ("temperature [K]", "peak panel heat flux [W/m^2]", "drag [N]")):
+            draw_band(ax, h_km, b["altitude/" + quantity], vertical=True)
+            ax.set_xlabel(label)
+            ax.set_ylabel("altitude [km]")
+        axes[0].set_title(f"{body}: temperature, heat flux and drag against altitude")
+        save(fig, out, f"thermal_altitude_{body}.png", figures)
+
+    hist = stats["hist"]
+    edges_t = stats["time_bin_edges_s"][:]
+    for name, quantities in (("marginals_attitude", ("roll_deg", "pitch_deg", "yaw_deg")),
+                             ("marginals_rates", ("omega_x_deg_s", "omega_y_deg_s", "omega_z_deg_s"))):
+        present = [b for b in bodies if b in hist]
+        if not present:
+            continue
+        bins = len(edges_t) - 1
+        fig, axes = plt.subplots(bins, 3, figsize=TALL_FIGURE_SIZE_IN, squeeze=False)
+        for row in range(bins):
+            for col, quantity in enumerate(quantities):
+                ax = axes[row][col]
+                for body in present:
+                    g = hist[body][quantity]
+                    counts = g["counts"][row, :].astype(float)
+                    edges = g["edges"][:]
+                    total = counts.sum()
+                    density = counts / (total * np.diff(edges)) if total > 0 else counts
+                    ax.stairs(density, edges, label=f"{body} ({int(g['live_runs'][row])} runs, "
+                              f"{int(g['ended_before'][row])} ended)")
+                if row == 0:
+                    ax.set_title(quantity, fontsize=8)
+                if col == 0:
+                    ax.set_ylabel(f"{edges_t[row]:.2f}-{edges_t[row + 1]:.2f} s", fontsize=7)
+                ax.tick_params(labelsize=6)
+                ax.legend(fontsize=5, loc="upper right")
+        fig.suptitle("time-binned marginals (density per bin)")
+        save(fig, out, f"{name}.png", figures)
+
+    if "pairs" in stats:
+        for pair_name, pair in stats["pairs"].items():
+            a, b_name = text(pair.attrs["body_a"]), text(pair.attrs["body_b"])
+            fig, axes = plt.subplots(1, 2, figsize=FIGURE_SIZE_IN)
+            draw_band(axes[0], h_km, pair["altitude/relative_speed_m_s"], vertical=True)
+            axes[0].set_xscale("symlog", linthresh=1e-3)
+            axes[0].set_xlabel(f"|v_{a} - v_{b_name}| [m/s]")
+            axes[0].set_ylabel(f"altitude of {a} [km]")
+            axes[0].set_title("relative speed bands")
+            scatter_relative_speed(f, a, b_name, axes[1])
+            save(fig, out, f"relative_speed_{pair_name}.png", figures)
+
+    if "measured" in stats:
+        for name, g in stats["measured"].items():
+            fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
+            axis = text(g.attrs["axis"])
+            x = g["abscissa"][:] * (1e-3 if axis == "altitude_m" else 1.0)
+            order = np.argsort(x)
+            p = g["percentiles"][:][order]
+            for k in (3, 2, 1):
+                ax.fill_between(x[order], p[:, 3 - k], p[:, 3 + k], color=BAND_COLOURS[k - 1], lw=0,
+                                label=f"P band {k} sigma")
+            ax.plot(x[order], g["mean"][:][order], color="#1a202c", lw=0.8, label="mean")
+            overlay_measured(ax, g, scale=1e-3 if axis == "altitude_m" else 1.0)
+            ax.set_xlabel("altitude [km]" if axis == "altitude_m" else "time [s]")
+            ax.set_ylabel(text(g.attrs["quantity"]))
+            ax.set_title(f"measured {name} against the campaign")
+            ax.legend(fontsize=7)
+            save(fig, out, f"measured_{name}.png", figures)
+
+
+def scatter_relative_speed(f, a, b, ax, max_points=200000):
+    """Per-run relative speed at the recorded samples of body a (matched by time), coloured by time."""
+    bodies = f["bodies"]
+    ga, gb = bodies[a], bodies[b]
+    off_a, off_b = ga["run_offset"][:], gb["run_offset"][:]
+    total = int(off_a[-1])
+    stride = max(1, total // max_points)
+    xs, ys, cs = [], [], []
+    ta_all, tb_all = ga["t_s"][:], gb["t_s"][:]
+    ha_all = ga["altitude_m"][:]
+    va_all, vb_all = ga["v_BF_F_m_s"][:], gb["v_BF_F_m_s"][:]
+    for k in range(len(off_a) - 1):
+        sa = slice(int(off_a[k]), int(off_a[k + 1]))
+        sb = slice(int(off_b[k]), int(off_b[k + 1]))
+        if sa.stop - sa.start < 1 or sb.stop - sb.start < 2:
+            continue
+        ta, tb = ta_all[sa], tb_all[sb]
+        keep = (ta >= tb[0]) & (ta <= tb[-1])
+        vb = np.stack([np.interp(ta[keep], tb, vb_all[sb][:, c]) for c in range(3)], axis=1)
+        rel = np.linalg.norm(va_all[sa][keep] - vb, axis=1)
+        xs.append(rel[::stride])
+        ys.append(ha_all[sa][keep][::stride] / 1000.0)
+        cs.append(ta[keep][::stride])
+    if xs:
+        x, y, c = np.concatenate(xs), np.concatenate(ys), np.concatenate(cs)
+        sc = ax.scatter(np.maximum(x, 1e-3), y, c=c, s=1, cmap="viridis", rasterized=True)
+        plt.colorbar(sc, ax=ax, label="time [s]")
+    ax.set_xscale("log")
+    ax.set_xlabel(f"|v_{a} - v_{b}| [m/s]")
+    ax.set_ylabel(f"altitude of {a} [km]")
+    ax.set_title("relative speed per run (colour: time)")
+
+
+def input_figures(f, out, figures):
+    if "inputs" not in f:
+        return
+    inputs = f["inputs"]
+    columns = []
+    for name, d in inputs.items():
+        values = d[:]
+        unit = text(d.attrs["unit"]) if "unit" in d.attrs else ""
+        if values.ndim == 1:
+            columns.append((name, unit, values))
+        else:
+            for c in range(values.shape[1]):
+                columns.append((f"{name}[{c}]", unit, values[:, c]))
+    if columns:
+        n = len(columns)
+        cols = min(4, n)
+        rows = (n + cols - 1) // cols
+        fig, axes = plt.subplots(rows, cols, figsize=TALL_FIGURE_SIZE_IN, squeeze=False)
+        for i, (name, unit, values) in enumerate(columns):
+            ax = axes[i // cols][i % cols]
+            finite = values[np.isfinite(values)]
+            ax.hist(finite, bins=30, color="#4a5568")
+            ax.set_title(f"{name} [{unit}]", fontsize=7)
+            ax.tick_params(labelsize=6)
+        for i in range(n, rows * cols):
+            axes[i // cols][i % cols].axis("off")
+        fig.suptitle("sampled inputs")
+        save(fig, out, "inputs.png", figures)
+    for name, d in inputs.items():
+        values = d[:]
+        if values.ndim != 2 or values.shape[1] != 4:
+            continue
+        q = values / np.linalg.norm(values, axis=1, keepdims=True)
+        theta = 2.0 * np.arccos(np.clip(np.abs(q[:, 0]), 0.0, 1.0))
+        fig, axes = plt.subplots(1, 2, figsize=FIGURE_SIZE_IN)
+        axes[0].hist(theta, bins=30, range=(0, np.pi), density=True, color="#4a5568", label="sampled")
+        grid = np.linspace(0, np.pi, 200)
+        axes[0].plot(grid, (1 - np.cos(grid)) / np.pi, "r", label="Haar: (1 - cos theta) / pi")
+        axes[0].set_xlabel("rotation angle theta [rad]")
+        axes[0].legend(fontsize=7)
+        w, x, y, z = q.T
+        ex = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
+        axes[1].scatter(np.degrees(np.arctan2(ex[:, 1], ex[:, 0])), np.degrees(np.arcsin(np.clip(ex[:, 2], -1, 1))),
+                        s=2, color="#2b6cb0")
+        axes[1].set_xlabel("azimuth of rotated x axis [deg]")
+        axes[1].set_ylabel("elevation [deg]")
+        axes[1].set_title("coverage (uniform on the sphere for Haar)")
+        fig.suptitle(f"quaternion coverage: {name}")
+        save(fig, out, f"quaternion_{name}.png", figures)
+
+
+def fmt(value, digits=5):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return html.escape(text(value))
+    if not np.isfinite(v):
+        return "-"
+    return f"{v:.{digits}g}"
+
+
+def table(headers, rows):
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def support_notes(stats):
+    notes = []
+    minimum = stats["support_minimum_runs"][:]
+    for body, b in stats["bands"].items():
+        for axis in ("time", "altitude"):
+            g = b[axis]["omega_norm_deg_s"]
+            live, support = g["live"][:], g["support"][:]
+            used = live > 0
+            if not used.any():
+                notes.append(f"{body} / {axis}: no live runs on the grid")
+                continue
+            for k in (3, 2, 1):
+                short = used & (support < k)
+                if short.any():
+                    notes.append(f"{body} / {axis}: the {k}-sigma percentile band is under-supported at {short.sum()}"
+                                 f" of {used.sum()} grid points (live runs {live[used].min()}..{live[used].max()};"
+                                 f" needs {int(minimum[k - 1])})")
+                    break
+    return notes
+
+
+def campaign_report(directory, bodies_option):
+    out = os.path.join(directory, "report")
+    os.makedirs(out, exist_ok=True)
+    figures, notes = [], []
+    with h5py.File(os.path.join(directory, "campaign.h5"), "r") as f:
+        if "stats" not in f or int(f["stats"].attrs.get("complete", 0)) != 1:
+            sys.exit(f"{directory}/campaign.h5: no complete /stats; run `breakup report {directory}`")
+        stats = f["stats"]
+        all_bodies = list(stats["bands"].keys())
+        bodies = bodies_option or all_bodies[:2]
+        campaign_figures(f, out, bodies, figures, notes)
+        input_figures(f, out, figures)
+        a = f.attrs
+        status = f["runs/status"][:]
+        wall = f["runs/wall_s"][:] if "runs/wall_s" in f else np.zeros(0)
+        fail = stats["failures"].attrs
+        summary_rows = [
+            ("campaign", html.escape(text(a.get("campaign_name", "")))),
+            ("code version", html.escape(text(a.get("code_version", "")))),
+            ("design / rng / seed", html.escape(f"{text(a.get('design', ''))} / {text(a.get('rng', ''))} / "
+                                                f"{int(a.get('seed', 0))}")),
+            ("campaign sha256", html.escape(text(a.get("campaign_sha256", "")))),
+            ("runs", str(len(status))),
+            ("completed", str(int((status == 0).sum()))),
+            ("failed (of runs that ran)", f"{int(fail['runs_failed'])} of {int(fail['runs_ran'])}: fraction "
+                                          f"{fmt(fail['fraction'])}, 95 % Clopper-Pearson [{fmt(fail['fraction_low'])},"
+                                          f" {fmt(fail['fraction_high'])}]"),
+            ("wall time, sum / max per run [s]", f"{fmt(wall.sum()) if wall.size else '-'} / "
+                                                  f"{fmt(wall.max()) if wall.size else '-'}"),
+        ]
+        inputs_rows = []
+        if "inputs" in f:
+            for name, d in f["inputs"].items():
+                unit = text(d.attrs["unit"]) if "unit" in d.attrs else ""
+                inputs_rows.append((html.escape(name), html.escape(unit), html.escape(str(d.shape))))
+        s = stats["scalars"]
+        names = [text(n) for n in s["names"][:]] if "names" in s else []
+        scalar_rows = []
+        for i, name in enumerate(names):
+            p, lo, hi = s["percentiles"][i], s["percentiles_low"][i], s["percentiles_high"][i]
+            scalar_rows.append((html.escape(name), str(int(s["count"][i])),
+                                f"{fmt(s['mean'][i])} [{fmt(s['mean_low'][i])}, {fmt(s['mean_high'][i])}]",
+                                f"{fmt(s['std'][i])} [{fmt(s['std_low'][i])}, {fmt(s['std_high'][i])}]",
+                                f"{fmt(p[2])} [{fmt(lo[2])}, {fmt(hi[2])}]",
+                                f"{fmt(p[3])} [{fmt(lo[3])}, {fmt(hi[3])}]",
+                                f"{fmt(p[4])} [{fmt(lo[4])}, {fmt(hi[4])}]",
+                                f"{fmt(s['min'][i])} .. {fmt(s['max'][i])}"))
+        sens = stats["sensitivity"]
+        sens_rows = []
+        if "spearman" in sens:
+            columns = [text(c) for c in sens["input_columns"][:]]
+            groups = [text(g) for g in sens["groups"][:]]
+            sp, sb, sr, sg = sens["spearman"][:], sens["sobol_binned"][:], sens["sobol_rank"][:], sens["sobol_group"][:]
+            for i, name in enumerate([text(n) for n in sens["scalars"][:]]):
+                for c, column in enumerate(columns):
+                    group = next(g for g in groups if column == g or column.startswith(g + "["))
+                    sens_rows.append((html.escape(name), html.escape(column), fmt(sp[i, c], 3), fmt(sb[i, c], 3),
+                                      fmt(sr[i, c], 3), fmt(sg[i, groups.index(group)], 3)))
+        measured_rows = []
+        if "measured" in stats:
+            for name, g in stats["measured"].items():
+                ga = g.attrs
+                measured_rows.append((html.escape(name), str(int(ga["points_compared"])),
+                                      *(fmt(ga[f"inside_sigma_{k}"], 3) for k in (1, 2, 3)),
+                                      *(fmt(ga[f"inside_percentile_{k}"], 3) for k in (1, 2, 3)),
+                                      fmt(ga["log_likelihood"], 6)))
+        notes.extend(support_notes(stats))
+    parts = ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
+    if inputs_rows:
+        parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
+    parts.append("<h2>Figures</h2>")
+    parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'
+              "</figcaption></figure>" for n in figures]
+    parts += ["<h2>Scalar results (95 % intervals; percentiles: seeded bootstrap)</h2>",
+              table(("scalar", "n", "mean [CI]", "std [CI]", "P15.87 [CI]", "P50 [CI]", "P84.13 [CI]", "range"),
+                    scalar_rows)]
+    parts += ["<h2>Sensitivity (standard-space inputs)</h2>",
+              table(("scalar", "input", "Spearman", "S1 binned", "S1 rank", "S1 group (neighbour)"), sens_rows)]
+    if measured_rows:
+        parts += ["<h2>Measured data</h2>",
+                  table(("series", "points", "in 1 sd", "in 2 sd", "in 3 sd", "in P 1", "in P 2", "in P 3", "ln L"),
+                        measured_rows)]
+    parts += ["<h2>Notes</h2><ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>"]
+    write_page(out, "Campaign report", parts)
+    return figures
+
+
+# ------------------------------------------------------------------------------------------------------------
+# Single-run report
+# ------------------------------------------------------------------------------------------------------------
+
+
+def quaternion_matrix(q):
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=-2)
+
+
+def run_report(directory, bodies_option):
+    out = os.path.join(directory, "report")
+    os.makedirs(out, exist_ok=True)
+    figures = []
+    with h5py.File(os.path.join(directory, "run.h5"), "r") as f:
+        bodies = {name: {k: g[k][:] for k in g} for name, g in f["bodies"].items()}
+        events = {k: f["events"][k][:] for k in f["events"]}
+        status = text(f.attrs.get("status", ""))
+        case_name = text(f.attrs.get("case_name", ""))
+    kinds = [text(k) for k in events.get("kind", [])]
+    event_t = events.get("t_s", np.zeros(0))
+    event_h = events.get("altitude_m", np.zeros(0)) / 1000.0
+
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
+    for name, b in bodies.items():
+        ax.plot(b["t_s"], b["altitude_m"] / 1000.0, label=name)
+    for t, kind in zip(event_t, kinds):
+        ax.axvline(t, color="0.6", lw=0.5, ls="--")
+        ax.text(t, ax.get_ylim()[1], kind, rotation=90, fontsize=6, va="top")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("altitude [km]")
+    ax.legend(fontsize=7)
+    save(fig, out, "altitude_time.png", figures)
+
+    fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
+    for name, b in bodies.items():
+        ax.plot(np.degrees(np.linalg.norm(b["omega_B_rad_s"], axis=1)), b["altitude_m"] / 1000.0, label=name)
+    for h, kind in zip(event_h, kinds):
+        ax.axhline(h, color="0.6", lw=0.5, ls="--")
+        ax.text(ax.get_xlim()[1], h, kind, fontsize=6, ha="right")
+    ax.set_xlabel("|omega| [deg/s]")
+    ax.set_ylabel("altitude [km]")
+    ax.legend(fontsize=7)
+    save(fig, out, "omega_altitude.png", figures)
+
+    names = bodies_option or list(bodies.keys())[:2]
+    if len(names) >= 2 and names[0] in bodies and names[1] in bodies:
+        a, b = bodies[names[0]], bodies[names[1]]
+        t = a["t_s"]
+        keep = (t >= b["t_s"][0]) & (t <= b["t_s"][-1])
+        r_b = np.stack([np.interp(t[keep], b["t_s"], b["r_BF_F_m"][:, c]) for c in range(3)], axis=1)
+        d_F = r_b - a["r_BF_F_m"][keep]
+        d_A = np.einsum("nji,nj->ni", quaternion_matrix(a["q_FB_wxyz"][keep]), d_F)  # R_FA^T d: A's axes
+        fig, axes = plt.subplots(1, 3, figsize=FIGURE_SIZE_IN)
+        for ax, (i, j, label) in zip(axes, ((0, 1, "x-y"), (0, 2, "x-z"), (1, 2, "y-z"))):
+            sc = ax.scatter(d_A[:, i], d_A[:, j], c=t[keep], s=2, cmap="viridis")
+            ax.set_xlabel(f"{'xyz'[i]} [m]")
+            ax.set_ylabel(f"{'xyz'[j]} [m]")
+            ax.set_title(label)
+            ax.set_aspect("equal", adjustable="datalim")
+        fig.colorbar(sc, ax=axes, label="time [s]", shrink=0.6)
+        fig.suptitle(f"{names[1]} in the body frame of {names[0]}")
+        save(fig, out, "relative_path.png", figures)
+
+    fig, axes = plt.subplots(1, 3, figsize=FIGURE_SIZE_IN, sharey=True)
+    for ax, field, label in zip(axes, ("heat_flux_max_W_m2", "temperature_K", "drag_N"),
+                                ("peak panel heat flux [W/m^2]", "temperature [K]", "drag [N]")):
+        for name, b in bodies.items():
+            ax.plot(b[field], b["altitude_m"] / 1000.0, label=name)
+        for h in event_h:
+            ax.axhline(h, color="0.6", lw=0.5, ls="--")
+        ax.set_xlabel(label)
+    axes[0].set_ylabel("altitude [km]")
+    axes[0].legend(fontsize=7)
+    save(fig, out, "thermal_altitude.png", figures)
+
+    rows = [(fmt(t, 7), fmt(h, 6), html.escape(k), html.escape(text(bd)), html.escape(text(d)))
+            for t, h, k, bd, d in zip(event_t, event_h, kinds, events.get("body", []), events.get("detail", []))]
+    parts = [f"<h2>Run</h2><p>case {html.escape(case_name)}, status {html.escape(status)}</p>",
+             "<h2>Events</h2>", table(("t [s]", "altitude [km]", "kind", "body", "detail"), rows), "<h2>Figures</h2>"]
+    parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'
+              "</figcaption></figure>" for n in figures]
+    write_page(out, "Run report", parts)
+    return figures
+
+
+def write_page(out, title, parts):
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
+             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}")
+    page = (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>\n" + "\n".join(parts) +
+            "\n</body></html>\n")
+    with open(os.path.join(out, "index.html"), "w", encoding="utf-8") as handle:
+        handle.write(page)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("directory")
+    parser.add_argument("--bodies", default="", help="comma-separated bodies of the figure set")
+    parser.add_argument("--saturation-limit", type=float, default=None, help="(shown with the measured data)")
+    args = parser.parse_args()
+    bodies = [b for b in args.bodies.split(",") if b]
+    if os.path.exists(os.path.join(args.directory, "campaign.h5")):
+        figures = campaign_report(args.directory, bodies)
+    elif os.path.exists(os.path.join(args.directory, "run.h5")):
+        figures = run_report(args.directory, bodies)
+    else:
+        sys.exit(f"{args.directory}: holds neither campaign.h5 nor run.h5")
+    with open(os.path.join(args.directory, "report", "figures.txt"), "w", encoding="utf-8") as handle:
+        handle.write("".join(f"{name}\n" for name in figures))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,202 @@
+#!/usr/bin/python3
+"""Independent numpy recomputation of the /stats bands and histograms of DIR/campaign.h5 (docs/statistics.md):
+per run, values on the fixed grids (np.interp in time; the first descending crossing in altitude), then
+count, mean, std (ddof 1), min, max and np.percentile (linear = Hyndman-Fan type 7) per grid point, and
+np.histogram per time bin. Exit status 1 on any mismatch."""
+import sys
+
+import h5py
+import numpy as np
+
+PROBABILITIES = np.array([0.0013498980316301, 0.0227501319481792, 0.1586552539314571, 0.5, 0.8413447460685429,
+                          0.9772498680518208, 0.9986501019683699])
+failures = []
+
+
+def euler_deg(q, lat_deg, lon_deg):
+    """3-2-1 roll, pitch, yaw of R_NB = R_NF R_FB."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    r_fb = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+    p, l = np.radians(lat_deg), np.radians(lon_deg)
+    north = np.stack([-np.sin(p) * np.cos(l), -np.sin(p) * np.sin(l), np.cos(p)], -1)
+    east = np.stack([-np.sin(l), np.cos(l), np.zeros_like(l)], -1)
+    down = np.stack([-np.cos(p) * np.cos(l), -np.cos(p) * np.sin(l), -np.sin(p)], -1)
+    r_nf = np.stack([north, east, down], -2)
+    r = r_nf @ r_fb
+    roll = np.arctan2(r[:, 2, 1], r[:, 2, 2])
+    pitch = np.arcsin(np.clip(-r[:, 2, 0], -1, 1))
+    yaw = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+    return np.degrees(roll), np.degrees(pitch), np.degrees(yaw)
+
+
+def sample_track(track, index, weight):
+    """Values of the checked quantities at (index, weight) locations (index < 0: not live)."""
+    live = index >= 0
+    i = np.where(live, index, 0)
+    j = np.minimum(i + 1, len(track["t_s"]) - 1)
+    w = np.where(live, weight, 0.0)
+
+    def lerp(column):
+        a, b = column[i], column[j]
+        if column.ndim == 2:
+            return (1 - w)[:, None] * a + w[:, None] * b
+        return (1 - w) * a + w * b
+
+    omega = np.degrees(lerp(track["omega_B_rad_s"]))
+    q0, q1 = track["q_FB_wxyz"][i], track["q_FB_wxyz"][j]
+    sign = np.where(np.sum(q0 * q1, axis=1) < 0, -1.0, 1.0)
+    q = (1 - w)[:, None] * q0 + (w * sign)[:, None] * q1
+    lon0, lon1 = track["longitude_deg"][i], track["longitude_deg"][j]
+    dlon = lon1 - lon0
+    dlon -= 360.0 * np.round(dlon / 360.0)
+    roll, pitch, yaw = euler_deg(q, lerp(track["latitude_deg"]), lon0 + w * dlon)
+    values = {
+        "omega_norm_deg_s": np.linalg.norm(omega, axis=1),
+        "omega_x_deg_s": omega[:, 0], "omega_y_deg_s": omega[:, 1], "omega_z_deg_s": omega[:, 2],
+        "roll_deg": roll, "pitch_deg": pitch, "yaw_deg": yaw,
+        "speed_m_s": lerp(track["speed_m_s"]), "temperature_K": lerp(track["temperature_K"]),
+        "heat_flux_max_W_m2": lerp(track["heat_flux_max_W_m2"]), "drag_N": lerp(track["drag_N"]),
+        "mass_kg": lerp(track["mass_kg"]),
+    }
+    return {k: np.where(live, v, np.nan) for k, v in values.items()}
+
+
+def sample_names():
+    return ("omega_norm_deg_s", "omega_x_deg_s", "omega_y_deg_s", "omega_z_deg_s", "roll_deg", "pitch_deg", "yaw_deg",
+            "speed_m_s", "temperature_K", "heat_flux_max_W_m2", "drag_N", "mass_kg")
+
+
+def time_locations(t, grid):
+    index = np.full(grid.shape, -1)
+    weight = np.zeros(grid.shape)
+    if len(t) == 0:
+        return index, weight
+    live = (grid >= t[0]) & (grid <= t[-1])
+    i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 1)
+    at_end = i == len(t) - 1
+    nxt = np.minimum(i + 1, len(t) - 1)
+    span = np.where(at_end, 1.0, t[nxt] - t[i])
+    weight = np.where(at_end, 0.0, (grid - t[i]) / span)
+    return np.where(live, i, -1), np.where(live, weight, 0.0)
+
+
+def altitude_locations(h, grid):
+    index = np.full(grid.shape, -1)
+    weight = np.zeros(grid.shape)
+    for g, level in enumerate(grid):
+        below = np.nonzero(h <= level)[0]
+        if len(below) == 0:
+            continue
+        first = below[0]
+        if first == 0:
+            if h[0] == level:
+                index[g], weight[g] = 0, 0.0
+            continue
+        index[g] = first - 1
+        weight[g] = (h[first - 1] - level) / (h[first - 1] - h[first])
+    return index, weight
+
+
+def compare(label, got, expected, exact=False):
+    got, expected = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
+    if got.shape != expected.shape:
+        failures.append(f"{label}: shape {got.shape} != {expected.shape}")
+        return
+    ok = np.array_equal(got, expected, equal_nan=True) if exact else np.allclose(
+        got, expected, rtol=1e-10, atol=1e-9, equal_nan=True)
+    if not ok:
+        bad = np.argwhere(~np.isclose(got, expected, rtol=1e-10, atol=1e-9, equal_nan=True))[:3]
+        failures.append(f"{label}: mismatch at {bad.tolist()}")
+
+
+def check_band(label, band, values):
+    """values [G, runs] with NaN where not live."""
+    live = np.sum(~np.isnan(values), axis=1)
+    compare(label + "/live", band["live"][:], live, exact=True)
+    with np.errstate(all="ignore"):
+        mean = np.array([np.mean(v[~np.isnan(v)]) if n > 0 else np.nan for v, n in zip(values, live)])
+        std = np.array([np.std(v[~np.isnan(v)], ddof=1) if n > 1 else np.nan for v, n in zip(values, live)])
+        lo = np.array([np.min(v[~np.isnan(v)]) if n > 0 else np.nan for v, n in zip(values, live)])
+        hi = np.array([np.max(v[~np.isnan(v)]) if n > 0 else np.nan for v, n in zip(values, live)])
+        pct = np.array([np.percentile(v[~np.isnan(v)], PROBABILITIES * 100) if n > 0 else np.full(7, np.nan)
+                        for v, n in zip(values, live)])
+    compare(label + "/mean", band["mean"][:], mean)
+    compare(label + "/std", band["std"][:], std)
+    compare(label + "/min", band["min"][:], lo)
+    compare(label + "/max", band["max"][:], hi)
+    compare(label + "/percentiles", band["percentiles"][:], pct)
+
+
+def main(directory):
+    with h5py.File(f"{directory}/campaign.h5", "r") as f:
+        stats = f["stats"]
+        runs = int(f.attrs["run_count"])
+        t_grid = stats["time_grid_s"][:]
+        h_grid = stats["altitude_grid_m"][:]
+        bin_edges = stats["time_bin_edges_s"][:]
+        checked = 0
+        for body, group in f["bodies"].items():
+            offsets = group["run_offset"][:]
+            columns = {k: group[k][:] for k in group if k != "run_offset"}
+            per_time, per_altitude = {}, {}
+            for k in range(runs):
+                rows = slice(int(offsets[k]), int(offsets[k + 1]))
+                track = {name: column[rows] for name, column in columns.items()}
+                for grid, locate, store, key in ((t_grid, time_locations, per_time, "t_s"),
+                                                 (h_grid, altitude_locations, per_altitude, "altitude_m")):
+                    if len(track["t_s"]) == 0:  # failed run or body absent: never live
+                        for name in store if store else sample_names():
+                            store.setdefault(name, []).append(np.full(grid.shape, np.nan))
+                        continue
+                    index, weight = locate(track[key], grid)
+                    for name, v in sample_track(track, index, weight).items():
+                        store.setdefault(name, []).append(v)
+            for axis, store in (("time", per_time), ("altitude", per_altitude)):
+                for name, runs_values in store.items():
+                    check_band(f"{body}/{axis}/{name}", stats[f"bands/{body}/{axis}/{name}"],
+                               np.stack(runs_values, axis=1))
+                    checked += 1
+            for name in ("omega_x_deg_s", "roll_deg"):
+                values = np.stack(per_time[name], axis=1)  # [G, runs]
+                h = stats[f"hist/{body}/{name}"]
+                edges = h["edges"][:]
+                for b in range(len(bin_edges) - 1):
+                    last = b == len(bin_edges) - 2
+                    rows = (t_grid >= bin_edges[b]) & ((t_grid < bin_edges[b + 1]) | (last & (t_grid == bin_edges[b + 1])))
+                    v = values[rows].ravel()
+                    v = v[~np.isnan(v)]
+                    inside = v[(v >= edges[0]) & (v <= edges[-1])]
+                    compare(f"{body}/hist/{name}/{b}/counts", h["counts"][b, :], np.histogram(inside, edges)[0], True)
+                    compare(f"{body}/hist/{name}/{b}/underflow", h["underflow"][b], np.sum(v < edges[0]), True)
+                    compare(f"{body}/hist/{name}/{b}/overflow", h["overflow"][b], np.sum(v > edges[-1]), True)
+        if "pairs" in stats:
+            for pair_name, pair in stats["pairs"].items():
+                a, b = f["bodies"][pair.attrs["body_a"].decode()], f["bodies"][pair.attrs["body_b"].decode()]
+                oa, ob = a["run_offset"][:], b["run_offset"][:]
+                speeds = []
+                for k in range(runs):
+                    ra, rb = slice(int(oa[k]), int(oa[k + 1])), slice(int(ob[k]), int(ob[k + 1]))
+                    ta, tb = a["t_s"][ra], b["t_s"][rb]
+                    v = np.full(t_grid.shape, np.nan)
+                    if len(ta) and len(tb):
+                        live = (t_grid >= max(ta[0], tb[0])) & (t_grid <= min(ta[-1], tb[-1]))
+                        va = np.stack([np.interp(t_grid, ta, a["v_BF_F_m_s"][ra][:, c]) for c in range(3)], 1)
+                        vb = np.stack([np.interp(t_grid, tb, b["v_BF_F_m_s"][rb][:, c]) for c in range(3)], 1)
+                        v = np.where(live, np.linalg.norm(va - vb, axis=1), np.nan)
+                    speeds.append(v)
+                check_band(f"{pair_name}/time/relative_speed_m_s", pair["time/relative_speed_m_s"],
+                           np.stack(speeds, axis=1))
+                checked += 1
+    if failures:
+        print("\n".join(failures))
+        return 1
+    print(f"check_stats: {checked} band series and the histograms agree with numpy")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

@@ -17,6 +17,9 @@
 #include "engine/primitives.hpp"
 
 // Counts heap allocations so that the no-allocation contract of evaluate_aerothermo can be checked.
+// The replacement operators pair malloc with free by design; g++ 12 at -O1 and above inlines them and then
+// reports the (correct) pairing as "mismatched", so that one diagnostic is silenced for this file only.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<long> allocation_count{0};
 }  // namespace

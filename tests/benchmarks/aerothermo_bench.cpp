@@ -1,7 +1,12 @@
 // One full aerothermal evaluation (shadow rays + panel loads + heat) of a sphere, and its two parts.
 // Issue 2 §10 targets on one core: <= 0.2 ms at 3,164 facets, <= 10 ms at 100,000 facets.
-// Geodesic spheres of frequency f (each icosahedron face cut into f^2 triangles): f = 13 gives 3,380
-// facets (closest to 3,164), f = 71 gives 100,820. Run: taskset -c 0 ./aerothermo_bench
+// Geodesic spheres of frequency f (each icosahedron face cut into f^2 triangles, welded): f = 13 gives
+// 3,380 facets (closest to 3,164), f = 71 gives 100,820.
+// Scenes: "alone" is the sphere by itself (convex: compute_shadowed casts no ray); "pair" adds a small box
+// 50 m away, so every ray is really cast (as in a multi-body scene) yet none is blocked.
+// Regimes: Kn = 1e-4 continuum (windward rays only, no erf/exp per panel); Kn = 1 transitional (rays for
+// all panels, both models on windward panels, free-molecular on leeward ones).
+// Run: taskset -c 0 ./aerothermo_bench
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -11,7 +16,9 @@
 
 #include "engine/aerothermo.hpp"
 #include "engine/mesh.hpp"
+#include "engine/primitives.hpp"
 #include "engine/shadow.hpp"
+#include "engine/spec.hpp"
 
 namespace breakup::engine {
 namespace {
@@ -48,12 +55,14 @@ TriangleMesh geodesic_sphere(double radius_m, int frequency) {
       }
     }
   }
-  // Make the winding outward where the face list has it the other way round.
+  // Make the winding outward where the face list has it the other way round, then weld the shared edges
+  // of the icosahedron faces (closed mesh, as the simulation gets it from diagnose_and_repair).
   for (auto& t : mesh.triangles) {
     const Vec3& p0 = mesh.vertices_m[t[0]];
     const Vec3 n = (mesh.vertices_m[t[1]] - p0).cross(mesh.vertices_m[t[2]] - p0);
     if (n.dot(p0) < 0.0) std::swap(t[1], t[2]);
   }
+  diagnose_and_repair(mesh, 1e-9 * radius_m);
   return mesh;
 }
 
@@ -77,28 +86,36 @@ struct Fixture {
   PanelSet panels;
   ShadowScene scene;
   int body = 0;
+  ShadowRays rays = ShadowRays::windward_only;
   std::vector<std::uint8_t> flags;
   AeroInput in;
 
-  Fixture(int frequency, double knudsen)
+  Fixture(int frequency, bool transitional, bool with_far_body)
       : mesh(geodesic_sphere(1.0, frequency)), panels(compute_panels(mesh)) {
     body = scene.add_body(mesh);
+    if (with_far_body) {
+      const int far_box = scene.add_body(make_box(Vec3(0.1, 0.1, 0.1)));
+      scene.set_pose(far_box, Mat3::Identity(), Vec3(50.0, 0.0, 0.0));
+    }
     scene.commit();
     flags.resize(panels.normal.size());
     in.gas = air_70km();
     in.v_air_B_m_s = Vec3(-0.3, 0.5, -0.81).normalized() * 7500.0;
+    const double knudsen = transitional ? 1.0 : 1e-4;
     in.reference_length_m = in.gas.mean_free_path_m / knudsen;
+    rays =
+        leeward_panels_loaded(knudsen, AeroSettings{}) ? ShadowRays::all_panels : ShadowRays::windward_only;
   }
 };
 
-// Knudsen 1e-4: continuum (no erf/exp per panel); 1.0: transitional (both models per panel).
+// Arguments: frequency, transitional (0/1), pair scene (0/1).
 void BM_FullEvaluation(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) == 0 ? 1e-4 : 1.0);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, state.range(2) != 0);
   const AeroSettings settings;
   AeroResult result;
   std::size_t rays = 0;
   for (auto _ : state) {
-    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags);
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays);
     evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
     benchmark::DoNotOptimize(result);
   }
@@ -106,19 +123,21 @@ void BM_FullEvaluation(benchmark::State& state) {
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
 }
 
+// Arguments: frequency, leeward rays too (0/1); pair scene.
 void BM_ShadowRays(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), 1.0);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, true);
   std::size_t rays = 0;
   for (auto _ : state) {
-    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags);
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays);
     benchmark::DoNotOptimize(fx.flags.data());
   }
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
   state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
 }
 
+// Arguments: frequency, transitional (0/1); nothing shadowed.
 void BM_PanelLoads(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) == 0 ? 1e-4 : 1.0);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, false);
   const AeroSettings settings;
   AeroResult result;
   for (auto _ : state) {
@@ -128,8 +147,8 @@ void BM_PanelLoads(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ShadowRays)->Arg(13)->Arg(71)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace

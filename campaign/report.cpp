@@ -7,13 +7,17 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <map>
+#include <mutex>
 #include <numeric>
 #include <sstream>
+#include <thread>
 
 #include "io/csv.hpp"
 #include "io/errors.hpp"
@@ -157,7 +161,8 @@ struct CampaignData {
 };
 
 CampaignData open_campaign(const fs::path& path, bool writable) {
-  CampaignData data{writable ? io::H5File::open_read_write(path) : io::H5File::open_read(path), 0, 0, {}, {}, {}};
+  CampaignData data{
+      writable ? io::H5File::open_read_write(path) : io::H5File::open_read(path), 0, 0, {}, {}, {}};
   const io::H5Group root = data.file.root();
   data.runs = static_cast<std::size_t>(root.read_attribute<std::int64_t>("run_count"));
   data.seed = root.read_attribute<std::uint64_t>("seed");
@@ -301,10 +306,10 @@ std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const
     const std::size_t g0 = static_cast<std::size_t>(block.data() - grid.data());
     const std::span<GridLocation> at(locations.data(), block.size());
     locate_in_time({track.t_s, track.samples}, block, at);
-    for (std::size_t q = 0; q < kAllBodyQuantities.size(); ++q) {
-      for (std::size_t g = 0; g < block.size(); ++g) {
-        out[q * block.size() + g] = body_quantity_at(track, kAllBodyQuantities[q], at[g]);
-      }
+    std::array<double, kBodyQuantityCount> all{};
+    for (std::size_t g = 0; g < block.size(); ++g) {
+      body_quantities_at(track, at[g], all);
+      for (std::size_t q = 0; q < kBodyQuantityCount; ++q) out[q * block.size() + g] = all[q];
     }
     for (std::size_t g = 0; g < block.size(); ++g) {
       const int b = bin_of[g0 + g];
@@ -335,9 +340,11 @@ std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<c
     const TrackView track = body.view(run);
     const std::span<GridLocation> at(locations.data(), block.size());
     locate_in_altitude({track.altitude_m, track.samples}, block, at);
-    for (std::size_t q = 0; q < quantities.size(); ++q) {
-      for (std::size_t g = 0; g < block.size(); ++g)
-        out[q * block.size() + g] = body_quantity_at(track, quantities[q], at[g]);
+    std::array<double, kBodyQuantityCount> all{};
+    for (std::size_t g = 0; g < block.size(); ++g) {
+      body_quantities_at(track, at[g], all);
+      for (std::size_t q = 0; q < quantities.size(); ++q)
+        out[q * block.size() + g] = all[static_cast<std::size_t>(quantities[q])];
     }
   };
   return band_pass(grid, runs, quantities.size(), budget, fill);
@@ -984,13 +991,50 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   hist_totals_csv
       << "body,quantity,time_low_s,time_high_s,underflow,overflow,live_samples,live_runs,ended_before\n";
   const std::vector<BodyQuantity> h_quantities = altitude_quantities();
-  for (const std::string& name : data.bodies) {
-    const BodyColumns body = read_body(*bodies_group, name, data.runs, false);
+  // Bodies are independent: computed on all cores (HDF5 reads serialised), written afterwards in body order.
+  struct BodyResult {
+    std::vector<BandSeries> time_series, altitude_series;
     TimeBinnedMarginals marginals;
-    const auto time_series = body_time_bands(body, config.time_grid_s, data.runs, options.memory_budget_bytes,
-                                             config.time_bin_edges_s, marginals);
-    const auto altitude_series =
-        body_altitude_bands(body, config.altitude_grid_m, data.runs, options.memory_budget_bytes);
+  };
+  std::vector<BodyResult> results(data.bodies.size());
+  {
+    const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1,
+                                                        std::max<std::size_t>(1, data.bodies.size()));
+    const std::size_t budget = std::max<std::size_t>(1, options.memory_budget_bytes / workers);
+    std::atomic<std::size_t> next{0};
+    std::mutex read_mutex;
+    std::exception_ptr failure;
+    auto work = [&] {
+      for (std::size_t i = next++; i < data.bodies.size(); i = next++) {
+        try {
+          BodyColumns body;
+          {
+            const std::lock_guard lock(read_mutex);
+            if (failure) return;
+            body = read_body(*bodies_group, data.bodies[i], data.runs, false);
+          }
+          BodyResult& result = results[i];
+          result.time_series = body_time_bands(body, config.time_grid_s, data.runs, budget,
+                                               config.time_bin_edges_s, result.marginals);
+          result.altitude_series = body_altitude_bands(body, config.altitude_grid_m, data.runs, budget);
+        } catch (...) {
+          const std::lock_guard lock(read_mutex);
+          if (!failure) failure = std::current_exception();
+          return;
+        }
+      }
+    };
+    std::vector<std::thread> threads;
+    for (std::size_t w = 1; w < workers; ++w) threads.emplace_back(work);
+    work();
+    for (std::thread& thread : threads) thread.join();
+    if (failure) std::rethrow_exception(failure);
+  }
+  for (std::size_t body_index = 0; body_index < data.bodies.size(); ++body_index) {
+    const std::string& name = data.bodies[body_index];
+    const auto& time_series = results[body_index].time_series;
+    const auto& altitude_series = results[body_index].altitude_series;
+    const TimeBinnedMarginals& marginals = results[body_index].marginals;
     const io::H5Group body_group = bands.create_group(name);
     const io::H5Group time_group = body_group.create_group("time");
     const io::H5Group altitude_group = body_group.create_group("altitude");

@@ -509,6 +509,37 @@ std::array<double, 3> roll_pitch_yaw_rad(const std::array<double, 4>& q, double 
   return {roll, pitch, yaw};
 }
 
+namespace {
+
+/// Roll, pitch, yaw [deg] of the blended quaternion at a live location.
+std::array<double, 3> attitude_deg_at(const TrackView& track, const GridLocation& at) {
+  const std::size_t i = static_cast<std::size_t>(at.index);
+  std::array<double, 4> q{};
+  const double* q0 = track.q_FB_wxyz + 4 * i;
+  double latitude = track.latitude_deg[i];
+  double longitude = track.longitude_deg[i];
+  if (at.weight == 0.0) {
+    q = {q0[0], q0[1], q0[2], q0[3]};
+  } else {
+    const double* q1 = q0 + 4;
+    const double sign = (q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]) < 0.0 ? -1.0 : 1.0;
+    double norm = 0.0;
+    for (std::size_t c = 0; c < 4; ++c) {
+      q[c] = (1.0 - at.weight) * q0[c] + at.weight * sign * q1[c];
+      norm += q[c] * q[c];
+    }
+    for (double& c : q) c /= std::sqrt(norm);
+    latitude = lerp(track.latitude_deg, at);
+    double d_longitude = track.longitude_deg[i + 1] - longitude;
+    d_longitude -= 360.0 * std::round(d_longitude / 360.0);  // across the antimeridian
+    longitude += at.weight * d_longitude;
+  }
+  const auto angles = roll_pitch_yaw_rad(q, latitude / kDegPerRad, longitude / kDegPerRad);
+  return {angles[0] * kDegPerRad, angles[1] * kDegPerRad, angles[2] * kDegPerRad};
+}
+
+}  // namespace
+
 double body_quantity_at(const TrackView& track, BodyQuantity quantity, const GridLocation& at) {
   if (!at.live()) return kNaN;
   switch (quantity) {
@@ -522,34 +553,9 @@ double body_quantity_at(const TrackView& track, BodyQuantity quantity, const Gri
       return lerp(track.omega_B_rad_s, at, 3, 2) * kDegPerRad;
     case BodyQuantity::roll_deg:
     case BodyQuantity::pitch_deg:
-    case BodyQuantity::yaw_deg: {
-      const std::size_t i = static_cast<std::size_t>(at.index);
-      std::array<double, 4> q{};
-      const double* q0 = track.q_FB_wxyz + 4 * i;
-      double latitude = track.latitude_deg[i];
-      double longitude = track.longitude_deg[i];
-      if (at.weight == 0.0) {
-        q = {q0[0], q0[1], q0[2], q0[3]};
-      } else {
-        const double* q1 = q0 + 4;
-        const double sign =
-            (q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]) < 0.0 ? -1.0 : 1.0;
-        double norm = 0.0;
-        for (std::size_t c = 0; c < 4; ++c) {
-          q[c] = (1.0 - at.weight) * q0[c] + at.weight * sign * q1[c];
-          norm += q[c] * q[c];
-        }
-        for (double& c : q) c /= std::sqrt(norm);
-        latitude = lerp(track.latitude_deg, at);
-        double d_longitude = track.longitude_deg[i + 1] - longitude;
-        d_longitude -= 360.0 * std::round(d_longitude / 360.0);  // across the antimeridian
-        longitude += at.weight * d_longitude;
-      }
-      const auto angles = roll_pitch_yaw_rad(q, latitude / kDegPerRad, longitude / kDegPerRad);
-      const std::size_t axis =
-          static_cast<std::size_t>(quantity) - static_cast<std::size_t>(BodyQuantity::roll_deg);
-      return angles[axis] * kDegPerRad;
-    }
+    case BodyQuantity::yaw_deg:
+      return attitude_deg_at(
+          track, at)[static_cast<std::size_t>(quantity) - static_cast<std::size_t>(BodyQuantity::roll_deg)];
     case BodyQuantity::speed_m_s:
       return lerp(track.speed_m_s, at);
     case BodyQuantity::altitude_km:
@@ -566,6 +572,22 @@ double body_quantity_at(const TrackView& track, BodyQuantity quantity, const Gri
       return lerp(track.mass_kg, at);
   }
   return kNaN;
+}
+
+void body_quantities_at(const TrackView& track, const GridLocation& at,
+                        std::span<double, kBodyQuantityCount> values) {
+  if (!at.live()) {
+    std::fill(values.begin(), values.end(), kNaN);
+    return;
+  }
+  const auto attitude = attitude_deg_at(track, at);
+  for (std::size_t q = 0; q < kBodyQuantityCount; ++q) {
+    const auto quantity = static_cast<BodyQuantity>(q);
+    const bool angle = quantity == BodyQuantity::roll_deg || quantity == BodyQuantity::pitch_deg ||
+                       quantity == BodyQuantity::yaw_deg;
+    values[q] = angle ? attitude[q - static_cast<std::size_t>(BodyQuantity::roll_deg)]
+                      : body_quantity_at(track, quantity, at);
+  }
 }
 
 double pair_quantity_at(const TrackView& a, const TrackView& b, PairQuantity quantity, double t_s) {

@@ -252,6 +252,10 @@ std::array<double, 3> roll_pitch_yaw_rad(const std::array<double, 4>& q_FB_wxyz,
 /// quaternion blend (sign-aligned) at interpolated latitude/longitude.
 double body_quantity_at(const TrackView& track, BodyQuantity quantity, const GridLocation& location);
 
+/// Every body quantity at one location, in BodyQuantity order (the attitude computed once).
+void body_quantities_at(const TrackView& track, const GridLocation& location,
+                        std::span<double, kBodyQuantityCount> values);
+
 /// Relative speed |v_A - v_B| or distance |r_A - r_B| at time t (NaN unless both tracks are live at t).
 double pair_quantity_at(const TrackView& a, const TrackView& b, PairQuantity quantity, double t_s);
 

@@ -34,6 +34,15 @@ void check_output_directory(const std::filesystem::path& directory, bool force);
 int command_run(const std::vector<std::string>& args);
 int command_inspect(const std::vector<std::string>& args);
 int command_aero(const std::vector<std::string>& args);
+int command_plan(const std::vector<std::string>& args);
+int command_campaign(const std::vector<std::string>& args);
+int command_resume(const std::vector<std::string>& args);
+int command_status(const std::vector<std::string>& args);
+int command_merge(const std::vector<std::string>& args);
+int command_export(const std::vector<std::string>& args);
+int command_rerun(const std::vector<std::string>& args);
+int command_extend(const std::vector<std::string>& args);
+int command_worker(const std::vector<std::string>& args);
 int command_report(const std::vector<std::string>& args);
 int command_compare(const std::vector<std::string>& args);
 

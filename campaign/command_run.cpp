@@ -11,7 +11,9 @@
 #include "campaign/campaign.hpp"
 #include "campaign/cli_common.hpp"
 #include "campaign/json.hpp"
+#include "campaign/plan.hpp"
 #include "engine/engine.hpp"
+#include "io/campaign_store.hpp"
 #include "io/io.hpp"
 
 namespace breakup::campaign {
@@ -77,17 +79,40 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::Model& model,
 
 int command_run(const std::vector<std::string>& args) {
   po::options_description options("breakup run options");
-  std::string case_file, output;
+  std::string case_file, output, from_campaign;
+  std::uint64_t run_id = 0;
   bool force = false;
   options.add_options()("case", po::value(&case_file)->required(), "case file (TOML)")(
       "output,o", po::value(&output)->required(), "output directory (gets run.h5)")(
-      "force", po::bool_switch(&force), "overwrite a non-empty output directory");
+      "force", po::bool_switch(&force), "overwrite a non-empty output directory")(
+      "from-campaign", po::value(&from_campaign),
+      "fly run --run-id of this campaign directory (CASE must be the campaign's case file)")(
+      "run-id", po::value(&run_id), "run of --from-campaign to reproduce");
   po::positional_options_description positional;
   positional.add("case", 1);
   po::variables_map values;
-  if (!parse_options("run", "CASE -o DIR [--force]", options, positional, args, values)) return kExitOk;
+  if (!parse_options("run", "CASE -o DIR [--force] [--from-campaign DIR --run-id K]", options, positional,
+                     args, values))
+    return kExitOk;
 
-  const engine::CaseSpec spec = io::load_case(case_file);
+  std::vector<io::CaseOverride> overrides;
+  io::RunFileMetadata metadata;
+  if (!from_campaign.empty()) {
+    if (values.count("run-id") == 0) throw UsageError("breakup run: --from-campaign needs --run-id");
+    const io::CampaignPaths campaign{fs::absolute(from_campaign)};
+    const io::CampaignManifest manifest = io::read_manifest(campaign);
+    const io::CampaignSpec campaign_spec = io::stored_campaign(campaign, manifest);
+    if (io::sha256_hex(io::read_text_file(case_file)) != manifest.case_sha256)
+      throw UsageError(case_file + ": not the case file of campaign " + campaign.root.string() +
+                       " (SHA-256 differs)");
+    if (run_id >= campaign_spec.run_count)
+      throw UsageError("--run-id " + std::to_string(run_id) + ": the campaign has runs 0.." +
+                       std::to_string(campaign_spec.run_count - 1));
+    overrides = run_overrides(campaign_spec, run_id);
+    metadata.campaign_seed = campaign_spec.seed;
+    metadata.run_id = static_cast<std::int64_t>(run_id);
+  }
+  const engine::CaseSpec spec = io::load_case(case_file, overrides);
   check_output_directory(output, force);
   const engine::Model model = engine::build_model(spec);
   engine::State state = engine::initial_state(model);
@@ -97,7 +122,6 @@ int command_run(const std::vector<std::string>& args) {
   record.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   fs::create_directories(output);
-  io::RunFileMetadata metadata;
   metadata.case_name = spec.name;
   metadata.case_path = spec.source_path;
   metadata.case_text = spec.source_text;

@@ -1,0 +1,347 @@
+// The campaign subcommands: plan, campaign, resume, status, merge, export, rerun, extend (docs/campaign.md).
+#include <signal.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "campaign/campaign.hpp"
+#include "campaign/cli_common.hpp"
+#include "campaign/farm.hpp"
+#include "campaign/plan.hpp"
+#include "io/io.hpp"
+
+namespace breakup::campaign {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+namespace {
+
+/// The farm options every running subcommand takes.
+struct FarmOptions {
+  FarmSettings settings;
+  double memory_limit_mb = 0.0;
+
+  void add_to(po::options_description& options) {
+    options.add_options()("workers,j", po::value(&settings.workers)->default_value(0),
+                          "worker processes (0 = number of cores)")(
+        "max-attempts", po::value(&settings.max_attempts)->default_value(3),
+        "attempts of a run that crashes, hangs, runs out of memory or writes an invalid file")(
+        "run-timeout", po::value(&settings.run_timeout_s)->default_value(3600.0),
+        "[s] hard cap on one attempt")(
+        "timeout-factor", po::value(&settings.timeout_factor)->default_value(10.0),
+        "once 5 runs completed, an attempt is killed after this many times their median wall time")(
+        "min-timeout", po::value(&settings.min_timeout_s)->default_value(5.0),
+        "[s] the median-based timeout is never shorter")(
+        "halt-fail-fraction", po::value(&settings.halt_fail_fraction)->default_value(0.05),
+        "stop dispatching when more than this fraction of ended runs failed ...")(
+        "halt-min-ended", po::value(&settings.halt_min_ended)->default_value(50),
+        "... once this many runs ended")(
+        "grace", po::value(&settings.grace_s)->default_value(10.0),
+        "[s] after SIGINT/SIGTERM, running attempts may finish this long before they are killed")(
+        "memory-limit-mb", po::value(&memory_limit_mb)->default_value(0.0),
+        "[MiB] address-space limit of each worker (0 = 90 % of RAM / workers)");
+  }
+
+  FarmSettings resolved() const {
+    if (settings.max_attempts < 1) throw UsageError("--max-attempts must be >= 1");
+    if (!(settings.run_timeout_s > 0.0)) throw UsageError("--run-timeout must be > 0");
+    if (!(memory_limit_mb >= 0.0)) throw UsageError("--memory-limit-mb must be >= 0");
+    FarmSettings result = settings;
+    result.memory_limit_bytes = static_cast<std::uint64_t>(memory_limit_mb * 1024.0 * 1024.0);
+    result.executable = fs::read_symlink("/proc/self/exe");
+    return result;
+  }
+};
+
+io::CampaignPaths paths_of(const std::string& directory) {
+  return io::CampaignPaths{fs::absolute(directory).lexically_normal()};
+}
+
+int run_directory(const io::CampaignPaths& paths, const FarmSettings& settings) {
+  const std::unique_ptr<Backend> backend = make_local_backend();
+  return run_campaign_directory(paths, settings, *backend);
+}
+
+std::vector<std::uint64_t> parse_run_list(const std::string& text) {
+  std::vector<std::uint64_t> runs;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ',')) {
+    std::size_t used = 0;
+    try {
+      runs.push_back(std::stoull(item, &used));
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) throw UsageError("--runs " + text + ": expected ids like 12,57");
+  }
+  if (runs.empty()) throw UsageError("--runs: no run ids given");
+  return runs;
+}
+
+/// A number field of progress.json (written by Dispatcher::write_progress, one key per line).
+std::string progress_field(const std::string& json, const std::string& key) {
+  const std::regex pattern("\"" + key + "\": \"?([^\",\n]*)");
+  std::smatch match;
+  return std::regex_search(json, match, pattern) ? match[1].str() : std::string();
+}
+
+}  // namespace
+
+int command_plan(const std::vector<std::string>& args) {
+  po::options_description options("breakup plan options");
+  std::string campaign_file, output, shard;
+  options.add_options()("campaign", po::value(&campaign_file)->required(), "campaign file (TOML)")(
+      "output,o", po::value(&output)->required(), "campaign directory to create")(
+      "shard", po::value(&shard), "plan only slice i/S of the run ids");
+  po::positional_options_description positional;
+  positional.add("campaign", 1);
+  po::variables_map values;
+  if (!parse_options("plan", "CAMPAIGN -o DIR [--shard i/S]", options, positional, args, values))
+    return kExitOk;
+  PlanOptions plan;
+  if (!shard.empty()) plan.shard = parse_shard(shard);
+  const io::CampaignPaths paths = paths_of(output);
+  const io::CampaignManifest manifest = plan_directory(campaign_file, paths, plan);
+  std::printf(
+      "planned %llu runs (ids %llu..%llu of N = %llu) in %s; inputs in %s\nrun them with: breakup campaign "
+      "%s\n",
+      static_cast<unsigned long long>(RunSet(manifest).size()),
+      static_cast<unsigned long long>(manifest.first_run),
+      static_cast<unsigned long long>(manifest.end_run - 1),
+      static_cast<unsigned long long>(manifest.run_count), paths.root.c_str(), paths.store().c_str(),
+      paths.root.c_str());
+  return kExitOk;
+}
+
+int command_campaign(const std::vector<std::string>& args) {
+  po::options_description options("breakup campaign options");
+  std::string source, output, shard;
+  FarmOptions farm;
+  options.add_options()("campaign", po::value(&source)->required(),
+                        "campaign file (TOML) or a planned directory")(
+      "output,o", po::value(&output), "campaign directory (required with a campaign file)")(
+      "shard", po::value(&shard),
+      "run only slice i/S of the run ids (Slurm arrays; merge with breakup merge)");
+  farm.add_to(options);
+  po::positional_options_description positional;
+  positional.add("campaign", 1);
+  po::variables_map values;
+  if (!parse_options("campaign", "CAMPAIGN -o DIR [--workers P] [--shard i/S] | PLANNED_DIR", options,
+                     positional, args, values))
+    return kExitOk;
+  const FarmSettings settings = farm.resolved();
+  if (fs::is_directory(source) && fs::exists(fs::path(source) / "plan.toml")) {
+    if (!output.empty() && paths_of(output).root != paths_of(source).root)
+      throw UsageError(source + " is a planned directory: run it in place, without -o");
+    return run_directory(paths_of(source), settings);
+  }
+  if (output.empty()) throw UsageError("breakup campaign: -o DIR is required with a campaign file");
+  PlanOptions plan;
+  if (!shard.empty()) plan.shard = parse_shard(shard);
+  const io::CampaignPaths paths = paths_of(output);
+  plan_directory(source, paths, plan);
+  return run_directory(paths, settings);
+}
+
+int command_resume(const std::vector<std::string>& args) {
+  po::options_description options("breakup resume options");
+  std::string directory, new_directory;
+  bool retry_failed = false;
+  FarmOptions farm;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory")(
+      "retry-failed", po::bool_switch(&retry_failed),
+      "give runs that used up their attempts (crash, timeout, out of memory) another round")(
+      "new-directory", po::value(&new_directory),
+      "when the campaign or case file changed: plan and run the changed campaign in this new directory");
+  farm.add_to(options);
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("resume", "DIR [--workers P] [--retry-failed] [--new-directory NEW]", options,
+                     positional, args, values))
+    return kExitOk;
+  FarmSettings settings = farm.resolved();
+  settings.retry_exhausted = retry_failed;
+  const io::CampaignPaths paths = paths_of(directory);
+  const io::CampaignManifest manifest = io::read_manifest(paths);
+  if (!new_directory.empty()) {
+    const io::CampaignPaths fresh = paths_of(new_directory);
+    plan_directory(manifest.campaign_file, fresh);
+    return run_directory(fresh, settings);
+  }
+  return run_directory(paths, settings);
+}
+
+int command_status(const std::vector<std::string>& args) {
+  po::options_description options("breakup status options");
+  std::string directory;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory");
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("status", "DIR", options, positional, args, values)) return kExitOk;
+  const io::CampaignPaths paths = paths_of(directory);
+  const io::CampaignManifest manifest = io::read_manifest(paths);
+  const RunSet set(manifest);
+  std::uint64_t files = 0;
+  for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1))
+    if (fs::exists(paths.run_file(*k))) ++files;
+  const std::map<std::uint64_t, io::FailureHistory> failures = io::read_failures(paths.journal());
+  std::string state = "planned", rate, eta, pid;
+  if (fs::exists(paths.progress())) {
+    const std::string json = io::read_text_file(paths.progress());
+    state = progress_field(json, "state");
+    rate = progress_field(json, "runs_per_s");
+    eta = progress_field(json, "eta_s");
+    pid = progress_field(json, "driver_pid");
+    if (state == "running" && (pid.empty() || ::kill(std::stoi(pid), 0) != 0))
+      state = "stopped (driver gone)";
+  }
+  std::printf(
+      "campaign  %s\nstate     %s\nruns      %llu of %llu have a run file; %zu runs had failed attempts\n",
+      paths.root.c_str(), state.c_str(), static_cast<unsigned long long>(files),
+      static_cast<unsigned long long>(set.size()), failures.size());
+  if (!rate.empty()) std::printf("rate      %s runs/s, ETA %s s\n", rate.c_str(), eta.c_str());
+  if (files < set.size() && state != "running")
+    std::printf("resume    breakup resume %s\n", paths.root.c_str());
+  return kExitOk;
+}
+
+int command_merge(const std::vector<std::string>& args) {
+  po::options_description options("breakup merge options");
+  std::string directory;
+  std::vector<std::string> shards;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory (written)")(
+      "shards", po::value(&shards)->multitoken(),
+      "shard directories of the same campaign whose run files and journals are gathered into DIR first");
+  po::positional_options_description positional;
+  positional.add("directory", 1).add("shards", -1);
+  po::variables_map values;
+  if (!parse_options("merge", "DIR [SHARD_DIR ...]", options, positional, args, values)) return kExitOk;
+  const io::CampaignPaths paths = paths_of(directory);
+  if (!shards.empty()) {
+    const io::CampaignPaths first_shard = paths_of(shards.front());
+    const io::CampaignManifest shard_manifest = io::read_manifest(first_shard);
+    if (!fs::exists(paths.manifest())) {
+      io::CampaignManifest whole = shard_manifest;
+      whole.first_run = 0;
+      whole.end_run = whole.run_count;
+      whole.only_runs.clear();
+      fs::create_directories(paths.runs());
+      fs::copy_file(first_shard.campaign_copy(), paths.campaign_copy(), fs::copy_options::overwrite_existing);
+      fs::copy_file(first_shard.case_copy(), paths.case_copy(), fs::copy_options::overwrite_existing);
+      io::write_manifest(paths, whole);
+    }
+    const io::CampaignManifest manifest = io::read_manifest(paths);
+    std::string journal_lines;
+    for (const std::string& shard : shards) {
+      const io::CampaignPaths shard_paths = paths_of(shard);
+      const io::CampaignManifest other = io::read_manifest(shard_paths);
+      if (other.campaign_sha256 != manifest.campaign_sha256 || other.case_sha256 != manifest.case_sha256 ||
+          other.run_count != manifest.run_count)
+        throw UsageError(shard + ": a shard of another campaign than " + paths.root.string());
+      const RunSet set(other);
+      for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1))
+        if (fs::exists(shard_paths.run_file(*k)) && !fs::exists(paths.run_file(*k)))
+          fs::copy_file(shard_paths.run_file(*k), paths.run_file(*k));
+      if (fs::exists(shard_paths.journal())) journal_lines += io::read_text_file(shard_paths.journal());
+    }
+    io::write_text_atomically(paths.journal(), journal_lines);
+  }
+  const std::uint64_t valid = io::merge_campaign(paths, version());
+  std::printf("%s: %llu valid run files merged\n", paths.store().c_str(),
+              static_cast<unsigned long long>(valid));
+  return kExitOk;
+}
+
+int command_export(const std::vector<std::string>& args) {
+  po::options_description options("breakup export options");
+  std::string directory, output;
+  bool csv = false;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory")(
+      "csv", po::bool_switch(&csv), "inputs and per-run scalar results as CSV")(
+      "output,o", po::value(&output), "CSV file (default DIR/campaign.csv)");
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("export", "DIR --csv [-o FILE]", options, positional, args, values)) return kExitOk;
+  if (!csv) throw UsageError("breakup export: choose a format (--csv)");
+  const io::CampaignPaths paths = paths_of(directory);
+  io::read_manifest(paths);
+  if (!fs::exists(paths.store())) io::merge_campaign(paths, version());
+  const fs::path target = output.empty() ? paths.root / "campaign.csv" : fs::path(output);
+  io::export_csv(paths, target);
+  std::printf("%s\n", target.c_str());
+  return kExitOk;
+}
+
+int command_rerun(const std::vector<std::string>& args) {
+  po::options_description options("breakup rerun options");
+  std::string directory, runs, output;
+  FarmOptions farm;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory")(
+      "runs", po::value(&runs)->required(), "run ids, e.g. 12,57")("output,o", po::value(&output)->required(),
+                                                                   "new directory for the reruns");
+  farm.add_to(options);
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("rerun", "DIR --runs 12,57 -o DIR2 [--workers P]", options, positional, args, values))
+    return kExitOk;
+  const FarmSettings settings = farm.resolved();
+  const io::CampaignPaths paths = paths_of(directory);
+  const io::CampaignManifest manifest = io::read_manifest(paths);
+  verify_sources(paths, manifest);
+  if (manifest.run_count != io::stored_campaign(paths, manifest).run_count)
+    throw UsageError("rerun of an extended campaign is not supported");
+  PlanOptions plan;
+  plan.only_runs = parse_run_list(runs);
+  const io::CampaignPaths fresh = paths_of(output);
+  io::CampaignManifest planned = plan_directory(manifest.campaign_file, fresh, plan);
+  if (planned.run_count != manifest.run_count) {
+    planned.run_count = manifest.run_count;
+    io::write_manifest(fresh, planned);
+  }
+  return run_directory(fresh, settings);
+}
+
+int command_extend(const std::vector<std::string>& args) {
+  po::options_description options("breakup extend options");
+  std::string directory;
+  std::uint64_t runs = 0;
+  FarmOptions farm;
+  options.add_options()("directory", po::value(&directory)->required(), "campaign directory")(
+      "runs", po::value(&runs)->required(), "new total number of runs (> the current N)");
+  farm.add_to(options);
+  po::positional_options_description positional;
+  positional.add("directory", 1);
+  po::variables_map values;
+  if (!parse_options("extend", "DIR --runs M [--workers P]", options, positional, args, values))
+    return kExitOk;
+  const FarmSettings settings = farm.resolved();
+  const io::CampaignPaths paths = paths_of(directory);
+  io::CampaignManifest manifest = io::read_manifest(paths);
+  verify_sources(paths, manifest);
+  const io::CampaignSpec spec = io::stored_campaign(paths, manifest);
+  if (spec.design != samplers::Design::monte_carlo)
+    throw UsageError(std::string("breakup extend: the ") + std::string(io::design_name(spec.design)) +
+                     " design depends on N, so runs 0..N-1 would change: only monte_carlo campaigns extend");
+  if (runs <= manifest.run_count)
+    throw UsageError("breakup extend: --runs " + std::to_string(runs) +
+                     " must exceed the current N = " + std::to_string(manifest.run_count));
+  if (!manifest.only_runs.empty() || manifest.first_run != 0 || manifest.end_run != manifest.run_count)
+    throw UsageError("breakup extend: extend the whole campaign, not a shard or a rerun directory");
+  manifest.run_count = runs;
+  manifest.end_run = runs;
+  io::write_manifest(paths, manifest);
+  return run_directory(paths, settings);
+}
+
+}  // namespace breakup::campaign

@@ -1,0 +1,166 @@
+#pragma once
+// The campaign driver: which run to start next, what an ended attempt means, retries, halting, the journal
+// and the progress report (class Dispatcher, no processes, no physics), and the backends that start attempts
+// somewhere and report how they ended (class Backend: local worker processes now; MPI ranks can implement the
+// same interface). reference/campaign.md §B3 is the protocol.
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "io/campaign_store.hpp"
+
+namespace breakup::campaign {
+
+/// Exit codes of `breakup worker` (the worker -> driver protocol).
+inline constexpr int kWorkerCompleted = 0;         ///< run file committed, status completed
+inline constexpr int kWorkerSimulationFailed = 1;  ///< run file committed with a failure status: not retried
+inline constexpr int kWorkerBadInput = 2;          ///< configuration error: the campaign stops
+inline constexpr int kWorkerOutOfMemory = 3;       ///< allocation failed under the memory limit: retried
+/// Exit code of an interrupted campaign command (SIGINT/SIGTERM): the directory is resumable.
+inline constexpr int kExitInterrupted = 130;
+
+/// How the farm runs attempts.
+struct FarmSettings {
+  std::size_t workers = 0;           ///< [1] concurrent worker processes, 0 = number of cores
+  int max_attempts = 3;              ///< [1] attempts of a run that fails transiently
+  double run_timeout_s = 3600.0;     ///< [s] hard cap on one attempt
+  double timeout_factor = 10.0;      ///< [1] once 5 runs completed: timeout = factor x their median wall time
+  double min_timeout_s = 5.0;        ///< [s] the median-based timeout is never shorter
+  double halt_fail_fraction = 0.05;  ///< [1] dispatch stops when failed / ended runs exceeds this ...
+  std::uint64_t halt_min_ended = 50;     ///< [1] ... once this many runs ended
+  double grace_s = 10.0;                 ///< [s] SIGINT/SIGTERM: running attempts may finish this long
+  std::uint64_t memory_limit_bytes = 0;  ///< [B] RLIMIT_AS of each worker, 0 = 90 % of RAM / workers
+  bool retry_exhausted = false;          ///< give runs that used up their attempts another round
+  std::filesystem::path executable;      ///< the `breakup` binary the workers run
+};
+
+/// The run ids a directory is responsible for, in ascending order: a slice [first, end) or an explicit list.
+class RunSet {
+ public:
+  explicit RunSet(const io::CampaignManifest& manifest);
+  std::uint64_t size() const;
+  /// The first id of the set >= `id`, or nullopt.
+  std::optional<std::uint64_t> first_at_or_after(std::uint64_t id) const;
+
+ private:
+  std::uint64_t first_ = 0;
+  std::uint64_t end_ = 0;
+  std::vector<std::uint64_t> only_;
+};
+
+/// One attempt of one run.
+struct Attempt {
+  std::uint64_t run_id = 0;
+  int attempt = 1;  ///< 1-based
+};
+
+/// How a worker process ended, as a backend observed it.
+struct AttemptEnd {
+  enum class Kind { exited, signaled, timed_out, killed_by_stop };
+  Kind kind = Kind::exited;
+  int code = 0;         ///< exit code or signal number
+  double wall_s = 0.0;  ///< [s] spawn to reap
+};
+
+/// Counts shown by the progress line, progress.json and `breakup status`.
+struct ProgressCounts {
+  std::uint64_t total = 0;      ///< runs in the directory's set
+  std::uint64_t ended = 0;      ///< runs with a final outcome (completed, failed, exhausted)
+  std::uint64_t completed = 0;  ///< of which completed
+  std::uint64_t failed = 0;     ///< of which failed (simulation failure or attempts exhausted)
+  std::uint64_t running = 0;
+  double runs_per_s = 0.0;  ///< [1/s] this session
+  double eta_s = -1.0;      ///< [s] -1 while unknown
+};
+
+/// The backend-independent driver logic. A backend asks next() for work whenever it has a free slot and
+/// reports every end through ended(); it stops when done() is true.
+class Dispatcher {
+ public:
+  Dispatcher(io::CampaignPaths paths, const io::CampaignManifest& manifest, std::uint64_t seed,
+             FarmSettings settings);
+
+  /// Validates every existing run file of the set (removing invalid ones) and counts what is done. Returns
+  /// the number of runs still to do.
+  std::uint64_t scan();
+
+  std::optional<Attempt> next();
+  void started(const Attempt& attempt, long pid);
+  void ended(const Attempt& attempt, const AttemptEnd& end);
+
+  /// SIGINT/SIGTERM: no new attempts.
+  void request_stop(const std::string& reason);
+  bool stopping() const { return stop_requested_ || halted_ || aborted_; }
+  bool done() const { return running_ == 0 && (stopping() || !has_work()); }
+
+  /// [s] the current per-attempt timeout.
+  double timeout_s() const;
+  const FarmSettings& settings() const { return settings_; }
+  const io::CampaignPaths& paths() const { return paths_; }
+  /// DIR/logs/run_<k>.attempt_<a>.log: the worker's stdout and stderr (removed when the run completes).
+  std::filesystem::path log_file(const Attempt& attempt) const;
+
+  ProgressCounts counts() const;
+  /// Rewrites progress.json (state: "running", "finished", "interrupted", "halted", "aborted").
+  void write_progress(const std::string& state) const;
+  /// Prints the progress line in place on a terminal; silent otherwise.
+  void print_progress_line() const;
+
+  bool interrupted() const { return stop_requested_; }
+  bool halted() const { return halted_; }
+  bool aborted() const { return aborted_; }
+  const std::string& stop_reason() const { return stop_reason_; }
+
+ private:
+  bool has_work() const;
+  void record_final(bool failed);
+
+  io::CampaignPaths paths_;
+  RunSet set_;
+  std::uint64_t seed_;
+  FarmSettings settings_;
+  io::Journal journal_;
+  int attempt_limit(std::uint64_t run_id) const;
+
+  std::map<std::uint64_t, io::FailureHistory> failures_;  ///< only runs with failed attempts
+  std::map<std::uint64_t, int> extended_limits_;          ///< retry_exhausted: runs given another round
+  std::set<std::uint64_t> retries_;                       ///< runs waiting for another attempt
+  std::optional<std::uint64_t> cursor_;                   ///< next never-tried id of the set
+  std::deque<double> recent_wall_s_;                      ///< last completed wall times (timeout median)
+  std::uint64_t ended_ = 0, completed_ = 0, failed_ = 0, running_ = 0, ended_this_session_ = 0;
+  std::chrono::steady_clock::time_point session_start_ = std::chrono::steady_clock::now();
+  bool stop_requested_ = false, halted_ = false, aborted_ = false;
+  std::string stop_reason_;
+};
+
+/// Where attempts run. run() returns when dispatcher.done().
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual void run(Dispatcher& dispatcher) = 0;
+};
+
+/// Worker processes on this machine: `breakup worker DIR --run-id K --attempt A`, spawned by Boost.Process in
+/// their own process group (PR_SET_PDEATHSIG, RLIMIT_AS), supervised from one Boost.Asio loop (SIGCHLD +
+/// waitpid, a 100 ms timer for timeouts and progress, SIGINT/SIGTERM).
+std::unique_ptr<Backend> make_local_backend();
+
+/// Throws InputError unless the directory's original campaign and case files still have their planned
+/// SHA-256.
+void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& manifest);
+
+/// Removes the temporaries a killed driver or worker may leave (hidden ".*.tmp*" files in DIR and DIR/runs).
+void remove_temporaries(const io::CampaignPaths& paths);
+
+/// Runs the directory's remaining attempts through `backend`, then merges campaign.h5. Returns the exit code:
+/// 0 all runs completed, 1 some failed, 2 aborted on bad input, kExitInterrupted when stopped by a signal.
+int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& settings, Backend& backend);
+
+}  // namespace breakup::campaign

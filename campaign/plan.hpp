@@ -1,0 +1,41 @@
+#pragma once
+// Planning a campaign directory (breakup plan / campaign / rerun) and turning run k's sample into case
+// overrides.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "io/campaign_file.hpp"
+#include "io/campaign_store.hpp"
+#include "io/case_file.hpp"
+
+namespace breakup::campaign {
+
+/// A static slice of the run ids (Slurm array task `index` of `count`): [index N / count, (index + 1) N /
+/// count).
+struct Shard {
+  std::uint64_t index = 0;  ///< [1] 0-based
+  std::uint64_t count = 1;  ///< [1] number of shards
+};
+
+/// Parses "i/S" (0 <= i < S); UsageError otherwise.
+Shard parse_shard(const std::string& text);
+
+/// What to plan: the whole campaign, a shard of it, or an explicit list of runs (breakup rerun).
+struct PlanOptions {
+  Shard shard;
+  std::vector<std::uint64_t> only_runs;  ///< when not empty: just these ids (each < N)
+};
+
+/// Plans `paths.root` for `campaign_file`: copies the campaign and case files, writes plan.toml (with both
+/// SHA-256) and an initial campaign.h5 holding /inputs and /inputs_standard with every run `missing`. A
+/// directory that already holds the same plan is accepted as it is. Bad input, or a directory holding
+/// something else, throws before anything is written.
+io::CampaignManifest plan_directory(const std::filesystem::path& campaign_file,
+                                    const io::CampaignPaths& paths, const PlanOptions& options = {});
+
+/// Run `run_id`'s case overrides: each parameter's physical values at its target.
+std::vector<io::CaseOverride> run_overrides(const io::CampaignSpec& spec, std::uint64_t run_id);
+
+}  // namespace breakup::campaign

@@ -1,0 +1,137 @@
+#pragma once
+// A campaign directory on disk (layout in docs/campaign.md) and its single-writer store DIR/campaign.h5
+// (schema agreed in docs/campaign.md): the manifest, run-file validation, the journal's failure history, the
+// merge and the CSV export.
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/campaign_file.hpp"
+
+namespace breakup::io {
+
+/// Version of the campaign.h5 layout (root attribute `schema_version`).
+inline constexpr std::int32_t kCampaignSchemaVersion = 1;
+
+/// /runs/status codes: engine::RunStatus values 0..3 for runs that produced a file, then the farm's outcomes.
+enum class RunOutcome : std::int32_t {
+  completed = 0,
+  failed_nonfinite = 1,
+  failed_step_size = 2,
+  failed_capacity = 3,
+  crashed = 10,        ///< the worker died by a signal or exited with an unexpected code
+  timeout = 11,        ///< killed after the per-run timeout
+  out_of_memory = 12,  ///< the worker ran out of its memory limit
+  invalid_file = 13,   ///< the worker reported success but its run file did not validate
+  missing = 14,        ///< never ran (not yet dispatched, or dispatch halted)
+};
+
+/// "0=completed,1=failed_nonfinite,...": the `codes` attribute of /runs/status.
+std::string run_outcome_codes();
+std::string_view to_string(RunOutcome outcome);
+/// Farm outcomes (crashed, timeout, out_of_memory, invalid_file) are retried; simulation outcomes are not.
+bool is_transient(RunOutcome outcome);
+
+/// DIR/plan.toml: what a campaign directory holds and where its inputs came from.
+struct CampaignManifest {
+  std::filesystem::path campaign_file;  ///< the original campaign file, absolute
+  std::filesystem::path case_file;      ///< the original case file, absolute
+  std::string campaign_sha256;          ///< of the copy DIR/campaign.toml
+  std::string case_sha256;              ///< of the copy DIR/case.toml
+  std::uint64_t run_count = 0;          ///< [1] N (breakup extend raises it above the campaign file's `runs`)
+  std::uint64_t first_run = 0;          ///< [1] this directory's slice of run ids: [first_run, end_run)
+  std::uint64_t end_run = 0;            ///< [1] exclusive; N for a whole campaign
+  std::vector<std::uint64_t> only_runs;  ///< when not empty, only these run ids (breakup rerun)
+};
+
+/// Paths inside a campaign directory.
+struct CampaignPaths {
+  std::filesystem::path root;
+  std::filesystem::path manifest() const { return root / "plan.toml"; }
+  std::filesystem::path campaign_copy() const { return root / "campaign.toml"; }
+  std::filesystem::path case_copy() const { return root / "case.toml"; }
+  std::filesystem::path store() const { return root / "campaign.h5"; }
+  std::filesystem::path journal() const { return root / "journal"; }
+  std::filesystem::path progress() const { return root / "progress.json"; }
+  std::filesystem::path lock() const { return root / ".lock"; }
+  std::filesystem::path runs() const { return root / "runs"; }
+  std::filesystem::path logs() const { return root / "logs"; }
+  /// DIR/runs/run_<k:06d>.h5
+  std::filesystem::path run_file(std::uint64_t run_id) const;
+};
+
+/// Writes `text` to `path` atomically: a hidden temporary in the same folder, fsync, rename, folder fsync.
+void write_text_atomically(const std::filesystem::path& path, const std::string& text);
+
+/// Writes DIR/plan.toml atomically (temporary + fsync + rename).
+void write_manifest(const CampaignPaths& paths, const CampaignManifest& manifest);
+/// Reads DIR/plan.toml; InputError when missing or malformed (not a campaign directory).
+CampaignManifest read_manifest(const CampaignPaths& paths);
+
+/// The campaign of a directory, parsed from its copy DIR/campaign.toml (no access to the original files),
+/// with run_count from the manifest.
+CampaignSpec stored_campaign(const CampaignPaths& paths, const CampaignManifest& manifest);
+
+/// What a run file says, once validated.
+struct RunFileSummary {
+  RunOutcome outcome = RunOutcome::missing;
+  std::string message;
+  double wall_s = 0.0;  ///< [s] the run's wall time
+};
+
+/// How much of a run file validate_run_file reads.
+enum class RunFileCheck {
+  full,        ///< every dataset (resume, merge)
+  attributes,  ///< open (HDF5 rejects a truncated file) and the root attributes: the driver's check per
+               ///< attempt
+};
+
+/// Reads and checks DIR/runs/run_<k>.h5 (schema version, seed, run id, status; with `full` every dataset).
+/// Returns nullopt and sets `problem` when it is absent or invalid.
+std::optional<RunFileSummary> validate_run_file(const std::filesystem::path& path, std::uint64_t seed,
+                                                std::uint64_t run_id, std::string* problem = nullptr,
+                                                RunFileCheck check = RunFileCheck::full);
+
+/// The history of failed attempts from the journal (a torn last line is ignored). Only runs with journaled
+/// failures appear: the map stays small however many runs succeed.
+struct FailureHistory {
+  int attempts = 0;  ///< failed attempts recorded
+  RunOutcome last = RunOutcome::missing;
+  std::string message;
+  double wall_s = 0.0;  ///< [s] of the last failed attempt
+};
+std::map<std::uint64_t, FailureHistory> read_failures(const std::filesystem::path& journal);
+
+/// DIR/journal: one tab-separated line per event, appended and fsynced line by line (docs/campaign.md):
+///   start <run> <attempt> <pid> | end <run> <attempt> <status code> <wall_s> <message> | note <text>
+class Journal {
+ public:
+  explicit Journal(const std::filesystem::path& path);  ///< opens for appending, creating it
+  ~Journal();
+  Journal(const Journal&) = delete;
+  Journal& operator=(const Journal&) = delete;
+
+  void start(std::uint64_t run_id, int attempt, long pid);  ///< not fsynced: the next end line carries it
+  void end(std::uint64_t run_id, int attempt, RunOutcome outcome, double wall_s, std::string_view message);
+  void note(std::string_view text);
+
+ private:
+  void append(std::string line, bool sync = true);
+  std::filesystem::path path_;
+  int fd_ = -1;
+};
+
+/// Rebuilds DIR/campaign.h5 from the manifest, the campaign copy, the journal and the run files, in run-id
+/// order (independent of completion order and worker count), written to a temporary and renamed. Returns the
+/// number of runs with a valid run file.
+std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code_version);
+
+/// DIR/campaign.csv (or `output`): run_id, status, attempts, every input column, every /scalars column, from
+/// campaign.h5. Numbers round-trip exactly.
+void export_csv(const CampaignPaths& paths, const std::filesystem::path& output);
+
+}  // namespace breakup::io

@@ -37,11 +37,12 @@ function(breakup_test_folder module)
     add_executable(${target} ${test_source})
     target_link_libraries(${target} PRIVATE breakup::${module} ${ARG_DEPS} breakup_test_support
                                             GTest::gtest_main breakup_warnings breakup_fp)
-    # Only suites that drive the command line depend on (and wait for) the `breakup` executable.
-    set(environment "BREAKUP_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    # Only suites that drive the command line depend on (and wait for) the `breakup` executable. One variable
+    # each: a ';'-separated ENVIRONMENT list would be split into separate properties by gtest_discover_tests.
     if(ARG_USES_CLI)
-      string(APPEND environment ";BREAKUP_BINARY=$<TARGET_FILE:breakup>")
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "BREAKUP_BINARY=$<TARGET_FILE:breakup>")
+    else()
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60)
     endif()
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${environment}")
   endforeach()
 endfunction()

@@ -5,6 +5,7 @@ include(GoogleTest)
 file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(breakup_test_support STATIC ${support_sources})
 target_include_directories(breakup_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(breakup_test_support PRIVATE BREAKUP_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 target_link_libraries(breakup_test_support PUBLIC breakup::engine GTest::gtest PRIVATE breakup_warnings breakup_fp)
 
 add_subdirectory(engine)

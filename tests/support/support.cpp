@@ -14,7 +14,7 @@ namespace breakup::test {
 
 std::filesystem::path source_dir() {
   if (const char* env = std::getenv("BREAKUP_SOURCE_DIR")) return env;
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
+  return BREAKUP_SOURCE_DIR_DEFAULT;
 }
 
 std::filesystem::path breakup_binary() {

@@ -5,7 +5,7 @@
 
 namespace breakup::test {
 
-/// Root of the source tree (set by CTest through BREAKUP_SOURCE_DIR, else the compile-time path).
+/// Root of the source tree: $BREAKUP_SOURCE_DIR if set, else the tree the tests were configured from.
 std::filesystem::path source_dir();
 
 /// Path of the built `breakup` executable (set by CTest through BREAKUP_BINARY).

@@ -1,0 +1,426 @@
+#include "engine/collision.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "engine/collision_geometry.hpp"
+#include "engine/collision_solver.hpp"
+
+namespace breakup::engine {
+
+using collision_detail::Shape;
+using collision_detail::Triangle;
+
+void advance_pose(CollisionBody& body, double t_s) {
+  body.r_BO_O_m += body.v_BO_O_m_s * t_s;
+  const double angle = body.omega_B_rad_s.norm() * t_s;
+  if (angle > 0.0) {
+    const Eigen::Quaterniond turn(Eigen::AngleAxisd(angle, body.omega_B_rad_s.normalized()));
+    body.q_OB = (body.q_OB * turn).normalized();
+  }
+}
+
+struct CollisionWorld::Impl {
+  std::vector<Shape> shapes;
+  mutable std::vector<std::array<std::int32_t, 2>> stack;
+  mutable std::vector<Contact> candidates;
+  mutable std::vector<int> cluster_of;
+  mutable std::vector<int> cluster_seed;
+  mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
+  mutable collision_detail::ContactSolver solver;
+};
+
+CollisionWorld::CollisionWorld(const ContactSettings& settings)
+    : settings_(settings), impl_(std::make_unique<Impl>()) {
+  impl_->candidates.reserve(settings.max_candidates);
+  impl_->cluster_of.reserve(settings.max_candidates);
+  impl_->cluster_seed.reserve(settings.max_candidates);
+  impl_->touching.reserve(settings.max_candidates);
+  impl_->solver.reserve(settings.max_contacts, 0);
+}
+CollisionWorld::~CollisionWorld() = default;
+CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
+CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
+
+std::size_t CollisionWorld::body_count() const {
+  return impl_->shapes.size();
+}
+
+int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
+  impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B));
+  int deepest = 0;
+  for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
+  impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
+  impl_->solver.reserve(settings_.max_contacts, impl_->shapes.size());
+  return static_cast<int>(impl_->shapes.size()) - 1;
+}
+
+namespace {
+
+/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
+struct RelativePose {
+  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
+  Mat3 rotation = Mat3::Identity();
+  Vec3 translation = Vec3::Zero();
+};
+
+RelativePose relative_pose(const CollisionBody& a, const CollisionBody& b) {
+  RelativePose pose;
+  pose.rotation_a = a.q_OB.toRotationMatrix();
+  pose.rotation = pose.rotation_a.transpose() * b.q_OB.toRotationMatrix();
+  pose.translation = pose.rotation_a.transpose() * (b.r_BO_O_m - a.r_BO_O_m);
+  return pose;
+}
+
+Triangle transformed(const Triangle& t, const RelativePose& pose) {
+  return {pose.rotation * t[0] + pose.translation, pose.rotation * t[1] + pose.translation,
+          pose.rotation * t[2] + pose.translation};
+}
+
+bool can_interact(const CollisionBody& a, const CollisionBody& b) {
+  const auto movable = [](const CollisionBody& body) {
+    return body.inverse_mass_1_kg > 0.0 || !body.inverse_inertia_B.isZero(0.0);
+  };
+  return a.enabled && b.enabled && (movable(a) || movable(b));
+}
+
+/// [m/s] bound on the rate at which any point of b approaches any point of a (speeds of points about
+/// the centres of mass: |v_rel| + |omega| r).
+double speed_bound(const CollisionBody& a, const CollisionBody& b, double radius_a_m, double radius_b_m) {
+  return (b.v_BO_O_m_s - a.v_BO_O_m_s).norm() + a.omega_B_rad_s.norm() * radius_a_m +
+         b.omega_B_rad_s.norm() * radius_b_m;
+}
+
+/// Relative motion of b seen from a, in A components.
+struct RelativeMotion {
+  Vec3 velocity = Vec3::Zero();  ///< [m/s] v_b - v_a
+  Vec3 omega_a = Vec3::Zero();   ///< [rad/s]
+  Vec3 omega_b = Vec3::Zero();   ///< [rad/s]
+};
+
+/// Time for which triangles ta (frame A) and tb (in A components) stay farther apart than `target_m`:
+/// the largest over three fixed directions (closest-point direction and the two face normals) of
+/// (gap along the direction - target) / (closing speed bound along it). The gap along any fixed
+/// direction bounds the distance of the two convex triangles from below, and a point's speed along a
+/// fixed n is at most n.v + |n x omega| r.
+double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, const Vec3& normal_b,
+                 const collision_detail::TriangleDistance& closest, double radius_a_m, double radius_b_m,
+                 const RelativeMotion& motion, double target_m) {
+  double best = 0.0;
+  const auto try_direction = [&](const Vec3& direction) {
+    if (direction.squaredNorm() == 0.0) return;
+    double min_a = std::numeric_limits<double>::infinity();
+    double max_a = -min_a;
+    double min_b = min_a;
+    double max_b = -min_a;
+    for (int k = 0; k < 3; ++k) {
+      const double pa = direction.dot(ta[static_cast<std::size_t>(k)]);
+      const double pb = direction.dot(tb[static_cast<std::size_t>(k)]);
+      min_a = std::min(min_a, pa);
+      max_a = std::max(max_a, pa);
+      min_b = std::min(min_b, pb);
+      max_b = std::max(max_b, pb);
+    }
+    const double gap_forward = min_b - max_a;  // b ahead of a along +direction
+    const double gap_backward = min_a - max_b;
+    const double sign = gap_forward >= gap_backward ? 1.0 : -1.0;
+    const double gap = std::max(gap_forward, gap_backward);
+    if (gap <= target_m) return;
+    const Vec3 n = sign * direction;
+    const double closing = -n.dot(motion.velocity) + n.cross(motion.omega_a).norm() * radius_a_m +
+                           n.cross(motion.omega_b).norm() * radius_b_m;
+    best =
+        std::max(best, closing > 0.0 ? (gap - target_m) / closing : std::numeric_limits<double>::infinity());
+  };
+  if (closest.distance_m > 0.0) try_direction((closest.on_b - closest.on_a) / closest.distance_m);
+  try_direction(normal_a);
+  try_direction(normal_b);
+  return best;
+}
+
+/// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
+/// Returns false when the capacity is exceeded.
+bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
+                    std::vector<std::array<std::int32_t, 2>>& stack,
+                    std::vector<std::pair<std::uint64_t, double>>& touching) {
+  touching.clear();
+  bool fits = true;
+  collision_detail::traverse(
+      sa, sb, pose.rotation, pose.translation, stack,
+      [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+      [&](std::int32_t i, std::int32_t j) {
+        const Triangle tb = transformed(sb.triangles[static_cast<std::size_t>(j)], pose);
+        const double d =
+            collision_detail::triangle_distance(sa.triangles[static_cast<std::size_t>(i)], tb).distance_m;
+        if (d > band_m) return;
+        if (touching.size() == touching.capacity()) {
+          fits = false;
+          return;
+        }
+        touching.emplace_back(
+            static_cast<std::uint64_t>(i) * sb.triangles.size() + static_cast<std::uint64_t>(j), d);
+      });
+  std::sort(touching.begin(), touching.end());
+  return fits;
+}
+
+}  // namespace
+
+ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, double dt_s) const {
+  ToiResult result;
+  result.time_s = dt_s;
+  const double contact_band_m = settings_.skin_m + settings_.margin_m;
+  const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
+  for (std::size_t ia = 0; ia < n; ++ia) {
+    for (std::size_t ib = ia + 1; ib < n; ++ib) {
+      const CollisionBody& a0 = bodies[ia];
+      const CollisionBody& b0 = bodies[ib];
+      if (!can_interact(a0, b0)) continue;
+      const Shape& sa = impl_->shapes[ia];
+      const Shape& sb = impl_->shapes[ib];
+      if (sa.triangles.empty() || sb.triangles.empty()) continue;
+      const double horizon_s = result.time_s;  // only impacts earlier than the best so far matter
+      const double bound = speed_bound(a0, b0, sa.bounding_radius_m, sb.bounding_radius_m);
+      const double centre_gap =
+          (b0.r_BO_O_m - a0.r_BO_O_m).norm() - sa.bounding_radius_m - sb.bounding_radius_m - contact_band_m;
+      if (centre_gap > bound * horizon_s) continue;
+      ++result.pairs_tested;
+      // Triangle pairs separated by more than the band now are stopped when they reach the band
+      // [skin + m/2, skin + 3m/4]. Pairs within the band now (touching features, kept apart by their
+      // contacts) are stopped only before they come closer than 3/4 of min(skin, their distance now).
+      auto& touching = impl_->touching;
+      if (!touching_pairs(sa, sb, relative_pose(a0, b0), contact_band_m, impl_->stack, touching)) {
+        result.overflow = true;
+      }
+      const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
+      const double free_tolerance_m = 0.25 * settings_.margin_m;
+      const double deep_m = 1e-12 * (1.0 + sa.bounding_radius_m);
+      if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
+        ++result.deep_pairs;  // some triangles already meet: those pairs have no distance to advance on
+      }
+      double least_target_m = free_target_m;
+      for (const auto& entry : touching) {
+        if (entry.second > deep_m)
+          least_target_m = std::min(least_target_m, 0.5 * std::min(settings_.skin_m, entry.second));
+      }
+      double t = 0.0;
+      bool capped = false;
+      for (int iteration = 0;; ++iteration) {
+        if (iteration == settings_.max_toi_iterations) {
+          capped = true;
+          break;
+        }
+        ++result.iterations;
+        CollisionBody a = a0;
+        CollisionBody b = b0;
+        advance_pose(a, t);
+        advance_pose(b, t);
+        const RelativePose pose = relative_pose(a, b);
+        RelativeMotion motion;
+        motion.velocity = pose.rotation_a.transpose() * (b.v_BO_O_m_s - a.v_BO_O_m_s);
+        motion.omega_a = a.omega_B_rad_s;
+        motion.omega_b = pose.rotation * b.omega_B_rad_s;
+        const double linear_speed = motion.velocity.norm();
+        const double spin_a = motion.omega_a.norm();
+        const double spin_b = motion.omega_b.norm();
+        double advance_s = horizon_s - t;
+        bool hit = false;
+        double hit_distance = 0.0;
+        collision_detail::traverse(
+            sa, sb, pose.rotation, pose.translation, impl_->stack,
+            [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
+                double lower_bound) {
+              if (hit) return false;
+              const double speed = linear_speed + spin_a * na.max_radius_m + spin_b * nb.max_radius_m;
+              return lower_bound - least_target_m < speed * advance_s;
+            },
+            [&](std::int32_t i, std::int32_t j) {
+              if (hit) return;
+              const auto si = static_cast<std::size_t>(i);
+              const auto sj = static_cast<std::size_t>(j);
+              double target_m = free_target_m;
+              double tolerance_m = free_tolerance_m;
+              const std::uint64_t key =
+                  static_cast<std::uint64_t>(i) * sb.triangles.size() + static_cast<std::uint64_t>(j);
+              const auto found =
+                  std::lower_bound(touching.begin(), touching.end(), std::make_pair(key, -1.0));
+              if (found != touching.end() && found->first == key) {
+                if (found->second <= deep_m) return;
+                target_m = 0.5 * std::min(settings_.skin_m, found->second);
+                tolerance_m = 0.5 * target_m;
+              }
+              const Triangle& ta = sa.triangles[si];
+              const Triangle tb = transformed(sb.triangles[sj], pose);
+              ++result.triangle_tests;
+              const auto closest = collision_detail::triangle_distance(ta, tb);
+              const double safe = safe_time(ta, tb, sa.normals[si], pose.rotation * sb.normals[sj], closest,
+                                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m);
+              if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
+                hit = true;
+                hit_distance = closest.distance_m;
+              }
+              advance_s = std::min(advance_s, safe);
+            });
+        if (hit) {
+          if (t < result.time_s) {
+            result.time_s = t;
+            result.body_a = static_cast<int>(ia);
+            result.body_b = static_cast<int>(ib);
+            result.separation_m = hit_distance - settings_.skin_m;
+          }
+          break;
+        }
+        t += advance_s;
+        if (t >= horizon_s) break;
+      }
+      if (capped && t < result.time_s) {
+        result.iteration_cap_hit = true;
+        result.time_s = t;  // safe: conservative advancement never passes an impact
+        result.body_a = static_cast<int>(ia);
+        result.body_b = static_cast<int>(ib);
+      }
+    }
+  }
+  return result;
+}
+
+ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodies,
+                                            std::vector<Contact>& out) const {
+  ContactReport report;
+  out.clear();
+  const double band_m = settings_.skin_m + settings_.margin_m;
+  const double cos_angle = std::cos(settings_.manifold_angle_rad);
+  const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
+  auto& candidates = impl_->candidates;
+  auto& cluster_of = impl_->cluster_of;
+  auto& seeds = impl_->cluster_seed;
+  for (std::size_t ia = 0; ia < n; ++ia) {
+    for (std::size_t ib = ia + 1; ib < n; ++ib) {
+      const CollisionBody& a = bodies[ia];
+      const CollisionBody& b = bodies[ib];
+      if (!can_interact(a, b)) continue;
+      const Shape& sa = impl_->shapes[ia];
+      const Shape& sb = impl_->shapes[ib];
+      if (sa.triangles.empty() || sb.triangles.empty()) continue;
+      if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
+      const RelativePose pose = relative_pose(a, b);
+      candidates.clear();
+      collision_detail::traverse(
+          sa, sb, pose.rotation, pose.translation, impl_->stack,
+          [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+          [&](std::int32_t i, std::int32_t j) {
+            const auto si = static_cast<std::size_t>(i);
+            const auto sj = static_cast<std::size_t>(j);
+            const Triangle& ta = sa.triangles[si];
+            const Triangle tb = transformed(sb.triangles[sj], pose);
+            ++report.triangle_tests;
+            const auto closest = collision_detail::triangle_distance(ta, tb);
+            if (closest.distance_m > band_m) return;
+            ++report.candidates;
+            if (candidates.size() == settings_.max_candidates) {
+              report.overflow = true;
+              return;
+            }
+            Vec3 normal_a;
+            if (closest.distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
+              normal_a = (closest.on_b - closest.on_a) / closest.distance_m;
+            } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
+              const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
+              normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
+            }
+            Contact contact;
+            contact.body_a = static_cast<int>(ia);
+            contact.body_b = static_cast<int>(ib);
+            contact.point_O_m = pose.rotation_a * (0.5 * (closest.on_a + closest.on_b)) + a.r_BO_O_m;
+            contact.normal_O = pose.rotation_a * normal_a;
+            contact.separation_m = closest.distance_m - settings_.skin_m;
+            contact.triangle_a = sa.original[si];
+            contact.triangle_b = sb.original[sj];
+            candidates.push_back(contact);
+          });
+      // Clusters by normal (greedy, in traversal order, against each cluster's first contact).
+      cluster_of.clear();
+      seeds.clear();
+      for (std::size_t k = 0; k < candidates.size(); ++k) {
+        int cluster = -1;
+        for (std::size_t c = 0; c < seeds.size(); ++c) {
+          if (candidates[static_cast<std::size_t>(seeds[c])].normal_O.dot(candidates[k].normal_O) >=
+              cos_angle) {
+            cluster = static_cast<int>(c);
+            break;
+          }
+        }
+        if (cluster < 0) {
+          cluster = static_cast<int>(seeds.size());
+          seeds.push_back(static_cast<int>(k));
+        }
+        cluster_of.push_back(cluster);
+      }
+      report.manifolds += seeds.size();
+      // Per cluster: the deepest point, the farthest from it, then the farthest on each side of their line.
+      const auto emit = [&](std::size_t k) {
+        if (out.size() == settings_.max_contacts) {
+          report.overflow = true;
+          return;
+        }
+        out.push_back(candidates[k]);
+        report.max_penetration_m = std::max(report.max_penetration_m, -candidates[k].separation_m);
+      };
+      constexpr double kSame_m2 = 1e-18;
+      for (std::size_t c = 0; c < seeds.size(); ++c) {
+        const auto members = [&](auto&& visit) {
+          for (std::size_t k = 0; k < candidates.size(); ++k) {
+            if (cluster_of[k] == static_cast<int>(c)) visit(k);
+          }
+        };
+        std::size_t deepest = static_cast<std::size_t>(seeds[c]);
+        members([&](std::size_t k) {
+          if (candidates[k].separation_m < candidates[deepest].separation_m) deepest = k;
+        });
+        emit(deepest);
+        const Vec3 p1 = candidates[deepest].point_O_m;
+        const Vec3 normal = candidates[deepest].normal_O;
+        std::size_t farthest = deepest;
+        double far_d2 = kSame_m2;
+        members([&](std::size_t k) {
+          const double d2 = (candidates[k].point_O_m - p1).squaredNorm();
+          if (d2 > far_d2) {
+            far_d2 = d2;
+            farthest = k;
+          }
+        });
+        if (farthest == deepest) continue;
+        emit(farthest);
+        const Vec3 p2 = candidates[farthest].point_O_m;
+        std::size_t left = deepest;
+        std::size_t right = deepest;
+        double left_area = kSame_m2;
+        double right_area = -kSame_m2;
+        members([&](std::size_t k) {
+          const double area = (p2 - p1).cross(candidates[k].point_O_m - p1).dot(normal);
+          if (area > left_area) {
+            left_area = area;
+            left = k;
+          }
+          if (area < right_area) {
+            right_area = area;
+            right = k;
+          }
+        });
+        if (left != deepest) emit(left);
+        if (right != deepest) emit(right);
+      }
+    }
+  }
+  report.contacts = out.size();
+  return report;
+}
+
+SolveReport CollisionWorld::resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts,
+                                    double dt_s) const {
+  return impl_->solver.solve(settings_, bodies, contacts, dt_s);
+}
+
+}  // namespace breakup::engine

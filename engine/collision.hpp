@@ -1,0 +1,157 @@
+#pragma once
+// Rigid-body collisions between triangle meshes: time of impact, contact manifolds and a projected
+// Gauss-Seidel contact solver with Baumgarte or split-impulse stabilisation.
+//
+// Geometry. Every mesh is surrounded by a thin `skin_m`: two bodies touch when the distance between
+// their closest triangles equals the skin, so a penetration up to the skin still has a well-defined
+// depth and normal (from the closest points of the triangles, which never touch). Meshes may be open
+// (a zero-thickness wall is a single layer of triangles); contacts are two-sided.
+//
+// Protocol of one step (what the engine does): time_of_impact -> move both bodies to that time ->
+// find_contacts -> resolve; repeat until the step is used up. time_of_impact never lets the triangles
+// of two bodies meet before the contacts have been resolved, including a full pass through a thin wall
+// within one step and a fast rotation: it is conservative advancement with a speed bound (linear plus
+// |omega| times the distance from the centre of mass) on every triangle pair, see collision.cpp.
+//
+// Units SI; all poses in one local floating-origin frame O (metres near 0, e.g. centred on the largest
+// body), never in ECEF. One world per thread: the const queries use preallocated scratch buffers.
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "engine/mesh.hpp"
+
+namespace breakup::engine {
+
+/// Contact and solver settings (defaults from reference/collision.md §1.4-1.6 and the study).
+struct ContactSettings {
+  double restitution = 0.5;  ///< [-] coefficient of restitution e (Newton, on the normal velocity)
+  double friction = 0.0;     ///< [-] Coulomb coefficient mu (0 = frictionless)
+  int max_iterations = 50;   ///< [-] PGS iteration cap (velocity solve and position solve each)
+  double tolerance = 1e-10;  ///< [-] PGS convergence: largest impulse change relative to the largest impulse
+  enum class Stabilisation {
+    baumgarte,     ///< penetration beyond the slop pushed out through a bias on the real velocity
+    split_impulse  ///< penetration removed by pseudo-velocities moving the poses; real velocities untouched
+  };
+  Stabilisation stabilisation = Stabilisation::split_impulse;  ///< how penetration is removed
+  double baumgarte_beta = 0.2;      ///< [-] fraction of the penetration removed per step (velocity bias)
+  double split_impulse_beta = 0.6;  ///< [-] fraction of the penetration removed per step (pose projection)
+  double slop_m = 1e-4;             ///< [m] penetration left alone by the stabilisation
+  double margin_m = 1e-3;           ///< [m] speculative band: contacts are reported up to this separation
+  double skin_m = 5e-4;             ///< [m] triangle distance at which two bodies touch (separation 0)
+  double restitution_threshold_m_s = 0.0;    ///< [m/s] approach speeds at or below this do not bounce
+  double manifold_angle_rad = 0.0872664626;  ///< [rad] contacts of a pair within this normal angle (5 deg)
+                                             ///< form one manifold of at most 4 points
+  std::size_t max_contacts = 256;            ///< [-] capacity of the contact list; overflow is reported
+  std::size_t max_candidates = 16384;        ///< [-] capacity for triangle pairs within the margin, per call
+  int max_toi_iterations = 200;              ///< [-] conservative-advancement iterations per body pair
+};
+
+/// State of one body in the local frame O. Body frame B: origin at the centre of mass.
+struct CollisionBody {
+  Vec3 r_BO_O_m = Vec3::Zero();                              ///< [m] centre of mass in O
+  Eigen::Quaterniond q_OB = Eigen::Quaterniond::Identity();  ///< attitude: B components -> O components
+  Vec3 v_BO_O_m_s = Vec3::Zero();                            ///< [m/s] velocity of the centre of mass in O
+  Vec3 omega_B_rad_s = Vec3::Zero();                         ///< [rad/s] angular velocity, body axes
+  double inverse_mass_1_kg = 0.0;                            ///< [1/kg] 0 = kinematic or static
+  Mat3 inverse_inertia_B = Mat3::Zero();  ///< [1/(kg m^2)] body axes; 0 = no rotation by contacts
+  bool enabled = true;                    ///< false: ignored by every query
+};
+
+/// Moves a body for `t_s` with constant linear velocity and constant body-axis angular velocity:
+/// r += v t, q_OB <- q_OB * exp(omega_B t). This is the motion time_of_impact assumes.
+void advance_pose(CollisionBody& body, double t_s);
+
+/// The earliest impact found by time_of_impact.
+struct ToiResult {
+  double time_s = 0.0;             ///< [s] in [0, dt]; dt when no pair comes into contact
+  int body_a = -1;                 ///< first body of the impacting pair, -1 when none
+  int body_b = -1;                 ///< second body (body_a < body_b)
+  double separation_m = 0.0;       ///< [m] separation of the impacting pair at time_s
+  int iterations = 0;              ///< [-] conservative-advancement iterations summed over all pairs
+  int pairs_tested = 0;            ///< [-] body pairs that passed the bounding-sphere test
+  std::size_t triangle_tests = 0;  ///< [-] exact triangle-triangle distance evaluations
+  bool iteration_cap_hit = false;  ///< a pair used max_toi_iterations; time_s is then still safe but early
+  int deep_pairs = 0;     ///< [-] body pairs with triangles that already meet (penetration beyond the skin)
+  bool overflow = false;  ///< max_candidates too small for the touching triangle pairs of a body pair
+};
+
+/// One contact point. The normal points from body_a to body_b.
+struct Contact {
+  int body_a = 0;                 ///< index into the bodies span
+  int body_b = 0;                 ///< index into the bodies span, body_a < body_b
+  Vec3 point_O_m = Vec3::Zero();  ///< [m] midway between the closest points of the two triangles
+  Vec3 normal_O = Vec3::UnitZ();  ///< [-] unit normal from body_a to body_b
+  double separation_m = 0.0;      ///< [m] triangle distance minus skin; negative = penetration
+  std::uint32_t triangle_a = 0;   ///< triangle of body_a's mesh (index in the mesh given to add_body)
+  std::uint32_t triangle_b = 0;   ///< triangle of body_b's mesh
+};
+
+/// Counters of one find_contacts call.
+struct ContactReport {
+  std::size_t contacts = 0;        ///< contacts written (after manifold reduction)
+  std::size_t candidates = 0;      ///< triangle pairs found within the margin (before reduction)
+  std::size_t triangle_tests = 0;  ///< exact triangle-triangle distance evaluations
+  std::size_t manifolds = 0;       ///< normal clusters over all pairs
+  double max_penetration_m = 0.0;  ///< [m] largest -separation over the contacts (0 if none penetrate)
+  bool overflow = false;           ///< max_contacts or max_candidates was too small: some contacts dropped
+};
+
+/// Counters of one resolve call.
+struct SolveReport {
+  int iterations = 0;              ///< [-] PGS sweeps of the velocity solve
+  int position_iterations = 0;     ///< [-] PGS sweeps of the split-impulse position solve
+  double residual_m_s = 0.0;       ///< [m/s] largest |min(w_i, k_i lambda_i)| of the normal LCP at the end
+  double max_penetration_m = 0.0;  ///< [m] largest penetration among the contacts before the solve
+  bool converged = false;          ///< tolerance reached within max_iterations
+};
+
+/// The collision shapes of all bodies and the queries on them. Indices returned by add_body match the
+/// index of the body's state in the spans passed to the queries.
+class CollisionWorld {
+ public:
+  explicit CollisionWorld(const ContactSettings& settings);
+  ~CollisionWorld();
+  CollisionWorld(CollisionWorld&&) noexcept;
+  CollisionWorld& operator=(CollisionWorld&&) noexcept;
+
+  /// Adds a body's collision mesh (body frame, about the centre of mass; closed or open) and builds its
+  /// bounding-volume tree once. Returns the body index. Allocates (not for the hot loop).
+  int add_body(const TriangleMesh& collision_mesh_B);
+
+  /// Earliest time in [0, dt] at which an enabled pair (at least one with finite mass) comes into
+  /// contact, both moving as advance_pose. Per triangle pair: one separated by more than the margin now
+  /// is stopped when its separation reaches between margin/2 and 3 margin/4; one already within the
+  /// margin (a touching feature, kept apart by its contacts) only if its distance falls below
+  /// min(skin, distance now)/2..3/4. Conservative: never skips an impact. Returns dt when none.
+  ToiResult time_of_impact(std::span<const CollisionBody> bodies, double dt_s) const;
+
+  /// Contacts among enabled bodies at the current poses (separation <= margin), clustered by normal and
+  /// reduced to at most 4 points per cluster (deepest, farthest, then the two that add the most area).
+  /// `out` is cleared and filled up to settings.max_contacts (reserve it once).
+  ContactReport find_contacts(std::span<const CollisionBody> bodies, std::vector<Contact>& out) const;
+
+  /// PGS on the contact LCP over the next step dt_s, with Poisson restitution. Compression: normal
+  /// impulses >= 0 with target normal velocity 0 for bouncing contacts (e > 0, approaching faster than
+  /// the threshold and closing within the step) and -max(separation, 0)/dt for the others (speculative),
+  /// optional Coulomb friction (disc clamp); then each bouncing contact gets e times its compression
+  /// impulse (a single contact leaves at -e v_n; multi-contact impacts never gain energy for e <= 1,
+  /// which Newton's per-contact law -e v_n inside the LCP does not guarantee). Baumgarte raises the
+  /// target to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate
+  /// pseudo-velocity LCP and moves the poses by it. Modifies velocities (and poses for split impulse).
+  SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
+
+  const ContactSettings& settings() const { return settings_; }
+  std::size_t body_count() const;
+
+ private:
+  struct Impl;
+  ContactSettings settings_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace breakup::engine

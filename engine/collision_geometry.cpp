@@ -1,0 +1,287 @@
+#include "engine/collision_geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace breakup::engine::collision_detail {
+
+Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
+  const Vec3& a = t[0];
+  const Vec3& b = t[1];
+  const Vec3& c = t[2];
+  const Vec3 ab = b - a;
+  const Vec3 ac = c - a;
+  const Vec3 ap = p - a;
+  const double d1 = ab.dot(ap);
+  const double d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp);
+  const double d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + ab * (d1 / (d1 - d3));
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp);
+  const double d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + ac * (d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double denominator = va + vb + vc;
+  if (!(denominator > 0.0)) {  // degenerate (collinear) triangle: nearest of its three edges
+    Vec3 best = a;
+    double best_d2 = (p - a).squaredNorm();
+    const std::array<std::array<Vec3, 2>, 3> edges{{{a, b}, {b, c}, {c, a}}};
+    for (const auto& edge : edges) {
+      Vec3 on_edge;
+      Vec3 unused;
+      const double d = closest_points_of_segments(edge[0], edge[1], p, p, on_edge, unused);
+      if (d < best_d2) {
+        best_d2 = d;
+        best = on_edge;
+      }
+    }
+    return best;
+  }
+  return a + ab * (vb / denominator) + ac * (vc / denominator);
+}
+
+double closest_points_of_segments(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1, Vec3& on_p,
+                                  Vec3& on_q) {
+  const Vec3 d1 = p1 - p0;
+  const Vec3 d2 = q1 - q0;
+  const Vec3 r = p0 - q0;
+  const double a = d1.squaredNorm();
+  const double e = d2.squaredNorm();
+  const double f = d2.dot(r);
+  double s = 0.0;
+  double t = 0.0;
+  if (a <= 0.0 && e <= 0.0) {
+    on_p = p0;
+    on_q = q0;
+    return r.squaredNorm();
+  }
+  if (a <= 0.0) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 0.0) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2);
+      const double denominator = a * e - b * b;
+      s = denominator > 0.0 ? std::clamp((b * f - c * e) / denominator, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0.0) {
+        t = 0.0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1.0) {
+        t = 1.0;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  on_p = p0 + d1 * s;
+  on_q = q0 + d2 * t;
+  return (on_p - on_q).squaredNorm();
+}
+
+namespace {
+
+/// Point where segment [p, q] crosses triangle t (not coplanar), if it does.
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Triangle& t, Vec3& crossing) {
+  const Vec3 normal = (t[1] - t[0]).cross(t[2] - t[0]);
+  const double dp = normal.dot(p - t[0]);
+  const double dq = normal.dot(q - t[0]);
+  if ((dp > 0.0 && dq > 0.0) || (dp < 0.0 && dq < 0.0) || dp == dq) return false;
+  const Vec3 x = p + (q - p) * (dp / (dp - dq));
+  // Inside test by the signs of the three edge normals (closed triangle).
+  for (int i = 0; i < 3; ++i) {
+    const Vec3& u = t[static_cast<std::size_t>(i)];
+    const Vec3& v = t[static_cast<std::size_t>((i + 1) % 3)];
+    if ((v - u).cross(x - u).dot(normal) < 0.0) return false;
+  }
+  crossing = x;
+  return true;
+}
+
+}  // namespace
+
+TriangleDistance triangle_distance(const Triangle& a, const Triangle& b) {
+  TriangleDistance best;
+  for (int i = 0; i < 3; ++i) {
+    Vec3 crossing;
+    const auto i0 = static_cast<std::size_t>(i);
+    const auto i1 = static_cast<std::size_t>((i + 1) % 3);
+    if (segment_crosses_triangle(a[i0], a[i1], b, crossing) ||
+        segment_crosses_triangle(b[i0], b[i1], a, crossing)) {
+      best.distance_m = 0.0;
+      best.on_a = crossing;
+      best.on_b = crossing;
+      return best;
+    }
+  }
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Vec3 on_b = closest_point_on_triangle(a[i], b);
+    const double d2_ab = (on_b - a[i]).squaredNorm();
+    if (d2_ab < best_d2) {
+      best_d2 = d2_ab;
+      best.on_a = a[i];
+      best.on_b = on_b;
+    }
+    const Vec3 on_a = closest_point_on_triangle(b[i], a);
+    const double d2_ba = (on_a - b[i]).squaredNorm();
+    if (d2_ba < best_d2) {
+      best_d2 = d2_ba;
+      best.on_a = on_a;
+      best.on_b = b[i];
+    }
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = 0; j < 3; ++j) {
+      Vec3 on_a;
+      Vec3 on_b;
+      const double d2 = closest_points_of_segments(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3], on_a, on_b);
+      if (d2 < best_d2) {
+        best_d2 = d2;
+        best.on_a = on_a;
+        best.on_b = on_b;
+      }
+    }
+  }
+  best.distance_m = std::sqrt(best_d2);
+  return best;
+}
+
+namespace {
+
+struct BuildContext {
+  const std::vector<Triangle>& triangles;
+  std::vector<std::uint32_t>& order;
+  std::vector<Vec3> centroids;
+  std::vector<BvhNode>& nodes;
+  int max_depth = 0;
+};
+
+constexpr std::int32_t kLeafSize = 2;
+
+void fit(BvhNode& node, const BuildContext& context, std::size_t begin, std::size_t end) {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  double radius = 0.0;
+  for (std::size_t k = begin; k < end; ++k) {
+    for (const Vec3& v : context.triangles[context.order[k]]) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+      radius = std::max(radius, v.norm());
+    }
+  }
+  node.center_m = 0.5 * (lo + hi);
+  node.half_m = 0.5 * (hi - lo);
+  node.max_radius_m = radius;
+}
+
+double half_area(const Vec3& lo, const Vec3& hi) {
+  const Vec3 e = (hi - lo).cwiseMax(0.0);
+  return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+}
+
+// Surface-area heuristic: the split (axis, position in centroid order) minimising
+// area(left) * n_left + area(right) * n_right. A hollow body then gets leaves that hug its walls
+// instead of boxes spanning the cavity (which an object-median split produces).
+void build_node(BuildContext& context, std::size_t node_index, std::size_t begin, std::size_t end,
+                int depth) {
+  context.max_depth = std::max(context.max_depth, depth);
+  fit(context.nodes[node_index], context, begin, end);
+  const std::size_t n = end - begin;
+  if (n <= static_cast<std::size_t>(kLeafSize)) {
+    context.nodes[node_index].first = static_cast<std::int32_t>(begin);
+    context.nodes[node_index].count = static_cast<std::int32_t>(n);
+    return;
+  }
+  const auto first = context.order.begin() + static_cast<std::ptrdiff_t>(begin);
+  const auto last = context.order.begin() + static_cast<std::ptrdiff_t>(end);
+  const auto by_axis = [&](int axis) {
+    return [&context, axis](std::uint32_t x, std::uint32_t y) {  // ties by index: deterministic trees
+      const double cx = context.centroids[x][axis];
+      const double cy = context.centroids[y][axis];
+      return cx < cy || (cx == cy && x < y);
+    };
+  };
+  std::vector<double> right_area(n);
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best_axis = 0;
+  std::size_t best_split = n / 2;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::sort(first, last, by_axis(axis));
+    Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    Vec3 hi = -lo;
+    for (std::size_t k = n; k-- > 1;) {
+      for (const Vec3& v : context.triangles[context.order[begin + k]])
+        lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+      right_area[k] = half_area(lo, hi) * static_cast<double>(n - k);
+    }
+    lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    hi = -lo;
+    for (std::size_t k = 1; k < n; ++k) {
+      for (const Vec3& v : context.triangles[context.order[begin + k - 1]])
+        lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+      const double cost = half_area(lo, hi) * static_cast<double>(k) + right_area[k];
+      if (cost < best_cost) {
+        best_cost = cost;
+        best_axis = axis;
+        best_split = k;
+      }
+    }
+  }
+  std::sort(first, last, by_axis(best_axis));
+  const std::size_t middle = begin + best_split;
+  const std::size_t child = context.nodes.size();
+  context.nodes.emplace_back();
+  context.nodes.emplace_back();
+  context.nodes[node_index].first = static_cast<std::int32_t>(child);
+  context.nodes[node_index].count = 0;
+  build_node(context, child, begin, middle, depth + 1);
+  build_node(context, child + 1, middle, end, depth + 1);
+}
+
+}  // namespace
+
+Shape build_shape(const TriangleMesh& mesh) {
+  std::vector<Triangle> input;
+  input.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    input.push_back({mesh.vertices_m[t[0]], mesh.vertices_m[t[1]], mesh.vertices_m[t[2]]});
+  Shape shape;
+  if (input.empty()) return shape;
+  std::vector<std::uint32_t> order(input.size());
+  std::iota(order.begin(), order.end(), 0u);
+  shape.nodes.reserve(2 * input.size());
+  shape.nodes.emplace_back();
+  BuildContext context{input, order, {}, shape.nodes, 0};
+  context.centroids.reserve(input.size());
+  for (const Triangle& t : input) context.centroids.push_back((t[0] + t[1] + t[2]) / 3.0);
+  build_node(context, 0, 0, input.size(), 1);
+  shape.depth = context.max_depth;
+  shape.original = order;
+  shape.triangles.reserve(input.size());
+  for (const std::uint32_t index : order) {
+    const Triangle& t = input[index];
+    shape.triangles.push_back(t);
+    const Vec3 normal = (t[1] - t[0]).cross(t[2] - t[0]);
+    const double length = normal.norm();
+    shape.normals.push_back(length > 0.0 ? Vec3(normal / length) : Vec3::Zero());
+    const double radius = std::max({t[0].norm(), t[1].norm(), t[2].norm()});
+    shape.max_radius_m.push_back(radius);
+    shape.bounding_radius_m = std::max(shape.bounding_radius_m, radius);
+  }
+  return shape;
+}
+
+}  // namespace breakup::engine::collision_detail

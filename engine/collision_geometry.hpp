@@ -1,0 +1,96 @@
+#pragma once
+// Internal to the collision library: exact triangle-triangle distance and a bounding-volume tree built
+// once per body in its body frame, traversed tree against tree under the relative transform of two
+// bodies (no rebuild for rigid motion).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "engine/mesh.hpp"
+
+namespace breakup::engine::collision_detail {
+
+using Triangle = std::array<Vec3, 3>;
+
+/// Closest points of two triangles.
+struct TriangleDistance {
+  double distance_m = 0.0;   ///< [m] 0 when the triangles intersect
+  Vec3 on_a = Vec3::Zero();  ///< [m] closest point on the first triangle
+  Vec3 on_b = Vec3::Zero();  ///< [m] closest point on the second triangle
+};
+
+/// Exact distance between two (possibly degenerate) triangles: zero if an edge of one crosses the other,
+/// else the least of the 6 vertex-triangle and 9 edge-edge distances.
+TriangleDistance triangle_distance(const Triangle& a, const Triangle& b);
+
+/// Closest point to p on triangle t (Voronoi regions of vertices, edges, face).
+Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t);
+
+/// Closest points of segments [p0, p1] and [q0, q1]; returns the squared distance.
+double closest_points_of_segments(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1, Vec3& on_p,
+                                  Vec3& on_q);
+
+/// Axis-aligned box node in the body frame.
+struct BvhNode {
+  Vec3 center_m = Vec3::Zero();
+  Vec3 half_m = Vec3::Zero();
+  double max_radius_m = 0.0;  ///< [m] largest distance of a vertex below this node from the body origin
+  std::int32_t first = 0;     ///< leaf: first triangle; inner: index of the first child (second = first + 1)
+  std::int32_t count = 0;     ///< triangles in a leaf, 0 for an inner node
+};
+
+/// One body's collision shape: triangles reordered by the tree, in body axes about the centre of mass.
+struct Shape {
+  std::vector<Triangle> triangles;
+  std::vector<Vec3> normals;            ///< [-] unit right-hand normal (zero for a degenerate triangle)
+  std::vector<double> max_radius_m;     ///< [m] largest vertex distance from the origin, per triangle
+  std::vector<std::uint32_t> original;  ///< index of each triangle in the mesh given to add_body
+  std::vector<BvhNode> nodes;           ///< nodes[0] is the root
+  int depth = 0;                        ///< levels of the tree
+  double bounding_radius_m = 0.0;       ///< [m] largest vertex distance from the origin
+};
+
+Shape build_shape(const TriangleMesh& mesh);
+
+/// Lower bound on the distance between box a (frame A) and box b given in frame B, with x_A = R x_B + t.
+inline double box_distance(const BvhNode& a, const BvhNode& b, const Mat3& rotation_AB,
+                           const Mat3& abs_rotation_AB, const Vec3& translation_AB) {
+  const Vec3 center_b = rotation_AB * b.center_m + translation_AB;
+  const Vec3 half_b = abs_rotation_AB * b.half_m;
+  const Vec3 gap = ((center_b - a.center_m).cwiseAbs() - a.half_m - half_b).cwiseMax(0.0);
+  return gap.norm();
+}
+
+/// Depth-first traversal of the node pairs of two trees. `visit(node_a, node_b, lower_bound_distance)`
+/// returns false to prune the pair; `leaf(triangle_a, triangle_b)` is called for the triangle pairs
+/// below unpruned leaf pairs. `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries.
+template <class Visit, class Leaf>
+void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
+              std::vector<std::array<std::int32_t, 2>>& stack, Visit&& visit, Leaf&& leaf) {
+  const Mat3 abs_rotation = rotation_AB.cwiseAbs();
+  std::size_t top = 0;
+  stack[top++] = {0, 0};
+  while (top > 0) {
+    const auto [ia, ib] = stack[--top];
+    const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
+    const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
+    if (!visit(na, nb, box_distance(na, nb, rotation_AB, abs_rotation, translation_AB))) continue;
+    if (na.count > 0 && nb.count > 0) {
+      for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
+        for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
+      }
+      continue;
+    }
+    const bool split_a =
+        nb.count > 0 || (na.count == 0 && na.half_m.squaredNorm() >= nb.half_m.squaredNorm());
+    if (split_a) {
+      stack[top++] = {na.first + 1, ib};
+      stack[top++] = {na.first, ib};
+    } else {
+      stack[top++] = {ia, nb.first + 1};
+      stack[top++] = {ia, nb.first};
+    }
+  }
+}
+
+}  // namespace breakup::engine::collision_detail

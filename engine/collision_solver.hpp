@@ -1,0 +1,60 @@
+#pragma once
+// Internal to the collision library: projected Gauss-Seidel on the contact LCP, with scratch buffers
+// sized once so that a solve does not allocate.
+#include <span>
+#include <vector>
+
+#include "engine/collision.hpp"
+
+namespace breakup::engine::collision_detail {
+
+class ContactSolver {
+ public:
+  /// Sizes the scratch for up to `contacts` contacts among `bodies` bodies.
+  void reserve(std::size_t contacts, std::size_t bodies);
+
+  SolveReport solve(const ContactSettings& settings, std::span<CollisionBody> bodies,
+                    std::span<const Contact> contacts, double dt_s);
+
+ private:
+  struct Row {
+    int a = 0;
+    int b = 0;
+    Vec3 r_a = Vec3::Zero();  ///< [m] contact point from a's centre of mass, O axes
+    Vec3 r_b = Vec3::Zero();
+    Vec3 normal = Vec3::Zero();
+    Vec3 tangent_1 = Vec3::Zero();
+    Vec3 tangent_2 = Vec3::Zero();
+    double k_normal = 0.0;  ///< [1/kg] effective inverse mass along the normal
+    double k_tangent_1 = 0.0;
+    double k_tangent_2 = 0.0;
+    double target_m_s =
+        0.0;  ///< [m/s] least normal velocity after the compression solve (<= 0 unless Baumgarte)
+    bool bounces = false;  ///< approaching faster than the threshold and closing within the step (e > 0)
+    double push_target_m_s = 0.0;  ///< [m/s] least normal pseudo-velocity (split impulse)
+    double lambda = 0.0;           ///< [N s] accumulated normal impulse
+    double lambda_tangent_1 = 0.0;
+    double lambda_tangent_2 = 0.0;
+  };
+  struct Motion {
+    Vec3 v = Vec3::Zero();      ///< [m/s] O axes
+    Vec3 omega = Vec3::Zero();  ///< [rad/s] O axes
+    double inverse_mass = 0.0;
+    Mat3 inverse_inertia = Mat3::Zero();  ///< O axes
+  };
+
+  static double relative_velocity(const Row& row, const std::vector<Motion>& motion, const Vec3& direction);
+  static void apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse);
+  /// Sweeps until converged; `push` solves the pseudo-velocity LCP (normal only) instead of the real one.
+  int sweep(const ContactSettings& settings, std::vector<Motion>& motion, bool push, bool& converged);
+
+  int island_of(int body);
+
+  std::vector<Row> rows_;
+  std::vector<int> island_parent_;    ///< union-find over bodies linked by contacts (dynamic bodies only)
+  std::vector<char> island_bounces_;  ///< per island root: some contact of the island bounces
+  std::vector<Motion> motion_;
+  std::vector<Motion> pseudo_;
+};
+
+}  // namespace breakup::engine::collision_detail

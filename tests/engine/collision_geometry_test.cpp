@@ -1,0 +1,119 @@
+// Exact triangle-triangle distance against a dense sampling oracle, and the tree-vs-tree contact search
+// against brute force over all triangle pairs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "engine/collision.hpp"
+#include "engine/collision_geometry.hpp"
+#include "engine/primitives.hpp"
+#include "tests/engine/collision_harness.hpp"
+
+namespace breakup::test {
+namespace {
+
+using engine::collision_detail::Triangle;
+using engine::collision_detail::triangle_distance;
+
+struct Lcg {
+  std::uint64_t state;
+  double operator()() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  }
+  Vec3 vec() { return {(*this)(), (*this)(), (*this)()}; }
+};
+
+/// Oracle: least distance between barycentric grids of n steps on both triangles. It is never below the
+/// true distance and exceeds it by at most the grid's covering radius on each triangle.
+double sampled_distance(const Triangle& a, const Triangle& b, int n, double& covering_m) {
+  const auto grid = [n](const Triangle& t) {
+    std::vector<Vec3> points;
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j)
+        points.push_back(t[0] + (t[1] - t[0]) * (i / double(n)) + (t[2] - t[0]) * (j / double(n)));
+    }
+    return points;
+  };
+  const auto longest = [](const Triangle& t) {
+    return std::max({(t[1] - t[0]).norm(), (t[2] - t[1]).norm(), (t[0] - t[2]).norm()});
+  };
+  covering_m = (longest(a) + longest(b)) / n;
+  double least = std::numeric_limits<double>::infinity();
+  const auto pa = grid(a);
+  const auto pb = grid(b);
+  for (const Vec3& p : pa) {
+    for (const Vec3& q : pb) least = std::min(least, (p - q).squaredNorm());
+  }
+  return std::sqrt(least);
+}
+
+TEST(CollisionGeometry, TriangleDistanceMatchesSamplingOracle) {
+  Lcg random{11};
+  int intersecting = 0;
+  for (int k = 0; k < 300; ++k) {
+    const Vec3 offset = (k % 3 == 0 ? 0.3 : 1.5) * random.vec();
+    const Triangle a{random.vec(), random.vec(), random.vec()};
+    const Triangle b{random.vec() + offset, random.vec() + offset, random.vec() + offset};
+    const auto exact = triangle_distance(a, b);
+    double covering = 0.0;
+    const double sampled = sampled_distance(a, b, 40, covering);
+    EXPECT_LE(exact.distance_m, sampled + 1e-12) << k;
+    EXPECT_GE(exact.distance_m, sampled - covering) << k;
+    EXPECT_NEAR((exact.on_a - exact.on_b).norm(), exact.distance_m, 1e-12) << k;
+    if (exact.distance_m == 0.0) ++intersecting;
+  }
+  EXPECT_GT(intersecting, 10);  // the set exercises the crossing test too
+}
+
+TEST(CollisionGeometry, TriangleDistanceOfKnownConfigurations) {
+  // Parallel, overlapping in projection, 0.25 apart along z: distance 0.25 (face-face).
+  const Triangle a{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  const Triangle above{Vec3(0.1, 0.1, 0.25), Vec3(0.6, 0.1, 0.25), Vec3(0.1, 0.6, 0.25)};
+  EXPECT_DOUBLE_EQ(triangle_distance(a, above).distance_m, 0.25);
+  // Skew edges: the edge x in [0,1] at y = z = 0 and a triangle with an edge along y at x = 0.5, z = 0.3.
+  const Triangle skew{Vec3(0.5, -1, 0.3), Vec3(0.5, 1, 0.3), Vec3(0.5, 0, 2)};
+  EXPECT_NEAR(triangle_distance(a, skew).distance_m, 0.3, 1e-15);
+  // Piercing: a vertical triangle through the interior of a.
+  const Triangle pierce{Vec3(0.2, 0.2, -1), Vec3(0.3, 0.2, 1), Vec3(0.2, 0.3, 1)};
+  EXPECT_EQ(triangle_distance(a, pierce).distance_m, 0.0);
+}
+
+// The contact search with its bounding-volume trees finds exactly the triangle pairs a brute-force loop
+// over all pairs finds within skin + margin.
+TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {
+  ContactSettings settings;
+  settings.margin_m = 0.02;  // a wide band so that many pairs qualify
+  engine::CollisionWorld world(settings);
+  const TriangleMesh bay = make_bay(1.0, 6);
+  const TriangleMesh capsule = make_capsule(0.1, 0.3, 12, 8);
+  world.add_body(bay);
+  world.add_body(capsule);
+  Lcg random{5};
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<CollisionBody> bodies(2);
+    bodies[1].inverse_mass_1_kg = 1.0;
+    bodies[1].q_OB = Eigen::Quaterniond(random(), random(), random(), random()).normalized();
+    bodies[1].r_BO_O_m = Vec3(0.5 - 0.26 - 0.03 * (random() + 1.0), 0.2 * random(), 0.2 * random());
+    std::vector<Contact> contacts;
+    contacts.reserve(settings.max_contacts);
+    const auto report = world.find_contacts(bodies, contacts);
+    std::size_t brute = 0;
+    const Mat3 rotation = bodies[1].q_OB.toRotationMatrix();
+    for (const auto& ta : bay.triangles) {
+      const Triangle a{bay.vertices_m[ta[0]], bay.vertices_m[ta[1]], bay.vertices_m[ta[2]]};
+      for (const auto& tb : capsule.triangles) {
+        Triangle b;
+        for (std::size_t k = 0; k < 3; ++k) b[k] = rotation * capsule.vertices_m[tb[k]] + bodies[1].r_BO_O_m;
+        if (triangle_distance(a, b).distance_m <= settings.skin_m + settings.margin_m) ++brute;
+      }
+    }
+    EXPECT_EQ(report.candidates, brute) << "trial " << trial;
+    EXPECT_LE(report.contacts, 4 * report.manifolds);
+  }
+}
+
+}  // namespace
+}  // namespace breakup::test

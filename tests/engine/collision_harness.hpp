@@ -1,0 +1,206 @@
+#pragma once
+// Test harness for the collision suites: meshes (capsule, plate, subdivided box) and a local-frame
+// rigid-body stepper in the order the engine uses: free flight (constant gravity, exact ballistic;
+// rotation at constant body rate, as advance_pose) clipped at the time of impact -> contacts -> resolve.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <vector>
+
+#include "engine/collision.hpp"
+
+namespace breakup::test {
+
+using engine::CollisionBody;
+using engine::Contact;
+using engine::ContactSettings;
+using engine::Mat3;
+using engine::TriangleMesh;
+using engine::Vec3;
+
+/// Sphere-swept segment on the z axis: radius r, cylinder length h between the cap centres,
+/// `segments` around, `rings` latitude steps over the two caps (even). Outward winding.
+inline TriangleMesh make_capsule(double radius_m, double length_m, int segments, int rings) {
+  TriangleMesh mesh;
+  for (int i = 0; i <= rings; ++i) {
+    const double polar = M_PI * i / rings;
+    const double z = radius_m * std::cos(polar) + (i <= rings / 2 ? 0.5 : -0.5) * length_m;
+    const double ring = radius_m * std::sin(polar);
+    for (int j = 0; j < segments; ++j) {
+      const double azimuth = 2.0 * M_PI * j / segments;
+      mesh.vertices_m.emplace_back(ring * std::cos(azimuth), ring * std::sin(azimuth), z);
+    }
+  }
+  const auto s = static_cast<std::uint32_t>(segments);
+  for (std::uint32_t i = 0; i < static_cast<std::uint32_t>(rings); ++i) {
+    for (std::uint32_t j = 0; j < s; ++j) {
+      const std::uint32_t a = i * s + j, b = i * s + (j + 1) % s, c = (i + 1) * s + j,
+                          d = (i + 1) * s + (j + 1) % s;
+      mesh.triangles.push_back({a, c, b});
+      mesh.triangles.push_back({b, c, d});
+    }
+  }
+  return mesh;
+}
+
+/// Square zero-thickness plate of side `side_m` in the plane z = 0, normal +z, n x n quads.
+inline TriangleMesh make_plate(double side_m, int n) {
+  TriangleMesh mesh;
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j <= n; ++j)
+      mesh.vertices_m.emplace_back(side_m * (i / double(n) - 0.5), side_m * (j / double(n) - 0.5), 0.0);
+  }
+  const auto m = static_cast<std::uint32_t>(n + 1);
+  for (std::uint32_t i = 0; i + 1 < m; ++i) {
+    for (std::uint32_t j = 0; j + 1 < m; ++j) {
+      const std::uint32_t a = i * m + j, b = (i + 1) * m + j, c = a + 1, d = b + 1;
+      mesh.triangles.push_back({a, b, d});
+      mesh.triangles.push_back({a, d, c});
+    }
+  }
+  return mesh;
+}
+
+/// Closed cube of side L centred at the origin, zero-thickness walls facing inwards, each wall n x n quads.
+inline TriangleMesh make_bay(double side_m, int n) {
+  TriangleMesh mesh;
+  for (int face = 0; face < 6; ++face) {
+    const int axis = face / 2;
+    const double sign = face % 2 ? 1.0 : -1.0;
+    const int u = (axis + 1) % 3, w = (axis + 2) % 3;
+    const auto base = static_cast<std::uint32_t>(mesh.vertices_m.size());
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; j <= n; ++j) {
+        Vec3 p;
+        p[axis] = sign * side_m / 2;
+        p[u] = side_m * (i / double(n) - 0.5);
+        p[w] = side_m * (j / double(n) - 0.5);
+        mesh.vertices_m.push_back(p);
+      }
+    }
+    const auto m = static_cast<std::uint32_t>(n + 1);
+    for (std::uint32_t i = 0; i + 1 < m; ++i) {
+      for (std::uint32_t j = 0; j + 1 < m; ++j) {
+        const std::uint32_t a = base + i * m + j, b = a + 1, c = a + m, d = c + 1;
+        if (sign > 0) {
+          mesh.triangles.push_back({a, b, c});
+          mesh.triangles.push_back({b, d, c});
+        } else {
+          mesh.triangles.push_back({a, c, b});
+          mesh.triangles.push_back({b, c, d});
+        }
+      }
+    }
+  }
+  return mesh;
+}
+
+/// Dynamic body state of mass m and body-axis inertia I.
+inline CollisionBody dynamic_body(const Vec3& r_m, double mass_kg, const Mat3& inertia_kg_m2) {
+  CollisionBody body;
+  body.r_BO_O_m = r_m;
+  body.inverse_mass_1_kg = 1.0 / mass_kg;
+  body.inverse_inertia_B = inertia_kg_m2.inverse();
+  return body;
+}
+
+/// Inertia of a solid box of sides s (principal, body axes).
+inline Mat3 box_inertia(double mass_kg, const Vec3& s) {
+  return (mass_kg / 12.0 *
+          Vec3(s.y() * s.y() + s.z() * s.z(), s.x() * s.x() + s.z() * s.z(), s.x() * s.x() + s.y() * s.y()))
+      .asDiagonal();
+}
+
+inline double kinetic_energy(const CollisionBody& b) {
+  if (b.inverse_mass_1_kg == 0.0) return 0.0;
+  const Mat3 inertia = b.inverse_inertia_B.isZero(0.0) ? Mat3::Zero() : Mat3(b.inverse_inertia_B.inverse());
+  return 0.5 * b.v_BO_O_m_s.squaredNorm() / b.inverse_mass_1_kg +
+         0.5 * b.omega_B_rad_s.dot(inertia * b.omega_B_rad_s);
+}
+
+/// Vertices of `mesh` at the body's pose, in O.
+inline std::vector<Vec3> world_vertices(const TriangleMesh& mesh, const CollisionBody& b) {
+  std::vector<Vec3> out;
+  const Mat3 rotation = b.q_OB.toRotationMatrix();
+  for (const Vec3& v : mesh.vertices_m) out.push_back(rotation * v + b.r_BO_O_m);
+  return out;
+}
+
+/// FNV-1a over the bytes of the poses and velocities.
+inline std::uint64_t state_hash(const std::vector<CollisionBody>& bodies) {
+  std::uint64_t hash = 1469598103934665603ull;
+  const auto mix = [&](double x) {
+    unsigned char bytes[sizeof(double)];
+    std::memcpy(bytes, &x, sizeof(double));
+    for (unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  };
+  for (const auto& b : bodies) {
+    for (int k = 0; k < 3; ++k) mix(b.r_BO_O_m[k]), mix(b.v_BO_O_m_s[k]), mix(b.omega_B_rad_s[k]);
+    mix(b.q_OB.w()), mix(b.q_OB.x()), mix(b.q_OB.y()), mix(b.q_OB.z());
+  }
+  return hash;
+}
+
+/// The stepper. Counters accumulate over all steps.
+struct Stepper {
+  explicit Stepper(const ContactSettings& s) : world(s) { contacts.reserve(s.max_contacts); }
+
+  engine::CollisionWorld world;
+  std::vector<CollisionBody> bodies;
+  std::vector<Contact> contacts;
+  Vec3 gravity_m_s2 = Vec3::Zero();
+  int impacts = 0;  ///< ToI clips
+  int resolves = 0;
+  int max_pgs_iterations = 0;
+  bool all_converged = true;
+  bool overflow = false;
+  double max_penetration_m = 0.0;
+  /// Called after every resolve with the velocities before it (for per-impact checks).
+  std::function<void(const std::vector<CollisionBody>& before, const std::vector<CollisionBody>& after)>
+      on_resolve;
+
+  int add(const TriangleMesh& mesh, const CollisionBody& state) {
+    bodies.push_back(state);
+    return world.add_body(mesh);
+  }
+
+  void fly(double h) {
+    for (auto& b : bodies) {
+      if (b.inverse_mass_1_kg > 0.0) {
+        // r += v0 h + g h^2 / 2 and v += g h; advance_pose then adds (v0 + g h) h, hence the - g h^2 / 2.
+        b.v_BO_O_m_s += gravity_m_s2 * h;
+        b.r_BO_O_m -= 0.5 * gravity_m_s2 * h * h;
+      }
+      engine::advance_pose(b, h);
+    }
+  }
+
+  void step(double dt) {
+    double t = 0.0;
+    for (int substep = 0; substep < 64; ++substep) {
+      const auto toi = world.time_of_impact(bodies, dt - t);
+      fly(toi.time_s);
+      t += toi.time_s;
+      if (toi.body_a >= 0) ++impacts;
+      const auto found = world.find_contacts(bodies, contacts);
+      overflow = overflow || found.overflow;
+      if (!contacts.empty()) {
+        std::vector<CollisionBody> before;
+        if (on_resolve) before = bodies;
+        const auto solved = world.resolve(bodies, contacts, dt);
+        ++resolves;
+        max_pgs_iterations = std::max(max_pgs_iterations, solved.iterations);
+        all_converged = all_converged && solved.converged;
+        max_penetration_m = std::max(max_penetration_m, solved.max_penetration_m);
+        if (on_resolve) on_resolve(before, bodies);
+      }
+      if (toi.body_a < 0) return;
+    }
+    ADD_FAILURE() << "step needed more than 64 impacts";
+  }
+};
+
+}  // namespace breakup::test

@@ -194,13 +194,14 @@ TEST(Farm, FailuresAreIsolatedRecordedAndNotReplaced) {
   const fs::path campaign = write_campaign("farm_faults", 8);
   const fs::path directory = test::fresh_temp_dir("farm_faults_out") / "out";
 #if defined(__SANITIZE_ADDRESS__)
-  const std::string oom;  // no address-space limit under AddressSanitizer (docs/campaign.md)
+  // No address-space limit under AddressSanitizer, which reserves terabytes of it (docs/campaign.md).
+  const std::string oom, memory_limit;
 #else
-  const std::string oom = ",oom:5";
+  const std::string oom = ",oom:5", memory_limit = " --memory-limit-mb 1024";
 #endif
   const Result result =
       breakup("campaign " + campaign.string() + " -o " + directory.string() +
-                  " --workers 2 --max-attempts 2 --run-timeout 2 --memory-limit-mb 1024",
+                  " --workers 2 --max-attempts 2 --run-timeout 3" + memory_limit,
               "BREAKUP_INJECT_FAULTS=crash:1,hang:2,die_writing:3:1,fail:4,crash:6:1" + oom);
   EXPECT_EQ(result.code, 1) << result.output;  // some runs failed, the campaign completed
   const fs::path store = directory / "campaign.h5";

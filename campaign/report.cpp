@@ -206,16 +206,24 @@ struct BandSeries {
   }
 };
 
+/// Buffers of the band pass, kept by a worker from body to body (no re-allocation and page faulting).
+struct BandWorkspace {
+  std::vector<double> values;  // [q][g][run] of one block of grid points
+  std::vector<double> row;     // [q][g] of one run
+};
+
 /// fill(run, grid_block, out) writes out[q * grid_block.size() + g] for every quantity q of the pass.
 template <class Fill>
 std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs, std::size_t quantities,
-                                  std::size_t memory_budget_bytes, Fill&& fill) {
+                                  std::size_t memory_budget_bytes, BandWorkspace& workspace, Fill&& fill) {
   std::vector<BandSeries> series(quantities, BandSeries(grid.size()));
   if (grid.empty() || quantities == 0) return series;
   const std::size_t per_point = std::max<std::size_t>(1, quantities * runs * sizeof(double));
   const std::size_t block = std::clamp<std::size_t>(memory_budget_bytes / per_point, 1, grid.size());
-  std::vector<double> values(quantities * block * runs);  // [q][g][run]
-  std::vector<double> row(quantities * block);
+  if (workspace.values.size() < quantities * block * runs) workspace.values.resize(quantities * block * runs);
+  if (workspace.row.size() < quantities * block) workspace.row.resize(quantities * block);
+  std::vector<double>& values = workspace.values;
+  std::vector<double>& row = workspace.row;
   for (std::size_t g0 = 0; g0 < grid.size(); g0 += block) {
     const std::size_t length = std::min(block, grid.size() - g0);
     for (std::size_t run = 0; run < runs; ++run) {
@@ -281,7 +289,8 @@ struct TimeBinnedMarginals {
 
 std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const double> grid,
                                         std::size_t runs, std::size_t budget,
-                                        std::span<const double> bin_edges, TimeBinnedMarginals& marginals) {
+                                        std::span<const double> bin_edges, TimeBinnedMarginals& marginals,
+                                        BandWorkspace& workspace) {
   const std::size_t bins = bin_edges.size() - 1;
   std::vector<int> bin_of(grid.size(), -1);
   for (std::size_t g = 0; g < grid.size(); ++g) {
@@ -321,7 +330,7 @@ std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const
       }
     }
   };
-  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, fill);
+  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, workspace, fill);
   for (std::size_t run = 0; run < runs; ++run) {
     const TrackView track = body.view(run);
     for (std::size_t b = 0; b < bins; ++b) {
@@ -333,7 +342,7 @@ std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const
 }
 
 std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<const double> grid,
-                                            std::size_t runs, std::size_t budget) {
+                                            std::size_t runs, std::size_t budget, BandWorkspace& workspace) {
   const std::vector<BodyQuantity> quantities = altitude_quantities();
   std::vector<GridLocation> locations(grid.size());
   auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
@@ -347,7 +356,7 @@ std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<c
         out[q * block.size() + g] = all[static_cast<std::size_t>(quantities[q])];
     }
   };
-  return band_pass(grid, runs, quantities.size(), budget, fill);
+  return band_pass(grid, runs, quantities.size(), budget, workspace, fill);
 }
 
 double time_at(const TrackView& track, const GridLocation& at) {
@@ -357,7 +366,8 @@ double time_at(const TrackView& track, const GridLocation& at) {
 }
 
 std::vector<BandSeries> pair_bands(const BodyColumns& a, const BodyColumns& b, std::span<const double> grid,
-                                   bool altitude_axis, std::size_t runs, std::size_t budget) {
+                                   bool altitude_axis, std::size_t runs, std::size_t budget,
+                                   BandWorkspace& workspace) {
   std::vector<GridLocation> locations(grid.size());
   auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
     const TrackView ta = a.view(run);
@@ -372,7 +382,7 @@ std::vector<BandSeries> pair_bands(const BodyColumns& a, const BodyColumns& b, s
       }
     }
   };
-  return band_pass(grid, runs, kPairQuantityCount, budget, fill);
+  return band_pass(grid, runs, kPairQuantityCount, budget, workspace, fill);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -1005,6 +1015,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     std::mutex read_mutex;
     std::exception_ptr failure;
     auto work = [&] {
+      BandWorkspace workspace;
       for (std::size_t i = next++; i < data.bodies.size(); i = next++) {
         try {
           BodyColumns body;
@@ -1015,8 +1026,9 @@ ReportSummary compute_statistics(const ReportOptions& options) {
           }
           BodyResult& result = results[i];
           result.time_series = body_time_bands(body, config.time_grid_s, data.runs, budget,
-                                               config.time_bin_edges_s, result.marginals);
-          result.altitude_series = body_altitude_bands(body, config.altitude_grid_m, data.runs, budget);
+                                               config.time_bin_edges_s, result.marginals, workspace);
+          result.altitude_series =
+              body_altitude_bands(body, config.altitude_grid_m, data.runs, budget, workspace);
         } catch (...) {
           const std::lock_guard lock(read_mutex);
           if (!failure) failure = std::current_exception();
@@ -1096,6 +1108,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   io::write_text_file_atomically(csv_directory / "hist_totals.csv", hist_totals_csv.str());
 
   const io::H5Group pairs = stats.create_group("pairs");
+  BandWorkspace pair_workspace;
   for (const auto& [a_name, b_name] : config.pairs) {
     const BodyColumns a = read_body(*bodies_group, a_name, data.runs, true);
     const BodyColumns b = read_body(*bodies_group, b_name, data.runs, true);
@@ -1108,7 +1121,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       names.emplace_back(name_of(static_cast<PairQuantity>(q)));
     for (const bool altitude_axis : {false, true}) {
       const auto& grid = altitude_axis ? config.altitude_grid_m : config.time_grid_s;
-      const auto series = pair_bands(a, b, grid, altitude_axis, data.runs, options.memory_budget_bytes);
+      const auto series =
+          pair_bands(a, b, grid, altitude_axis, data.runs, options.memory_budget_bytes, pair_workspace);
       const io::H5Group axis = pair.create_group(altitude_axis ? "altitude" : "time");
       std::vector<const BandSeries*> ptrs;
       for (std::size_t q = 0; q < kPairQuantityCount; ++q) {

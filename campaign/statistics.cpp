@@ -78,11 +78,17 @@ BandPoint summarize_values(std::span<double> values) {
   BandPoint point;
   point.live = static_cast<std::int64_t>(live.size());
   if (live.empty()) return point;
-  RunningMoments moments;
-  for (const double v : live) moments.add(v);
+  // two-pass mean and variance (no division per value, unlike the streaming form)
+  double sum = 0.0;
+  for (const double v : live) sum += v;
+  const double n = static_cast<double>(live.size());
+  point.mean = sum / n;
+  if (live.size() > 1) {
+    double squares = 0.0;
+    for (const double v : live) squares += (v - point.mean) * (v - point.mean);
+    point.std = std::sqrt(squares / (n - 1.0));
+  }
   std::sort(live.begin(), live.end());
-  point.mean = moments.mean();
-  point.std = moments.std();
   point.min = live.front();
   point.max = live.back();
   for (std::size_t k = 0; k < kBandProbabilities.size(); ++k) {

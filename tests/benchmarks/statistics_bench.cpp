@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -38,6 +39,7 @@ std::string body_name(std::size_t b) {
 
 fs::path build_campaign() {
   const fs::path directory = fs::temp_directory_path() / "breakup_statistics_bench";
+  if (fs::exists(directory / "complete")) return directory;  // reuse the synthetic file of an earlier run
   fs::remove_all(directory);
   fs::create_directories(directory);
   breakup::io::H5File file = breakup::io::H5File::create(directory / "campaign.h5");
@@ -119,6 +121,7 @@ fs::path build_campaign() {
     }
   }
   file.close();
+  std::ofstream(directory / "complete") << "synthetic campaign of statistics_bench\n";
   return directory;
 }
 

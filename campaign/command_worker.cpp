@@ -8,6 +8,7 @@
 //   fail         record a deterministic simulation failure (status failed_nonfinite), not retried
 //   oom          reserve memory until the address-space limit refuses (exit 3)
 //   die_writing  start the run file's temporary, then SIGKILL itself before the rename
+//   slow         sleep 250 ms, then run normally (gives the kill tests a window independent of machine speed)
 #include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -95,6 +96,7 @@ int run_worker(const fs::path& directory, std::uint64_t run_id, int attempt) {
     while (true) ::pause();
   if (fault == "oom") allocate_until_refused();
   if (fault == "die_writing") die_while_writing(paths.run_file(run_id));
+  if (fault == "slow") ::usleep(250'000);
 
   const std::vector<io::CaseOverride> overrides = run_overrides(spec, run_id);
   const engine::CaseSpec case_spec = io::load_case(manifest.case_file, overrides);

@@ -174,11 +174,19 @@ TEST(Farm, KilledDriverResumesToTheSameStore) {
   const fs::path reference = reference_campaign(campaign, "farm_kill_reference");
   const fs::path directory = test::fresh_temp_dir("farm_kill_out") / "out";
   ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + directory.string()).code, 0);
-  // Five kill moments spread over the campaign (fixed, so the test is reproducible; each includes start-up).
-  for (int milliseconds : {150, 450, 300, 600, 500}) {
+  // Every run sleeps 250 ms first, and the driver is killed as soon as a new run file appears (or after 5 s),
+  // five times: each kill interrupts runs in flight whatever the machine's speed.
+  std::string slow_runs;
+  for (int run = 0; run < 12; ++run) slow_runs += (run == 0 ? "slow:" : ",slow:") + std::to_string(run);
+  for (int kill = 0; kill < 5; ++kill) {
+    const std::size_t before = count_run_files(directory);
+    ::setenv("BREAKUP_INJECT_FAULTS", slow_runs.c_str(), 1);  // inherited by the driver's workers
     const pid_t driver =
         start_breakup({"resume", directory.string(), "--workers", "2"}, directory.parent_path() / "log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(milliseconds));
+    ::unsetenv("BREAKUP_INJECT_FAULTS");
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (count_run_files(directory) == before && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
     ::kill(driver, SIGKILL);
     wait_exit_code(driver);
   }

@@ -49,7 +49,7 @@ std::size_t CollisionWorld::body_count() const {
 }
 
 int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
-  impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B));
+  impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B, settings_.internal_edge_angle_rad));
   int deepest = 0;
   for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
   impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
@@ -292,6 +292,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   out.clear();
   const double band_m = settings_.skin_m + settings_.margin_m;
   const double cos_angle = std::cos(settings_.manifold_angle_rad);
+  const double cos_internal = std::cos(settings_.internal_edge_angle_rad);
   const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
   auto& candidates = impl_->candidates;
   auto& cluster_of = impl_->cluster_of;
@@ -315,30 +316,61 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const auto sj = static_cast<std::size_t>(j);
             const Triangle& ta = sa.triangles[si];
             const Triangle tb = transformed(sb.triangles[sj], pose);
+            const Vec3 normal_b = pose.rotation * sb.normals[sj];
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;
             ++report.candidates;
-            if (candidates.size() == settings_.max_candidates) {
-              report.overflow = true;
-              return;
+            const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
+              Vec3 normal_a;
+              if (distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
+                normal_a = (on_b - on_a) / distance_m;
+                // Ghost contact (reference/collision.md §1.1, internal edges): the closest point lies on an
+                // internal edge or vertex of a nearly flat region and the direction leans out of the face's
+                // normal cone, towards a neighbouring face that is at least as close and gives the true
+                // contact.
+                const auto ghost = [&](const Vec3& on, const Triangle& t, std::uint8_t features,
+                                       const Vec3& face_normal) {
+                  const std::uint8_t at = collision_detail::feature_of(on, t);
+                  return at != 0 && (at & features) == 0 &&
+                         std::abs(normal_a.dot(face_normal)) < cos_internal;
+                };
+                if (ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
+                    ghost(on_b, tb, sb.features[sj], normal_b))
+                  return;
+              } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
+                const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
+                normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
+              }
+              if (candidates.size() == settings_.max_candidates) {
+                report.overflow = true;
+                return;
+              }
+              Contact contact;
+              contact.body_a = static_cast<int>(ia);
+              contact.body_b = static_cast<int>(ib);
+              contact.point_O_m = pose.rotation_a * (0.5 * (on_a + on_b)) + a.r_BO_O_m;
+              contact.normal_O = pose.rotation_a * normal_a;
+              contact.separation_m = distance_m - settings_.skin_m;
+              contact.triangle_a = sa.original[si];
+              contact.triangle_b = sb.original[sj];
+              candidates.push_back(contact);
+            };
+            add(closest.on_a, closest.on_b, closest.distance_m);
+            // Faces nearly parallel within the band touch along a patch, and their closest points are not
+            // unique (rounding picks one): the vertices of each triangle over the other's face interior
+            // are contacts too, so that a manifold always gets the corners of the patch.
+            if (closest.distance_m <= 1e-12 * (1.0 + sa.bounding_radius_m)) return;
+            for (std::size_t k = 0; k < 3; ++k) {
+              const Vec3 on_a = collision_detail::closest_point_on_triangle(tb[k], ta);
+              const double d_b = (tb[k] - on_a).norm();
+              if (d_b <= band_m && tb[k] != closest.on_b && collision_detail::feature_of(on_a, ta) == 0)
+                add(on_a, tb[k], d_b);
+              const Vec3 on_b = collision_detail::closest_point_on_triangle(ta[k], tb);
+              const double d_a = (ta[k] - on_b).norm();
+              if (d_a <= band_m && ta[k] != closest.on_a && collision_detail::feature_of(on_b, tb) == 0)
+                add(ta[k], on_b, d_a);
             }
-            Vec3 normal_a;
-            if (closest.distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
-              normal_a = (closest.on_b - closest.on_a) / closest.distance_m;
-            } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
-              const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
-              normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
-            }
-            Contact contact;
-            contact.body_a = static_cast<int>(ia);
-            contact.body_b = static_cast<int>(ib);
-            contact.point_O_m = pose.rotation_a * (0.5 * (closest.on_a + closest.on_b)) + a.r_BO_O_m;
-            contact.normal_O = pose.rotation_a * normal_a;
-            contact.separation_m = closest.distance_m - settings_.skin_m;
-            contact.triangle_a = sa.original[si];
-            contact.triangle_b = sb.original[sj];
-            candidates.push_back(contact);
           });
       // Clusters by normal (greedy, in traversal order, against each cluster's first contact).
       cluster_of.clear();

@@ -46,9 +46,13 @@ struct ContactSettings {
   double restitution_threshold_m_s = 0.0;    ///< [m/s] approach speeds at or below this do not bounce
   double manifold_angle_rad = 0.0872664626;  ///< [rad] contacts of a pair within this normal angle (5 deg)
                                              ///< form one manifold of at most 4 points
-  std::size_t max_contacts = 256;            ///< [-] capacity of the contact list; overflow is reported
-  std::size_t max_candidates = 16384;        ///< [-] capacity for triangle pairs within the margin, per call
-  int max_toi_iterations = 200;              ///< [-] conservative-advancement iterations per body pair
+  double internal_edge_angle_rad = 0.0872664626;  ///< [rad] edges between faces whose normals differ by
+                                                  ///< less (5 deg) are internal: a contact on one whose
+                                                  ///< direction leaves the face normal by more is a ghost
+                                                  ///< of the neighbouring face's contact and is dropped
+  std::size_t max_contacts = 256;                 ///< [-] capacity of the contact list; overflow is reported
+  std::size_t max_candidates = 16384;  ///< [-] capacity for triangle pairs within the margin, per call
+  int max_toi_iterations = 200;        ///< [-] conservative-advancement iterations per body pair
 };
 
 /// State of one body in the local frame O. Body frame B: origin at the centre of mass.
@@ -137,12 +141,13 @@ class CollisionWorld {
 
   /// PGS on the contact LCP over the next step dt_s, with Poisson restitution. Compression: normal
   /// impulses >= 0 with target normal velocity 0 for bouncing contacts (e > 0, approaching faster than
-  /// the threshold and closing within the step) and -max(separation, 0)/dt for the others (speculative),
-  /// optional Coulomb friction (disc clamp); then each bouncing contact gets e times its compression
-  /// impulse (a single contact leaves at -e v_n; multi-contact impacts never gain energy for e <= 1,
-  /// which Newton's per-contact law -e v_n inside the LCP does not guarantee). Baumgarte raises the
-  /// target to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate
-  /// pseudo-velocity LCP and moves the poses by it. Modifies velocities (and poses for split impulse).
+  /// the threshold and closing within the step) and for every contact of their impact island (bodies
+  /// linked by contacts), -max(separation, 0)/dt for the others (speculative), optional Coulomb friction
+  /// (disc clamp), manifolds solved as exact blocks; then each contact of a bouncing island gets e times its
+  /// compression impulse (a single contact leaves at -e v_n; multi-contact impacts never gain energy for e <=
+  /// 1, which Newton's per-contact law -e v_n inside the LCP does not guarantee). Baumgarte raises the target
+  /// to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate pseudo-velocity LCP
+  /// and moves the poses by it. Modifies velocities (and poses for split impulse).
   SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
 
   const ContactSettings& settings() const { return settings_; }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 namespace breakup::engine::collision_detail {
 
@@ -251,15 +252,106 @@ void build_node(BuildContext& context, std::size_t node_index, std::size_t begin
   build_node(context, child + 1, middle, end, depth + 1);
 }
 
+/// Shape::features per input triangle: feature edges and the vertices they touch.
+std::vector<std::uint8_t> feature_bits(const TriangleMesh& mesh, const std::vector<Triangle>& input,
+                                       double internal_edge_angle_rad) {
+  // Vertices matched by position (a triangle soup has no shared indices).
+  std::vector<std::uint32_t> by_position(mesh.vertices_m.size());
+  std::iota(by_position.begin(), by_position.end(), 0u);
+  const auto less = [&](std::uint32_t x, std::uint32_t y) {
+    const Vec3& p = mesh.vertices_m[x];
+    const Vec3& q = mesh.vertices_m[y];
+    return std::lexicographical_compare(p.data(), p.data() + 3, q.data(), q.data() + 3);
+  };
+  std::sort(by_position.begin(), by_position.end(), less);
+  std::vector<std::uint32_t> welded(mesh.vertices_m.size());
+  for (std::size_t k = 0; k < by_position.size(); ++k) {
+    const bool same = k > 0 && mesh.vertices_m[by_position[k]] == mesh.vertices_m[by_position[k - 1]];
+    welded[by_position[k]] = same ? welded[by_position[k - 1]] : by_position[k];
+  }
+  struct Edge {
+    std::uint32_t low, high, triangle;
+    int slot;
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t u = welded[mesh.triangles[t][static_cast<std::size_t>(k)]];
+      const std::uint32_t v = welded[mesh.triangles[t][static_cast<std::size_t>((k + 1) % 3)]];
+      edges.push_back({std::min(u, v), std::max(u, v), static_cast<std::uint32_t>(t), k});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return std::tie(x.low, x.high, x.triangle, x.slot) < std::tie(y.low, y.high, y.triangle, y.slot);
+  });
+  const auto unit_normal = [&](std::uint32_t t) -> Vec3 {
+    const Triangle& tri = input[t];
+    const Vec3 n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+    return n.norm() > 0.0 ? Vec3(n.normalized()) : Vec3::Zero();
+  };
+  const double cos_internal = std::cos(internal_edge_angle_rad);
+  std::vector<std::uint8_t> bits(mesh.triangles.size(), 0);
+  std::vector<char> feature_vertex(mesh.vertices_m.size(), 0);
+  for (std::size_t begin = 0; begin < edges.size();) {
+    std::size_t end = begin + 1;
+    while (end < edges.size() && edges[end].low == edges[begin].low && edges[end].high == edges[begin].high)
+      ++end;
+    const bool internal =
+        end - begin == 2 &&
+        unit_normal(edges[begin].triangle).dot(unit_normal(edges[begin + 1].triangle)) >= cos_internal;
+    if (!internal) {
+      for (std::size_t k = begin; k < end; ++k) bits[edges[k].triangle] |= std::uint8_t(1u << edges[k].slot);
+      feature_vertex[edges[begin].low] = 1;
+      feature_vertex[edges[begin].high] = 1;
+    }
+    begin = end;
+  }
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (feature_vertex[welded[mesh.triangles[t][k]]]) bits[t] |= std::uint8_t(1u << (3 + k));
+    }
+  }
+  return bits;
+}
+
 }  // namespace
 
-Shape build_shape(const TriangleMesh& mesh) {
+std::uint8_t feature_of(const Vec3& p, const Triangle& t) {
+  const Vec3 e1 = t[1] - t[0];
+  const Vec3 e2 = t[2] - t[0];
+  const Vec3 d = p - t[0];
+  const double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2);
+  const double denominator = d11 * d22 - d12 * d12;
+  if (!(denominator > 1e-12 * d11 * d22)) return 0x3F;
+  const double b1 = (d22 * e1.dot(d) - d12 * e2.dot(d)) / denominator;
+  const double b2 = (d11 * e2.dot(d) - d12 * e1.dot(d)) / denominator;
+  const std::array<double, 3> barycentric{1.0 - b1 - b2, b1, b2};
+  constexpr double kZero = 1e-9;
+  int zeros = 0;
+  int zero = 0;
+  int nonzero = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (barycentric[static_cast<std::size_t>(k)] <= kZero) {
+      ++zeros;
+      zero = k;
+    } else {
+      nonzero = k;
+    }
+  }
+  if (zeros == 0) return 0;
+  if (zeros == 1) return std::uint8_t(1u << ((zero + 1) % 3));  // the edge opposite vertex `zero`
+  return std::uint8_t(1u << (3 + nonzero));
+}
+
+Shape build_shape(const TriangleMesh& mesh, double internal_edge_angle_rad) {
   std::vector<Triangle> input;
   input.reserve(mesh.triangles.size());
   for (const auto& t : mesh.triangles)
     input.push_back({mesh.vertices_m[t[0]], mesh.vertices_m[t[1]], mesh.vertices_m[t[2]]});
   Shape shape;
   if (input.empty()) return shape;
+  const std::vector<std::uint8_t> features = feature_bits(mesh, input, internal_edge_angle_rad);
   std::vector<std::uint32_t> order(input.size());
   std::iota(order.begin(), order.end(), 0u);
   shape.nodes.reserve(2 * input.size());
@@ -274,6 +366,7 @@ Shape build_shape(const TriangleMesh& mesh) {
   for (const std::uint32_t index : order) {
     const Triangle& t = input[index];
     shape.triangles.push_back(t);
+    shape.features.push_back(features[index]);
     const Vec3 normal = (t[1] - t[0]).cross(t[2] - t[0]);
     const double length = normal.norm();
     shape.normals.push_back(length > 0.0 ? Vec3(normal / length) : Vec3::Zero());

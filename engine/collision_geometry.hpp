@@ -45,12 +45,24 @@ struct Shape {
   std::vector<Vec3> normals;            ///< [-] unit right-hand normal (zero for a degenerate triangle)
   std::vector<double> max_radius_m;     ///< [m] largest vertex distance from the origin, per triangle
   std::vector<std::uint32_t> original;  ///< index of each triangle in the mesh given to add_body
-  std::vector<BvhNode> nodes;           ///< nodes[0] is the root
-  int depth = 0;                        ///< levels of the tree
-  double bounding_radius_m = 0.0;       ///< [m] largest vertex distance from the origin
+  /// Per triangle: bit k (0..2) set when edge k (vertex k to k + 1) is a feature edge (on the boundary,
+  /// non-manifold, or between faces whose normals differ by more than the internal-edge angle); bit 3 + k
+  /// set when vertex k touches a feature edge. Contacts on the other (internal) edges and vertices of a
+  /// nearly flat region are covered by the neighbouring faces.
+  std::vector<std::uint8_t> features;
+  std::vector<BvhNode> nodes;      ///< nodes[0] is the root
+  int depth = 0;                   ///< levels of the tree
+  double bounding_radius_m = 0.0;  ///< [m] largest vertex distance from the origin
 };
 
-Shape build_shape(const TriangleMesh& mesh);
+/// Builds the tree; edges between faces whose normals differ by at most `internal_edge_angle_rad` are
+/// internal. Vertices are matched by position, so a mesh given as a triangle soup is handled too.
+Shape build_shape(const TriangleMesh& mesh, double internal_edge_angle_rad);
+
+/// Where p lies on triangle t, as a feature bit of Shape::features: 0 for the face interior, 1 << k for
+/// edge k, 1 << (3 + k) for vertex k (barycentric coordinates within `1e-9` of 0 count as 0); a
+/// degenerate triangle reports all its bits.
+std::uint8_t feature_of(const Vec3& p, const Triangle& t);
 
 /// Lower bound on the distance between box a (frame A) and box b given in frame B, with x_A = R x_B + t.
 inline double box_distance(const BvhNode& a, const BvhNode& b, const Mat3& rotation_AB,

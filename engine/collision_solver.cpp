@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace breakup::engine::collision_detail {
 
 void ContactSolver::reserve(std::size_t contacts, std::size_t bodies) {
   rows_.reserve(contacts);
+  blocks_.reserve(contacts);
   motion_.reserve(bodies);
   pseudo_.reserve(bodies);
   island_parent_.reserve(bodies);
@@ -38,6 +40,98 @@ void ContactSolver::apply(const Row& row, std::vector<Motion>& motion, const Vec
   b.omega += b.inverse_inertia * row.r_b.cross(impulse);
 }
 
+namespace {
+constexpr double kRegularisation = 1e-8;  ///< [-] relative proximal diagonal of blocks of several rows
+constexpr double kLeastPivot = 1e-13;     ///< [-] relative pivot below which a set counts as singular
+}  // namespace
+
+double ContactSolver::solve_block(const Block& block, std::vector<Motion>& motion, bool push) {
+  constexpr int kMax = Block::kMaxRows;
+  const int m = block.count;
+  const auto row_at = [&](int i) -> Row& { return rows_[static_cast<std::size_t>(block.first + i)]; };
+  const auto a = [&](int i, int j) { return block.a[static_cast<std::size_t>(i * kMax + j)]; };
+  // w = A lambda' + offset: the normal velocities above the targets as a function of the new impulses.
+  std::array<double, kMax> offset{};
+  for (int i = 0; i < m; ++i) {
+    const Row& row = row_at(i);
+    offset[i] = relative_velocity(row, motion, row.normal) - (push ? row.push_target_m_s : row.target_m_s);
+  }
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) offset[i] -= a(i, j) * row_at(j).lambda;
+  }
+  // Every active set S: lambda'_S = -A_SS^-1 offset_S (Cholesky), the rest 0; the one violating
+  // lambda' >= 0, w >= 0 least (in velocity units) is the LCP's solution. The 4 points of a flat manifold
+  // give a rank-3 A (one normal, moments in a plane), whose LCP has a family of solutions, so that the
+  // impulses (and the friction limits mu lambda) could jump between sweeps. A block of several rows
+  // therefore solves the proximal problem (A + r D) lambda' + offset - r D lambda >= 0 (D = diag A,
+  // r = kRegularisation): unique, closest to the current impulses along the null space, and with the same
+  // fixed point as the exact LCP (lambda' = lambda), which the sweeps converge to. A set whose A_SS is
+  // still singular to rounding is skipped: a smaller set spans the same velocities.
+  const double regularisation = m > 1 ? kRegularisation : 0.0;
+  for (int i = 0; i < m; ++i) offset[i] -= regularisation * a(i, i) * row_at(i).lambda;
+  std::array<double, kMax> best{};
+  double best_violation = std::numeric_limits<double>::infinity();
+  for (unsigned mask = 0; mask < (1u << m) && best_violation > 0.0; ++mask) {
+    std::array<int, kMax> active{};
+    int n = 0;
+    for (int i = 0; i < m; ++i) {
+      if (mask & (1u << i)) active[n++] = i;
+    }
+    std::array<double, kMax * kMax> l{};
+    bool factored = true;
+    for (int r = 0; r < n && factored; ++r) {
+      for (int c = 0; c <= r; ++c) {
+        double sum = a(active[r], active[c]) * (r == c ? 1.0 + regularisation : 1.0);
+        for (int k = 0; k < c; ++k) sum -= l[r * kMax + k] * l[c * kMax + k];
+        if (r == c) {
+          factored = sum > kLeastPivot * a(active[r], active[r]);
+          if (!factored) break;
+          l[r * kMax + r] = std::sqrt(sum);
+        } else {
+          l[r * kMax + c] = sum / l[c * kMax + c];
+        }
+      }
+    }
+    if (!factored) continue;
+    std::array<double, kMax> y{};
+    for (int r = 0; r < n; ++r) {
+      double sum = -offset[active[r]];
+      for (int k = 0; k < r; ++k) sum -= l[r * kMax + k] * y[k];
+      y[r] = sum / l[r * kMax + r];
+    }
+    std::array<double, kMax> candidate{};
+    for (int r = n; r-- > 0;) {
+      double sum = y[r];
+      for (int k = r + 1; k < n; ++k) sum -= l[k * kMax + r] * candidate[active[k]];
+      candidate[active[r]] = sum / l[r * kMax + r];
+    }
+    double violation = 0.0;
+    for (int i = 0; i < m; ++i) {
+      if (mask & (1u << i)) {
+        violation = std::max(violation, -candidate[i] * a(i, i));
+      } else {
+        double w = offset[i];
+        for (int k = 0; k < n; ++k) w += a(i, active[k]) * candidate[active[k]];
+        violation = std::max(violation, -w);
+      }
+    }
+    if (violation < best_violation) {
+      best_violation = violation;
+      best = candidate;
+    }
+  }
+  double largest_change = 0.0;
+  for (int i = 0; i < m; ++i) {
+    Row& row = row_at(i);
+    const double lambda = std::max(0.0, best[i]);
+    const double change = lambda - row.lambda;
+    row.lambda = lambda;
+    apply(row, motion, change * row.normal);
+    largest_change = std::max(largest_change, std::abs(change));
+  }
+  return largest_change;
+}
+
 int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& motion, bool push,
                          bool& converged) {
   converged = false;
@@ -46,33 +140,30 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
     ++iteration;
     double largest_change = 0.0;
     double largest_impulse = 0.0;
-    for (Row& row : rows_) {
-      const double target = push ? row.push_target_m_s : row.target_m_s;
-      const double v_n = relative_velocity(row, motion, row.normal);
-      const double lambda = std::max(0.0, row.lambda + (target - v_n) / row.k_normal);
-      const double change = lambda - row.lambda;
-      row.lambda = lambda;
-      apply(row, motion, change * row.normal);
-      largest_change = std::max(largest_change, std::abs(change));
-      largest_impulse = std::max(largest_impulse, lambda);
-      if (push || settings.friction <= 0.0) continue;
-      // Coulomb friction: both tangential impulses from the same velocities, then clamped to the disc mu
-      // lambda_n.
-      double t1 = row.lambda_tangent_1 - relative_velocity(row, motion, row.tangent_1) / row.k_tangent_1;
-      double t2 = row.lambda_tangent_2 - relative_velocity(row, motion, row.tangent_2) / row.k_tangent_2;
-      const double limit = settings.friction * row.lambda;
-      const double length = std::hypot(t1, t2);
-      if (length > limit) {
-        t1 *= limit / length;
-        t2 *= limit / length;
+    for (const Block& block : blocks_) {
+      largest_change = std::max(largest_change, solve_block(block, motion, push));
+      for (int i = 0; i < block.count; ++i) {
+        Row& row = rows_[static_cast<std::size_t>(block.first + i)];
+        largest_impulse = std::max(largest_impulse, row.lambda);
+        if (push || settings.friction <= 0.0) continue;
+        // Coulomb friction: both tangential impulses from the same velocities, then clamped to the disc
+        // mu lambda_n.
+        double t1 = row.lambda_tangent_1 - relative_velocity(row, motion, row.tangent_1) / row.k_tangent_1;
+        double t2 = row.lambda_tangent_2 - relative_velocity(row, motion, row.tangent_2) / row.k_tangent_2;
+        const double limit = settings.friction * row.lambda;
+        const double length = std::hypot(t1, t2);
+        if (length > limit) {
+          t1 *= limit / length;
+          t2 *= limit / length;
+        }
+        const double c1 = t1 - row.lambda_tangent_1;
+        const double c2 = t2 - row.lambda_tangent_2;
+        row.lambda_tangent_1 = t1;
+        row.lambda_tangent_2 = t2;
+        apply(row, motion, c1 * row.tangent_1 + c2 * row.tangent_2);
+        largest_change = std::max({largest_change, std::abs(c1), std::abs(c2)});
+        largest_impulse = std::max(largest_impulse, std::hypot(t1, t2));
       }
-      const double c1 = t1 - row.lambda_tangent_1;
-      const double c2 = t2 - row.lambda_tangent_2;
-      row.lambda_tangent_1 = t1;
-      row.lambda_tangent_2 = t2;
-      apply(row, motion, c1 * row.tangent_1 + c2 * row.tangent_2);
-      largest_change = std::max({largest_change, std::abs(c1), std::abs(c2)});
-      largest_impulse = std::max(largest_impulse, length);
     }
     converged = largest_change <= settings.tolerance * largest_impulse;
   }
@@ -119,7 +210,7 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     const bool bounces =
         settings.restitution > 0.0 && v_n < -settings.restitution_threshold_m_s && closes_this_step;
     // A bouncing contact is compressed where it is (target 0), then restituted; any other may close its
-    // gap within the step (speculative). Both targets are <= 0, which keeps the compression dissipative.
+    // gap within the step (speculative) unless its island bounces (below).
     row.target_m_s = bounces ? 0.0 : -std::max(contact.separation_m, 0.0) / dt_s;
     row.bounces = bounces;
     const double excess = std::max(0.0, penetration - settings.slop_m) / dt_s;
@@ -137,16 +228,14 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     }
     rows_.push_back(row);
   }
-  report.iterations = sweep(settings, motion_, false, report.converged);
-  for (const Row& row : rows_) {
-    const double w = relative_velocity(row, motion_, row.normal) - row.target_m_s;
-    report.residual_m_s = std::max(report.residual_m_s, std::abs(std::min(w, row.k_normal * row.lambda)));
-  }
-  // Poisson restitution, uniform over each impact island (bodies linked by contacts; static and kinematic
-  // bodies do not link): every contact of an island in which some contact bounces returns e times its
-  // compression impulse. Then the energy change is lambda.b - (1 - e^2) lambda.A.lambda / 2 <= 0 (targets
-  // b <= 0), exactly 0 for e = 1 and b = 0; a per-contact e would not bound it (a touching Newton's cradle
-  // would gain half its energy).
+  // Impact islands: bodies linked by contacts (static and kinematic bodies do not link). Poisson
+  // restitution is uniform over an island in which some contact bounces: every contact returns e times its
+  // compression impulse. Then the energy change is lambda.b - (1 - e^2) lambda.A.lambda / 2 (targets b),
+  // exactly 0 for e = 1 and b = 0; a per-contact e would not bound it (a touching Newton's cradle would
+  // gain half its energy). So in a bouncing island every contact, the speculative ones within the margin
+  // too, is compressed to target 0: a speculative target -separation/dt < 0 there would take
+  // 2 lambda separation/dt of kinetic energy out of an e = 1 impact (a capsule bouncing off one wall while
+  // its other end comes within the margin of the next).
   island_parent_.resize(bodies.size());
   island_bounces_.assign(bodies.size(), 0);
   for (std::size_t i = 0; i < bodies.size(); ++i) island_parent_[i] = static_cast<int>(i);
@@ -161,6 +250,48 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
   const auto island = [&](const Row& row) { return island_of(dynamic(row.a) ? row.a : row.b); };
   for (const Row& row : rows_) {
     if (row.bounces) island_bounces_[static_cast<std::size_t>(island(row))] = 1;
+  }
+  for (Row& row : rows_) {
+    if (island_bounces_[static_cast<std::size_t>(island(row))])
+      row.target_m_s = std::max(row.target_m_s, 0.0);
+  }
+  // Consecutive rows of one body pair with normals within twice the manifold angle (a cluster of
+  // find_contacts: within the angle of its seed) form a block.
+  blocks_.clear();
+  const double cos_block = std::cos(2.0 * settings.manifold_angle_rad);
+  for (std::size_t k = 0; k < rows_.size(); ++k) {
+    const Row& row = rows_[k];
+    bool joins = false;
+    if (!blocks_.empty()) {
+      const Block& last = blocks_.back();
+      const Row& head = rows_[static_cast<std::size_t>(last.first)];
+      joins = last.count < Block::kMaxRows && head.a == row.a && head.b == row.b &&
+              head.normal.dot(row.normal) >= cos_block;
+    }
+    if (!joins) {
+      blocks_.emplace_back();
+      blocks_.back().first = static_cast<int>(k);
+    }
+    ++blocks_.back().count;
+  }
+  for (Block& block : blocks_) {
+    for (int i = 0; i < block.count; ++i) {
+      const Row& ri = rows_[static_cast<std::size_t>(block.first + i)];
+      const Motion& a = motion_[static_cast<std::size_t>(ri.a)];
+      const Motion& b = motion_[static_cast<std::size_t>(ri.b)];
+      for (int j = 0; j < block.count; ++j) {
+        const Row& rj = rows_[static_cast<std::size_t>(block.first + j)];
+        block.a[static_cast<std::size_t>(i * Block::kMaxRows + j)] =
+            (a.inverse_mass + b.inverse_mass) * ri.normal.dot(rj.normal) +
+            ri.r_a.cross(ri.normal).dot(a.inverse_inertia * rj.r_a.cross(rj.normal)) +
+            ri.r_b.cross(ri.normal).dot(b.inverse_inertia * rj.r_b.cross(rj.normal));
+      }
+    }
+  }
+  report.iterations = sweep(settings, motion_, false, report.converged);
+  for (const Row& row : rows_) {
+    const double w = relative_velocity(row, motion_, row.normal) - row.target_m_s;
+    report.residual_m_s = std::max(report.residual_m_s, std::abs(std::min(w, row.k_normal * row.lambda)));
   }
   for (const Row& row : rows_) {
     if (row.lambda > 0.0 && island_bounces_[static_cast<std::size_t>(island(row))]) {

@@ -1,6 +1,7 @@
 #pragma once
 // Internal to the collision library: projected Gauss-Seidel on the contact LCP, with scratch buffers
 // sized once so that a solve does not allocate.
+#include <array>
 #include <span>
 #include <vector>
 
@@ -43,14 +44,28 @@ class ContactSolver {
     Mat3 inverse_inertia = Mat3::Zero();  ///< O axes
   };
 
+  /// Up to 4 consecutive normal rows of one body pair with normals within the manifold angle (one manifold
+  /// of find_contacts), solved together exactly inside the Gauss-Seidel sweep.
+  struct Block {
+    static constexpr int kMaxRows = 4;
+    int first = 0;  ///< first row in rows_
+    int count = 0;
+    std::array<double, kMaxRows * kMaxRows> a{};  ///< [1/kg] J M^-1 J^T of the normal rows, row-major
+  };
+
   static double relative_velocity(const Row& row, const std::vector<Motion>& motion, const Vec3& direction);
   static void apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse);
   /// Sweeps until converged; `push` solves the pseudo-velocity LCP (normal only) instead of the real one.
   int sweep(const ContactSettings& settings, std::vector<Motion>& motion, bool push, bool& converged);
 
+  /// Exact solution of the block's normal LCP given the other rows' impulses (the least-violation active
+  /// set of all 2^count); applies the impulse change and returns its largest magnitude.
+  double solve_block(const Block& block, std::vector<Motion>& motion, bool push);
+
   int island_of(int body);
 
   std::vector<Row> rows_;
+  std::vector<Block> blocks_;
   std::vector<int> island_parent_;    ///< union-find over bodies linked by contacts (dynamic bodies only)
   std::vector<char> island_bounces_;  ///< per island root: some contact of the island bounces
   std::vector<Motion> motion_;

@@ -28,10 +28,7 @@ double largest_bay_coordinate(const TriangleMesh& mesh, const CollisionBody& bod
 
 void run_capsule_in_bay(const Vec3& bay_omega_rad_s, bool check_energy) {
   ContactSettings settings;
-  settings.restitution = 1.0;
-  // Two nearly parallel contact points of the capsule on a wall make an ill-conditioned 2 x 2 LCP: PGS
-  // needs hundreds of sweeps; at the default cap of 50 a bounce gained up to 1.5e-4 of KE (reported).
-  settings.max_iterations = 1000;
+  settings.restitution = 1.0;  // default PGS cap (50 sweeps)
   Stepper stepper(settings);
   CollisionBody bay;
   bay.omega_B_rad_s = bay_omega_rad_s;  // kinematic: infinite mass, moves at constant rate
@@ -73,11 +70,9 @@ TEST(CollisionBay, CapsuleNeverEscapesAClosedBayOverOneHundredThousandSteps) {
   run_capsule_in_bay(Vec3::Zero(), false);
 }
 
-// KNOWN FAILURE (disabled so that the suite stays meaningful; run with --gtest_also_run_disabled_tests):
-// one bounce in ~1,500 meets a 2-point manifold on which PGS has not converged even after 1,000 sweeps,
-// and the unconverged impulses gain ~6e-4 of KE (tolerance 1e-6). Needs a direct (block) solve of small
-// manifolds; see the collision report.
-TEST(CollisionBay, DISABLED_CapsuleKeepsItsEnergyOverOneHundredThousandSteps) {
+// One bounce in ~1,500 used to meet ghost contacts of the wall's internal diagonal edge (5 points within
+// 0.5 mm, normals up to 37 deg apart) that PGS needed 3,000 sweeps for; they are dropped now (collision.cpp).
+TEST(CollisionBay, CapsuleKeepsItsEnergyOverOneHundredThousandSteps) {
   run_capsule_in_bay(Vec3::Zero(), true);
 }
 

@@ -2,6 +2,7 @@
 // (#2 velocity swap, #3 oblique impact, #4 Newton's cradle, #10 restitution threshold, #11 friction).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -171,6 +172,104 @@ TEST(CollisionSolver, PgsMatchesDenseActiveSetLcpOnRandomProblems) {
     // Equal and opposite impulses conserve momentum and angular momentum about any point.
     EXPECT_LE((momentum(bodies) - p0).norm(), 1e-12 * p0.norm()) << "problem " << problem;
     EXPECT_LE((angular_momentum(bodies) - l0).norm(), 1e-12 * l0.norm()) << "problem " << problem;
+  }
+}
+
+// One manifold against a static body (a flat patch: 4 points with one normal give a rank-3 LCP matrix,
+// and a point 1 um from another makes it ill-conditioned on top): at the default settings (50 sweeps,
+// tolerance 1e-10) the manifold's rows are solved together exactly, in at most 3 sweeps, and the velocities
+// match the same slow oracle as above (velocities are unique even where the impulses are not).
+TEST(CollisionSolver, FlatAndNearDuplicateManifoldsMatchTheDenseLcpAtDefaultSettings) {
+  Uniform uniform{7};
+  for (int problem = 0; problem < 20; ++problem) {
+    ContactSettings settings;
+    settings.restitution = 0.5;
+    engine::CollisionWorld world(settings);
+    world.add_body(make_box(Vec3(1.0, 1.0, 1.0)));
+    world.add_body(make_box(Vec3(0.2, 0.2, 0.2)));
+    std::vector<CollisionBody> bodies(2);
+    Mat3 m;
+    for (int r = 0; r < 3; ++r) m.row(r) = uniform.vec(-1.0, 1.0).transpose();
+    bodies[1] =
+        dynamic_body(uniform.vec(-0.1, 0.1), uniform(1.0, 5.0), m * m.transpose() + 0.1 * Mat3::Identity());
+    bodies[1].q_OB =
+        Eigen::Quaterniond(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized();
+    const Vec3 normal = uniform.vec(-1.0, 1.0).normalized();
+    bodies[1].v_BO_O_m_s = -uniform(0.5, 2.0) * normal + 0.3 * uniform.vec(-1.0, 1.0);
+    bodies[1].omega_B_rad_s = uniform.vec(-3.0, 3.0);
+    const Vec3 u_axis = normal.unitOrthogonal();
+    const Vec3 w_axis = normal.cross(u_axis);
+    const Vec3 centre = bodies[1].r_BO_O_m - 0.1 * normal;
+    const bool near_duplicate = problem % 2 == 1;
+    const std::array<std::array<double, 2>, 4> corners{
+        {{-0.1, -0.1},
+         {0.1, -0.1},
+         {0.1, 0.1},
+         {near_duplicate ? 0.1 + 1e-6 : -0.1, near_duplicate ? 0.1 : 0.1}}};
+    std::vector<Contact> contacts;
+    for (const auto& corner : corners) {
+      Contact c;
+      c.body_a = 0;
+      c.body_b = 1;
+      c.point_O_m = centre + corner[0] * u_axis + corner[1] * w_axis;
+      c.normal_O = normal;
+      c.separation_m = -uniform(0.0, 0.5 * settings.slop_m);  // within the slop: no stabilisation term
+      contacts.push_back(c);
+    }
+    // Dense oracle in O axes for the one dynamic body: u = (v, omega).
+    const Mat3 rotation = bodies[1].q_OB.toRotationMatrix();
+    Eigen::Matrix<double, 6, 6> inverse_mass = Eigen::Matrix<double, 6, 6>::Zero();
+    inverse_mass.block<3, 3>(0, 0) = bodies[1].inverse_mass_1_kg * Mat3::Identity();
+    inverse_mass.block<3, 3>(3, 3) = rotation * bodies[1].inverse_inertia_B * rotation.transpose();
+    Eigen::Matrix<double, 6, 1> u;
+    u << bodies[1].v_BO_O_m_s, rotation * bodies[1].omega_B_rad_s;
+    Eigen::Matrix<double, 4, 6> jacobian;
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 r = contacts[static_cast<std::size_t>(k)].point_O_m - bodies[1].r_BO_O_m;
+      jacobian.block<1, 3>(k, 0) = normal.transpose();
+      jacobian.block<1, 3>(k, 3) = r.cross(normal).transpose();
+    }
+    const Eigen::Matrix4d a = jacobian * inverse_mass * jacobian.transpose();
+    const Eigen::Vector4d q = jacobian * u;  // targets 0 (the island bounces: every v_n < 0 here)
+    ASSERT_LT(q.maxCoeff(), 0.0) << "problem " << problem;
+    Eigen::Vector4d lambda_ref = Eigen::Vector4d::Constant(-1.0);
+    for (int mask = 0; mask < 16 && lambda_ref.minCoeff() < 0.0; ++mask) {
+      std::vector<int> active;
+      for (int k = 0; k < 4; ++k) {
+        if (mask & (1 << k)) active.push_back(k);
+      }
+      Eigen::Vector4d lambda = Eigen::Vector4d::Zero();
+      if (!active.empty()) {
+        const auto n = static_cast<Eigen::Index>(active.size());
+        Eigen::MatrixXd a_ss(n, n);
+        Eigen::VectorXd q_s(n);
+        for (Eigen::Index r = 0; r < n; ++r) {
+          q_s[r] = q[active[static_cast<std::size_t>(r)]];
+          for (Eigen::Index c = 0; c < n; ++c)
+            a_ss(r, c) = a(active[static_cast<std::size_t>(r)], active[static_cast<std::size_t>(c)]);
+        }
+        Eigen::FullPivLU<Eigen::MatrixXd> lu(a_ss);
+        lu.setThreshold(1e-9);
+        if (lu.rank() < n) continue;  // rank-deficient set: a smaller one gives the same velocities
+        const Eigen::VectorXd lambda_s = lu.solve(-q_s);
+        for (Eigen::Index r = 0; r < n; ++r) lambda[active[static_cast<std::size_t>(r)]] = lambda_s[r];
+      }
+      const Eigen::Vector4d w = a * lambda + q;
+      const double scale = q.cwiseAbs().maxCoeff();
+      if (lambda.minCoeff() >= -1e-12 * scale && w.minCoeff() >= -1e-12 * scale) lambda_ref = lambda;
+    }
+    ASSERT_GE(lambda_ref.minCoeff(), -1e-9) << "problem " << problem;
+    const Eigen::Matrix<double, 6, 1> u_ref =
+        u + inverse_mass * jacobian.transpose() * ((1.0 + settings.restitution) * lambda_ref);
+    const auto report = world.resolve(bodies, contacts, 1e-3);
+    EXPECT_TRUE(report.converged) << "problem " << problem;
+    EXPECT_LE(report.iterations, 3) << "problem " << problem;
+    const Vec3 omega_O = rotation * bodies[1].omega_B_rad_s;
+    const double scale = u.cwiseAbs().maxCoeff();
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(bodies[1].v_BO_O_m_s[k], u_ref[k], 1e-9 * scale) << "problem " << problem;
+      EXPECT_NEAR(omega_O[k], u_ref[3 + k], 1e-9 * scale) << "problem " << problem;
+    }
   }
 }
 

@@ -140,6 +140,19 @@ double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, c
   return best;
 }
 
+/// Lower bound on the distance of triangles ta and tb from their planes: the gap between one triangle's
+/// plane and the other's vertices when all lie on one side (0 otherwise). Three dot products per side,
+/// against the exact distance's 6 point-triangle and 9 segment-segment tests.
+double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, const Vec3& normal_b) {
+  const auto side_gap = [](const Triangle& plane, const Vec3& normal, const Triangle& other) {
+    const double d0 = normal.dot(other[0] - plane[0]);
+    const double d1 = normal.dot(other[1] - plane[0]);
+    const double d2 = normal.dot(other[2] - plane[0]);
+    return std::max({0.0, std::min({d0, d1, d2}), -std::max({d0, d1, d2})});
+  };
+  return std::max(side_gap(ta, normal_a, tb), side_gap(tb, normal_b, ta));
+}
+
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
 /// Returns false when the capacity is exceeded.
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
@@ -152,6 +165,9 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
       [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Triangle tb = transformed(sb.triangles[static_cast<std::size_t>(j)], pose);
+        if (plane_gap(sa.triangles[static_cast<std::size_t>(i)], sa.normals[static_cast<std::size_t>(i)], tb,
+                      pose.rotation * sb.normals[static_cast<std::size_t>(j)]) > band_m)
+          return;
         const double d =
             collision_detail::triangle_distance(sa.triangles[static_cast<std::size_t>(i)], tb).distance_m;
         if (d > band_m) return;
@@ -317,6 +333,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const Triangle& ta = sa.triangles[si];
             const Triangle tb = transformed(sb.triangles[sj], pose);
             const Vec3 normal_b = pose.rotation * sb.normals[sj];
+            if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;

@@ -269,10 +269,16 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               }
               const Triangle& ta = sa.triangles[si];
               const Triangle tb = transformed(sb.triangles[sj], pose);
+              const Vec3 normal_b = pose.rotation * sb.normals[sj];
+              // The face-normal directions alone bound the safe time from below: when that already covers
+              // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
+              if (safe_time(ta, tb, sa.normals[si], normal_b, collision_detail::TriangleDistance{},
+                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m) >= horizon_s - t)
+                return;
               ++result.triangle_tests;
               const auto closest = collision_detail::triangle_distance(ta, tb);
-              const double safe = safe_time(ta, tb, sa.normals[si], pose.rotation * sb.normals[sj], closest,
-                                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m);
+              const double safe = safe_time(ta, tb, sa.normals[si], normal_b, closest, sa.max_radius_m[si],
+                                            sb.max_radius_m[sj], motion, target_m);
               if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
                 hit = true;
                 hit_distance = closest.distance_m;

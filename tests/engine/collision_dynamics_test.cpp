@@ -82,9 +82,12 @@ TEST(CollisionDynamics, BounceHeightsFollowRestitutionSquared) {
 
 // §3 #5: random fragments in a closed box: E = KE + PE never increases (1e-9 E0; with gravity also m g s
 // per new contact, the split impulse lifting a body by up to the slop).
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): with e = 1 some multi-contact
-// impacts between fragments leave PGS unconverged after 1,000 sweeps and gain up to 2.4e-3 of E
-// (tolerance 1e-9 E0); 2,000 steps instead of 10^4 (88 s at -O1 already). See the collision report.
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests). With manifolds solved as exact blocks
+// and ghost contacts dropped, the first failures are now at e = 0: with g off, clusters of touching
+// fragments (several coupled manifolds per body) leave PGS unconverged after 1,000 sweeps; with g on, a gain
+// just above 1e-9 E0 at step 1487 (not yet traced: the split-impulse lift or an unconverged cluster). The
+// e = 1 cases were not reached within the time box. 2,000 steps instead of 10^4 and still ~60 s per case at
+// -O1. See the collision report.
 TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBox) {
   constexpr int kSteps = 2000;
   const TriangleMesh fragment_sphere = make_sphere(0.05, 0);  // 20 triangles

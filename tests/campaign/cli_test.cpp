@@ -1,11 +1,19 @@
 // The `breakup` command as a user meets it: exit codes, messages naming file:line:key, nothing written on bad
 // input.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "tests/support/support.hpp"
 
@@ -166,6 +174,91 @@ TEST(Cli, AeroSweepWritesOneRowPerConditionAndVtkWritesTheField) {
   const fs::path bad = write_file(dir / "bad.csv", "altitude_km,velocity_m_s\n70,7500\n80,fast\n");
   EXPECT_EQ(run_command(breakup() + " aero " + case_file + " --sweep " + bad.string(), output), 2);
   EXPECT_TRUE(std::regex_search(output, std::regex(R"(bad\.csv:3:\d+: velocity_m_s)"))) << output;
+}
+
+std::size_t count_run_files(const fs::path& directory) {
+  std::size_t count = 0;
+  for (const auto& entry : fs::directory_iterator(directory / "runs"))
+    count += entry.path().filename().string().rfind("run_", 0) == 0 ? 1 : 0;
+  return count;
+}
+
+// Statistics do not depend on interruptions (reference/campaign.md §c T6 "statistics identical to the
+// uninterrupted run"): a point-mass campaign whose driver is SIGKILLed once a run file exists, then resumed,
+// gives /stats and CSV files identical to the uninterrupted one-worker campaign's.
+TEST(Cli, StatisticsIdenticalAfterKilledDriverAndResume) {
+  const fs::path root = fresh_temp_dir("report_resume");
+  const fs::path campaign = write_file(
+      root / "campaign.toml",
+      "case = \"" + (source_dir() / "configs/examples/point_mass_short.toml").string() + "\"\n" + R"(runs = 12
+seed = 4243
+design = "monte_carlo"
+
+[[parameter]]
+name = "entry_altitude"
+target = "initial.altitude_km"
+distribution = { normal = { mean = 129.0, sigma = 2.0 } }
+
+[[parameter]]
+name = "density_factor"
+target = "environment.density_factor"
+distribution = { uniform = { low = 0.8, high = 1.2 } }
+
+[statistics]
+time_grid_s = { start = 0.0, stop = 20.0, step = 0.5 }
+altitude_grid_km = { start = 134.0, stop = 120.0, step = -0.5 }
+time_bins_s = [0.0, 5.0, 10.0, 15.0, 20.0]
+)");
+  std::string output;
+  const fs::path reference = root / "reference", resumed = root / "resumed";
+  ASSERT_EQ(
+      run_command(breakup() + " campaign " + campaign.string() + " -o " + reference.string() + " --workers 1",
+                  output),
+      0)
+      << output;
+  ASSERT_EQ(run_command(breakup() + " plan " + campaign.string() + " -o " + resumed.string(), output), 0)
+      << output;
+  // Every run sleeps 250 ms first (BREAKUP_INJECT_FAULTS slow, results unchanged) and the driver is killed as
+  // soon as the first run file appears: runs are in flight whatever the machine's speed.
+  std::string slow_runs;
+  for (int run = 0; run < 12; ++run) slow_runs += (run == 0 ? "slow:" : ",slow:") + std::to_string(run);
+  const std::string binary = breakup();
+  const std::string log = (root / "killed.log").string();
+  const pid_t driver = ::fork();
+  if (driver == 0) {
+    ::setenv("BREAKUP_INJECT_FAULTS", slow_runs.c_str(), 1);
+    const std::string directory = resumed.string();
+    std::vector<char*> argv{
+        const_cast<char*>(binary.c_str()), const_cast<char*>("resume"), const_cast<char*>(directory.c_str()),
+        const_cast<char*>("--workers"),    const_cast<char*>("2"),      nullptr};
+    std::freopen(log.c_str(), "w", stdout);
+    ::dup2(::fileno(stdout), STDERR_FILENO);
+    ::execv(binary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (count_run_files(resumed) == 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ::kill(driver, SIGKILL);
+  int status = 0;
+  ::waitpid(driver, &status, 0);
+  ASSERT_LT(count_run_files(resumed), 12u) << "the kill came too late to interrupt anything";
+  ASSERT_EQ(run_command(breakup() + " resume " + resumed.string() + " --workers 2", output), 0) << output;
+  for (const fs::path& directory : {reference, resumed}) {
+    ASSERT_EQ(run_command(breakup() + " report " + directory.string() + " --no-figures", output), 0)
+        << output;
+  }
+  EXPECT_EQ(run_command("h5diff " + (reference / "campaign.h5").string() + " " +
+                            (resumed / "campaign.h5").string() + " /stats /stats",
+                        output),
+            0)
+      << output;
+  for (const auto& entry : fs::directory_iterator(reference / "report/csv")) {
+    EXPECT_EQ(read_text(entry.path()), read_text(resumed / "report/csv" / entry.path().filename()))
+        << entry.path().filename();
+  }
+  // the bands are not empty: all 12 runs are live at t = 10 s
+  EXPECT_NE(read_text(reference / "report/csv/bands_time_ball.csv").find("\n10,12,"), std::string::npos);
 }
 
 }  // namespace

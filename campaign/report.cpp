@@ -77,78 +77,136 @@ std::vector<double> default_grid(double start, double stop, double step, double 
 // Reading campaign.h5
 // ---------------------------------------------------------------------------------------------------------------
 
-/// Every column of one body over all runs (the rows of run k are offsets[k] .. offsets[k+1]-1).
-struct BodyColumns {
-  std::string name;
-  std::vector<std::int64_t> offsets;
-  std::vector<double> t_s, altitude_m, latitude_deg, longitude_deg, speed_m_s, r_BF_F_m, v_BF_F_m_s,
-      q_FB_wxyz, omega_B_rad_s, drag_N, heat_flux_stag_W_m2, heat_flux_max_W_m2, temperature_K, mass_kg;
+/// The recorded columns of one body, streamed a batch of runs at a time by hyperslab reads (the rows of run k
+/// are offsets[k] .. offsets[k+1]-1); memory holds one batch, whatever the number of runs. Not thread-safe:
+/// the caller serialises every HDF5 call, including construction and destruction.
+class BodyReader {
+ public:
+  BodyReader(const io::H5Group& bodies, const std::string& name, std::size_t runs, bool with_vectors)
+      : group_(bodies.open_group(name)) {
+    offsets_ = group_.open_dataset("run_offset").read_int64();
+    if (offsets_.size() != runs + 1) {
+      throw io::H5Error(
+          group_.file(), group_.path() + "/run_offset",
+          "expected " + std::to_string(runs + 1) + " entries, found " + std::to_string(offsets_.size()));
+    }
+    const auto rows = static_cast<std::size_t>(offsets_.back());
+    for (std::size_t f = 0; f < kFields.size(); ++f) {
+      if (kFields[f].vector && !with_vectors) continue;
+      io::H5Dataset dataset = group_.open_dataset(kFields[f].name);
+      if (dataset.extent().size() != rows * kFields[f].width) {
+        throw io::H5Error(group_.file(), dataset.path(),
+                          "expected " + std::to_string(rows * kFields[f].width) +
+                              " values (run_offset), found " + std::to_string(dataset.extent().size()));
+      }
+      columns_[f].dataset.emplace(std::move(dataset));
+    }
+  }
 
+  /// The first run after `first` whose batch [first, end) stays within `budget_rows` rows (at least one run).
+  std::size_t batch_end(std::size_t first, std::size_t budget_rows) const {
+    std::size_t end = first + 1;
+    while (end + 1 < offsets_.size() &&
+           static_cast<std::size_t>(offsets_[end + 1] - offsets_[first]) <= budget_rows)
+      ++end;
+    return end;
+  }
+
+  /// Reads runs first .. end - 1 into the batch buffers.
+  void load(std::size_t first, std::size_t end) {
+    first_row_ = static_cast<std::size_t>(offsets_[first]);
+    const auto rows = static_cast<std::size_t>(offsets_[end]) - first_row_;
+    for (std::size_t f = 0; f < kFields.size(); ++f) {
+      Column& column = columns_[f];
+      if (!column.dataset) continue;
+      column.values.resize(rows * kFields[f].width);
+      column.dataset->read_rows(first_row_, rows, column.values);
+    }
+  }
+
+  /// The track of a run of the loaded batch.
   TrackView view(std::size_t run) const {
-    const auto first = static_cast<std::size_t>(offsets[run]);
-    const auto count = static_cast<std::size_t>(offsets[run + 1] - offsets[run]);
+    const auto first = static_cast<std::size_t>(offsets_[run]) - first_row_;
     TrackView track;
-    track.samples = count;
-    auto at = [&](const std::vector<double>& column, std::size_t width) {
-      return column.empty() ? nullptr : column.data() + first * width;
+    track.samples = static_cast<std::size_t>(offsets_[run + 1] - offsets_[run]);
+    auto at = [&](Field field) {
+      const Column& column = columns_[static_cast<std::size_t>(field)];
+      return column.dataset ? column.values.data() + first * kFields[static_cast<std::size_t>(field)].width
+                            : nullptr;
     };
-    track.t_s = at(t_s, 1);
-    track.altitude_m = at(altitude_m, 1);
-    track.latitude_deg = at(latitude_deg, 1);
-    track.longitude_deg = at(longitude_deg, 1);
-    track.speed_m_s = at(speed_m_s, 1);
-    track.r_BF_F_m = at(r_BF_F_m, 3);
-    track.v_BF_F_m_s = at(v_BF_F_m_s, 3);
-    track.q_FB_wxyz = at(q_FB_wxyz, 4);
-    track.omega_B_rad_s = at(omega_B_rad_s, 3);
-    track.drag_N = at(drag_N, 1);
-    track.heat_flux_stag_W_m2 = at(heat_flux_stag_W_m2, 1);
-    track.heat_flux_max_W_m2 = at(heat_flux_max_W_m2, 1);
-    track.temperature_K = at(temperature_K, 1);
-    track.mass_kg = at(mass_kg, 1);
+    track.t_s = at(Field::t_s);
+    track.altitude_m = at(Field::altitude_m);
+    track.latitude_deg = at(Field::latitude_deg);
+    track.longitude_deg = at(Field::longitude_deg);
+    track.speed_m_s = at(Field::speed_m_s);
+    track.r_BF_F_m = at(Field::r_BF_F_m);
+    track.v_BF_F_m_s = at(Field::v_BF_F_m_s);
+    track.q_FB_wxyz = at(Field::q_FB_wxyz);
+    track.omega_B_rad_s = at(Field::omega_B_rad_s);
+    track.drag_N = at(Field::drag_N);
+    track.heat_flux_stag_W_m2 = at(Field::heat_flux_stag_W_m2);
+    track.heat_flux_max_W_m2 = at(Field::heat_flux_max_W_m2);
+    track.temperature_K = at(Field::temperature_K);
+    track.mass_kg = at(Field::mass_kg);
     return track;
   }
+
+  /// [1] doubles per sample of the columns read
+  std::size_t row_width() const {
+    std::size_t width = 0;
+    for (std::size_t f = 0; f < kFields.size(); ++f) width += columns_[f].dataset ? kFields[f].width : 0;
+    return width;
+  }
+
+ private:
+  enum class Field : std::size_t {
+    t_s,
+    altitude_m,
+    latitude_deg,
+    longitude_deg,
+    speed_m_s,
+    r_BF_F_m,
+    v_BF_F_m_s,
+    q_FB_wxyz,
+    omega_B_rad_s,
+    drag_N,
+    heat_flux_stag_W_m2,
+    heat_flux_max_W_m2,
+    temperature_K,
+    mass_kg,
+  };
+  struct FieldSpec {
+    const char* name;
+    std::size_t width;
+    bool vector;  // read only for the pair quantities
+  };
+  static constexpr std::array<FieldSpec, 14> kFields{{{"t_s", 1, false},
+                                                      {"altitude_m", 1, false},
+                                                      {"latitude_deg", 1, false},
+                                                      {"longitude_deg", 1, false},
+                                                      {"speed_m_s", 1, false},
+                                                      {"r_BF_F_m", 3, true},
+                                                      {"v_BF_F_m_s", 3, true},
+                                                      {"q_FB_wxyz", 4, false},
+                                                      {"omega_B_rad_s", 3, false},
+                                                      {"drag_N", 1, false},
+                                                      {"heat_flux_stag_W_m2", 1, false},
+                                                      {"heat_flux_max_W_m2", 1, false},
+                                                      {"temperature_K", 1, false},
+                                                      {"mass_kg", 1, false}}};
+  struct Column {
+    std::optional<io::H5Dataset> dataset;
+    std::vector<double> values;
+  };
+  io::H5Group group_;
+  std::vector<std::int64_t> offsets_;
+  std::array<Column, kFields.size()> columns_;
+  std::size_t first_row_ = 0;
 };
 
-BodyColumns read_body(const io::H5Group& bodies, const std::string& name, std::size_t runs,
-                      bool with_vectors) {
-  const io::H5Group group = bodies.open_group(name);
-  BodyColumns body;
-  body.name = name;
-  body.offsets = group.open_dataset("run_offset").read_int64();
-  if (body.offsets.size() != runs + 1) {
-    throw io::H5Error(
-        group.file(), group.path() + "/run_offset",
-        "expected " + std::to_string(runs + 1) + " entries, found " + std::to_string(body.offsets.size()));
-  }
-  const auto rows = static_cast<std::size_t>(body.offsets.back());
-  auto read = [&](const char* field, std::size_t width) {
-    const io::H5Dataset dataset = group.open_dataset(field);
-    std::vector<double> values = dataset.read_doubles();
-    if (values.size() != rows * width) {
-      throw io::H5Error(group.file(), dataset.path(),
-                        "expected " + std::to_string(rows * width) + " values (run_offset), found " +
-                            std::to_string(values.size()));
-    }
-    return values;
-  };
-  body.t_s = read("t_s", 1);
-  body.altitude_m = read("altitude_m", 1);
-  body.latitude_deg = read("latitude_deg", 1);
-  body.longitude_deg = read("longitude_deg", 1);
-  body.speed_m_s = read("speed_m_s", 1);
-  if (with_vectors) {
-    body.r_BF_F_m = read("r_BF_F_m", 3);
-    body.v_BF_F_m_s = read("v_BF_F_m_s", 3);
-  }
-  body.q_FB_wxyz = read("q_FB_wxyz", 4);
-  body.omega_B_rad_s = read("omega_B_rad_s", 3);
-  body.drag_N = read("drag_N", 1);
-  body.heat_flux_stag_W_m2 = read("heat_flux_stag_W_m2", 1);
-  body.heat_flux_max_W_m2 = read("heat_flux_max_W_m2", 1);
-  body.temperature_K = read("temperature_K", 1);
-  body.mass_kg = read("mass_kg", 1);
-  return body;
+/// Rows of a body's read batch: an eighth of the memory budget of the pass (the rest holds band values).
+std::size_t batch_rows(const BodyReader& body, std::size_t budget_bytes) {
+  return std::max<std::size_t>(1, budget_bytes / 8 / (sizeof(double) * body.row_width()));
 }
 
 struct CampaignData {
@@ -212,10 +270,14 @@ struct BandWorkspace {
   std::vector<double> row;     // [q][g] of one run
 };
 
-/// fill(run, grid_block, out) writes out[q * grid_block.size() + g] for every quantity q of the pass.
-template <class Fill>
+/// Streams the runs through the band statistics of every grid point: load(first) reads the batch of runs
+/// first .. end - 1 and returns end; fill(run, grid_block, out) writes out[q * grid_block.size() + g] for
+/// every quantity q of the pass, for a run of the loaded batch. The runs are read once per block of grid
+/// points.
+template <class Load, class Fill>
 std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs, std::size_t quantities,
-                                  std::size_t memory_budget_bytes, BandWorkspace& workspace, Fill&& fill) {
+                                  std::size_t memory_budget_bytes, BandWorkspace& workspace, Load&& load,
+                                  Fill&& fill) {
   std::vector<BandSeries> series(quantities, BandSeries(grid.size()));
   if (grid.empty() || quantities == 0) return series;
   const std::size_t per_point = std::max<std::size_t>(1, quantities * runs * sizeof(double));
@@ -226,10 +288,12 @@ std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs
   std::vector<double>& row = workspace.row;
   for (std::size_t g0 = 0; g0 < grid.size(); g0 += block) {
     const std::size_t length = std::min(block, grid.size() - g0);
-    for (std::size_t run = 0; run < runs; ++run) {
-      fill(run, grid.subspan(g0, length), std::span<double>(row.data(), quantities * length));
-      for (std::size_t q = 0; q < quantities; ++q) {
-        for (std::size_t g = 0; g < length; ++g) values[(q * block + g) * runs + run] = row[q * length + g];
+    for (std::size_t run = 0; run < runs;) {
+      for (const std::size_t end = load(run); run < end; ++run) {
+        fill(run, grid.subspan(g0, length), std::span<double>(row.data(), quantities * length));
+        for (std::size_t q = 0; q < quantities; ++q) {
+          for (std::size_t g = 0; g < length; ++g) values[(q * block + g) * runs + run] = row[q * length + g];
+        }
       }
     }
     for (std::size_t q = 0; q < quantities; ++q) {
@@ -287,7 +351,17 @@ struct TimeBinnedMarginals {
   std::vector<std::int64_t> live_runs, ended_before;
 };
 
-std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const double> grid,
+/// load(first) of band_pass for one body: reads a batch of runs with `hdf5` held.
+auto batch_loader(BodyReader& body, std::mutex& hdf5, std::size_t budget_bytes) {
+  return [&body, &hdf5, budget_bytes](std::size_t first) {
+    const std::size_t end = body.batch_end(first, batch_rows(body, budget_bytes));
+    const std::lock_guard lock(hdf5);
+    body.load(first, end);
+    return end;
+  };
+}
+
+std::vector<BandSeries> body_time_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> grid,
                                         std::size_t runs, std::size_t budget,
                                         std::span<const double> bin_edges, TimeBinnedMarginals& marginals,
                                         BandWorkspace& workspace) {
@@ -320,6 +394,10 @@ std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const
       body_quantities_at(track, at[g], all);
       for (std::size_t q = 0; q < kBodyQuantityCount; ++q) out[q * block.size() + g] = all[q];
     }
+    if (g0 == 0 && track.samples > 0) {
+      for (std::size_t b = 0; b < bins; ++b)
+        marginals.ended_before[b] += track.t_s[track.samples - 1] < bin_edges[b] ? 1 : 0;
+    }
     for (std::size_t g = 0; g < block.size(); ++g) {
       const int b = bin_of[g0 + g];
       if (b < 0 || !at[g].live()) continue;
@@ -330,18 +408,15 @@ std::vector<BandSeries> body_time_bands(const BodyColumns& body, std::span<const
       }
     }
   };
-  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, workspace, fill);
+  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, workspace,
+                          batch_loader(body, hdf5, budget), fill);
   for (std::size_t run = 0; run < runs; ++run) {
-    const TrackView track = body.view(run);
-    for (std::size_t b = 0; b < bins; ++b) {
-      marginals.live_runs[b] += live_in_bin[run][b] ? 1 : 0;
-      marginals.ended_before[b] += (track.samples > 0 && track.t_s[track.samples - 1] < bin_edges[b]) ? 1 : 0;
-    }
+    for (std::size_t b = 0; b < bins; ++b) marginals.live_runs[b] += live_in_bin[run][b] ? 1 : 0;
   }
   return series;
 }
 
-std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<const double> grid,
+std::vector<BandSeries> body_altitude_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> grid,
                                             std::size_t runs, std::size_t budget, BandWorkspace& workspace) {
   const std::vector<BodyQuantity> quantities = altitude_quantities();
   std::vector<GridLocation> locations(grid.size());
@@ -356,7 +431,7 @@ std::vector<BandSeries> body_altitude_bands(const BodyColumns& body, std::span<c
         out[q * block.size() + g] = all[static_cast<std::size_t>(quantities[q])];
     }
   };
-  return band_pass(grid, runs, quantities.size(), budget, workspace, fill);
+  return band_pass(grid, runs, quantities.size(), budget, workspace, batch_loader(body, hdf5, budget), fill);
 }
 
 double time_at(const TrackView& track, const GridLocation& at) {
@@ -365,9 +440,16 @@ double time_at(const TrackView& track, const GridLocation& at) {
   return at.weight == 0.0 ? track.t_s[i] : (1.0 - at.weight) * track.t_s[i] + at.weight * track.t_s[i + 1];
 }
 
-std::vector<BandSeries> pair_bands(const BodyColumns& a, const BodyColumns& b, std::span<const double> grid,
+std::vector<BandSeries> pair_bands(BodyReader& a, BodyReader& b, std::span<const double> grid,
                                    bool altitude_axis, std::size_t runs, std::size_t budget,
                                    BandWorkspace& workspace) {
+  auto load = [&](std::size_t first) {
+    const std::size_t end = std::min(a.batch_end(first, batch_rows(a, budget / 2)),
+                                     b.batch_end(first, batch_rows(b, budget / 2)));
+    a.load(first, end);
+    b.load(first, end);
+    return end;
+  };
   std::vector<GridLocation> locations(grid.size());
   auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
     const TrackView ta = a.view(run);
@@ -382,7 +464,7 @@ std::vector<BandSeries> pair_bands(const BodyColumns& a, const BodyColumns& b, s
       }
     }
   };
-  return band_pass(grid, runs, kPairQuantityCount, budget, workspace, fill);
+  return band_pass(grid, runs, kPairQuantityCount, budget, workspace, load, fill);
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -872,7 +954,8 @@ std::vector<MeasuredSeries> read_measured_csv(const fs::path& path) {
 
 std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_file,
                                                       const std::vector<MeasuredSeries>& series,
-                                                      std::optional<double> saturation_limit) {
+                                                      std::optional<double> saturation_limit,
+                                                      std::size_t memory_budget_bytes) {
   const CampaignData data = open_campaign(campaign_file, false);
   const io::H5Group bodies = data.file.root().open_group("bodies");
   std::vector<MeasuredEvaluation> evaluations;
@@ -880,7 +963,8 @@ std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_f
     if (std::find(data.bodies.begin(), data.bodies.end(), s.body) == data.bodies.end()) {
       throw io::InputError(s.column, 0, 0, s.body, "no such body in " + campaign_file.string());
     }
-    const BodyColumns body = read_body(bodies, s.body, data.runs, false);
+    BodyReader body(bodies, s.body, data.runs, false);
+    const std::size_t rows = batch_rows(body, memory_budget_bytes);
     const std::size_t n = s.abscissa.size();
     // grid order: ascending time or descending altitude, mapped back to the CSV's order
     std::vector<std::size_t> order(n);
@@ -892,15 +976,19 @@ std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_f
     for (std::size_t i = 0; i < n; ++i) grid[i] = s.abscissa[order[i]];
     std::vector<double> values(n * data.runs);  // [point][run]
     std::vector<GridLocation> at(n);
-    for (std::size_t run = 0; run < data.runs; ++run) {
-      const TrackView track = body.view(run);
-      if (s.against_altitude) {
-        locate_in_altitude({track.altitude_m, track.samples}, grid, at);
-      } else {
-        locate_in_time({track.t_s, track.samples}, grid, at);
+    for (std::size_t run = 0; run < data.runs;) {
+      const std::size_t end = body.batch_end(run, rows);
+      body.load(run, end);
+      for (; run < end; ++run) {
+        const TrackView track = body.view(run);
+        if (s.against_altitude) {
+          locate_in_altitude({track.altitude_m, track.samples}, grid, at);
+        } else {
+          locate_in_time({track.t_s, track.samples}, grid, at);
+        }
+        for (std::size_t i = 0; i < n; ++i)
+          values[order[i] * data.runs + run] = body_quantity_at(track, s.quantity, at[i]);
       }
-      for (std::size_t i = 0; i < n; ++i)
-        values[order[i] * data.runs + run] = body_quantity_at(track, s.quantity, at[i]);
     }
     MeasuredEvaluation e;
     e.series = s;
@@ -951,7 +1039,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   std::vector<MeasuredEvaluation> measured;  // first: HDF5 refuses a second, read-only open of an open file
   if (options.measured_csv) {
     measured = evaluate_measurements(campaign_file, read_measured_csv(*options.measured_csv),
-                                     options.saturation_limit);
+                                     options.saturation_limit, options.memory_budget_bytes);
   }
   CampaignData data = open_campaign(campaign_file, true);
   const StatisticsConfig config =
@@ -1018,17 +1106,27 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       BandWorkspace workspace;
       for (std::size_t i = next++; i < data.bodies.size(); i = next++) {
         try {
-          BodyColumns body;
+          std::optional<BodyReader> body;
           {
             const std::lock_guard lock(read_mutex);
             if (failure) return;
-            body = read_body(*bodies_group, data.bodies[i], data.runs, false);
+            body.emplace(*bodies_group, data.bodies[i], data.runs, false);
           }
           BodyResult& result = results[i];
-          result.time_series = body_time_bands(body, config.time_grid_s, data.runs, budget,
-                                               config.time_bin_edges_s, result.marginals, workspace);
-          result.altitude_series =
-              body_altitude_bands(body, config.altitude_grid_m, data.runs, budget, workspace);
+          const auto close = [&] {
+            const std::lock_guard lock(read_mutex);
+            body.reset();
+          };
+          try {
+            result.time_series = body_time_bands(*body, read_mutex, config.time_grid_s, data.runs, budget,
+                                                 config.time_bin_edges_s, result.marginals, workspace);
+            result.altitude_series =
+                body_altitude_bands(*body, read_mutex, config.altitude_grid_m, data.runs, budget, workspace);
+          } catch (...) {
+            close();
+            throw;
+          }
+          close();
         } catch (...) {
           const std::lock_guard lock(read_mutex);
           if (!failure) failure = std::current_exception();
@@ -1110,8 +1208,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   const io::H5Group pairs = stats.create_group("pairs");
   BandWorkspace pair_workspace;
   for (const auto& [a_name, b_name] : config.pairs) {
-    const BodyColumns a = read_body(*bodies_group, a_name, data.runs, true);
-    const BodyColumns b = read_body(*bodies_group, b_name, data.runs, true);
+    BodyReader a(*bodies_group, a_name, data.runs, true);
+    BodyReader b(*bodies_group, b_name, data.runs, true);
     const std::string pair_name = a_name + "__" + b_name;
     const io::H5Group pair = pairs.create_group(pair_name);
     pair.write_attribute("body_a", a_name);

@@ -66,10 +66,13 @@ struct MeasuredEvaluation {
   double log_likelihood = 0.0;                ///< sum of log_score over compared points
 };
 
-/// Evaluates measured series against DIR/campaign.h5 (`saturation_limit` applies to every series).
+/// Evaluates measured series against DIR/campaign.h5 (`saturation_limit` applies to every series), streaming
+/// the runs in batches of an eighth of `memory_budget_bytes`.
 std::vector<MeasuredEvaluation> evaluate_measurements(const std::filesystem::path& campaign_file,
                                                       const std::vector<MeasuredSeries>& series,
-                                                      std::optional<double> saturation_limit);
+                                                      std::optional<double> saturation_limit,
+                                                      std::size_t memory_budget_bytes = std::size_t{256}
+                                                                                        << 20);
 
 struct ReportOptions {
   std::filesystem::path directory;  ///< campaign directory (campaign.h5) or run directory (run.h5)

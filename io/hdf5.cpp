@@ -247,6 +247,31 @@ std::vector<std::int32_t> H5Dataset::read_int32() const {
   return values;
 }
 
+void H5Dataset::read_rows(std::size_t first, std::size_t count, std::span<double> out) const {
+  const Where here{file(), path()};
+  const H5Extent shape = extent();
+  const std::size_t width = std::max<std::size_t>(1, shape.columns);
+  if (first > shape.rows || count > shape.rows - first) {
+    reject(here, "rows " + std::to_string(first) + " .. " + std::to_string(first + count) + " of " +
+                     std::to_string(shape.rows));
+  }
+  if (out.size() != count * width) {
+    reject(here,
+           "a buffer of " + std::to_string(out.size()) + " values for " + std::to_string(count * width));
+  }
+  H5Type type(check_id(H5Dget_type(id()), here, "H5Dget_type"));
+  if (H5Tget_class(type.id()) != H5T_FLOAT) reject(here, "dataset of another type class");
+  if (count == 0) return;
+  const int rank = shape.columns == 0 ? 1 : 2;
+  const std::array<hsize_t, 2> start{first, 0}, size{count, shape.columns};
+  H5Dataspace file_space(check_id(H5Dget_space(id()), here, "H5Dget_space"));
+  check(H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, start.data(), nullptr, size.data(), nullptr),
+        here, "H5Sselect_hyperslab");
+  H5Dataspace memory_space(check_id(H5Screate_simple(rank, size.data(), nullptr), here, "H5Screate_simple"));
+  check(H5Dread(id(), H5T_NATIVE_DOUBLE, memory_space.id(), file_space.id(), H5P_DEFAULT, out.data()), here,
+        "H5Dread");
+}
+
 std::vector<std::string> H5Dataset::read_strings() const {
   const Where here{file(), path()};
   const H5Extent shape = extent();

@@ -128,6 +128,9 @@ class H5Dataset : public H5Object {
   std::vector<std::int64_t> read_int64() const;
   std::vector<std::int32_t> read_int32() const;
   std::vector<std::string> read_strings() const;  ///< 1-D only; each string ends at its first null byte
+  /// Reads rows first .. first + count - 1 of a 1-D or 2-D floating-point dataset (a hyperslab) into `out`,
+  /// which must hold count * max(1, columns) values; throws when the rows are out of range.
+  void read_rows(std::size_t first, std::size_t count, std::span<double> out) const;
 
  private:
   friend class H5Group;

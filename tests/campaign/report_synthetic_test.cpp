@@ -420,6 +420,12 @@ TEST(MeasuredData, HandMadeCoverage) {
   EXPECT_EQ(free[0].inside_percentile, (std::array<double, 3>{0.25, 0.5, 0.75}));
   EXPECT_NEAR(free[0].points[3].z, 10.0, 1.0);
   EXPECT_EQ(free[0].points[3].percentile_rank, 1.0);
+  // streamed one run at a time (a 64 KiB budget: 8 KiB read batches) the same values, bit for bit
+  const auto streamed = evaluate_measurements(directory / "campaign.h5", series, std::nullopt, 64 * 1024);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(streamed[0].points[i].band.percentiles, free[0].points[i].band.percentiles);
+    EXPECT_EQ(streamed[0].points[i].log_score, free[0].points[i].log_score);
+  }
   // a saturation limit of 1.5 sd: the last three points are lower bounds, consistent with the 2- and 3-sigma
   // bands
   const auto censored = evaluate_measurements(directory / "campaign.h5", series, 1.5 * sd);

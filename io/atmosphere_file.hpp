@@ -11,22 +11,15 @@
 //      see engine::row_from_composition).
 // Temperatures, densities, molar masses must be positive, gamma above 1, number densities non-negative with a
 // positive sum.
+// Read by io::read_csv; errors are io::InputError "<file>:<line>:<column>: <column key>: <what is wrong>".
 #include <filesystem>
-#include <stdexcept>
 #include <vector>
 
 #include "engine/spec.hpp"
 
 namespace breakup::io {
 
-/// A bad atmosphere file. what() = "<file>:<line>:<column>: <column key>: <what is wrong>" (line and column
-/// 1-based; the key is left out where no column is concerned).
-class AtmosphereFileError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-/// Reads and validates a tabulated atmosphere; rows in SI (altitude in metres).
+/// Reads and validates a tabulated atmosphere; rows in SI (altitude in metres). Throws InputError.
 std::vector<engine::AtmosphereRow> load_atmosphere_csv(const std::filesystem::path& path);
 
 }  // namespace breakup::io

@@ -853,7 +853,7 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
     require_regular_file(*environment.atmosphere_table, "table", environment.atmosphere_file);
     try {
       environment.spec.atmosphere_table = load_atmosphere_csv(environment.atmosphere_file);
-    } catch (const AtmosphereFileError& error) {
+    } catch (const InputError& error) {
       throw environment.atmosphere_table->error("table", error.what());
     }
   }

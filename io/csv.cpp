@@ -25,28 +25,38 @@ std::string trim(std::string_view text) {
 
 struct Field {
   std::string text;
-  int column;  // 1-based character column of the field's start
+  int column;  // 1-based character column of the field's text (after leading blanks)
 };
 
-std::vector<Field> split(const std::string& line) {
+std::vector<Field> split(std::string_view line) {
   std::vector<Field> fields;
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = line.find(',', start);
     const std::size_t end = comma == std::string::npos ? line.size() : comma;
-    fields.push_back({trim(std::string_view(line).substr(start, end - start)), static_cast<int>(start) + 1});
+    const std::string_view raw = line.substr(start, end - start);
+    const std::size_t lead = std::min(raw.find_first_not_of(" \t"), raw.size());
+    fields.push_back({trim(raw), static_cast<int>(start + lead) + 1});
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
   return fields;
 }
 
-bool is_skipped(const std::string& line) {
+bool is_skipped(std::string_view line) {
   const std::string content = trim(line);
   return content.empty() || content.front() == '#';
 }
 
 }  // namespace
+
+InputError CsvTable::cell_error(std::size_t row, std::size_t column, const std::string& message) const {
+  return InputError(file, lines[row], positions[row][column], columns[column], message);
+}
+
+InputError CsvTable::header_error(std::size_t column, const std::string& message) const {
+  return InputError(file, header_line, header_positions[column], columns[column], message);
+}
 
 int CsvTable::find(const std::string& name) const {
   const auto it = std::find(columns.begin(), columns.end(), name);
@@ -69,19 +79,23 @@ void CsvTable::allow_only(const std::vector<std::string>& allowed) const {
   }
 }
 
-CsvTable read_csv(const std::filesystem::path& path) {
+CsvTable read_csv(const std::filesystem::path& path,
+                  const std::function<void(const CsvTable&)>& check_header) {
   CsvTable table;
   table.file = path.string();
   std::ifstream in(path);
   if (!in) throw InputError(table.file, 0, 0, "", std::string("cannot open: ") + std::strerror(errno));
   std::string line;
   int line_number = 0;
-  bool have_header = false;
   while (std::getline(in, line)) {
     ++line_number;
-    if (is_skipped(line)) continue;
-    const std::vector<Field> fields = split(line);
-    if (!have_header) {
+    std::string_view text = line;
+    if (line_number == 1 && text.starts_with("\xEF\xBB\xBF")) text.remove_prefix(3);  // UTF-8 byte order mark
+    if (text.ends_with('\r')) text.remove_suffix(1);
+    if (is_skipped(text)) continue;
+    const std::vector<Field> fields = split(text);
+    if (table.header_line == 0) {
+      table.header_line = line_number;
       for (const Field& field : fields) {
         if (field.text.empty())
           throw InputError(table.file, line_number, field.column, "", "empty column name");
@@ -89,29 +103,41 @@ CsvTable read_csv(const std::filesystem::path& path) {
           throw InputError(table.file, line_number, field.column, field.text, "duplicate column");
         }
         table.columns.push_back(field.text);
+        table.header_positions.push_back(field.column);
       }
-      have_header = true;
+      if (check_header) check_header(table);
       continue;
     }
-    if (fields.size() != table.columns.size()) {
-      throw InputError(table.file, line_number, 0, "",
-                       "expected " + std::to_string(table.columns.size()) + " fields, found " +
-                           std::to_string(fields.size()));
+    if (fields.size() > table.columns.size()) {
+      throw InputError(table.file, line_number, fields[table.columns.size()].column, "",
+                       "more values than the " + std::to_string(table.columns.size()) +
+                           " columns of the header (line " + std::to_string(table.header_line) + ")");
+    }
+    if (fields.size() < table.columns.size()) {
+      throw InputError(table.file, line_number, static_cast<int>(text.size()) + 1,
+                       table.columns[fields.size()], "missing value");
     }
     std::vector<double> row(fields.size());
+    std::vector<int> positions(fields.size());
     for (std::size_t c = 0; c < fields.size(); ++c) {
-      const std::string& text = fields[c].text;
-      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), row[c]);
-      if (text.empty() || error != std::errc() || end != text.data() + text.size() ||
-          !std::isfinite(row[c])) {
+      std::string_view number = fields[c].text;
+      positions[c] = fields[c].column;
+      if (number.empty())
+        throw InputError(table.file, line_number, fields[c].column, table.columns[c], "missing value");
+      if (number.front() == '+') number.remove_prefix(1);
+      const auto [end, error] = std::from_chars(number.data(), number.data() + number.size(), row[c]);
+      if (error != std::errc() || end != number.data() + number.size() || !std::isfinite(row[c])) {
         throw InputError(table.file, line_number, fields[c].column, table.columns[c],
-                         "'" + text + "' is not a finite number");
+                         "'" + fields[c].text + "' is not a finite number");
       }
     }
     table.rows.push_back(std::move(row));
+    table.positions.push_back(std::move(positions));
     table.lines.push_back(line_number);
   }
-  if (!have_header) throw InputError(table.file, 0, 0, "", "empty file: expected a header row");
+  if (in.bad())
+    throw InputError(table.file, line_number, 0, "", std::string("read error: ") + std::strerror(errno));
+  if (table.header_line == 0) throw InputError(table.file, 0, 0, "", "empty file: expected a header row");
   if (table.rows.empty()) throw InputError(table.file, line_number, 0, "", "no data rows");
   return table;
 }

@@ -1,4 +1,5 @@
-// Tabulated atmosphere CSV files: both column sets, the shipped example, and every bad-input message.
+// Tabulated atmosphere CSV files: both column sets, the shipped example, and every bad-input message (an
+// io::InputError naming file:line:column: key, as every input error does, docs/conventions.md).
 #include "io/atmosphere_file.hpp"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <string>
 
 #include "engine/atmosphere.hpp"
+#include "io/errors.hpp"
 #include "tests/support/support.hpp"
 
 namespace breakup::io {
@@ -106,7 +108,7 @@ std::string error_of(const std::string& text, std::string& file) {
   file = path.string();
   try {
     load_atmosphere_csv(path);
-  } catch (const AtmosphereFileError& error) {
+  } catch (const InputError& error) {
     return error.what();
   }
   return "";
@@ -126,9 +128,8 @@ TEST(AtmosphereCsvErrors, UnreadableFile) {
   try {
     load_atmosphere_csv(path);
     FAIL() << "no error";
-  } catch (const AtmosphereFileError& error) {
-    EXPECT_EQ(std::string(error.what()).rfind(path.string() + ":1:1: cannot open the file", 0), 0u)
-        << error.what();
+  } catch (const InputError& error) {
+    EXPECT_EQ(std::string(error.what()).rfind(path.string() + ": cannot open: ", 0), 0u) << error.what();
   }
 }
 
@@ -143,7 +144,7 @@ TEST(AtmosphereCsvErrors, HeaderProblems) {
   expect_error("altitude_km,temperature_K,density_kg_m3,molar_mass_kg_mol,n_O_m3\n",
                "1:59: n_O_m3: ", "cannot be combined");
   expect_error("altitude_km,temperature_K\n", "1:1: ", "no density columns");
-  expect_error("altitude_km,,temperature_K\n", "1:13: ", "empty column key");
+  expect_error("altitude_km,,temperature_K\n", "1:13: ", "empty column name");
 }
 
 TEST(AtmosphereCsvErrors, ValueProblems) {
@@ -167,13 +168,34 @@ TEST(AtmosphereCsvErrors, ValueProblems) {
   expect_error("altitude_km,temperature_K,n_N2_m3,n_O_m3\n100,195,0,0\n", "2:9: ", "sum to zero");
 }
 
+TEST(AtmosphereCsvErrors, BadCellNamesItsLineCharacterColumnAndKey) {
+  // "  3e-4x" starts at character 8 of line 2, its text at character 10 (io/csv.hpp: the field's text)
+  const auto path = write_csv(header + "60,240,  3e-4x,0.029\n80,200,2e-5,0.028\n");
+  try {
+    load_atmosphere_csv(path);
+    FAIL() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.file, path.string());
+    EXPECT_EQ(error.line, 2);
+    EXPECT_EQ(error.column, 10);
+    EXPECT_EQ(error.key, "density_kg_m3");
+    EXPECT_EQ(error.message, "'3e-4x' is not a finite number");
+    EXPECT_EQ(std::string(error.what()),
+              path.string() + ":2:10: density_kg_m3: '3e-4x' is not a finite number");
+  }
+  // a leading '+' is a sign, not an error
+  const auto rows = load_atmosphere_csv(write_csv(header + "+60,240,3e-4,0.029\n80,200,2e-5,+0.028\n"));
+  EXPECT_EQ(rows[0].altitude_m, 60e3);
+  EXPECT_EQ(rows[1].molar_mass_kg_mol, 0.028);
+}
+
 TEST(AtmosphereCsvErrors, RowProblems) {
   expect_error(header + "60,240,3e-4,0.029\n80,200,2e-5,0.028\n80,190,5e-7,0.027\n",
                "4:1: altitude_km: ", "strictly ascending: 80 after 80");
   expect_error(header + "60,240,3e-4,0.029\n 55,200,2e-5,0.028\n",
                "3:2: altitude_km: ", "strictly ascending: 55 after 60");
   expect_error(header + "60,240,3e-4,0.029\n\n# end\n", "2:1: ", "at least 2 data rows are needed, found 1");
-  expect_error("# only a comment\n", "1:1: ", "no header row");
+  expect_error("# only a comment\n", " ", "empty file: expected a header row");
 }
 
 }  // namespace

@@ -361,13 +361,40 @@ auto batch_loader(BodyReader& body, std::mutex& hdf5, std::size_t budget_bytes) 
   };
 }
 
-std::vector<BandSeries> body_time_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> grid,
-                                        std::size_t runs, std::size_t budget,
-                                        std::span<const double> bin_edges, TimeBinnedMarginals& marginals,
-                                        BandWorkspace& workspace) {
+/// Grid points first .. first + count - 1 of a band series.
+BandSeries slice(const BandSeries& all, std::size_t first, std::size_t count) {
+  BandSeries part(count);
+  const auto at = [first](std::size_t width) { return static_cast<std::ptrdiff_t>(first * width); };
+  const auto copy = [&](const auto& from, auto& to, std::size_t width) {
+    std::copy_n(from.begin() + at(width), count * width, to.begin());
+  };
+  copy(all.live, part.live, 1);
+  copy(all.support, part.support, 1);
+  copy(all.mean, part.mean, 1);
+  copy(all.std, part.std, 1);
+  copy(all.min, part.min, 1);
+  copy(all.max, part.max, 1);
+  copy(all.percentiles, part.percentiles, kBandProbabilities.size());
+  return part;
+}
+
+struct BodyBands {
+  std::vector<BandSeries> time_series;      // kAllBodyQuantities
+  std::vector<BandSeries> altitude_series;  // altitude_quantities()
+};
+
+/// The bands of one body on both grids and its time-binned marginals, in one pass over its runs (each run
+/// read once, whatever the grids).
+BodyBands body_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> time_grid,
+                     std::span<const double> altitude_grid, std::size_t runs, std::size_t budget,
+                     std::span<const double> bin_edges, TimeBinnedMarginals& marginals,
+                     BandWorkspace& workspace) {
+  std::vector<double> grid(time_grid.begin(), time_grid.end());  // time points, then altitude points
+  grid.insert(grid.end(), altitude_grid.begin(), altitude_grid.end());
+  const std::size_t time_points = time_grid.size();
   const std::size_t bins = bin_edges.size() - 1;
-  std::vector<int> bin_of(grid.size(), -1);
-  for (std::size_t g = 0; g < grid.size(); ++g) {
+  std::vector<int> bin_of(time_points, -1);
+  for (std::size_t g = 0; g < time_points; ++g) {
     for (std::size_t b = 0; b < bins; ++b) {
       if (grid[g] >= bin_edges[b] &&
           (grid[g] < bin_edges[b + 1] || (b + 1 == bins && grid[g] == bin_edges[b + 1]))) {
@@ -386,9 +413,11 @@ std::vector<BandSeries> body_time_bands(BodyReader& body, std::mutex& hdf5, std:
   std::vector<GridLocation> locations(grid.size());
   auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
     const TrackView track = body.view(run);
-    const std::size_t g0 = static_cast<std::size_t>(block.data() - grid.data());
+    const auto g0 = static_cast<std::size_t>(block.data() - grid.data());
+    const std::size_t in_time = g0 < time_points ? std::min(block.size(), time_points - g0) : 0;
     const std::span<GridLocation> at(locations.data(), block.size());
-    locate_in_time({track.t_s, track.samples}, block, at);
+    locate_in_time({track.t_s, track.samples}, block.first(in_time), at.first(in_time));
+    locate_in_altitude({track.altitude_m, track.samples}, block.subspan(in_time), at.subspan(in_time));
     std::array<double, kBodyQuantityCount> all{};
     for (std::size_t g = 0; g < block.size(); ++g) {
       body_quantities_at(track, at[g], all);
@@ -398,7 +427,7 @@ std::vector<BandSeries> body_time_bands(BodyReader& body, std::mutex& hdf5, std:
       for (std::size_t b = 0; b < bins; ++b)
         marginals.ended_before[b] += track.t_s[track.samples - 1] < bin_edges[b] ? 1 : 0;
     }
-    for (std::size_t g = 0; g < block.size(); ++g) {
+    for (std::size_t g = 0; g < in_time; ++g) {
       const int b = bin_of[g0 + g];
       if (b < 0 || !at[g].live()) continue;
       live_in_bin[run][static_cast<std::size_t>(b)] = true;
@@ -408,30 +437,17 @@ std::vector<BandSeries> body_time_bands(BodyReader& body, std::mutex& hdf5, std:
       }
     }
   };
-  auto series = band_pass(grid, runs, kAllBodyQuantities.size(), budget, workspace,
-                          batch_loader(body, hdf5, budget), fill);
+  const auto both = band_pass(grid, runs, kAllBodyQuantities.size(), budget, workspace,
+                              batch_loader(body, hdf5, budget), fill);
   for (std::size_t run = 0; run < runs; ++run) {
     for (std::size_t b = 0; b < bins; ++b) marginals.live_runs[b] += live_in_bin[run][b] ? 1 : 0;
   }
-  return series;
-}
-
-std::vector<BandSeries> body_altitude_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> grid,
-                                            std::size_t runs, std::size_t budget, BandWorkspace& workspace) {
-  const std::vector<BodyQuantity> quantities = altitude_quantities();
-  std::vector<GridLocation> locations(grid.size());
-  auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
-    const TrackView track = body.view(run);
-    const std::span<GridLocation> at(locations.data(), block.size());
-    locate_in_altitude({track.altitude_m, track.samples}, block, at);
-    std::array<double, kBodyQuantityCount> all{};
-    for (std::size_t g = 0; g < block.size(); ++g) {
-      body_quantities_at(track, at[g], all);
-      for (std::size_t q = 0; q < quantities.size(); ++q)
-        out[q * block.size() + g] = all[static_cast<std::size_t>(quantities[q])];
-    }
-  };
-  return band_pass(grid, runs, quantities.size(), budget, workspace, batch_loader(body, hdf5, budget), fill);
+  BodyBands bands;
+  for (const BandSeries& series : both) bands.time_series.push_back(slice(series, 0, time_points));
+  for (const BodyQuantity q : altitude_quantities())
+    bands.altitude_series.push_back(
+        slice(both[static_cast<std::size_t>(q)], time_points, altitude_grid.size()));
+  return bands;
 }
 
 double time_at(const TrackView& track, const GridLocation& at) {
@@ -999,8 +1015,9 @@ std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_f
       p.value = s.values[i];
       p.saturated = saturation_limit.has_value() && p.value >= *saturation_limit;
       const std::span<double> live_values(values.data() + i * data.runs, data.runs);
-      p.band = summarize_values(live_values);  // live values now sorted at the front
-      const std::span<const double> sorted(live_values.data(), static_cast<std::size_t>(p.band.live));
+      p.band = summarize_values(live_values);  // live values now at the front
+      const std::span<double> sorted(live_values.data(), static_cast<std::size_t>(p.band.live));
+      std::sort(sorted.begin(), sorted.end());
       if (p.band.live >= 2) {
         ++e.points_compared;
         const double observed = p.saturated ? *saturation_limit : p.value;
@@ -1118,10 +1135,11 @@ ReportSummary compute_statistics(const ReportOptions& options) {
             body.reset();
           };
           try {
-            result.time_series = body_time_bands(*body, read_mutex, config.time_grid_s, data.runs, budget,
-                                                 config.time_bin_edges_s, result.marginals, workspace);
-            result.altitude_series =
-                body_altitude_bands(*body, read_mutex, config.altitude_grid_m, data.runs, budget, workspace);
+            BodyBands computed =
+                body_bands(*body, read_mutex, config.time_grid_s, config.altitude_grid_m, data.runs, budget,
+                           config.time_bin_edges_s, result.marginals, workspace);
+            result.time_series = std::move(computed.time_series);
+            result.altitude_series = std::move(computed.altitude_series);
           } catch (...) {
             close();
             throw;

@@ -47,6 +47,20 @@ GridLocation locate_time(std::span<const double> t_s, double t) {
   return {i, t == t0 ? 0.0 : (t - t0) / (t1 - t0)};
 }
 
+/// Puts the order statistics of the ascending distinct `ranks` (positions in [first, last)) at their sorted
+/// positions: nth_element on the middle rank, then the ranks left and right of it in their own sub-ranges.
+void select_ranks(std::span<double> values, std::span<const std::size_t> ranks, std::size_t first,
+                  std::size_t last) {
+  if (ranks.empty() || last - first < 2) return;
+  const std::size_t middle = ranks.size() / 2;
+  const std::size_t pivot = ranks[middle];
+  std::nth_element(values.begin() + static_cast<std::ptrdiff_t>(first),
+                   values.begin() + static_cast<std::ptrdiff_t>(pivot),
+                   values.begin() + static_cast<std::ptrdiff_t>(last));
+  select_ranks(values, ranks.first(middle), first, pivot);
+  select_ranks(values, ranks.subspan(middle + 1), pivot + 1, last);
+}
+
 }  // namespace
 
 double percentile_type7(std::span<const double> sorted, double p) {
@@ -79,18 +93,32 @@ BandPoint summarize_values(std::span<double> values) {
   point.live = static_cast<std::int64_t>(live.size());
   if (live.empty()) return point;
   // two-pass mean and variance (no division per value, unlike the streaming form)
-  double sum = 0.0;
-  for (const double v : live) sum += v;
+  double sum = 0.0, lowest = live.front(), highest = live.front();
+  for (const double v : live) {
+    sum += v;
+    lowest = std::min(lowest, v);
+    highest = std::max(highest, v);
+  }
   const double n = static_cast<double>(live.size());
   point.mean = sum / n;
+  point.min = lowest;
+  point.max = highest;
   if (live.size() > 1) {
     double squares = 0.0;
     for (const double v : live) squares += (v - point.mean) * (v - point.mean);
     point.std = std::sqrt(squares / (n - 1.0));
   }
-  std::sort(live.begin(), live.end());
-  point.min = live.front();
-  point.max = live.back();
+  // Type 7 reads the order statistics floor(h) and floor(h) + 1 only: selecting those (O(n log 14)) gives
+  // the values a full sort would.
+  std::array<std::size_t, 2 * kBandProbabilities.size()> ranks{};
+  std::size_t count = 0;
+  for (const double p : kBandProbabilities) {
+    const auto below = static_cast<std::size_t>(std::floor(static_cast<double>(live.size() - 1) * p));
+    for (const std::size_t rank : {below, below + 1}) {
+      if (rank < live.size() && (count == 0 || rank > ranks[count - 1])) ranks[count++] = rank;
+    }
+  }
+  select_ranks(live, std::span<const std::size_t>(ranks.data(), count), 0, live.size());
   for (std::size_t k = 0; k < kBandProbabilities.size(); ++k) {
     point.percentiles[k] = percentile_type7(live, kBandProbabilities[k]);
   }

@@ -23,7 +23,8 @@ inline constexpr std::array<double, 7> kBandProbabilities{
     0.8413447460685429, 0.9772498680518208, 0.9986501019683699};
 
 /// Hyndman-Fan type 7 percentile (linear interpolation, numpy's default) of ascending `sorted`, p in [0, 1]:
-/// h = (n - 1) p, x[floor h] + (h - floor h) (x[floor h + 1] - x[floor h]). NaN when empty.
+/// h = (n - 1) p, x[floor h] + (h - floor h) (x[floor h + 1] - x[floor h]). NaN when empty. Reads only
+/// those two positions.
 double percentile_type7(std::span<const double> sorted, double p);
 
 /// Smallest n for which the sample maximum exceeds the p-quantile with probability `confidence`
@@ -44,7 +45,8 @@ struct BandPoint {
   std::array<double, 7> percentiles{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};  ///< at kBandProbabilities
 };
 
-/// Summarises `values`, ignoring NaN. Reorders `values` (NaNs moved out, the rest sorted).
+/// Summarises `values`, ignoring NaN. Reorders `values`: the live values first, in an order that is not
+/// sorted but has each order statistic percentile_type7 reads at its sorted position.
 BandPoint summarize_values(std::span<double> values);
 
 /// Welford's streaming mean and variance with min and max; values are added in a fixed (run-id) order.

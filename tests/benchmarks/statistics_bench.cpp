@@ -1,9 +1,13 @@
-// `breakup report` statistics for 1,000 synthetic runs of ATV-3-like size (30 bodies, 730 samples of 0.5 s,
+// `breakup report` statistics for synthetic campaigns of ATV-3-like size (30 bodies, 730 samples of 0.5 s,
 // the DESIGN.md grids: 731 time points, 281 altitude points, the study's five time bins, one body pair, 90
-// scalars, 4 input groups). Target (issue 6): under 30 s on 2 cores with memory bounded. Figures (report.py)
-// not included.
+// scalars, 4 input groups). Target (issue 6): 1,000 runs under 30 s on 2 cores, memory bounded independent
+// of N. ReportStatistics1000Runs times compute_statistics in process; BreakupReport/N runs `breakup report
+// DIR --no-figures` as a child for N = 250, 500, 1000 and reports its own peak RSS (wait4). Figures
+// (report.py) not included.
 #include <benchmark/benchmark.h>
+#include <spawn.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 
 #include <cmath>
 #include <filesystem>
@@ -22,7 +26,6 @@ namespace {
 namespace fs = std::filesystem;
 using breakup::io::H5Group;
 
-constexpr std::size_t kRuns = 1000;
 constexpr std::size_t kBodies = 30;
 constexpr std::size_t kSamples = 730;
 
@@ -37,8 +40,10 @@ std::string body_name(std::size_t b) {
   return "body_" + std::string(b < 10 ? "0" : "") + std::to_string(b);
 }
 
-fs::path build_campaign() {
-  const fs::path directory = fs::temp_directory_path() / "breakup_statistics_bench";
+/// The synthetic campaign of `run_count` runs, written once to the temporary directory and reused.
+fs::path build_campaign(std::size_t run_count) {
+  const fs::path directory =
+      fs::temp_directory_path() / ("breakup_statistics_bench_" + std::to_string(run_count));
   if (fs::exists(directory / "complete")) return directory;  // reuse the synthetic file of an earlier run
   fs::remove_all(directory);
   fs::create_directories(directory);
@@ -47,15 +52,15 @@ fs::path build_campaign() {
     const H5Group root = file.root();
     root.write_attribute("schema_version", std::int32_t{1});
     root.write_attribute("seed", std::uint64_t{1});
-    root.write_attribute("run_count", static_cast<std::int64_t>(kRuns));
+    root.write_attribute("run_count", static_cast<std::int64_t>(run_count));
     root.write_attribute("campaign_text", kCampaignText);
     const H5Group runs = root.create_group("runs");
-    runs.write_dataset("status", std::vector<std::int32_t>(kRuns, 0), {kRuns, 0});
-    runs.write_dataset("wall_s", std::vector<double>(kRuns, 60.0), {kRuns, 0});
+    runs.write_dataset("status", std::vector<std::int32_t>(run_count, 0), {run_count, 0});
+    runs.write_dataset("wall_s", std::vector<double>(run_count, 60.0), {run_count, 0});
     const H5Group standard = root.create_group("inputs_standard");
     const H5Group scalars = root.create_group("scalars");
-    std::vector<double> z(kRuns), u3(3 * kRuns), z3(3 * kRuns), rho(kRuns);
-    for (std::size_t k = 0; k < kRuns; ++k) {
+    std::vector<double> z(run_count), u3(3 * run_count), z3(3 * run_count), rho(run_count);
+    for (std::size_t k = 0; k < run_count; ++k) {
       const breakup::samplers::Stream stream(1, k, 9);
       z[k] = breakup::samplers::inverse_normal_cdf(stream.uniform01(0));
       for (std::size_t c = 0; c < 3; ++c) {
@@ -64,17 +69,17 @@ fs::path build_campaign() {
       }
       rho[k] = stream.uniform01(7);
     }
-    standard.write_dataset("rebr_separation", z, {kRuns, 0});
-    standard.write_dataset("initial_attitude", u3, {kRuns, 3});
-    standard.write_dataset("initial_rotation_rate", z3, {kRuns, 3});
-    standard.write_dataset("density_factor", rho, {kRuns, 0});
+    standard.write_dataset("rebr_separation", z, {run_count, 0});
+    standard.write_dataset("initial_attitude", u3, {run_count, 3});
+    standard.write_dataset("initial_rotation_rate", z3, {run_count, 3});
+    standard.write_dataset("density_factor", rho, {run_count, 0});
     const H5Group bodies = root.create_group("bodies");
-    std::vector<std::int64_t> offsets(kRuns + 1);
-    for (std::size_t k = 0; k <= kRuns; ++k) offsets[k] = static_cast<std::int64_t>(k * kSamples);
+    std::vector<std::int64_t> offsets(run_count + 1);
+    for (std::size_t k = 0; k <= run_count; ++k) offsets[k] = static_cast<std::int64_t>(k * kSamples);
     for (std::size_t b = 0; b < kBodies; ++b) {
       std::vector<std::vector<double>> columns(breakup::engine::kBodySampleFields.size());
-      std::vector<double> peak(kRuns), heat(kRuns), final_h(kRuns);
-      for (std::size_t k = 0; k < kRuns; ++k) {
+      std::vector<double> peak(run_count), heat(run_count), final_h(run_count);
+      for (std::size_t k = 0; k < run_count; ++k) {
         const double phase = 0.001 * static_cast<double>((k * 7919 + b * 104729) % 6283);
         const double rate = 0.2 + 0.05 * z3[3 * k] + 0.01 * static_cast<double>(b);
         peak[k] = rate;
@@ -112,12 +117,12 @@ fs::path build_campaign() {
       for (std::size_t f = 0; f < breakup::engine::kBodySampleFields.size(); ++f) {
         const auto width = static_cast<std::size_t>(breakup::engine::kBodySampleFields[f].width);
         body.write_dataset(breakup::engine::kBodySampleFields[f].name, columns[f],
-                           {kRuns * kSamples, width == 1 ? 0 : width});
+                           {run_count * kSamples, width == 1 ? 0 : width});
       }
-      body.write_dataset("run_offset", offsets, {kRuns + 1, 0});
-      scalars.write_dataset("peak_omega_rad_s__" + body_name(b), peak, {kRuns, 0});
-      scalars.write_dataset("peak_heat_flux_W_m2__" + body_name(b), heat, {kRuns, 0});
-      scalars.write_dataset("final_altitude_m__" + body_name(b), final_h, {kRuns, 0});
+      body.write_dataset("run_offset", offsets, {run_count + 1, 0});
+      scalars.write_dataset("peak_omega_rad_s__" + body_name(b), peak, {run_count, 0});
+      scalars.write_dataset("peak_heat_flux_W_m2__" + body_name(b), heat, {run_count, 0});
+      scalars.write_dataset("final_altitude_m__" + body_name(b), final_h, {run_count, 0});
     }
   }
   file.close();
@@ -126,7 +131,7 @@ fs::path build_campaign() {
 }
 
 void ReportStatistics1000Runs(benchmark::State& state) {
-  static const fs::path directory = build_campaign();
+  static const fs::path directory = build_campaign(1000);
   breakup::campaign::ReportOptions options;
   options.directory = directory;
   options.draw_figures = false;
@@ -139,5 +144,41 @@ void ReportStatistics1000Runs(benchmark::State& state) {
   state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 BENCHMARK(ReportStatistics1000Runs)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+extern "C" char** environ;
+
+void BreakupReport(benchmark::State& state) {
+  const fs::path directory = build_campaign(static_cast<std::size_t>(state.range(0)));
+  // the build tree's campaign/breakup, beside tests/benchmarks/
+  const std::string binary =
+      (fs::read_symlink("/proc/self/exe").parent_path().parent_path().parent_path() / "campaign/breakup")
+          .string();
+  std::vector<std::string> arguments{binary, "report", directory.string(), "--no-figures"};
+  std::vector<char*> argv;
+  for (std::string& argument : arguments) argv.push_back(argument.data());
+  argv.push_back(nullptr);
+  rusage usage{};
+  for (auto _ : state) {
+    pid_t pid = 0;
+    if (posix_spawn(&pid, binary.c_str(), nullptr, nullptr, argv.data(), environ) != 0) {
+      state.SkipWithError("cannot start breakup");
+      return;
+    }
+    int status = 0;
+    if (wait4(pid, &status, 0, &usage) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      state.SkipWithError("breakup report failed");
+      return;
+    }
+  }
+  state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  state.counters["runs"] = static_cast<double>(state.range(0));
+}
+BENCHMARK(BreakupReport)
+    ->Arg(250)
+    ->Arg(500)
+    ->Arg(1000)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 }  // namespace

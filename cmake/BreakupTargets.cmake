@@ -4,6 +4,11 @@ add_library(breakup_warnings INTERFACE)
 target_compile_options(breakup_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough -Werror)
+# GCC's manual (Instrumentation Options) warns that sanitizers raise the rate of false -Wmaybe-uninitialized
+# reports and advises against -Werror with them: g++ 12 flags std::regex's own internals under ASan.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
+  target_compile_options(breakup_warnings INTERFACE -Wno-error=maybe-uninitialized)
+endif()
 
 # Bitwise-reproducible floating point: no fused multiply-add contraction, no fast-math, no -march=native.
 add_library(breakup_fp INTERFACE)

@@ -1,10 +1,13 @@
 #pragma once
 // The immutable Model of one run (built once from a CaseSpec) and its mutable value-type State.
 #include <cstdint>
+#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "engine/assembly.hpp"
 #include "engine/atmosphere.hpp"
 #include "engine/frames.hpp"
 #include "engine/mesh.hpp"
@@ -12,9 +15,11 @@
 
 namespace breakup::engine {
 
-/// A rigid body as the integrator sees it. Body frame B: vehicle-frame axes, origin at the centre of mass.
+/// A rigid body as the integrator sees it: one group of components of the joint graph. Body frame B:
+/// vehicle-frame axes, origin at the centre of mass (every body of a run has the same axes).
 struct BodyModel {
-  std::string name;
+  std::string name;                     ///< stable name (docs/config.md "Body names")
+  std::vector<std::size_t> components;  ///< indices into the case's components, sorted
   TriangleMesh mesh_B;                  ///< [m] surface in body axes about the centre of mass
   PanelSet panels_B;                    ///< one panel per triangle of mesh_B
   double mass_kg = 0.0;                 ///< [kg] initial mass
@@ -28,8 +33,20 @@ struct BodyModel {
   std::optional<PointMassAero> point_mass;  ///< set: drag from a coefficient, no panel method, no heating
 };
 
+/// A component as the fragmentation needs it: bodies are built from these when they appear.
+struct ComponentModel {
+  std::string name;
+  TriangleMesh mesh_V;  ///< [m] surface in the vehicle frame
+  RigidMass mass;       ///< exact mass properties in the vehicle frame
+  Material material;
+};
+
 struct Model {
-  std::vector<BodyModel> bodies;
+  std::vector<BodyModel> bodies;  ///< the bodies at the start (later ones: State::bodies[i].model)
+  std::vector<ComponentModel> components;
+  Assembly assembly;
+  std::vector<BodyNameSpec> body_names;
+  std::string case_name;
   Atmosphere atmosphere;
   EnvironmentSpec environment;
   EngineSettings engine;
@@ -38,31 +55,46 @@ struct Model {
   OutputSpec output;
 };
 
-/// Builds the model; components become one rigid body (multi-body assemblies come with joints).
+/// Builds the model: components with exact mass properties, the joint graph, and the bodies at the
+/// start (components joined by joints or release mountings whose trigger has not fired).
 Model build_model(const CaseSpec& spec);
+
+/// The rigid body made of `components` (sorted indices): mass properties combined exactly, meshes merged,
+/// panels, stable name. Allocates: called when a body appears, not per step.
+BodyModel build_body(const Model& model, std::span<const std::size_t> components);
+
+/// Stable name of the body made of `components` (docs/config.md "Body names").
+std::string body_name(const Model& model, std::span<const std::size_t> components);
 
 /// Dynamic state of one body.
 struct BodyState {
-  Vec3 r_BF_F_m = Vec3::Zero();          ///< [m] centre of mass, ECEF
-  Vec3 v_BF_F_m_s = Vec3::Zero();        ///< [m/s] Earth-relative velocity, ECEF components
-  Quat q_FB = Quat::Identity();          ///< attitude: body -> ECEF components
-  Vec3 omega_BI_B_rad_s = Vec3::Zero();  ///< [rad/s] inertial angular velocity, body axes
-  double temperature_K = 0.0;            ///< [K] lumped temperature
-  double mass_kg = 0.0;                  ///< [kg] current mass (melting removes mass)
-  bool demised = false;                  ///< mass reached zero
-  std::vector<std::uint8_t> shadowed;    ///< per panel: 1 = shadowed during the current step
+  std::shared_ptr<const BodyModel> model;  ///< what the body is made of (shared by copies of the State)
+  Vec3 r_BF_F_m = Vec3::Zero();            ///< [m] centre of mass, ECEF
+  Vec3 v_BF_F_m_s = Vec3::Zero();          ///< [m/s] Earth-relative velocity, ECEF components
+  Quat q_FB = Quat::Identity();            ///< attitude: body -> ECEF components
+  Vec3 omega_BI_B_rad_s = Vec3::Zero();    ///< [rad/s] inertial angular velocity, body axes
+  double temperature_K = 0.0;              ///< [K] lumped temperature
+  double mass_kg = 0.0;                    ///< [kg] current mass (melting removes mass)
+  bool demised = false;                    ///< mass reached zero
+  bool alive = true;                       ///< false once the body has split into others
+  std::vector<std::uint8_t> shadowed;      ///< per panel: 1 = shadowed during the current step
 };
 
 struct State {
   double t_s = 0.0;                ///< [s] flight time
   std::uint64_t output_index = 0;  ///< samples recorded so far; the next sample is at output_index * interval
-  std::vector<BodyState> bodies;
-  double dt_next_s = 0.0;         ///< [s] step the adaptive integrator proposes next
-  std::uint64_t fixed_steps = 0;  ///< rk4: whole steps taken; the grid time is fixed_steps * dt_s exactly
+  std::vector<BodyState> bodies;   ///< every body so far, in order of appearance; split ones stay, not alive
+  std::vector<std::uint8_t> fired;  ///< per Assembly trigger: 1 once it has fired
+  double dt_next_s = 0.0;           ///< [s] step the adaptive integrator proposes next
+  std::uint64_t fixed_steps = 0;    ///< rk4: whole steps taken; the grid time is fixed_steps * dt_s exactly
   bool finished = false;
 };
 
-/// The entry-interface state of the model.
+/// Most bodies a run can have had: every split ends a body and starts at least two, and there are at most
+/// component_count - 1 splits. Buffers are sized to this once.
+std::size_t body_capacity(const Model& model);
+
+/// The entry-interface state of the model: every body at the start moves rigidly with the vehicle.
 State initial_state(const Model& model);
 
 }  // namespace breakup::engine

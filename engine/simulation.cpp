@@ -133,8 +133,21 @@ struct StageBuffers {
   std::vector<std::array<BodyVector, 7>> k;  // per body, per stage
   std::vector<BodyVector> y0, y_new, y_err;
   std::vector<BodyState> scratch;
-  explicit StageBuffers(std::size_t bodies)
-      : k(bodies), y0(bodies), y_new(bodies), y_err(bodies), scratch(bodies) {}
+  std::vector<std::uint8_t> previous_flags;  // shadow flags before the update, one body at a time
+  std::vector<std::size_t> group;            // partition of the components
+  std::vector<std::size_t> body_of;          // living body holding each component
+  std::vector<std::size_t> due;              // triggers to fire
+  bool last_stage_is_first = false;          // k[.][6] = f(current state) (FSAL), flags unchanged
+  StageBuffers(std::size_t bodies, std::size_t components, std::size_t triggers)
+      : k(bodies),
+        y0(bodies),
+        y_new(bodies),
+        y_err(bodies),
+        scratch(bodies),
+        group(components),
+        body_of(components) {
+    due.reserve(triggers);
+  }
 };
 
 namespace {
@@ -152,24 +165,21 @@ constexpr std::array<std::array<double, 6>, 7> kDopriA{{
 constexpr std::array<double, 7> kDopriError{71.0 / 57600,      0,          -71.0 / 16695, 71.0 / 1920,
                                             -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 
-// One trial step of size dt from buffers.y0. Fills y_new (and y_err for dopri5). k[0] must hold f(y0).
-void trial_step(const Model& model, Workspace& workspace, StageBuffers& b, double dt) {
-  const std::size_t n = model.bodies.size();
-  if (model.engine.integrator == Integrator::rk4) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const BodyModel& bm = model.bodies[i];
-      auto& k = b.k[i];
+// One trial step of size dt from buffers.y0 for every living body. Fills y_new (and y_err for dopri5).
+// k[0] must hold f(y0).
+void trial_step(const Model& model, const State& state, Workspace& workspace, StageBuffers& b, double dt) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive) continue;
+    const BodyModel& bm = *state.bodies[i].model;
+    auto& k = b.k[i];
+    if (model.engine.integrator == Integrator::rk4) {
       k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], b.scratch[i], workspace);
       k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], b.scratch[i], workspace);
       k[3] = derivative(model, bm, b.y0[i] + dt * k[2], b.scratch[i], workspace);
       b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
       b.y_err[i].setZero();
+      continue;
     }
-    return;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    const BodyModel& bm = model.bodies[i];
-    auto& k = b.k[i];
     for (int stage = 1; stage < 7; ++stage) {
       BodyVector y = b.y0[i];
       for (int j = 0; j < stage; ++j) {
@@ -183,10 +193,11 @@ void trial_step(const Model& model, Workspace& workspace, StageBuffers& b, doubl
   }
 }
 
-double error_norm(const Model& model, const StageBuffers& b) {
+double error_norm(const Model& model, const State& state, const StageBuffers& b) {
   double sum = 0.0;
   int count = 0;
-  for (std::size_t i = 0; i < b.y0.size(); ++i) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive) continue;
     for (int c = 0; c < kBodyStateSize; ++c) {
       const double scale =
           model.engine.atol + model.engine.rtol * std::max(std::abs(b.y0[i](c)), std::abs(b.y_new[i](c)));
@@ -198,28 +209,27 @@ double error_norm(const Model& model, const StageBuffers& b) {
   return std::sqrt(sum / count);
 }
 
-bool all_finite(const StageBuffers& b) {
-  return std::all_of(b.y_new.begin(), b.y_new.end(), [](const BodyVector& y) { return y.allFinite(); });
-}
-
-double lowest_altitude_m(const State& state) {
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const BodyState& body : state.bodies) {
-    if (!body.demised) lowest = std::min(lowest, ecef_to_geodetic(body.r_BF_F_m).height_m);
+bool all_finite(const State& state, const StageBuffers& b) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (state.bodies[i].alive && !b.y_new[i].allFinite()) return false;
   }
-  return lowest;
+  return true;
 }
 
-double lowest_altitude_m(const StageBuffers& b) {
+double lowest_altitude_m(const State& state, const std::vector<BodyVector>& y) {
   double lowest = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < b.y_new.size(); ++i) {
-    if (b.y_new[i](14) > 0.0) lowest = std::min(lowest, ecef_to_geodetic(b.y_new[i].segment<3>(0)).height_m);
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (state.bodies[i].alive && y[i](14) > 0.0) {
+      lowest = std::min(lowest, ecef_to_geodetic(y[i].segment<3>(0)).height_m);
+    }
   }
   return lowest;
 }
 
 void commit(const StageBuffers& b, State& state) {
-  for (std::size_t i = 0; i < state.bodies.size(); ++i) unpack(b.y_new[i], state.bodies[i]);
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (state.bodies[i].alive) unpack(b.y_new[i], state.bodies[i]);
+  }
 }
 
 void fail(RunRecord& record, RunStatus status, std::string message) {
@@ -227,83 +237,293 @@ void fail(RunRecord& record, RunStatus status, std::string message) {
   record.message = std::move(message);
 }
 
+// ---- triggers ----
+
+void map_components(const State& state, StageBuffers& b) {
+  std::fill(b.body_of.begin(), b.body_of.end(), state.bodies.size());
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive) continue;
+    for (std::size_t c : state.bodies[i].model->components) b.body_of[c] = i;
+  }
+}
+
+/// A trigger matters while one of its links still holds two components of one living body.
+bool is_live(const Model& model, const State& state, const StageBuffers& b, std::size_t trigger) {
+  if (state.fired[trigger] != 0) return false;
+  return std::any_of(model.assembly.links.begin(), model.assembly.links.end(), [&](const Link& link) {
+    return link.trigger == trigger && b.body_of[link.a] == b.body_of[link.b];
+  });
+}
+
+/// The body whose altitude or temperature the trigger watches.
+std::size_t watched_body(const TriggerModel& trigger, const StageBuffers& b) {
+  return b.body_of[trigger.spec.quantity == TriggerSpec::Quantity::temperature ? trigger.spec.component
+                                                                               : trigger.components.front()];
+}
+
+/// How far an altitude or temperature trigger is from firing: positive before, <= 0 once due.
+double margin(const TriggerModel& trigger, const BodyVector& y) {
+  if (trigger.spec.quantity == TriggerSpec::Quantity::altitude) {
+    return ecef_to_geodetic(y.segment<3>(0)).height_m - trigger.spec.value;
+  }
+  return trigger.spec.value - y(13);
+}
+
+double tolerance(const Model& model, const TriggerModel& trigger) {
+  return trigger.spec.quantity == TriggerSpec::Quantity::altitude ? model.engine.event_tolerance_m
+                                                                  : kTemperatureEventTolerance_K;
+}
+
+bool is_located(TriggerSpec::Quantity quantity) {
+  return quantity == TriggerSpec::Quantity::altitude || quantity == TriggerSpec::Quantity::temperature;
+}
+
+BodyVector as_vector(const BodyState& body) {
+  return pack(body);
+}
+
+/// Finds the step length in (0, dt] at which margin(tau) crosses zero, by the Illinois method on trial
+/// steps (the buffers then hold the trial step of the returned length).
+template <typename Margin>
+double locate(const Model& model, const State& state, Workspace& workspace, StageBuffers& b, double dt,
+              double f_start, double f_end, double tolerance_value, const Margin& margin_of) {
+  double lo = 0.0, f_lo = f_start, hi = dt, f_hi = f_end;
+  int side = 0;
+  double tau = hi;
+  for (int iteration = 0; iteration < 100; ++iteration) {
+    tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+    trial_step(model, state, workspace, b, tau);
+    const double f = margin_of();
+    if (std::abs(f) <= tolerance_value) break;
+    if (f > 0.0) {
+      lo = tau, f_lo = f;
+      if (side == -1) f_hi *= 0.5;
+      side = -1;
+    } else {
+      hi = tau, f_hi = f;
+      if (side == 1) f_lo *= 0.5;
+      side = 1;
+    }
+  }
+  return tau;
+}
+
+/// One sample row of body `index` appended to the track of its name (created the first time).
+void record_body(const Model& model, const State& state, std::size_t index, Workspace& workspace,
+                 RunRecord& record) {
+  const BodyState& body = state.bodies[index];
+  const BodyLoads loads = body_loads(model, state, index, workspace);
+  auto track = std::find_if(record.bodies.begin(), record.bodies.end(),
+                            [&](const BodyTrack& t) { return t.name == body.model->name; });
+  if (track == record.bodies.end()) track = record.bodies.insert(record.bodies.end(), {body.model->name, {}});
+  const double windward_area = loads.aero.wetted_area_m2 + loads.aero.shadowed_area_m2;
+  std::vector<double>& rows = track->rows;
+  const std::size_t start = rows.size();
+  rows.resize(start + body_sample_width());
+  double* row = rows.data() + start;
+  auto put = [&](std::string_view name, std::initializer_list<double> values) {
+    std::copy(values.begin(), values.end(), row + body_sample_offset(name));
+  };
+  put("t_s", {state.t_s});
+  put("altitude_m", {loads.geodetic.height_m});
+  put("latitude_deg", {loads.geodetic.latitude_rad * kDegPerRad});
+  put("longitude_deg", {loads.geodetic.longitude_rad * kDegPerRad});
+  put("speed_m_s", {loads.speed_m_s});
+  put("r_BF_F_m", {body.r_BF_F_m.x(), body.r_BF_F_m.y(), body.r_BF_F_m.z()});
+  put("v_BF_F_m_s", {body.v_BF_F_m_s.x(), body.v_BF_F_m_s.y(), body.v_BF_F_m_s.z()});
+  put("q_FB_wxyz", {body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z()});
+  put("omega_B_rad_s", {body.omega_BI_B_rad_s.x(), body.omega_BI_B_rad_s.y(), body.omega_BI_B_rad_s.z()});
+  put("mach", {loads.aero.mach});
+  put("knudsen", {loads.aero.knudsen});
+  put("dynamic_pressure_Pa", {loads.aero.dynamic_pressure_Pa});
+  put("drag_N", {loads.drag_N});
+  put("heat_flux_stag_W_m2", {loads.aero.stagnation_heat_flux_W_m2});
+  put("heat_flux_max_W_m2", {loads.aero.max_panel_heat_flux_W_m2});
+  put("temperature_K", {body.temperature_K});
+  put("mass_kg", {body.mass_kg});
+  put("shadowed_fraction", {windward_area > 0.0 ? loads.aero.shadowed_area_m2 / windward_area : 0.0});
+}
+
+/// Splits every living body whose components no longer form one group under state.fired. Returns the
+/// number of bodies split.
+std::size_t split_bodies(const Model& model, State& state, Workspace& workspace, RunRecord& record,
+                         const std::string& cause) {
+  StageBuffers& b = workspace.stages();
+  partition(model.assembly, state.fired, b.group);
+  const Vec3 omega_E_F = earth_rate_F(model);
+  const std::size_t existing = state.bodies.size();
+  std::size_t splits = 0;
+  for (std::size_t i = 0; i < existing; ++i) {
+    if (!state.bodies[i].alive) continue;
+    const std::vector<std::size_t>& components = state.bodies[i].model->components;
+    const std::size_t root = b.group[components.front()];
+    if (std::all_of(components.begin(), components.end(),
+                    [&](std::size_t c) { return b.group[c] == root; })) {
+      continue;
+    }
+    ++splits;
+    record_body(model, state, i, workspace, record);  // the parent's last row
+    const BodyState parent = state.bodies[i];
+    state.bodies[i].alive = false;
+    const RigidMotion parent_motion{parent.r_BF_F_m, parent.v_BF_F_m_s,
+                                    parent.q_FB * parent.omega_BI_B_rad_s - omega_E_F};
+    const double mass_fraction = parent.mass_kg / parent.model->mass_kg;  // melting so far, shared alike
+    std::string children;
+    std::vector<std::size_t> members;
+    for (std::size_t c : components) {
+      if (b.group[c] != c) continue;  // each child once, at its smallest component (the group's root)
+      members.clear();
+      for (std::size_t m : components) {
+        if (b.group[m] == c) members.push_back(m);
+      }
+      BodyState child;
+      child.model = std::make_shared<const BodyModel>(build_body(model, members));
+      const RigidMotion motion = split_motion(
+          parent_motion,
+          parent.r_BF_F_m + parent.q_FB * (child.model->com_in_vehicle_m - parent.model->com_in_vehicle_m));
+      child.r_BF_F_m = motion.r_m;
+      child.v_BF_F_m_s = motion.v_m_s;
+      child.q_FB = parent.q_FB;
+      child.omega_BI_B_rad_s = parent.omega_BI_B_rad_s;
+      child.temperature_K = parent.temperature_K;
+      child.mass_kg = child.model->mass_kg * mass_fraction;
+      child.shadowed.assign(child.model->panels_B.area_m2.size(), 0);
+      children += (children.empty() ? "" : ", ") + child.model->name;
+      state.bodies.push_back(std::move(child));
+      record_body(model, state, state.bodies.size() - 1, workspace, record);  // the child's first row
+    }
+    record.events.push_back({state.t_s, ecef_to_geodetic(parent.r_BF_F_m).height_m, "fragmentation",
+                             parent.model->name, cause + ": " + parent.model->name + " -> " + children});
+  }
+  workspace.sync(state);
+  b.last_stage_is_first = false;
+  return splits;
+}
+
 }  // namespace
 
 Workspace::Workspace(const Model& model)
     : shadow_scene_(std::make_unique<ShadowScene>()),
-      stages_(std::make_unique<StageBuffers>(model.bodies.size())) {
+      stages_(std::make_unique<StageBuffers>(body_capacity(model), model.components.size(),
+                                             model.assembly.triggers.size())) {
   for (const BodyModel& body : model.bodies) shadow_scene_->add_body(body.mesh_B);
   shadow_scene_->commit();
+  synced_bodies_ = model.bodies.size();
 }
 
 Workspace::~Workspace() = default;
 
-BodyLoads body_loads(const Model& model, const State& state, std::size_t index, Workspace& workspace) {
-  return loads_for(model, model.bodies[index], state.bodies[index], workspace);
+void Workspace::sync(const State& state) {
+  for (; synced_bodies_ < state.bodies.size(); ++synced_bodies_) {
+    shadow_scene_->add_body(state.bodies[synced_bodies_].model->mesh_B);
+  }
+  std::size_t flags = 0;
+  for (const BodyState& body : state.bodies) flags = std::max(flags, body.shadowed.size());
+  stages_->previous_flags.reserve(flags);
 }
 
-void update_shadowing(const Model& model, State& state, Workspace& workspace) {
-  if (!model.engine.aero.shadowing) return;
-  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
-    const BodyModel& body_model = model.bodies[i];
+BodyLoads body_loads(const Model& model, const State& state, std::size_t index, Workspace& workspace) {
+  return loads_for(model, *state.bodies[index].model, state.bodies[index], workspace);
+}
+
+bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
+  if (!model.engine.aero.shadowing) return false;
+  workspace.sync(state);
+  ShadowScene& scene = workspace.shadow_scene();
+  const auto casts = [](const BodyState& body) {
+    return body.alive && !body.demised && !body.model->point_mass;
+  };
+  // Floating origin O (ECEF axes): the centre of mass of the heaviest body, so Embree's floats stay metres.
+  std::size_t heaviest = 0;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (casts(state.bodies[i]) &&
+        (!casts(state.bodies[heaviest]) || state.bodies[i].mass_kg > state.bodies[heaviest].mass_kg)) {
+      heaviest = i;
+    }
+  }
+  const Vec3 origin_F = state.bodies[heaviest].r_BF_F_m;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    const BodyState& body = state.bodies[i];
+    scene.set_enabled(static_cast<int>(i), casts(body));
+    if (casts(body))
+      scene.set_pose(static_cast<int>(i), body.q_FB.toRotationMatrix(), body.r_BF_F_m - origin_F);
+  }
+  scene.commit();
+
+  bool changed = false;
+  std::vector<std::uint8_t>& previous = workspace.stages().previous_flags;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     BodyState& body = state.bodies[i];
-    if (body_model.point_mass || body.demised) continue;
-    // One body: its own frame is the floating origin, so the pose is the identity.
+    if (!casts(body)) continue;
     const Vec3 flow_dir_B = -(body.q_FB.conjugate() * body.v_BF_F_m_s).normalized();
     if (!flow_dir_B.allFinite()) continue;
-    workspace.shadow_rays += workspace.shadow_scene().compute_shadowed(
-        static_cast<int>(i), body_model.panels_B, flow_dir_B, body.shadowed);
+    const double height_m = ecef_to_geodetic(body.r_BF_F_m).height_m;
+    const double knudsen = model.atmosphere.at(height_m, model.environment.density_factor).mean_free_path_m /
+                           body.model->reference_length_m;
+    const ShadowRays rays = leeward_panels_loaded(knudsen, model.engine.aero) ? ShadowRays::all_panels
+                                                                              : ShadowRays::windward_only;
+    previous.assign(body.shadowed.begin(), body.shadowed.end());
+    workspace.shadow_rays +=
+        scene.compute_shadowed(static_cast<int>(i), body.model->panels_B, flow_dir_B, body.shadowed, rays);
+    changed = changed || previous != body.shadowed;
   }
+  return changed;
 }
 
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
-  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
-    const BodyState& body = state.bodies[i];
-    const BodyLoads loads = body_loads(model, state, i, workspace);
-    const double windward_area = loads.aero.wetted_area_m2 + loads.aero.shadowed_area_m2;
-    std::vector<double>& rows = record.bodies[i].rows;
-    const std::size_t start = rows.size();
-    rows.resize(start + body_sample_width());
-    double* row = rows.data() + start;
-    auto put = [&](std::string_view name, std::initializer_list<double> values) {
-      std::copy(values.begin(), values.end(), row + body_sample_offset(name));
-    };
-    put("t_s", {state.t_s});
-    put("altitude_m", {loads.geodetic.height_m});
-    put("latitude_deg", {loads.geodetic.latitude_rad * kDegPerRad});
-    put("longitude_deg", {loads.geodetic.longitude_rad * kDegPerRad});
-    put("speed_m_s", {loads.speed_m_s});
-    put("r_BF_F_m", {body.r_BF_F_m.x(), body.r_BF_F_m.y(), body.r_BF_F_m.z()});
-    put("v_BF_F_m_s", {body.v_BF_F_m_s.x(), body.v_BF_F_m_s.y(), body.v_BF_F_m_s.z()});
-    put("q_FB_wxyz", {body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z()});
-    put("omega_B_rad_s", {body.omega_BI_B_rad_s.x(), body.omega_BI_B_rad_s.y(), body.omega_BI_B_rad_s.z()});
-    put("mach", {loads.aero.mach});
-    put("knudsen", {loads.aero.knudsen});
-    put("dynamic_pressure_Pa", {loads.aero.dynamic_pressure_Pa});
-    put("drag_N", {loads.drag_N});
-    put("heat_flux_stag_W_m2", {loads.aero.stagnation_heat_flux_W_m2});
-    put("heat_flux_max_W_m2", {loads.aero.max_panel_heat_flux_W_m2});
-    put("temperature_K", {body.temperature_K});
-    put("mass_kg", {body.mass_kg});
-    put("shadowed_fraction", {windward_area > 0.0 ? loads.aero.shadowed_area_m2 / windward_area : 0.0});
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (state.bodies[i].alive) record_body(model, state, i, workspace, record);
   }
+}
+
+bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
+  StageBuffers& b = workspace.stages();
+  map_components(state, b);
+  std::string cause;
+  for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
+    const TriggerModel& trigger = model.assembly.triggers[t];
+    if (!is_live(model, state, b, t)) continue;
+    bool due = false;
+    if (trigger.spec.quantity == TriggerSpec::Quantity::time) {
+      due = trigger.spec.value <= state.t_s;
+    } else if (is_located(trigger.spec.quantity)) {
+      due = margin(trigger, as_vector(state.bodies[watched_body(trigger, b)])) <= tolerance(model, trigger);
+    }
+    if (!due) continue;
+    state.fired[t] = 1;
+    cause += (cause.empty() ? "" : ", ") + trigger.name;
+  }
+  if (cause.empty()) return false;
+  split_bodies(model, state, workspace, record, cause);
+  return true;
 }
 
 StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
   const EngineSettings& settings = model.engine;
-  const std::size_t n = model.bodies.size();
   StageBuffers& b = workspace.stages();
+  const bool adaptive = settings.integrator == Integrator::dopri5;
 
-  update_shadowing(model, state, workspace);
-  for (std::size_t i = 0; i < n; ++i) {
+  const bool flags_changed = update_shadowing(model, state, workspace);
+  // FSAL: the last stage of the previous step is f(y0) when nothing but the integration changed the state.
+  const bool reuse = adaptive && b.last_stage_is_first && !flags_changed;
+  if (reuse) ++workspace.first_stages_reused;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive) continue;
     b.y0[i] = pack(state.bodies[i]);
     b.scratch[i] = state.bodies[i];
-    b.k[i][0] = derivative(model, model.bodies[i], b.y0[i], b.scratch[i], workspace);
+    b.k[i][0] =
+        reuse ? b.k[i][6] : derivative(model, *state.bodies[i].model, b.y0[i], b.scratch[i], workspace);
   }
+  map_components(state, b);
 
   const double next_output_s = static_cast<double>(state.output_index) * model.output.interval_s;
-  const double stop_time_s = std::min(next_output_s, model.termination.time_s);
-  const bool adaptive = settings.integrator == Integrator::dopri5;
+  double stop_time_s = std::min(next_output_s, model.termination.time_s);
+  for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
+    const TriggerModel& trigger = model.assembly.triggers[t];
+    if (trigger.spec.quantity == TriggerSpec::Quantity::time && is_live(model, state, b, t)) {
+      stop_time_s = std::min(stop_time_s, trigger.spec.value);
+    }
+  }
   // rk4 steps on the grid n * dt_s (exact times, no accumulated sum); dopri5 takes what the error control
   // allows.
   const double next_grid_s = static_cast<double>(state.fixed_steps + 1) * settings.dt_s;
@@ -314,15 +534,15 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   for (;;) {
     const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
     const double dt = lands_on_stop ? stop_time_s - state.t_s : proposal;
-    trial_step(model, workspace, b, dt);
-    if (!all_finite(b)) {
+    trial_step(model, state, workspace, b, dt);
+    if (!all_finite(state, b)) {
       fail(record, RunStatus::failed_nonfinite,
            "non-finite state at t = " + std::to_string(state.t_s) + " s");
       return StepOutcome::failed;
     }
     double growth = 1.0;
     if (adaptive) {
-      const double err = error_norm(model, b);
+      const double err = error_norm(model, state, b);
       growth = err > 0.0 ? std::clamp(0.9 * std::pow(err, -0.2), 0.2, 5.0) : 5.0;
       if (err > 1.0) {
         ++record.counters.steps_rejected;
@@ -344,60 +564,74 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       return StepOutcome::failed;
     }
 
-    // Termination altitude crossed inside the step: find the crossing by the Illinois method on the step
-    // length.
-    if (lowest_altitude_m(b) < model.termination.altitude_m) {
-      double lo = 0.0, f_lo = lowest_altitude_m(state) - model.termination.altitude_m;
-      double hi = dt, f_hi = lowest_altitude_m(b) - model.termination.altitude_m;
-      int side = 0;
-      double tau = hi;
-      for (int iteration = 0; iteration < 100; ++iteration) {
-        tau = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-        trial_step(model, workspace, b, tau);
-        const double f = lowest_altitude_m(b) - model.termination.altitude_m;
-        if (std::abs(f) <= settings.event_tolerance_m) break;
-        if (f > 0.0) {
-          lo = tau, f_lo = f;
-          if (side == -1) f_hi *= 0.5;
-          side = -1;
-        } else {
-          hi = tau, f_hi = f;
-          if (side == 1) f_lo *= 0.5;
-          side = 1;
-        }
+    // Events inside the step: the termination altitude (lowest living body) and altitude and temperature
+    // triggers, each located by the Illinois method on the step length; the earliest one ends the step.
+    const double termination_m = model.termination.altitude_m;
+    const auto termination_margin = [&] { return lowest_altitude_m(state, b.y_new) - termination_m; };
+    double earliest = dt;
+    int first_event = -2;  // -2 none, -1 termination, else a trigger
+    if (termination_margin() < 0.0) {
+      earliest = locate(model, state, workspace, b, dt, lowest_altitude_m(state, b.y0) - termination_m,
+                        termination_margin(), settings.event_tolerance_m, termination_margin);
+      first_event = -1;
+      trial_step(model, state, workspace, b, dt);
+    }
+    for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
+      const TriggerModel& trigger = model.assembly.triggers[t];
+      if (!is_located(trigger.spec.quantity) || !is_live(model, state, b, t)) continue;
+      const std::size_t body = watched_body(trigger, b);
+      const auto trigger_margin = [&] { return margin(trigger, b.y_new[body]); };
+      if (!(trigger_margin() <= 0.0)) continue;
+      const double tau = locate(model, state, workspace, b, dt, margin(trigger, b.y0[body]), trigger_margin(),
+                                tolerance(model, trigger), trigger_margin);
+      trial_step(model, state, workspace, b, dt);
+      if (tau < earliest || first_event == -2) {
+        earliest = tau;
+        first_event = static_cast<int>(t);
       }
+    }
+    if (first_event != -2) {
+      trial_step(model, state, workspace, b, earliest);
       commit(b, state);
-      state.t_s += tau;
-      state.finished = true;
-      record.events.push_back(
-          {state.t_s, lowest_altitude_m(state), "termination", model.bodies.front().name,
-           "termination altitude " + std::to_string(model.termination.altitude_m / 1000.0) + " km reached"});
-      return StepOutcome::finished;
+      state.t_s += earliest;
+      state.dt_next_s = std::min(std::max(earliest, dt * growth), settings.dt_max_s);
+      b.last_stage_is_first = adaptive;
+      if (first_event == -1) {
+        state.finished = true;
+        record.events.push_back(
+            {state.t_s, lowest_altitude_m(state, b.y_new), "termination", state.bodies.front().model->name,
+             "termination altitude " + std::to_string(termination_m / 1000.0) + " km reached"});
+        return StepOutcome::finished;
+      }
+      fire_due_triggers(model, state, workspace, record);
+      return StepOutcome::advanced;
     }
 
     commit(b, state);
+    b.last_stage_is_first = adaptive;
     state.dt_next_s = std::min(dt * growth, settings.dt_max_s);
     if (lands_on_stop) {
-      state.t_s = stop_time_s;  // exact: output times are integer multiples of the interval
+      state.t_s = stop_time_s;  // exact: output and trigger times are landed on, not summed to
       if (stop_time_s == next_output_s) {
         record_sample(model, state, workspace, record);
         ++state.output_index;
       }
       if (stop_time_s >= model.termination.time_s) {
         state.finished = true;
-        record.events.push_back({state.t_s, lowest_altitude_m(state), "termination",
-                                 model.bodies.front().name,
+        record.events.push_back({state.t_s, lowest_altitude_m(state, b.y_new), "termination",
+                                 state.bodies.front().model->name,
                                  "time limit " + std::to_string(model.termination.time_s) + " s reached"});
         return StepOutcome::finished;
       }
-      // Keep the step the error control wanted, not the one shortened to land on the output time.
+      fire_due_triggers(model, state, workspace, record);
+      // Keep the step the error control wanted, not the one shortened to land on the stop time.
       if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
     } else if (adaptive) {
       state.t_s += dt;
     } else {
       state.t_s = next_grid_s;
     }
-    // An output time that coincides with a grid time up to rounding completes that grid step.
+    // A stop time that coincides with a grid time up to rounding completes that grid step.
     if (!adaptive && std::abs(state.t_s - next_grid_s) <= 1e-9 * settings.dt_s) ++state.fixed_steps;
     return StepOutcome::advanced;
   }
@@ -405,15 +639,23 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
 
 RunRecord run(const Model& model, State& state, Workspace& workspace) {
   RunRecord record;
-  for (const BodyModel& body : model.bodies) record.bodies.push_back({body.name, {}});
+  workspace.sync(state);
   record_sample(model, state, workspace, record);
   ++state.output_index;
+  fire_due_triggers(model, state, workspace, record);
   while (!state.finished) {
     if (step(model, state, workspace, record) == StepOutcome::failed) break;
   }
-  const BodyTrack& first = record.bodies.front();
-  if (first.rows[(first.sample_count() - 1) * body_sample_width()] != state.t_s) {
-    record_sample(model, state, workspace, record);  // the final state, wherever the run ended
+  // The final state, wherever the run ended, for every body whose last row is not already at that time.
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive) continue;
+    const auto track = std::find_if(record.bodies.begin(), record.bodies.end(), [&](const BodyTrack& t) {
+      return t.name == state.bodies[i].model->name;
+    });
+    if (track == record.bodies.end() ||
+        track->rows[(track->sample_count() - 1) * body_sample_width()] != state.t_s) {
+      record_body(model, state, i, workspace, record);
+    }
   }
   record.counters.aero_evaluations = workspace.aero_evaluations;
   record.counters.shadow_rays = workspace.shadow_rays;

@@ -12,7 +12,8 @@ namespace breakup::engine {
 class ShadowScene;
 struct StageBuffers;
 
-/// Per-run scratch space: the Embree scene and integrator buffers. Sized once, reused every step.
+/// Per-run scratch space: the Embree scene (one geometry per body, instanced) and the integrator buffers,
+/// sized once for body_capacity(model) bodies and reused every step.
 class Workspace {
  public:
   explicit Workspace(const Model& model);
@@ -20,14 +21,20 @@ class Workspace {
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
 
+  /// Adds the geometry of bodies that appeared in `state` since the last call (after a split; a
+  /// workspace may also take over a copied State). Allocates only when there are new bodies.
+  void sync(const State& state);
+
   ShadowScene& shadow_scene() { return *shadow_scene_; }
   StageBuffers& stages() { return *stages_; }
-  std::uint64_t shadow_rays = 0;       ///< rays cast so far
-  std::uint64_t aero_evaluations = 0;  ///< panel-method evaluations so far
+  std::uint64_t shadow_rays = 0;          ///< rays cast so far
+  std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations so far
+  std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
 
  private:
   std::unique_ptr<ShadowScene> shadow_scene_;
   std::unique_ptr<StageBuffers> stages_;
+  std::size_t synced_bodies_ = 0;
 };
 
 /// Loads and flow conditions of one body at one state (what the recorder and the ODE both need).
@@ -40,22 +47,33 @@ struct BodyLoads {
   double drag_N = 0.0;            ///< [N] force component against the Earth-relative velocity
 };
 
-/// Loads on body `index` in `state` (shadow flags as stored in the state).
+/// Loads on body `index` of `state` (shadow flags as stored in the state).
 BodyLoads body_loads(const Model& model, const State& state, std::size_t index, Workspace& workspace);
 
-/// Recomputes the per-panel shadow flags of every body for the current state.
-void update_shadowing(const Model& model, State& state, Workspace& workspace);
+/// Recomputes the per-panel shadow flags of every living body for the current state: all bodies in the
+/// one scene, posed in a floating origin at the centre of mass of the heaviest body; leeward panels get
+/// visibility rays where free-molecular loads reach them (leeward_panels_loaded at the body's own Knudsen
+/// number). Returns whether any flag changed.
+bool update_shadowing(const Model& model, State& state, Workspace& workspace);
 
 enum class StepOutcome { advanced, finished, failed };
 
-/// One accepted integration step (adaptive: retried internally until the error test passes), stopping exactly
-/// at output times, at the time limit, and within event_tolerance_m of the termination altitude.
+/// One accepted integration step (adaptive: retried internally until the error test passes), stopping
+/// exactly at output times, at the time limit and at time triggers, and within the event tolerance of
+/// the termination altitude and of altitude and temperature triggers; a fired trigger splits its body.
 StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record);
 
 /// Runs from `state` to termination, recording samples at every output interval.
 RunRecord run(const Model& model, State& state, Workspace& workspace);
 
-/// Appends one sample row for every body to the record's tracks.
+/// Appends one sample row for every living body to its track (a new track for a new name).
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
+
+/// Fires every trigger that is due in `state` (altitude or temperature at or past its value, a time
+/// trigger at or before state.t_s) and splits the bodies concerned; returns whether any fired.
+bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, RunRecord& record);
+
+/// [K] Temperature triggers are located to within this.
+inline constexpr double kTemperatureEventTolerance_K = 1e-3;
 
 }  // namespace breakup::engine

@@ -1,6 +1,7 @@
 #pragma once
 // Typed description of one case, as parsed from a case file by io/. Pure data: every field is SI
 // and names its unit; angles are radians here even where the file says degrees.
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <utility>
@@ -103,6 +104,42 @@ struct EngineSettings {
   double radiation_sink_temperature_K = 273.0;  ///< [K] bodies re-radiate towards this temperature (TITAN: 273 K)
 };
 
+/// What makes a joint or a release mounting fail. Located like the termination altitude (altitude,
+/// temperature) or landed on exactly (time).
+struct TriggerSpec {
+  enum class Quantity {
+    none,         ///< never fails: the components are one rigid group for the whole run
+    altitude,     ///< geodetic height of the body holding the joint, descending through `value`
+    time,         ///< flight time reaches `value`
+    temperature,  ///< lumped temperature of the body holding `component` reaches `value`
+  };
+  Quantity quantity = Quantity::none;
+  double value = 0.0;         ///< [m] altitude, [s] time or [K] temperature, by `quantity`
+  std::size_t component = 0;  ///< temperature: index into CaseSpec::components of the watched component
+};
+
+/// A rigid connection: its components are one body (with whatever else they are joined to) until the
+/// trigger fires.
+struct JointSpec {
+  std::string name;
+  std::vector<std::size_t> components;  ///< indices into CaseSpec::components, two or more
+  TriggerSpec trigger;
+};
+
+/// A release mounting: `component` (with everything joined to it) is attached to each of `hosts` until
+/// the trigger fires, then it comes loose from all of them at once.
+struct ReleaseSpec {
+  std::size_t component = 0;       ///< index into CaseSpec::components
+  std::vector<std::size_t> hosts;  ///< components it is mounted on (indices)
+  TriggerSpec trigger;
+};
+
+/// A stable name: the body holding `component` is called `name` (docs/config.md has the exact rule).
+struct BodyNameSpec {
+  std::string name;
+  std::size_t component = 0;  ///< index into CaseSpec::components
+};
+
 struct TerminationSpec {
   double altitude_m = 0.0;  ///< [m] stop when descending through it
   double time_s = 0.0;      ///< [s] stop at this flight time
@@ -118,6 +155,9 @@ struct CaseSpec {
   std::string source_text;  ///< the case file's text, stored with the results
   std::string source_path;
   std::vector<ComponentSpec> components;
+  std::vector<JointSpec> joints;
+  std::vector<ReleaseSpec> releases;
+  std::vector<BodyNameSpec> body_names;
   InitialSpec initial;
   EnvironmentSpec environment;
   EngineSettings engine;

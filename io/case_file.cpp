@@ -8,6 +8,7 @@
 #include <optional>
 #include <set>
 
+#include "engine/assembly.hpp"
 #include "engine/frames.hpp"
 #include "engine/primitives.hpp"
 #include "io/atmosphere_file.hpp"
@@ -416,6 +417,264 @@ EngineInput read_engine(const std::optional<ConfigTable>& table, const fs::path&
   return input;
 }
 
+// ---- assembly: joints, release mountings, body names ----
+
+/// A string array such as joint[].components. ConfigTable reads no string arrays, so the value comes from
+/// `raw` (the same document parsed by toml++) and the ConfigTable look-up only marks the key as read.
+std::vector<std::pair<std::string, std::pair<int, int>>> read_string_list(const ConfigTable& table,
+                                                                          const toml::table& raw,
+                                                                          std::string_view key) {
+  const toml::array* array = raw[key].as_array();
+  if (array == nullptr) {
+    if (!table.contains(key)) throw table.error(key, "missing required key");
+    throw table.error(key, "expected an array of component names");
+  }
+  try {
+    table.string(key);  // marks the value as read; an array is never a string
+  } catch (const InputError&) {
+  }
+  std::vector<std::pair<std::string, std::pair<int, int>>> names;
+  for (const toml::node& element : *array) {
+    const auto name = element.value<std::string>();
+    const std::pair<int, int> where{static_cast<int>(element.source().begin.line),
+                                    static_cast<int>(element.source().begin.column)};
+    if (!name || name->empty()) {
+      const auto [line, column] = where;
+      throw InputError(table.error(key, "").file, line, column, table.path(key),
+                       "expected a non-empty component name (a string)");
+    }
+    names.emplace_back(*name, where);
+  }
+  return names;
+}
+
+struct AssemblyInput {
+  std::map<std::string, std::size_t> component_index;
+  std::vector<std::string> component_names;
+};
+
+std::string known_components(const AssemblyInput& input) {
+  std::string known;
+  for (const std::string& name : input.component_names) known += (known.empty() ? "" : ", ") + name;
+  return known;
+}
+
+std::size_t component_named(const AssemblyInput& input, const ConfigTable& table, std::string_view key,
+                            const std::string& name, std::pair<int, int> where = {0, 0}) {
+  const auto found = input.component_index.find(name);
+  if (found != input.component_index.end()) return found->second;
+  const std::string message = "unknown component \"" + name + "\"; the case has: " + known_components(input);
+  if (where.first == 0) throw table.error(key, message);
+  throw InputError(table.error(key, "").file, where.first, where.second, table.path(key), message);
+}
+
+engine::TriggerSpec read_trigger(const ConfigTable& owner, const AssemblyInput& input) {
+  engine::TriggerSpec trigger;
+  if (owner.is_string("trigger")) {
+    owner.choice("trigger", {"none"});
+    return trigger;
+  }
+  if (owner.contains("trigger") && !owner.is_table("trigger")) {
+    throw owner.error("trigger", "expected \"none\" or a table such as { altitude_km = 73.0 }");
+  }
+  const ConfigTable table = owner.table("trigger");
+  const bool altitude = table.contains("altitude_km");
+  const bool time = table.contains("time_s");
+  const bool temperature = table.contains("temperature_K");
+  if (altitude + time + temperature != 1) {
+    throw owner.error("trigger",
+                      "a trigger is on exactly one quantity: altitude_km, time_s or temperature_K "
+                      "(temperature_K with component), or the string \"none\"");
+  }
+  if (!temperature && table.contains("component")) {
+    throw table.error("component", "applies only to a temperature_K trigger");
+  }
+  if (altitude) {
+    trigger.quantity = engine::TriggerSpec::Quantity::altitude;
+    trigger.value = table.number("altitude_km", Interval::closed(0.0, 1000.0)) * 1e3;
+  } else if (time) {
+    trigger.quantity = engine::TriggerSpec::Quantity::time;
+    trigger.value = table.number("time_s", Interval::non_negative());
+  } else {
+    trigger.quantity = engine::TriggerSpec::Quantity::temperature;
+    trigger.value = table.number("temperature_K", Interval::positive());
+    trigger.component = component_named(input, table, "component", table.string("component"));
+  }
+  return trigger;
+}
+
+/// The tables of an optional array of tables ([[joint]] may be left out).
+std::vector<ConfigTable> optional_table_array(const ConfigTable& root, std::string_view key) {
+  return root.contains(key) ? root.table_array(key) : std::vector<ConfigTable>{};
+}
+
+struct AssemblyTables {
+  std::vector<ConfigTable> joints, releases, body_names;
+  std::optional<ConfigTable> assembly;
+  double overlap_tolerance_m = 1e-3;
+};
+
+AssemblyTables read_assembly(const ConfigTable& root, const toml::table& raw, const AssemblyInput& input,
+                             engine::CaseSpec& spec) {
+  AssemblyTables tables{optional_table_array(root, "joint"), optional_table_array(root, "release"),
+                        optional_table_array(root, "body_name"), root.optional_table("assembly")};
+  if (tables.assembly) {
+    tables.overlap_tolerance_m = tables.assembly->number_or("overlap_tolerance_m", tables.overlap_tolerance_m,
+                                                            Interval::non_negative());
+  }
+  std::map<std::string, int> joint_lines;
+  for (std::size_t j = 0; j < tables.joints.size(); ++j) {
+    const ConfigTable& table = tables.joints[j];
+    engine::JointSpec joint;
+    joint.name = table.string("name");
+    const auto [entry, inserted] = joint_lines.emplace(joint.name, table.location("name").first);
+    if (!inserted) {
+      throw table.error("name",
+                        "duplicate joint name (first used on line " + std::to_string(entry->second) + ")");
+    }
+    const auto names = read_string_list(table, *raw["joint"][j].as_table(), "components");
+    for (const auto& [name, where] : names) {
+      const std::size_t index = component_named(input, table, "components", name, where);
+      if (std::find(joint.components.begin(), joint.components.end(), index) != joint.components.end()) {
+        throw InputError(table.error("components", "").file, where.first, where.second,
+                         table.path("components"), "component \"" + name + "\" is listed twice");
+      }
+      joint.components.push_back(index);
+    }
+    if (joint.components.size() < 2) throw table.error("components", "a joint joins at least two components");
+    joint.trigger = read_trigger(table, input);
+    spec.joints.push_back(std::move(joint));
+  }
+  std::map<std::size_t, int> release_lines;
+  for (std::size_t r = 0; r < tables.releases.size(); ++r) {
+    const ConfigTable& table = tables.releases[r];
+    engine::ReleaseSpec release;
+    release.component = component_named(input, table, "component", table.string("component"));
+    const auto [entry, inserted] =
+        release_lines.emplace(release.component, table.location("component").first);
+    if (!inserted) {
+      throw table.error("component",
+                        "the component is already released on line " + std::to_string(entry->second));
+    }
+    if (table.contains("hosts")) {
+      for (const auto& [name, where] : read_string_list(table, *raw["release"][r].as_table(), "hosts")) {
+        const std::size_t host = component_named(input, table, "hosts", name, where);
+        if (host == release.component) {
+          throw InputError(table.error("hosts", "").file, where.first, where.second, table.path("hosts"),
+                           "a component is not its own host");
+        }
+        release.hosts.push_back(host);
+      }
+    }
+    release.trigger = read_trigger(table, input);
+    spec.releases.push_back(std::move(release));
+  }
+  std::map<std::string, int> name_lines;
+  std::map<std::size_t, int> named_components;
+  for (const ConfigTable& table : tables.body_names) {
+    engine::BodyNameSpec entry;
+    entry.name = table.string("name");
+    entry.component = component_named(input, table, "contains", table.string("contains"));
+    const auto [line, inserted] = name_lines.emplace(entry.name, table.location("name").first);
+    if (!inserted) {
+      throw table.error("name",
+                        "duplicate body name (first used on line " + std::to_string(line->second) + ")");
+    }
+    const auto component = input.component_index.find(entry.name);
+    if (component != input.component_index.end() && component->second != entry.component) {
+      throw table.error("name", "is the name of another component (\"" + entry.name +
+                                    "\"): the two bodies' records would share it");
+    }
+    const auto [named, fresh] = named_components.emplace(entry.component, table.location("contains").first);
+    if (!fresh) {
+      throw table.error("contains",
+                        "the component already names a body on line " + std::to_string(named->second));
+    }
+    spec.body_names.push_back(entry);
+  }
+  return tables;
+}
+
+/// Components held together for the whole run (joints that never fail): group[c] is c's group root.
+std::vector<std::size_t> permanent_groups(const engine::CaseSpec& spec) {
+  engine::CaseSpec rigid;
+  rigid.components.resize(spec.components.size());
+  for (const engine::JointSpec& joint : spec.joints) {
+    if (joint.trigger.quantity == engine::TriggerSpec::Quantity::none) rigid.joints.push_back(joint);
+  }
+  const engine::Assembly assembly = engine::build_assembly(rigid);
+  std::vector<std::size_t> group(spec.components.size());
+  engine::partition(assembly, std::vector<std::uint8_t>(assembly.triggers.size(), 0), group);
+  return group;
+}
+
+bool boxes_touch(const engine::Aabb& a, const engine::Aabb& b, double tolerance_m) {
+  return ((a.min_m.array() - tolerance_m) <= b.max_m.array()).all() &&
+         ((b.min_m.array() - tolerance_m) <= a.max_m.array()).all();
+}
+
+/// Checks that need the meshes: default release hosts, releases that could never free their component,
+/// components of different bodies overlapping at the start, and the point-mass model on a multi-body case.
+void check_assembly(engine::CaseSpec& spec, const AssemblyTables& tables, const ConfigTable& root,
+                    const std::vector<ComponentInput>& inputs) {
+  const std::vector<std::size_t> rigid = permanent_groups(spec);
+  std::vector<engine::Aabb> boxes;
+  for (const engine::ComponentSpec& component : spec.components)
+    boxes.push_back(engine::bounding_box(component.mesh));
+  for (std::size_t r = 0; r < spec.releases.size(); ++r) {
+    engine::ReleaseSpec& release = spec.releases[r];
+    const ConfigTable& table = tables.releases[r];
+    if (release.hosts.empty()) {
+      // Everything the released group touches (bounding boxes within the overlap tolerance).
+      for (std::size_t host = 0; host < spec.components.size(); ++host) {
+        if (rigid[host] == rigid[release.component]) continue;
+        for (std::size_t member = 0; member < spec.components.size(); ++member) {
+          if (rigid[member] == rigid[release.component] &&
+              boxes_touch(boxes[member], boxes[host], tables.overlap_tolerance_m)) {
+            release.hosts.push_back(host);
+            break;
+          }
+        }
+      }
+      if (release.hosts.empty()) {
+        throw table.error("component", "the component touches no other component: give hosts = [...]");
+      }
+    }
+    for (std::size_t host : release.hosts) {
+      if (rigid[host] == rigid[release.component]) {
+        throw table.error(table.contains("hosts") ? "hosts" : "component",
+                          "\"" + spec.components[host].name + "\" is joined to \"" +
+                              spec.components[release.component].name +
+                              "\" by joints with trigger \"none\": the release could never free it");
+      }
+    }
+  }
+  const bool one_body =
+      std::all_of(rigid.begin(), rigid.end(), [&](std::size_t g) { return g == rigid.front(); });
+  if (spec.engine.point_mass && !one_body) {
+    throw root.error("engine",
+                     "point_mass applies to a case that stays one body (join every component by "
+                     "joints with trigger \"none\")");
+  }
+  // Components that are (or can become) separate bodies must not start inside one another.
+  for (std::size_t a = 0; a < spec.components.size(); ++a) {
+    for (std::size_t b = a + 1; b < spec.components.size(); ++b) {
+      if (rigid[a] == rigid[b] || !boxes_touch(boxes[a], boxes[b], 0.0)) continue;
+      const double depth_m =
+          std::max(engine::overlap_depth_m(spec.components[a].mesh, spec.components[b].mesh),
+                   engine::overlap_depth_m(spec.components[b].mesh, spec.components[a].mesh));
+      if (depth_m > tables.overlap_tolerance_m) {
+        throw inputs[b].table.error(
+            "name", "overlaps component \"" + spec.components[a].name + "\" by " + format_number(depth_m) +
+                        " m at the start, more than assembly.overlap_tolerance_m = " +
+                        format_number(tables.overlap_tolerance_m) +
+                        " m; they can be separate bodies, so move them apart (or join them by a joint with "
+                        "trigger \"none\")");
+      }
+    }
+  }
+}
+
 // ---- overrides (applied to the case text, so that every value goes through the parser's checks) ----
 
 /// Array-of-tables sections whose elements an override addresses by name ("joint.<name>....").
@@ -461,11 +720,13 @@ bool is_non_numeric_key(std::string_view schema) {
                                                        "joint[].trigger.component",
                                                        "release",
                                                        "release[].component",
+                                                       "release[].hosts",
                                                        "release[].trigger",
                                                        "release[].trigger.component",
                                                        "body_name",
                                                        "body_name[].name",
                                                        "body_name[].contains",
+                                                       "assembly",
                                                        "collision",
                                                        "collision.stabilisation"};
   return keys.count(schema) != 0;
@@ -828,6 +1089,14 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
     }
   }
 
+  AssemblyInput assembly_input;
+  for (std::size_t c = 0; c < components.size(); ++c) {
+    assembly_input.component_index.emplace(components[c].name, c);
+    assembly_input.component_names.push_back(components[c].name);
+  }
+  const toml::table raw = toml::parse(document.text(), document.file_name());
+  const AssemblyTables assembly_tables = read_assembly(root, raw, assembly_input, spec);
+
   const ConfigTable initial = root.table("initial");
   spec.initial = read_initial(initial);
   EnvironmentInput environment = read_environment(root.optional_table("environment"), case_dir);
@@ -849,6 +1118,7 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
   document.reject_unread_keys();
 
   for (const ComponentInput& input : components) spec.components.push_back(build_component(input));
+  check_assembly(spec, assembly_tables, root, components);
   if (environment.atmosphere_table) {
     require_regular_file(*environment.atmosphere_table, "table", environment.atmosphere_file);
     try {
@@ -965,6 +1235,27 @@ std::vector<std::string> case_keys() {
       "engine.point_mass.cd",
       "engine.point_mass.cd_table",
       "engine.point_mass.table_variable",
+      "joint",
+      "joint[].name",
+      "joint[].components",
+      "joint[].trigger",
+      "joint[].trigger.altitude_km",
+      "joint[].trigger.time_s",
+      "joint[].trigger.temperature_K",
+      "joint[].trigger.component",
+      "release",
+      "release[].component",
+      "release[].hosts",
+      "release[].trigger",
+      "release[].trigger.altitude_km",
+      "release[].trigger.time_s",
+      "release[].trigger.temperature_K",
+      "release[].trigger.component",
+      "body_name",
+      "body_name[].name",
+      "body_name[].contains",
+      "assembly",
+      "assembly.overlap_tolerance_m",
       "termination",
       "termination.altitude_km",
       "termination.time_s",

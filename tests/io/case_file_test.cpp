@@ -345,7 +345,7 @@ TEST(CaseFileErrors, UnknownKeysAnywhere) {
       "material = \"test_metal\"\nmaterail = \"x\"\n";
   expect_error(second, "materail", "component[1].materail", "did you mean 'material'");
   // An unknown section lists nothing to suggest but is still named.
-  expect_error(kBase + "[joint]\nname = \"j\"\n", "[joint]", "joint", "unknown key");
+  expect_error(kBase + "[hinge]\nname = \"j\"\n", "[hinge]", "hinge", "unknown key");
   // A misspelled required key is reported as the misspelling, not as "missing".
   expect_error(replaced(kBase, "heading_deg", "headng_deg"), "headng_deg", "initial.headng_deg",
                "did you mean 'heading_deg'");
@@ -677,6 +677,137 @@ TEST(CaseOverrides, TargetsTheCaseCannotTake) {
   EXPECT_NE(twice.message.find("overridden twice"), std::string::npos) << twice.what();
 }
 
+// ---- assemblies ----
+
+// Three 1 m cubes in a row touching at their faces, and a small sphere touching the last one.
+const std::string kAssembly = kBase + R"([[component]]
+name = "a"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [10.0, 0.0, 0.0]
+[[component]]
+name = "b"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [11.0, 0.0, 0.0]
+[[component]]
+name = "c"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [12.0, 0.0, 0.0]
+[[component]]
+name = "d"
+shape = { type = "sphere", radius_m = 0.2, subdivisions = 1 }
+material = "test_metal"
+position_m = [12.7, 0.0, 0.0]
+[[joint]]
+name = "ab"
+components = ["a", "b"]
+trigger = { altitude_km = 73.0 }
+[[joint]]
+name = "bc"
+components = ["b", "c"]
+trigger = { temperature_K = 900.0, component = "c" }
+[[joint]]
+name = "ball_to_a"
+components = ["ball", "a"]
+trigger = "none"
+[[release]]
+component = "d"
+trigger = { time_s = 5 }
+[[body_name]]
+name = "main"
+contains = "a"
+)";
+
+TEST(CaseFile, AssemblyIsRead) {
+  const engine::CaseSpec spec = load_case(write_case(kAssembly, "assembly"));
+  using Quantity = engine::TriggerSpec::Quantity;
+  ASSERT_EQ(spec.joints.size(), 3u);
+  EXPECT_EQ(spec.joints[0].name, "ab");
+  EXPECT_EQ(spec.joints[0].components, (std::vector<std::size_t>{1, 2}));  // component order: ball a b c d
+  EXPECT_EQ(spec.joints[0].trigger.quantity, Quantity::altitude);
+  EXPECT_EQ(spec.joints[0].trigger.value, 73e3);  // km -> m
+  EXPECT_EQ(spec.joints[1].trigger.quantity, Quantity::temperature);
+  EXPECT_EQ(spec.joints[1].trigger.value, 900.0);
+  EXPECT_EQ(spec.joints[1].trigger.component, 3u);
+  EXPECT_EQ(spec.joints[2].trigger.quantity, Quantity::none);
+  ASSERT_EQ(spec.releases.size(), 1u);
+  EXPECT_EQ(spec.releases[0].component, 4u);
+  // No hosts given: the one component it touches, c (bounding boxes meet at x = 12.5).
+  EXPECT_EQ(spec.releases[0].hosts, (std::vector<std::size_t>{3}));
+  EXPECT_EQ(spec.releases[0].trigger.quantity, Quantity::time);
+  EXPECT_EQ(spec.releases[0].trigger.value, 5.0);
+  ASSERT_EQ(spec.body_names.size(), 1u);
+  EXPECT_EQ(spec.body_names[0].name, "main");
+  EXPECT_EQ(spec.body_names[0].component, 1u);
+
+  // Overrides reach triggers by joint name and by released component.
+  const engine::CaseSpec changed =
+      load_case(write_case(kAssembly, "assembly_override"),
+                std::vector<CaseOverride>{{"joint.ab.trigger.altitude_km", {70.5}},
+                                          {"release.d.trigger.time_s", {7.0}}});
+  EXPECT_EQ(changed.joints[0].trigger.value, 70.5e3);
+  EXPECT_EQ(changed.releases[0].trigger.value, 7.0);
+  const fs::path file = write_case(kAssembly, "assembly_targets");
+  EXPECT_NO_THROW(validate_override_target(file, "joint.bc.trigger.temperature_K", 1));
+  try {
+    validate_override_target(file, "joint.bc.trigger.altitude_km", 1);
+    ADD_FAILURE() << "an altitude override of a temperature trigger was accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.key, "joint.bc.trigger.altitude_km");
+    EXPECT_NE(error.message.find("not on altitude_km"), std::string::npos) << error.what();
+  }
+}
+
+TEST(CaseFileErrors, BadAssemblies) {
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a", "bb"])"), "\"bb\"",
+               "joint[0].components", "unknown component \"bb\"; the case has: ball, a, b, c, d");
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a", "a"])"), "\"a\"]",
+               "joint[0].components", "listed twice");
+  expect_error(replaced(kAssembly, "name = \"bc\"", "name = \"ab\""), "name = \"ab\"\ncomponents = [\"b\"",
+               "joint[1].name", "duplicate joint name (first used on line");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }", "trigger = { pressure_Pa = 3.0 }"),
+               "trigger = { pressure_Pa", "joint[0].trigger", "exactly one quantity");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }",
+                        "trigger = { altitude_km = 73.0, time_s = 3.0 }"),
+               "trigger = { altitude_km = 73.0, time_s", "joint[0].trigger", "exactly one quantity");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }",
+                        "trigger = { altitude_km = 73.0, component = \"a\" }"),
+               "\"a\" }", "joint[0].trigger.component", "only to a temperature_K trigger");
+  expect_error(replaced(kAssembly, "component = \"c\" }", "component = \"x\" }"), "\"x\" }",
+               "joint[1].trigger.component", "unknown component \"x\"");
+  expect_error(replaced(kAssembly, "trigger = \"none\"", "trigger = \"never\""), "\"never\"",
+               "joint[2].trigger", "unknown value \"never\"");
+  expect_error(kAssembly + "[[release]]\ncomponent = \"d\"\ntrigger = \"none\"\n",
+               "\"d\"\ntrigger = \"none\"", "release[1].component", "already released on line");
+  expect_error(kAssembly + "[[body_name]]\nname = \"main\"\ncontains = \"b\"\n",
+               "name = \"main\"\ncontains = \"b\"", "body_name[1].name", "duplicate body name");
+  expect_error(kAssembly + "[[body_name]]\nname = \"b\"\ncontains = \"c\"\n",
+               "name = \"b\"\ncontains = \"c\"", "body_name[1].name", "is the name of another component");
+  // Moved away from everything, d touches nothing: its release has no host.
+  expect_error(replaced(kAssembly, "position_m = [12.7, 0.0, 0.0]", "position_m = [30.0, 0.0, 0.0]"),
+               "component = \"d\"", "release[0].component", "touches no other component");
+  // A release could never free d from a host it is joined to by a joint that never fails.
+  expect_error(replaced(kAssembly, "component = \"d\"\n", "component = \"d\"\nhosts = [\"c\"]\n") +
+                   "[[joint]]\nname = \"weld\"\ncomponents = [\"c\", \"d\"]\ntrigger = \"none\"\n",
+               "hosts = [", "release[0].hosts", "could never free it");
+}
+
+TEST(CaseFileErrors, SeparateBodiesMustNotOverlapAtTheStart) {
+  // b moved 0.3 m into a: the centre of b's -x face lies 0.3 m deep in a (a's +x face is the nearest; the
+  // y and z faces are 1/3 m away from the triangle centroids). a and b are joined by "ab", which can fail,
+  // so they can be separate bodies. (0.3 to the rounding of coordinates near 10 m.)
+  const std::string text =
+      replaced(kAssembly, "position_m = [11.0, 0.0, 0.0]", "position_m = [10.7, 0.0, 0.0]");
+  expect_error(text, "name = \"b\"", "component[2].name", "overlaps component \"a\" by 0.3000000000000");
+  // Within the tolerance it is accepted.
+  EXPECT_NO_THROW(load_case(write_case(text + "[assembly]\noverlap_tolerance_m = 0.31\n", "overlap_ok")));
+  // Joined for good, they are one body and may overlap.
+  EXPECT_NO_THROW(load_case(
+      write_case(replaced(text, "trigger = { altitude_km = 73.0 }", "trigger = \"none\""), "overlap_rigid")));
+}
+
 // ---- the parser reads exactly the documented keys ----
 
 TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
@@ -705,6 +836,12 @@ TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
                   "\nmaterial = \"test_metal\"\n";
   }
   const std::string tail =
+      "[[joint]]\nname = \"j\"\ncomponents = [\"c0\", \"c1\"]\ntrigger = { temperature_K = 900, component = "
+      "\"c0\" }\n"
+      "[[joint]]\nname = \"k\"\ncomponents = [\"c1\", \"c2\"]\ntrigger = { time_s = 1 }\n"
+      "[[release]]\ncomponent = \"c3\"\nhosts = [\"c4\"]\ntrigger = { altitude_km = 70 }\n"
+      "[[body_name]]\nname = \"main\"\ncontains = \"c0\"\n"
+      "[assembly]\noverlap_tolerance_m = 1.0e6\n"
       "[initial.attitude]\nquaternion_wxyz = [1, 0, 0, 0]\n"
       "[environment]\natmosphere = { table = \"atmosphere.csv\" }\n"
       "[engine]\npoint_mass = { reference_area_m2 = 1.0, cd_table = \"cd.csv\", table_variable = \"mach\" "

@@ -20,6 +20,7 @@ Model build_model(const CaseSpec& spec) {
   model.assembly = build_assembly(spec);
   model.body_names = spec.body_names;
   model.case_name = spec.name;
+  model.collision = spec.collision;
   for (const ComponentSpec& component : spec.components) {
     model.components.push_back({component.name, component.mesh,
                                 rigid_mass(compute_mass_properties(component.mesh), component.density_kg_m3),
@@ -54,6 +55,8 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
   body.panels_B = compute_panels(body.mesh_B);
   for (double area : body.panels_B.area_m2) body.surface_area_m2 += area;
   body.reference_length_m = largest_extent_m(body.mesh_B);
+  for (const Vec3& vertex : body.mesh_B.vertices_m)
+    body.bounding_radius_m = std::max(body.bounding_radius_m, vertex.norm());
   const Aabb box = bounding_box(body.mesh_B);
   body.nose_radius_m = model.engine.nose_radius_m.value_or(0.5 * (box.max_m - box.min_m).minCoeff());
   body.point_mass = model.engine.point_mass;

@@ -29,6 +29,7 @@ struct BodyModel {
   double reference_length_m = 0.0;  ///< [m] Knudsen length: largest bounding-box extent
   double nose_radius_m = 0.0;       ///< [m] stagnation heat-flux radius
   double surface_area_m2 = 0.0;     ///< [m^2] total wetted-or-not surface, for re-radiation
+  double bounding_radius_m = 0.0;   ///< [m] largest vertex distance from the centre of mass
   Material material;                ///< thermal properties (those of the most massive component)
   std::optional<PointMassAero> point_mass;  ///< set: drag from a coefficient, no panel method, no heating
 };
@@ -47,6 +48,7 @@ struct Model {
   Assembly assembly;
   std::vector<BodyNameSpec> body_names;
   std::string case_name;
+  CollisionSpec collision;
   Atmosphere atmosphere;
   EnvironmentSpec environment;
   EngineSettings engine;

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <string>
 
+#include "engine/collision.hpp"
 #include "engine/shadow.hpp"
 #include "engine/thermal.hpp"
 
@@ -150,7 +151,55 @@ struct StageBuffers {
   }
 };
 
+/// Collision scratch: the bodies in the floating origin, the contact list, sized once.
+struct CollisionBuffers {
+  std::vector<CollisionBody> bodies;
+  std::vector<Contact> contacts;
+  Vec3 origin_F_m = Vec3::Zero();  ///< [m] the floating origin O of the last fill, ECEF
+  CollisionBuffers(std::size_t capacity, std::size_t max_contacts) : bodies(capacity) {
+    contacts.reserve(max_contacts);
+  }
+};
+
 namespace {
+
+/// Index of the heaviest living body (the floating origin sits at its centre of mass).
+std::size_t heaviest_body(const State& state) {
+  std::size_t heaviest = state.bodies.size();
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!state.bodies[i].alive || state.bodies[i].demised) continue;
+    if (heaviest == state.bodies.size() || state.bodies[i].mass_kg > state.bodies[heaviest].mass_kg)
+      heaviest = i;
+  }
+  return heaviest;
+}
+
+/// Number of bodies that can collide now.
+std::size_t colliding_bodies(const Model& model, const State& state) {
+  if (!model.collision.enabled) return 0;
+  return static_cast<std::size_t>(std::count_if(state.bodies.begin(), state.bodies.end(),
+                                                [](const BodyState& b) { return b.alive && !b.demised; }));
+}
+
+/// The living bodies in O (ECEF axes, origin at the heaviest body): velocities and rates relative to the
+/// Earth, which O shares over a step.
+void fill_collision_bodies(const Model& model, const State& state, CollisionBuffers& buffers) {
+  buffers.origin_F_m = state.bodies[heaviest_body(state)].r_BF_F_m;
+  const Vec3 omega_E_F = earth_rate_F(model);
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    const BodyState& body = state.bodies[i];
+    CollisionBody& out = buffers.bodies[i];
+    out.enabled = body.alive && !body.demised;
+    if (!out.enabled) continue;
+    const double mass = std::max(body.mass_kg, 1e-12 * body.model->mass_kg);
+    out.r_BO_O_m = body.r_BF_F_m - buffers.origin_F_m;
+    out.q_OB = body.q_FB;
+    out.v_BO_O_m_s = body.v_BF_F_m_s;
+    out.omega_B_rad_s = body.omega_BI_B_rad_s - body.q_FB.conjugate() * omega_E_F;
+    out.inverse_mass_1_kg = 1.0 / mass;
+    out.inverse_inertia_B = (body.model->inertia_B_kg_m2 * (mass / body.model->mass_kg)).inverse();
+  }
+}
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2).
 constexpr std::array<std::array<double, 6>, 7> kDopriA{{
@@ -400,13 +449,66 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
   return splits;
 }
 
+/// The step allowed by the collisions from the current state, whose derivative is in the stage buffers'
+/// first stage: the first contact within dt_s, by conservative advancement on the motion with the
+/// step-average velocities v + a dt/2 and rates omega + alpha dt/2 (which end the step where the integrator
+/// will, and stray from its path by at most |a_rel| dt^2 / 8, held below half the skin); and, for bodies
+/// whose swept bounding spheres meet, the study's min(l_ref) / v_rel.
+double collision_step_limit(const Model& model, const State& state, Workspace& workspace, double dt_s) {
+  if (colliding_bodies(model, state) < 2) return dt_s;
+  workspace.sync(state);
+  CollisionBuffers& buffers = workspace.collision_buffers();
+  const StageBuffers& stages = workspace.stages();
+  const ContactSettings& contact = model.collision.contact;
+  fill_collision_bodies(model, state, buffers);
+  const std::size_t n = state.bodies.size();
+  double limit = dt_s;
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const CollisionBody& body_a = buffers.bodies[a];
+      const CollisionBody& body_b = buffers.bodies[b];
+      if (!body_a.enabled || !body_b.enabled) continue;
+      const double v_rel = (body_a.v_BO_O_m_s - body_b.v_BO_O_m_s).norm();
+      const double a_rel = (stages.k[a][0].segment<3>(3) - stages.k[b][0].segment<3>(3)).norm();
+      const double gap = (body_a.r_BO_O_m - body_b.r_BO_O_m).norm() -
+                         state.bodies[a].model->bounding_radius_m - state.bodies[b].model->bounding_radius_m;
+      if (gap > v_rel * dt_s + 0.5 * a_rel * dt_s * dt_s + contact.margin_m) continue;
+      if (v_rel > 0.0) {
+        limit = std::min(limit, std::min(state.bodies[a].model->reference_length_m,
+                                         state.bodies[b].model->reference_length_m) /
+                                    v_rel);
+      }
+      if (a_rel > 0.0) limit = std::min(limit, std::sqrt(4.0 * contact.skin_m / a_rel));
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    CollisionBody& body = buffers.bodies[i];
+    if (!body.enabled) continue;
+    body.v_BO_O_m_s += (0.5 * limit) * stages.k[i][0].segment<3>(3);
+    // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
+    body.omega_B_rad_s += (0.5 * limit) * stages.k[i][0].segment<3>(10);
+  }
+  const ToiResult toi = workspace.collision_world().time_of_impact(
+      std::span<const CollisionBody>(buffers.bodies.data(), n), limit);
+  workspace.collisions.toi_iterations += static_cast<std::uint64_t>(toi.iterations);
+  workspace.collisions.overflow = workspace.collisions.overflow || toi.overflow;
+  if (toi.time_s < limit) ++workspace.collisions.toi_limited_steps;
+  return std::max(toi.time_s, model.engine.dt_min_s);
+}
+
 }  // namespace
 
 Workspace::Workspace(const Model& model)
     : shadow_scene_(std::make_unique<ShadowScene>()),
       stages_(std::make_unique<StageBuffers>(body_capacity(model), model.components.size(),
-                                             model.assembly.triggers.size())) {
-  for (const BodyModel& body : model.bodies) shadow_scene_->add_body(body.mesh_B);
+                                             model.assembly.triggers.size())),
+      collision_world_(std::make_unique<CollisionWorld>(model.collision.contact)),
+      collision_buffers_(
+          std::make_unique<CollisionBuffers>(body_capacity(model), model.collision.contact.max_contacts)) {
+  for (const BodyModel& body : model.bodies) {
+    shadow_scene_->add_body(body.mesh_B);
+    collision_world_->add_body(body.mesh_B);
+  }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
 }
@@ -416,6 +518,7 @@ Workspace::~Workspace() = default;
 void Workspace::sync(const State& state) {
   for (; synced_bodies_ < state.bodies.size(); ++synced_bodies_) {
     shadow_scene_->add_body(state.bodies[synced_bodies_].model->mesh_B);
+    collision_world_->add_body(state.bodies[synced_bodies_].model->mesh_B);
   }
   std::size_t flags = 0;
   for (const BodyState& body : state.bodies) flags = std::max(flags, body.shadowed.size());
@@ -470,6 +573,46 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
   return changed;
 }
 
+bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
+  if (colliding_bodies(model, state) < 2) return false;
+  workspace.sync(state);
+  CollisionBuffers& buffers = workspace.collision_buffers();
+  fill_collision_bodies(model, state, buffers);
+  const std::span<CollisionBody> bodies(buffers.bodies.data(), state.bodies.size());
+  // Only pairs whose bounding spheres come within the margin can have contacts.
+  const double margin_m = model.collision.contact.margin_m;
+  bool close = false;
+  for (std::size_t a = 0; a < bodies.size() && !close; ++a) {
+    for (std::size_t b = a + 1; b < bodies.size() && !close; ++b) {
+      close =
+          bodies[a].enabled && bodies[b].enabled &&
+          (bodies[a].r_BO_O_m - bodies[b].r_BO_O_m).norm() <=
+              state.bodies[a].model->bounding_radius_m + state.bodies[b].model->bounding_radius_m + margin_m;
+    }
+  }
+  if (!close) return false;
+  const ContactReport found = workspace.collision_world().find_contacts(bodies, buffers.contacts);
+  CollisionCounters& counters = workspace.collisions;
+  counters.overflow = counters.overflow || found.overflow;
+  if (buffers.contacts.empty()) return false;
+  const SolveReport solved = workspace.collision_world().resolve(bodies, buffers.contacts, dt_s);
+  ++counters.contact_steps;
+  counters.contacts += buffers.contacts.size();
+  counters.pgs_iterations += static_cast<std::uint64_t>(solved.iterations);
+  counters.max_penetration_m = std::max(counters.max_penetration_m, solved.max_penetration_m);
+  const Vec3 omega_E_F = earth_rate_F(model);
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!bodies[i].enabled) continue;
+    BodyState& body = state.bodies[i];
+    body.r_BF_F_m = buffers.origin_F_m + bodies[i].r_BO_O_m;
+    body.q_FB = bodies[i].q_OB.normalized();
+    body.v_BF_F_m_s = bodies[i].v_BO_O_m_s;
+    body.omega_BI_B_rad_s = bodies[i].omega_B_rad_s + body.q_FB.conjugate() * omega_E_F;
+  }
+  workspace.stages().last_stage_is_first = false;
+  return true;
+}
+
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (state.bodies[i].alive) record_body(model, state, i, workspace, record);
@@ -503,6 +646,17 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   StageBuffers& b = workspace.stages();
   const bool adaptive = settings.integrator == Integrator::dopri5;
 
+  // Contacts first (they change velocities), then shadows, then the step.
+  resolve_contacts(model, state, workspace,
+                   std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
+  if (workspace.collisions.overflow) {
+    fail(record, RunStatus::failed_capacity,
+         "more than collision.max_contacts = " + std::to_string(model.collision.contact.max_contacts) +
+             " contacts (or collision.max_candidates = " +
+             std::to_string(model.collision.contact.max_candidates) +
+             " triangle pairs) at t = " + std::to_string(state.t_s) + " s; raise them");
+    return StepOutcome::failed;
+  }
   const bool flags_changed = update_shadowing(model, state, workspace);
   // FSAL: the last stage of the previous step is f(y0) when nothing but the integration changed the state.
   const bool reuse = adaptive && b.last_stage_is_first && !flags_changed;
@@ -530,6 +684,9 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   double proposal =
       adaptive ? (state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s) : next_grid_s - state.t_s;
   if (adaptive) proposal = std::min(proposal, settings.dt_max_s);
+  // Land on the first contact: never integrate through an impact (a shortened rk4 step is finished by
+  // the next step, which goes to the grid time).
+  proposal = std::min(proposal, collision_step_limit(model, state, workspace, proposal));
 
   for (;;) {
     const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
@@ -659,6 +816,18 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   }
   record.counters.aero_evaluations = workspace.aero_evaluations;
   record.counters.shadow_rays = workspace.shadow_rays;
+  const CollisionCounters& collisions = workspace.collisions;
+  if (collisions.contact_steps > 0 || collisions.toi_iterations > 0) {
+    record.events.push_back({state.t_s, lowest_altitude_m(state, workspace.stages().y0), "collision_counters",
+                             "",
+                             "contact_steps " + std::to_string(collisions.contact_steps) + ", contacts " +
+                                 std::to_string(collisions.contacts) + ", pgs_iterations " +
+                                 std::to_string(collisions.pgs_iterations) + ", toi_iterations " +
+                                 std::to_string(collisions.toi_iterations) + ", toi_limited_steps " +
+                                 std::to_string(collisions.toi_limited_steps) + ", max_penetration_m " +
+                                 std::to_string(collisions.max_penetration_m) +
+                                 (collisions.overflow ? ", capacity overflow" : "")});
+  }
   return record;
 }
 

@@ -10,7 +10,20 @@
 namespace breakup::engine {
 
 class ShadowScene;
+class CollisionWorld;
 struct StageBuffers;
+struct CollisionBuffers;
+
+/// Collision work of a run so far (written to the record as a "collision_counters" event).
+struct CollisionCounters {
+  std::uint64_t contact_steps = 0;      ///< steps that started with contacts to resolve
+  std::uint64_t contacts = 0;           ///< contact points resolved, summed over those steps
+  std::uint64_t pgs_iterations = 0;     ///< PGS sweeps (velocity solve), summed
+  std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of time_of_impact, summed
+  std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
+  double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a solve
+  bool overflow = false;                ///< a contact or candidate capacity was exceeded
+};
 
 /// Per-run scratch space: the Embree scene (one geometry per body, instanced) and the integrator buffers,
 /// sized once for body_capacity(model) bodies and reused every step.
@@ -30,10 +43,16 @@ class Workspace {
   std::uint64_t shadow_rays = 0;          ///< rays cast so far
   std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations so far
   std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
+  CollisionCounters collisions;
+
+  CollisionWorld& collision_world() { return *collision_world_; }
+  CollisionBuffers& collision_buffers() { return *collision_buffers_; }
 
  private:
   std::unique_ptr<ShadowScene> shadow_scene_;
   std::unique_ptr<StageBuffers> stages_;
+  std::unique_ptr<CollisionWorld> collision_world_;
+  std::unique_ptr<CollisionBuffers> collision_buffers_;
   std::size_t synced_bodies_ = 0;
 };
 
@@ -55,6 +74,11 @@ BodyLoads body_loads(const Model& model, const State& state, std::size_t index, 
 /// visibility rays where free-molecular loads reach them (leeward_panels_loaded at the body's own Knudsen
 /// number). Returns whether any flag changed.
 bool update_shadowing(const Model& model, State& state, Workspace& workspace);
+
+/// Contacts between the living bodies at the start of a step (collision.hpp): finds them in a floating
+/// origin at the heaviest body and resolves them (PGS, restitution, stabilisation) over `dt_s`, changing
+/// velocities (and, with split impulse, poses) in `state`. Returns whether there were contacts.
+bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s);
 
 enum class StepOutcome { advanced, finished, failed };
 

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/collision.hpp"
 #include "engine/mesh.hpp"
 
 namespace breakup::engine {
@@ -149,6 +150,12 @@ struct OutputSpec {
   double interval_s = 0.5;  ///< [s] sample interval of the recorded time series
 };
 
+/// Contacts between bodies (engine/collision.hpp has the method and the meaning of each setting).
+struct CollisionSpec {
+  bool enabled = true;      ///< bodies collide (no effect on a single body)
+  ContactSettings contact;  ///< restitution, friction, PGS, stabilisation, margins, capacities
+};
+
 /// Everything one deterministic run needs.
 struct CaseSpec {
   std::string name;
@@ -158,6 +165,7 @@ struct CaseSpec {
   std::vector<JointSpec> joints;
   std::vector<ReleaseSpec> releases;
   std::vector<BodyNameSpec> body_names;
+  CollisionSpec collision;
   InitialSpec initial;
   EnvironmentSpec environment;
   EngineSettings engine;

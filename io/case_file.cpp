@@ -728,7 +728,8 @@ bool is_non_numeric_key(std::string_view schema) {
                                                        "body_name[].contains",
                                                        "assembly",
                                                        "collision",
-                                                       "collision.stabilisation"};
+                                                       "collision.stabilisation",
+                                                       "collision.enabled"};
   return keys.count(schema) != 0;
 }
 
@@ -1050,6 +1051,42 @@ InputError map_error(const InputError& error, const OverriddenText& overridden, 
       set_by.empty() ? error.message : error.message + " (value set by the override " + set_by + ")");
 }
 
+// ---- collisions ----
+
+engine::CollisionSpec read_collision(const std::optional<ConfigTable>& table) {
+  engine::CollisionSpec spec;
+  if (!table) return spec;
+  engine::ContactSettings& contact = spec.contact;
+  const Interval unit = Interval::closed(0.0, 1.0);
+  const Interval positive = Interval::positive();
+  spec.enabled = table->boolean_or("enabled", spec.enabled);
+  contact.restitution = table->number_or("restitution", contact.restitution, unit);
+  contact.friction = table->number_or("friction", contact.friction, Interval::non_negative());
+  contact.max_iterations =
+      static_cast<int>(table->integer_or("iterations", contact.max_iterations, 1, 100000));
+  contact.tolerance = table->number_or("tolerance", contact.tolerance, positive);
+  contact.stabilisation = table->choice_or("stabilisation", 0, {"split_impulse", "baumgarte"}) == 0
+                              ? engine::ContactSettings::Stabilisation::split_impulse
+                              : engine::ContactSettings::Stabilisation::baumgarte;
+  contact.baumgarte_beta = table->number_or("baumgarte_beta", contact.baumgarte_beta, unit);
+  contact.split_impulse_beta = table->number_or("split_impulse_beta", contact.split_impulse_beta, unit);
+  contact.slop_m = table->number_or("slop_m", contact.slop_m, Interval::non_negative());
+  contact.margin_m = table->number_or("margin_m", contact.margin_m, positive);
+  contact.skin_m = table->number_or("skin_m", contact.skin_m, positive);
+  contact.restitution_threshold_m_s = table->number_or(
+      "restitution_threshold_m_s", contact.restitution_threshold_m_s, Interval::non_negative());
+  contact.max_contacts = static_cast<std::size_t>(
+      table->integer_or("max_contacts", static_cast<std::int64_t>(contact.max_contacts), 1, 100'000'000));
+  contact.max_candidates = static_cast<std::size_t>(table->integer_or(
+      "max_candidates", static_cast<std::int64_t>(contact.max_candidates), 1, 1'000'000'000));
+  if (!(contact.skin_m < contact.margin_m)) {
+    throw table->error(table->contains("skin_m") ? "skin_m" : "margin_m",
+                       "skin_m (" + format_number(contact.skin_m) + " m) must be below margin_m (" +
+                           format_number(contact.margin_m) + " m)");
+  }
+  return spec;
+}
+
 // ---- the whole case ----
 
 fs::path find_materials_file(const ConfigTable& root, const fs::path& case_dir) {
@@ -1102,6 +1139,7 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
   EnvironmentInput environment = read_environment(root.optional_table("environment"), case_dir);
   EngineInput engine_input = read_engine(root.optional_table("engine"), case_dir);
 
+  spec.collision = read_collision(root.optional_table("collision"));
   const ConfigTable termination = root.table("termination");
   spec.termination.altitude_m = termination.number("altitude_km", Interval::closed(0.0, 1000.0)) * 1e3;
   spec.termination.time_s = termination.number("time_s", Interval::positive());
@@ -1256,6 +1294,21 @@ std::vector<std::string> case_keys() {
       "body_name[].contains",
       "assembly",
       "assembly.overlap_tolerance_m",
+      "collision",
+      "collision.enabled",
+      "collision.restitution",
+      "collision.friction",
+      "collision.iterations",
+      "collision.tolerance",
+      "collision.stabilisation",
+      "collision.baumgarte_beta",
+      "collision.split_impulse_beta",
+      "collision.slop_m",
+      "collision.margin_m",
+      "collision.skin_m",
+      "collision.restitution_threshold_m_s",
+      "collision.max_contacts",
+      "collision.max_candidates",
       "termination",
       "termination.altitude_km",
       "termination.time_s",

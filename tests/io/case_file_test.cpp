@@ -183,6 +183,22 @@ TEST(CaseFile, MaterialLibraryHasEveryStudyMaterial) {
   }
 }
 
+TEST(CaseFile, MultiBodyExamplesLoad) {
+  // configs/examples/two_cubes.toml: one joint at 100 km between the two cubes.
+  const engine::CaseSpec cubes = load_case(source_dir() / "configs/examples/two_cubes.toml");
+  ASSERT_EQ(cubes.joints.size(), 1u);
+  EXPECT_EQ(cubes.joints[0].components, (std::vector<std::size_t>{0, 1}));
+  EXPECT_EQ(cubes.joints[0].trigger.value, 100e3);
+  // configs/examples/capsule_in_box.toml: the capsule's release mounting defaults to the box it sits in
+  // (its bounding box lies inside the box's; the lid's is 0.7 m away); contacts in the study's setting.
+  const engine::CaseSpec box = load_case(source_dir() / "configs/examples/capsule_in_box.toml");
+  ASSERT_EQ(box.releases.size(), 1u);
+  EXPECT_EQ(box.releases[0].hosts, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(box.releases[0].trigger.value, 111e3);
+  EXPECT_EQ(box.collision.contact.split_impulse_beta, 0.6);
+  EXPECT_EQ(box.collision.contact.stabilisation, engine::ContactSettings::Stabilisation::split_impulse);
+}
+
 // ---- conversions ----
 
 TEST(CaseFile, EulerAttitudeBecomesQuaternion) {
@@ -842,6 +858,10 @@ TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
       "[[release]]\ncomponent = \"c3\"\nhosts = [\"c4\"]\ntrigger = { altitude_km = 70 }\n"
       "[[body_name]]\nname = \"main\"\ncontains = \"c0\"\n"
       "[assembly]\noverlap_tolerance_m = 1.0e6\n"
+      "[collision]\nenabled = true\nrestitution = 0.3\nfriction = 0.2\niterations = 20\ntolerance = 1e-8\n"
+      "stabilisation = \"baumgarte\"\nbaumgarte_beta = 0.2\nsplit_impulse_beta = 0.6\nslop_m = 1e-4\n"
+      "margin_m = 2e-3\nskin_m = 5e-4\nrestitution_threshold_m_s = 0.1\nmax_contacts = 64\n"
+      "max_candidates = 1000\n"
       "[initial.attitude]\nquaternion_wxyz = [1, 0, 0, 0]\n"
       "[environment]\natmosphere = { table = \"atmosphere.csv\" }\n"
       "[engine]\npoint_mass = { reference_area_m2 = 1.0, cd_table = \"cd.csv\", table_variable = \"mach\" "

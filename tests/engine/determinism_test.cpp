@@ -86,7 +86,9 @@ TEST(Determinism, TwoRunsOfTheSameModelAreBitIdentical) {
 TEST(Determinism, FinalStateMatchesTheCommittedHash) {
   // Committed from this code on the project's machine kind (x86-64, Debian 12, g++ 12, -ffp-contract=off).
   // A change here means the numerics changed: if intended, say why in the commit and update the constant.
-  constexpr std::uint64_t kCommittedHash = 0xe081dd561a87c899;
+  // 0xe081dd561a87c899 before Dormand-Prince FSAL; the same code with FSAL switched off still gives it, and
+  // the FSAL run agrees with it to ~1e-13 relative in every state component (127 steps either way).
+  constexpr std::uint64_t kCommittedHash = 0xecb537c5e24826e7;
   const std::uint64_t hash = final_state_hash(tumbling_sphere());
   std::printf("final state hash: 0x%016" PRIx64 "\n", hash);
   EXPECT_EQ(hash, kCommittedHash);

@@ -73,25 +73,77 @@ struct Event {
 };
 
 /// How a run ended. Numerical/physical failure is a status, never a crash.
-enum class RunStatus : std::int32_t { completed = 0, failed_nonfinite = 1, failed_step_size = 2, failed_capacity = 3 };
+enum class RunStatus : std::int32_t {
+  completed = 0,
+  failed_nonfinite = 1,
+  failed_step_size = 2,
+  failed_capacity = 3
+};
 
 constexpr std::string_view to_string(RunStatus status) {
   switch (status) {
-    case RunStatus::completed: return "completed";
-    case RunStatus::failed_nonfinite: return "failed_nonfinite";
-    case RunStatus::failed_step_size: return "failed_step_size";
-    case RunStatus::failed_capacity: return "failed_capacity";
+    case RunStatus::completed:
+      return "completed";
+    case RunStatus::failed_nonfinite:
+      return "failed_nonfinite";
+    case RunStatus::failed_step_size:
+      return "failed_step_size";
+    case RunStatus::failed_capacity:
+      return "failed_capacity";
   }
   return "unknown";
 }
 
-/// Engine work counters, written with the results.
+/// Engine work counters, written with the results (docs/output.md "Root attributes").
 struct RunCounters {
-  std::uint64_t steps_accepted = 0;
-  std::uint64_t steps_rejected = 0;
-  std::uint64_t aero_evaluations = 0;
-  std::uint64_t shadow_rays = 0;
+  std::uint64_t steps_accepted = 0;     ///< integrator steps accepted
+  std::uint64_t steps_rejected = 0;     ///< integrator steps rejected by the error control
+  std::uint64_t aero_evaluations = 0;   ///< aerothermal evaluations (all bodies)
+  std::uint64_t shadow_rays = 0;        ///< flow-shadowing rays cast
+  std::uint64_t contact_steps = 0;      ///< steps that started with contacts to resolve
+  std::uint64_t contacts = 0;           ///< contact points resolved, summed over those steps
+  std::uint64_t pgs_iterations = 0;     ///< PGS sweeps of the velocity solve, summed
+  std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of the time of impact, summed
+  std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
+  double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a contact solve
+  double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a contact solve
 };
+
+/// One integer counter of RunCounters as a root attribute of the run file (uint64).
+struct CountField {
+  std::string_view name;
+  std::uint64_t RunCounters::*member;
+  std::string_view description;
+};
+
+/// One measured value of RunCounters as a root attribute of the run file (float64, name with its unit).
+struct MeasureField {
+  std::string_view name;
+  double RunCounters::*member;
+  std::string_view description;
+};
+
+/// The integer counters, in attribute order.
+inline constexpr std::array<CountField, 9> kRunCountFields{{
+    {"steps_accepted", &RunCounters::steps_accepted, "integrator steps accepted"},
+    {"steps_rejected", &RunCounters::steps_rejected, "integrator steps rejected by the error control"},
+    {"aero_evaluations", &RunCounters::aero_evaluations, "aerothermal evaluations (all bodies)"},
+    {"shadow_rays", &RunCounters::shadow_rays, "flow-shadowing rays cast"},
+    {"contact_steps", &RunCounters::contact_steps, "steps that started with contacts to resolve"},
+    {"contacts", &RunCounters::contacts, "contact points resolved, summed over the contact steps"},
+    {"pgs_iterations", &RunCounters::pgs_iterations, "PGS sweeps of the contact velocity solve, summed"},
+    {"toi_iterations", &RunCounters::toi_iterations,
+     "conservative-advancement iterations of the time-of-impact search, summed"},
+    {"toi_limited_steps", &RunCounters::toi_limited_steps, "steps shortened to land on a first contact"},
+}};
+
+/// The measured values, in attribute order after the counters.
+inline constexpr std::array<MeasureField, 2> kRunMeasureFields{{
+    {"pgs_max_residual_m_s", &RunCounters::pgs_max_residual_m_s,
+     "[m/s] largest PGS residual of the normal contact LCP at the end of a solve"},
+    {"max_penetration_m", &RunCounters::max_penetration_m,
+     "[m] deepest penetration met before a contact solve"},
+}};
 
 /// Everything a run produces.
 struct RunRecord {

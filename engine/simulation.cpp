@@ -439,14 +439,49 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
       child.shadowed.assign(child.model->panels_B.area_m2.size(), 0);
       children += (children.empty() ? "" : ", ") + child.model->name;
       state.bodies.push_back(std::move(child));
-      record_body(model, state, state.bodies.size() - 1, workspace, record);  // the child's first row
     }
     record.events.push_back({state.t_s, ecef_to_geodetic(parent.r_BF_F_m).height_m, "fragmentation",
                              parent.model->name, cause + ": " + parent.model->name + " -> " + children});
   }
   workspace.sync(state);
+  // The children's first rows with their own shadows (a body freed inside another stays unloaded).
+  update_shadowing(model, state, workspace);
+  for (std::size_t i = existing; i < state.bodies.size(); ++i)
+    record_body(model, state, i, workspace, record);
   b.last_stage_is_first = false;
   return splits;
+}
+
+/// Body `index` has melted away: its last row, a "demise" event, and the end of the run when no body is
+/// left.
+StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRecord& record,
+                   std::size_t index) {
+  BodyState& body = state.bodies[index];
+  body.mass_kg = 0.0;
+  body.demised = true;
+  record_body(model, state, index, workspace, record);
+  const double altitude_m = ecef_to_geodetic(body.r_BF_F_m).height_m;
+  record.events.push_back({state.t_s, altitude_m, "demise", body.model->name, "mass melted to zero"});
+  workspace.stages().last_stage_is_first = false;
+  if (std::any_of(state.bodies.begin(), state.bodies.end(),
+                  [](const BodyState& other) { return other.alive && !other.demised; })) {
+    return StepOutcome::advanced;
+  }
+  state.finished = true;
+  record.events.push_back({state.t_s, altitude_m, "termination", body.model->name, "every body demised"});
+  return StepOutcome::finished;
+}
+
+/// Ends the run when a collision capacity was too small.
+bool collision_capacity_exceeded(const Model& model, const State& state, const Workspace& workspace,
+                                 RunRecord& record) {
+  if (!workspace.collisions.overflow) return false;
+  fail(record, RunStatus::failed_capacity,
+       "more than collision.max_contacts = " + std::to_string(model.collision.contact.max_contacts) +
+           " contacts (or collision.max_candidates = " +
+           std::to_string(model.collision.contact.max_candidates) +
+           " triangle pairs) at t = " + std::to_string(state.t_s) + " s; raise them");
+  return true;
 }
 
 /// The step allowed by the collisions from the current state, whose derivative is in the stage buffers'
@@ -600,6 +635,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   counters.contacts += buffers.contacts.size();
   counters.pgs_iterations += static_cast<std::uint64_t>(solved.iterations);
   counters.max_penetration_m = std::max(counters.max_penetration_m, solved.max_penetration_m);
+  counters.pgs_max_residual_m_s = std::max(counters.pgs_max_residual_m_s, solved.residual_m_s);
   const Vec3 omega_E_F = earth_rate_F(model);
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!bodies[i].enabled) continue;
@@ -615,7 +651,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
 
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (state.bodies[i].alive) record_body(model, state, i, workspace, record);
+    if (state.bodies[i].alive && !state.bodies[i].demised) record_body(model, state, i, workspace, record);
   }
 }
 
@@ -649,14 +685,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   // Contacts first (they change velocities), then shadows, then the step.
   resolve_contacts(model, state, workspace,
                    std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
-  if (workspace.collisions.overflow) {
-    fail(record, RunStatus::failed_capacity,
-         "more than collision.max_contacts = " + std::to_string(model.collision.contact.max_contacts) +
-             " contacts (or collision.max_candidates = " +
-             std::to_string(model.collision.contact.max_candidates) +
-             " triangle pairs) at t = " + std::to_string(state.t_s) + " s; raise them");
-    return StepOutcome::failed;
-  }
+  if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
   const bool flags_changed = update_shadowing(model, state, workspace);
   // FSAL: the last stage of the previous step is f(y0) when nothing but the integration changed the state.
   const bool reuse = adaptive && b.last_stage_is_first && !flags_changed;
@@ -687,6 +716,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   // Land on the first contact: never integrate through an impact (a shortened rk4 step is finished by
   // the next step, which goes to the grid time).
   proposal = std::min(proposal, collision_step_limit(model, state, workspace, proposal));
+  if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
 
   for (;;) {
     const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
@@ -726,7 +756,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     const double termination_m = model.termination.altitude_m;
     const auto termination_margin = [&] { return lowest_altitude_m(state, b.y_new) - termination_m; };
     double earliest = dt;
-    int first_event = -2;  // -2 none, -1 termination, else a trigger
+    int first_event = -2;  // -2 none, -1 termination, -3 demise, else a trigger
     if (termination_margin() < 0.0) {
       earliest = locate(model, state, workspace, b, dt, lowest_altitude_m(state, b.y0) - termination_m,
                         termination_margin(), settings.event_tolerance_m, termination_margin);
@@ -747,12 +777,27 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
         first_event = static_cast<int>(t);
       }
     }
+    // Demise: a body's mass melts to zero (located to kDemiseMassFraction of its initial mass).
+    std::size_t demising = state.bodies.size();
+    for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+      if (!state.bodies[i].alive || state.bodies[i].demised || !(b.y_new[i](14) <= 0.0)) continue;
+      const auto mass_margin = [&] { return b.y_new[i](14); };
+      const double tau = locate(model, state, workspace, b, dt, b.y0[i](14), mass_margin(),
+                                kDemiseMassFraction * state.bodies[i].model->mass_kg, mass_margin);
+      trial_step(model, state, workspace, b, dt);
+      if (tau < earliest || first_event == -2) {
+        earliest = tau;
+        first_event = -3;
+        demising = i;
+      }
+    }
     if (first_event != -2) {
       trial_step(model, state, workspace, b, earliest);
       commit(b, state);
       state.t_s += earliest;
       state.dt_next_s = std::min(std::max(earliest, dt * growth), settings.dt_max_s);
       b.last_stage_is_first = adaptive;
+      if (first_event == -3) return demise(model, state, workspace, record, demising);
       if (first_event == -1) {
         state.finished = true;
         record.events.push_back(
@@ -805,7 +850,7 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   }
   // The final state, wherever the run ended, for every body whose last row is not already at that time.
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (!state.bodies[i].alive) continue;
+    if (!state.bodies[i].alive || state.bodies[i].demised) continue;
     const auto track = std::find_if(record.bodies.begin(), record.bodies.end(), [&](const BodyTrack& t) {
       return t.name == state.bodies[i].model->name;
     });
@@ -817,17 +862,13 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record.counters.aero_evaluations = workspace.aero_evaluations;
   record.counters.shadow_rays = workspace.shadow_rays;
   const CollisionCounters& collisions = workspace.collisions;
-  if (collisions.contact_steps > 0 || collisions.toi_iterations > 0) {
-    record.events.push_back({state.t_s, lowest_altitude_m(state, workspace.stages().y0), "collision_counters",
-                             "",
-                             "contact_steps " + std::to_string(collisions.contact_steps) + ", contacts " +
-                                 std::to_string(collisions.contacts) + ", pgs_iterations " +
-                                 std::to_string(collisions.pgs_iterations) + ", toi_iterations " +
-                                 std::to_string(collisions.toi_iterations) + ", toi_limited_steps " +
-                                 std::to_string(collisions.toi_limited_steps) + ", max_penetration_m " +
-                                 std::to_string(collisions.max_penetration_m) +
-                                 (collisions.overflow ? ", capacity overflow" : "")});
-  }
+  record.counters.contact_steps = collisions.contact_steps;
+  record.counters.contacts = collisions.contacts;
+  record.counters.pgs_iterations = collisions.pgs_iterations;
+  record.counters.toi_iterations = collisions.toi_iterations;
+  record.counters.toi_limited_steps = collisions.toi_limited_steps;
+  record.counters.pgs_max_residual_m_s = collisions.pgs_max_residual_m_s;
+  record.counters.max_penetration_m = collisions.max_penetration_m;
   return record;
 }
 

@@ -14,7 +14,7 @@ class CollisionWorld;
 struct StageBuffers;
 struct CollisionBuffers;
 
-/// Collision work of a run so far (written to the record as a "collision_counters" event).
+/// Collision work of a run so far (copied into RunCounters at the end of a run).
 struct CollisionCounters {
   std::uint64_t contact_steps = 0;      ///< steps that started with contacts to resolve
   std::uint64_t contacts = 0;           ///< contact points resolved, summed over those steps
@@ -22,6 +22,7 @@ struct CollisionCounters {
   std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of time_of_impact, summed
   std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
   double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a solve
+  double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a solve
   bool overflow = false;                ///< a contact or candidate capacity was exceeded
 };
 
@@ -90,12 +91,16 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
 /// Runs from `state` to termination, recording samples at every output interval.
 RunRecord run(const Model& model, State& state, Workspace& workspace);
 
-/// Appends one sample row for every living body to its track (a new track for a new name).
+/// Appends one sample row for every living body that has not demised to its track (a new track for a new
+/// name).
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
 
 /// Fires every trigger that is due in `state` (altitude or temperature at or past its value, a time
 /// trigger at or before state.t_s) and splits the bodies concerned; returns whether any fired.
 bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, RunRecord& record);
+
+/// [-] A demise (mass melted to zero) is located to within this fraction of the body's initial mass.
+inline constexpr double kDemiseMassFraction = 1e-9;
 
 /// [K] Temperature triggers are located to within this.
 inline constexpr double kTemperatureEventTolerance_K = 1e-3;

@@ -1053,8 +1053,14 @@ InputError map_error(const InputError& error, const OverriddenText& overridden, 
 
 // ---- collisions ----
 
-engine::CollisionSpec read_collision(const std::optional<ConfigTable>& table) {
+/// [m/s^2] standard gravity (CGPM 1901), for the default restitution threshold.
+constexpr double kStandardGravity_m_s2 = 9.80665;
+
+engine::CollisionSpec read_collision(const std::optional<ConfigTable>& table, double dt_s) {
   engine::CollisionSpec spec;
+  // Default threshold 2 g dt: an approach no faster than what gravity (or drag) adds over about two steps
+  // is a resting contact, which does not bounce (collision.md §1.4: Bullet, Jolt, Box2D thresholds).
+  spec.contact.restitution_threshold_m_s = 2.0 * kStandardGravity_m_s2 * dt_s;
   if (!table) return spec;
   engine::ContactSettings& contact = spec.contact;
   const Interval unit = Interval::closed(0.0, 1.0);
@@ -1139,7 +1145,7 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
   EnvironmentInput environment = read_environment(root.optional_table("environment"), case_dir);
   EngineInput engine_input = read_engine(root.optional_table("engine"), case_dir);
 
-  spec.collision = read_collision(root.optional_table("collision"));
+  spec.collision = read_collision(root.optional_table("collision"), engine_input.spec.dt_s);
   const ConfigTable termination = root.table("termination");
   spec.termination.altitude_m = termination.number("altitude_km", Interval::closed(0.0, 1000.0)) * 1e3;
   spec.termination.time_s = termination.number("time_s", Interval::positive());

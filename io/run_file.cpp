@@ -71,10 +71,10 @@ void write_content(const H5File& file, const engine::RunRecord& record, const Ru
   root.write_attribute("wall_time_s", record.wall_time_s);
   root.write_attribute("campaign_seed", meta.campaign_seed);
   root.write_attribute("run_id", meta.run_id);
-  root.write_attribute("steps_accepted", record.counters.steps_accepted);
-  root.write_attribute("steps_rejected", record.counters.steps_rejected);
-  root.write_attribute("aero_evaluations", record.counters.aero_evaluations);
-  root.write_attribute("shadow_rays", record.counters.shadow_rays);
+  for (const auto& field : engine::kRunCountFields)
+    root.write_attribute(field.name, record.counters.*field.member);
+  for (const auto& field : engine::kRunMeasureFields)
+    root.write_attribute(field.name, record.counters.*field.member);
   const H5Group bodies = root.create_group("bodies");
   for (const auto& track : record.bodies) write_body(bodies, track, file.path());
   write_events(root, record.events);
@@ -162,10 +162,10 @@ engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadat
                   "status code " + std::to_string(status_code) + " does not match status \"" + status + "\"");
   record.message = root.read_attribute<std::string>("message");
   record.wall_time_s = root.read_attribute<double>("wall_time_s");
-  record.counters.steps_accepted = root.read_attribute<std::uint64_t>("steps_accepted");
-  record.counters.steps_rejected = root.read_attribute<std::uint64_t>("steps_rejected");
-  record.counters.aero_evaluations = root.read_attribute<std::uint64_t>("aero_evaluations");
-  record.counters.shadow_rays = root.read_attribute<std::uint64_t>("shadow_rays");
+  for (const auto& field : engine::kRunCountFields)
+    record.counters.*field.member = root.read_attribute<std::uint64_t>(field.name);
+  for (const auto& field : engine::kRunMeasureFields)
+    record.counters.*field.member = root.read_attribute<double>(field.name);
   if (meta != nullptr) {
     meta->code_version = root.read_attribute<std::string>("code_version");
     meta->case_name = root.read_attribute<std::string>("case_name");

@@ -14,7 +14,7 @@
 namespace breakup::io {
 
 /// Version of the run.h5 layout, stored in the root attribute `schema_version`.
-inline constexpr std::int32_t kRunFileSchemaVersion = 1;
+inline constexpr std::int32_t kRunFileSchemaVersion = 2;
 
 /// Provenance stored with a run's results.
 struct RunFileMetadata {

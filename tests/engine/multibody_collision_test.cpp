@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
@@ -89,6 +90,143 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
       static_cast<unsigned long long>(workspace.collisions.toi_limited_steps),
       static_cast<unsigned long long>(workspace.collisions.toi_iterations), deepest_m,
       workspace.collisions.max_penetration_m, largest_capsule_force_N);
+}
+
+TEST(MultibodyCollision, ContactCapacityOverflowEndsTheRunNamingTheSetting) {
+  // The capsule resting on the box's front wall touches it with several points (a face of the icosphere
+  // against the wall: up to 4 per manifold); one contact of room is too little (issue 3 §1 capacities).
+  CaseSpec spec = capsule_in_closed_box();
+  spec.collision.contact.max_contacts = 1;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const RunRecord record = run(model, state, workspace);
+  EXPECT_EQ(record.status, RunStatus::failed_capacity);
+  EXPECT_NE(record.message.find("collision.max_contacts = 1 "), std::string::npos) << record.message;
+  EXPECT_LT(state.t_s, spec.termination.time_s);
+}
+
+// configs/examples/capsule_in_box.toml in code: the capsule is mounted in a closed box (a cup open at +x
+// closed by a lid) pitching at 10 deg/s; the mounting lets go at 111 km, the lid at 105 km.
+CaseSpec capsule_released_in_tumbling_box() {
+  constexpr double deg = 3.14159265358979323846 / 180.0;
+  CaseSpec spec;
+  spec.name = "capsule_in_box";
+  spec.components.push_back(component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, parse_face("+x"))));
+  TriangleMesh lid = make_box(Vec3(0.05, 2.0, 2.0));
+  transform_mesh(lid, Mat3::Identity(), Vec3(1.025, 0.0, 0.0));
+  spec.components.push_back(component("lid", std::move(lid)));
+  TriangleMesh capsule = make_sphere(0.3, 2);
+  transform_mesh(capsule, Mat3::Identity(), Vec3(0.013, -0.021, 0.017));
+  spec.components.push_back(component("capsule", std::move(capsule)));
+  spec.joints.push_back({"lid_hinges", {0, 1}, {TriggerSpec::Quantity::altitude, 105e3, 0}});
+  spec.releases.push_back({2, {0}, {TriggerSpec::Quantity::altitude, 111e3, 0}});
+  spec.body_names.push_back({"bay", 0});
+  spec.initial.altitude_m = 112e3;
+  spec.initial.speed_m_s = 7400.0;
+  spec.initial.flight_path_angle_rad = -1.5 * deg;
+  spec.initial.omega_BI_B_rad_s = Vec3(0.0, 10.0 * deg, 0.0);
+  spec.collision.contact.restitution_threshold_m_s = 2.0 * 9.80665 * spec.engine.dt_s;  // as io's default
+  spec.termination.altitude_m = 100e3;
+  spec.termination.time_s = 200.0;
+  return spec;
+}
+
+std::size_t index_of(const State& state, const std::string& name) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (state.bodies[i].alive && state.bodies[i].model->name == name) return i;
+  }
+  return state.bodies.size();
+}
+
+TEST(MultibodyCollision, ReleasedCapsuleStaysInTheClosedTumblingBoxUnloadedAndIsLoadedOnceTheLidGoes) {
+  const Model model = build_model(capsule_released_in_tumbling_box());
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  record_sample(model, state, workspace, record);
+  ++state.output_index;
+  fire_due_triggers(model, state, workspace, record);
+  const double slop_m = model.collision.contact.slop_m;
+  // Inner walls of the closed box in the vehicle frame: x in [-0.95, 1.0] (the lid's face), |y|, |z| <= 0.95.
+  const Vec3 cavity_low(-0.95, -0.95, -0.95), cavity_high(1.0, 0.95, 0.95);
+  double inradius_m = 0.3;  // the capsule mesh holds the ball of its least face-plane distance
+  bool lid_gone = false, released = false;
+  std::uint64_t closed_steps = 0;
+  double loaded_after_lid_N = 0.0;
+  std::vector<double> closed_until;  // times at which the box was still closed with the capsule free
+  while (!state.finished) {
+    ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
+    const std::size_t capsule = index_of(state, "capsule");
+    if (capsule == state.bodies.size()) continue;  // still mounted
+    if (!released) {
+      released = true;
+      const TriangleMesh& mesh = state.bodies[capsule].model->mesh_B;
+      for (const auto& t : mesh.triangles) {
+        const Vec3 a = mesh.vertices_m[t[0]], b = mesh.vertices_m[t[1]], c = mesh.vertices_m[t[2]];
+        inradius_m = std::min(inradius_m, std::abs((b - a).cross(c - a).normalized().dot(a)));
+      }
+    }
+    lid_gone = lid_gone || index_of(state, "lid") != state.bodies.size();
+    const BodyLoads loads = body_loads(model, state, capsule, workspace);
+    if (lid_gone) {
+      loaded_after_lid_N = std::max(loaded_after_lid_N, loads.aero.force_B_N.norm());
+      continue;
+    }
+    ++closed_steps;
+    closed_until.push_back(state.t_s);
+    // Closed: exactly no load and no heat (the cavity is sealed; multibody_shadow_test).
+    ASSERT_EQ(loads.aero.force_B_N.norm(), 0.0) << "t = " << state.t_s;
+    ASSERT_EQ(loads.aero.heat_rate_W, 0.0) << "t = " << state.t_s;
+    // Containment, every step: every capsule vertex inside the inner walls (to the slop) and so the centre
+    // inside them by the inradius.
+    const BodyState& box = state.bodies[index_of(state, "bay")];
+    const BodyState& ball = state.bodies[capsule];
+    const auto in_vehicle = [&](const Vec3& r_F) {
+      return Vec3(box.q_FB.conjugate() * (r_F - box.r_BF_F_m) + box.model->com_in_vehicle_m);
+    };
+    for (const Vec3& vertex : ball.model->mesh_B.vertices_m) {
+      const Vec3 x = in_vehicle(ball.r_BF_F_m + ball.q_FB * vertex);
+      ASSERT_TRUE(((x - cavity_low).array() >= -slop_m).all() && ((cavity_high - x).array() >= -slop_m).all())
+          << "vertex out at t = " << state.t_s << ": " << x.transpose();
+    }
+    const Vec3 centre = in_vehicle(ball.r_BF_F_m);
+    ASSERT_TRUE(((centre - cavity_low).array() >= inradius_m - slop_m).all() &&
+                ((cavity_high - centre).array() >= inradius_m - slop_m).all())
+        << "centre out at t = " << state.t_s;
+  }
+  EXPECT_EQ(record.status, RunStatus::completed) << record.message;
+  EXPECT_TRUE(released);
+  EXPECT_TRUE(lid_gone);
+  EXPECT_GT(closed_steps, 0u);
+  EXPECT_GT(loaded_after_lid_N, 0.0);
+  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+  // The recorded samples of the closed phase: capsule unloaded (drag and largest panel heat flux 0), and
+  // its centre inside the box by the inradius.
+  const auto track = [&](const std::string& name) {
+    return std::find_if(record.bodies.begin(), record.bodies.end(),
+                        [&](const BodyTrack& t) { return t.name == name; });
+  };
+  const auto capsule_track = track("capsule");
+  ASSERT_NE(capsule_track, record.bodies.end());
+  std::size_t checked = 0;
+  for (std::size_t row = 0; row < capsule_track->sample_count(); ++row) {
+    const double* sample = capsule_track->rows.data() + row * body_sample_width();
+    const double t = sample[body_sample_offset("t_s")];
+    if (closed_until.empty() || t > closed_until.back()) continue;
+    EXPECT_EQ(sample[body_sample_offset("drag_N")], 0.0) << "t = " << t;
+    EXPECT_EQ(sample[body_sample_offset("heat_flux_max_W_m2")], 0.0) << "t = " << t;
+    ++checked;
+  }
+  EXPECT_GT(checked, 0u);
+  std::printf(
+      "  %llu steps closed, %llu contact steps, %llu contacts, %llu ToI-limited, largest load after the "
+      "lid %.3g N, max penetration %.2e m\n",
+      static_cast<unsigned long long>(closed_steps),
+      static_cast<unsigned long long>(workspace.collisions.contact_steps),
+      static_cast<unsigned long long>(workspace.collisions.contacts),
+      static_cast<unsigned long long>(workspace.collisions.toi_limited_steps), loaded_after_lid_N,
+      workspace.collisions.max_penetration_m);
 }
 
 }  // namespace

@@ -1,6 +1,11 @@
 // Lumped-mass thermal model (physics.md §3.5): heating, re-radiation, melting with latent heat.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
+#include "engine/model.hpp"
+#include "engine/primitives.hpp"
+#include "engine/simulation.hpp"
 #include "engine/thermal.hpp"
 
 namespace breakup::engine {
@@ -63,6 +68,55 @@ TEST(Thermal, AtTheMeltTemperatureNetHeatMeltsMassAtTheLatentHeat) {
   const ThermalRates cooling = lumped_thermal_rates(m, T, 2.0, 0.0, area, sink);
   EXPECT_LT(cooling.temperature_K_s, 0.0);
   EXPECT_EQ(cooling.mass_kg_s, 0.0);
+}
+
+TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
+  // An aluminium sphere starting at its melt temperature, re-radiating towards a 2000 K sink: the net heat
+  // is the constant Q = eps sigma (T_sink^4 - T_melt^4) A (eps clamped at 0.16 above 800 K), T holds and
+  // the mass falls linearly, dm/dt = -Q / L, so it melts away at t* = m0 L / Q (physics.md §3.5). The
+  // aerodynamic heat at 600 km with the density scaled by 1e-6 is below 1e-12 of Q; dopri5 integrates the
+  // linear mass exactly and the demise is located to 1e-9 of m0, so t* holds to 1e-7.
+  CaseSpec spec;
+  spec.name = "melting";
+  ComponentSpec ball;
+  ball.name = "ball";
+  ball.mesh = make_sphere(0.1, 2);
+  ball.density_kg_m3 = 2700.0;
+  ball.material = aluminium();
+  spec.components.push_back(ball);
+  spec.initial.altitude_m = 600e3;
+  spec.initial.speed_m_s = 7500.0;
+  spec.initial.temperature_K = ball.material.melt_temperature_K;
+  spec.environment.density_factor = 1e-6;
+  spec.engine.radiation_sink_temperature_K = 2000.0;
+  spec.termination.altitude_m = 100e3;
+  spec.termination.time_s = 1000.0;
+  spec.output.interval_s = 10.0;
+  const Model model = build_model(spec);
+  const BodyModel& body = model.bodies.front();
+  const double T_melt = ball.material.melt_temperature_K, T_sink = 2000.0;
+  const double net_heat_W = 0.16 * kStefanBoltzmann_W_m2K4 *
+                            (T_sink * T_sink * T_sink * T_sink - T_melt * T_melt * T_melt * T_melt) *
+                            body.surface_area_m2;
+  const double melt_time_s = body.mass_kg * ball.material.latent_heat_J_kg / net_heat_W;
+
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const RunRecord record = run(model, state, workspace);
+  EXPECT_EQ(record.status, RunStatus::completed) << record.message;
+  ASSERT_EQ(record.events.size(), 2u);
+  EXPECT_EQ(record.events[0].kind, "demise");
+  EXPECT_EQ(record.events[0].body, body.name);
+  EXPECT_NEAR(record.events[0].t_s, melt_time_s, 1e-7 * melt_time_s);
+  EXPECT_EQ(record.events[1].kind, "termination");
+  EXPECT_EQ(record.events[1].detail, "every body demised");
+  EXPECT_TRUE(state.bodies.front().demised);
+  EXPECT_EQ(state.bodies.front().mass_kg, 0.0);
+  // The track ends with the demise row (mass 0), not with a frozen body sampled on to the time limit.
+  const BodyTrack& track = record.bodies.front();
+  const std::size_t last = (track.sample_count() - 1) * body_sample_width();
+  EXPECT_EQ(track.rows[last + body_sample_offset("t_s")], record.events[0].t_s);
+  EXPECT_EQ(track.rows[last + body_sample_offset("mass_kg")], 0.0);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -12,6 +13,8 @@
 #include <vector>
 
 #include "engine/mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/simulation.hpp"
 #include "io/config_reader.hpp"
 #include "io/errors.hpp"
 #include "io/materials.hpp"
@@ -197,6 +200,42 @@ TEST(CaseFile, MultiBodyExamplesLoad) {
   EXPECT_EQ(box.releases[0].trigger.value, 111e3);
   EXPECT_EQ(box.collision.contact.split_impulse_beta, 0.6);
   EXPECT_EQ(box.collision.contact.stabilisation, engine::ContactSettings::Stabilisation::split_impulse);
+}
+
+TEST(CaseFile, TwoCubesExampleSplitConservesMassAndMomentum) {
+  // configs/examples/two_cubes.toml split at its entry state (the bolts' trigger moved above the entry
+  // altitude, so it is due at once): a rigid split (issue 3 §1) conserves the mass and the linear momentum
+  // sum m v, and the angular momentum sum m r x v + R I omega about the Earth's centre, to 1e-12 relative.
+  engine::CaseSpec spec = load_case(source_dir() / "configs/examples/two_cubes.toml");
+  ASSERT_EQ(spec.joints.size(), 1u);
+  spec.joints[0].trigger.value = spec.initial.altitude_m + 1.0;
+  const engine::Model model = engine::build_model(spec);
+  engine::State state = engine::initial_state(model);
+  engine::Workspace workspace(model);
+  engine::RunRecord record;
+  const Vec3 omega_E_F(0.0, 0.0, model.environment.earth_rate_rad_s);
+  const auto totals = [&](double& mass_kg, Vec3& momentum, Vec3& angular) {
+    mass_kg = 0.0;
+    momentum = angular = Vec3::Zero();
+    for (const engine::BodyState& body : state.bodies) {
+      if (!body.alive) continue;
+      const Vec3 omega_BF_B = body.omega_BI_B_rad_s - body.q_FB.conjugate() * omega_E_F;
+      mass_kg += body.mass_kg;
+      momentum += body.mass_kg * body.v_BF_F_m_s;
+      angular += body.mass_kg * body.r_BF_F_m.cross(body.v_BF_F_m_s) +
+                 body.q_FB * (body.model->inertia_B_kg_m2 * omega_BF_B);
+    }
+  };
+  double mass_before = 0.0, mass_after = 0.0;
+  Vec3 momentum_before, momentum_after, angular_before, angular_after;
+  totals(mass_before, momentum_before, angular_before);
+  ASSERT_TRUE(engine::fire_due_triggers(model, state, workspace, record));
+  totals(mass_after, momentum_after, angular_after);
+  EXPECT_EQ(std::count_if(state.bodies.begin(), state.bodies.end(), [](const auto& b) { return b.alive; }),
+            2);
+  EXPECT_LT(std::abs(mass_after / mass_before - 1.0), 1e-12);
+  EXPECT_LT((momentum_after - momentum_before).norm() / momentum_before.norm(), 1e-12);
+  EXPECT_LT((angular_after - angular_before).norm() / angular_before.norm(), 1e-12);
 }
 
 // ---- conversions ----
@@ -801,6 +840,13 @@ TEST(CaseFileErrors, BadAssemblies) {
                "name = \"main\"\ncontains = \"b\"", "body_name[1].name", "duplicate body name");
   expect_error(kAssembly + "[[body_name]]\nname = \"b\"\ncontains = \"c\"\n",
                "name = \"b\"\ncontains = \"c\"", "body_name[1].name", "is the name of another component");
+  // One component in two named bodies: both names would claim the body that holds it.
+  expect_error(kAssembly + "[[body_name]]\nname = \"other\"\ncontains  = \"a\"\n", "contains  = \"a\"",
+               "body_name[1].contains", "the component already names a body on line");
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a"])"),
+               "components = [\"a\"]", "joint[0].components", "a joint joins at least two components");
+  expect_error(replaced(kAssembly, "component = \"d\"\n", "component = \"d\"\nhosts = [\"d\"]\n"), "\"d\"]",
+               "release[0].hosts", "a component is not its own host");
   // Moved away from everything, d touches nothing: its release has no host.
   expect_error(replaced(kAssembly, "position_m = [12.7, 0.0, 0.0]", "position_m = [30.0, 0.0, 0.0]"),
                "component = \"d\"", "release[0].component", "touches no other component");

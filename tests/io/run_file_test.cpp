@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <charconv>
@@ -55,7 +56,8 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   }
   record.status = engine::RunStatus::failed_step_size;
   record.message = "step size 1e-9 s below dt_min_s";
-  record.counters = {123456, 789, 4242424242ULL, 18446744073709551615ULL};
+  record.counters = {123456, 789,       4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678,
+                     9,      1.0 / 3.0, 2.5e-4};
   record.wall_time_s = 0.1 + 0.2;
   return record;
 }
@@ -125,10 +127,12 @@ TEST_P(RunFileRoundTrip, IsBitExact) {
   }
   EXPECT_EQ(read.status, written.status);
   EXPECT_EQ(read.message, written.message);
-  EXPECT_EQ(read.counters.steps_accepted, written.counters.steps_accepted);
-  EXPECT_EQ(read.counters.steps_rejected, written.counters.steps_rejected);
-  EXPECT_EQ(read.counters.aero_evaluations, written.counters.aero_evaluations);
-  EXPECT_EQ(read.counters.shadow_rays, written.counters.shadow_rays);
+  for (const auto& field : engine::kRunCountFields)
+    EXPECT_EQ(read.counters.*field.member, written.counters.*field.member) << field.name;
+  for (const auto& field : engine::kRunMeasureFields)
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(read.counters.*field.member),
+              std::bit_cast<std::uint64_t>(written.counters.*field.member))
+        << field.name;
   EXPECT_EQ(std::bit_cast<std::uint64_t>(read.wall_time_s),
             std::bit_cast<std::uint64_t>(written.wall_time_s));
   EXPECT_EQ(meta.case_name, meta_written.case_name);
@@ -150,7 +154,7 @@ TEST(RunFile, StoresAttributesAndFieldLayout) {
   write_run_file(path, synthetic_record(1000, 5), synthetic_metadata());
   const H5File file = H5File::open_read(path);
   const H5Group root = file.root();
-  EXPECT_EQ(root.read_attribute<std::int32_t>("schema_version"), 1);
+  EXPECT_EQ(root.read_attribute<std::int32_t>("schema_version"), 2);
   EXPECT_EQ(root.read_attribute<std::string>("status"), "failed_step_size");
   EXPECT_EQ(root.read_attribute<std::int32_t>("status_code"), 2);
   EXPECT_EQ(root.read_attribute<std::string>("code_version"), "0.1.0+3f2a9c1");
@@ -284,15 +288,15 @@ TEST(RunFile, OtherSchemaVersionIsAnInputError) {
   write_run_file(path, synthetic_record(10, 1), synthetic_metadata());
   {
     const H5File file = H5File::open_read_write(path);
-    file.root().write_attribute("schema_version", std::int32_t{2});
+    file.root().write_attribute("schema_version", std::int32_t{1});
   }
   try {
     read_run_file(path);
-    FAIL() << "no exception for schema version 2";
+    FAIL() << "no exception for schema version 1";
   } catch (const InputError& error) {
     EXPECT_EQ(error.file, path.string());
     EXPECT_EQ(error.key, "/@schema_version");
-    EXPECT_EQ(error.message, "schema version 2, this program reads version 1");
+    EXPECT_EQ(error.message, "schema version 1, this program reads version 2");
   }
 }
 
@@ -413,8 +417,27 @@ TEST(RunFileDocs, AttributeAndEventTablesMatchAWrittenFile) {
   const H5Group root = file.root();
 
   std::vector<std::string> documented;
-  for (const auto& row : doc_table("Root attributes")) documented.push_back(row.at(0));
+  const auto attribute_rows = doc_table("Root attributes");
+  for (const auto& row : attribute_rows) documented.push_back(row.at(0));
   EXPECT_EQ(documented, root.attribute_names());
+  // The counters' rows: type and meaning as in engine/record.hpp.
+  const auto row_of = [&](std::string_view name) {
+    const auto row = std::find_if(attribute_rows.begin(), attribute_rows.end(),
+                                  [&](const auto& cells) { return cells.at(0) == name; });
+    return row == attribute_rows.end() ? std::vector<std::string>{} : *row;
+  };
+  for (const auto& field : engine::kRunCountFields) {
+    const auto row = row_of(field.name);
+    ASSERT_EQ(row.size(), 3u) << field.name;
+    EXPECT_EQ(row[1], "uint64") << field.name;
+    EXPECT_EQ(row[2], field.description) << field.name;
+  }
+  for (const auto& field : engine::kRunMeasureFields) {
+    const auto row = row_of(field.name);
+    ASSERT_EQ(row.size(), 3u) << field.name;
+    EXPECT_EQ(row[1], "float64") << field.name;
+    EXPECT_EQ(row[2], field.description) << field.name;
+  }
 
   documented.clear();
   const auto event_rows = doc_table("Events");

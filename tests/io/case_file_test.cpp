@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -12,6 +13,8 @@
 #include <vector>
 
 #include "engine/mesh.hpp"
+#include "engine/model.hpp"
+#include "engine/simulation.hpp"
 #include "io/config_reader.hpp"
 #include "io/errors.hpp"
 #include "io/materials.hpp"
@@ -183,6 +186,58 @@ TEST(CaseFile, MaterialLibraryHasEveryStudyMaterial) {
   }
 }
 
+TEST(CaseFile, MultiBodyExamplesLoad) {
+  // configs/examples/two_cubes.toml: one joint at 100 km between the two cubes.
+  const engine::CaseSpec cubes = load_case(source_dir() / "configs/examples/two_cubes.toml");
+  ASSERT_EQ(cubes.joints.size(), 1u);
+  EXPECT_EQ(cubes.joints[0].components, (std::vector<std::size_t>{0, 1}));
+  EXPECT_EQ(cubes.joints[0].trigger.value, 100e3);
+  // configs/examples/capsule_in_box.toml: the capsule's release mounting defaults to the box it sits in
+  // (its bounding box lies inside the box's; the lid's is 0.7 m away); contacts in the study's setting.
+  const engine::CaseSpec box = load_case(source_dir() / "configs/examples/capsule_in_box.toml");
+  ASSERT_EQ(box.releases.size(), 1u);
+  EXPECT_EQ(box.releases[0].hosts, (std::vector<std::size_t>{0}));
+  EXPECT_EQ(box.releases[0].trigger.value, 111e3);
+  EXPECT_EQ(box.collision.contact.split_impulse_beta, 0.6);
+  EXPECT_EQ(box.collision.contact.stabilisation, engine::ContactSettings::Stabilisation::split_impulse);
+}
+
+TEST(CaseFile, TwoCubesExampleSplitConservesMassAndMomentum) {
+  // configs/examples/two_cubes.toml split at its entry state (the bolts' trigger moved above the entry
+  // altitude, so it is due at once): a rigid split (issue 3 §1) conserves the mass and the linear momentum
+  // sum m v, and the angular momentum sum m r x v + R I omega about the Earth's centre, to 1e-12 relative.
+  engine::CaseSpec spec = load_case(source_dir() / "configs/examples/two_cubes.toml");
+  ASSERT_EQ(spec.joints.size(), 1u);
+  spec.joints[0].trigger.value = spec.initial.altitude_m + 1.0;
+  const engine::Model model = engine::build_model(spec);
+  engine::State state = engine::initial_state(model);
+  engine::Workspace workspace(model);
+  engine::RunRecord record;
+  const Vec3 omega_E_F(0.0, 0.0, model.environment.earth_rate_rad_s);
+  const auto totals = [&](double& mass_kg, Vec3& momentum, Vec3& angular) {
+    mass_kg = 0.0;
+    momentum = angular = Vec3::Zero();
+    for (const engine::BodyState& body : state.bodies) {
+      if (!body.alive) continue;
+      const Vec3 omega_BF_B = body.omega_BI_B_rad_s - body.q_FB.conjugate() * omega_E_F;
+      mass_kg += body.mass_kg;
+      momentum += body.mass_kg * body.v_BF_F_m_s;
+      angular += body.mass_kg * body.r_BF_F_m.cross(body.v_BF_F_m_s) +
+                 body.q_FB * (body.model->inertia_B_kg_m2 * omega_BF_B);
+    }
+  };
+  double mass_before = 0.0, mass_after = 0.0;
+  Vec3 momentum_before, momentum_after, angular_before, angular_after;
+  totals(mass_before, momentum_before, angular_before);
+  ASSERT_TRUE(engine::fire_due_triggers(model, state, workspace, record));
+  totals(mass_after, momentum_after, angular_after);
+  EXPECT_EQ(std::count_if(state.bodies.begin(), state.bodies.end(), [](const auto& b) { return b.alive; }),
+            2);
+  EXPECT_LT(std::abs(mass_after / mass_before - 1.0), 1e-12);
+  EXPECT_LT((momentum_after - momentum_before).norm() / momentum_before.norm(), 1e-12);
+  EXPECT_LT((angular_after - angular_before).norm() / angular_before.norm(), 1e-12);
+}
+
 // ---- conversions ----
 
 TEST(CaseFile, EulerAttitudeBecomesQuaternion) {
@@ -345,7 +400,7 @@ TEST(CaseFileErrors, UnknownKeysAnywhere) {
       "material = \"test_metal\"\nmaterail = \"x\"\n";
   expect_error(second, "materail", "component[1].materail", "did you mean 'material'");
   // An unknown section lists nothing to suggest but is still named.
-  expect_error(kBase + "[joint]\nname = \"j\"\n", "[joint]", "joint", "unknown key");
+  expect_error(kBase + "[hinge]\nname = \"j\"\n", "[hinge]", "hinge", "unknown key");
   // A misspelled required key is reported as the misspelling, not as "missing".
   expect_error(replaced(kBase, "heading_deg", "headng_deg"), "headng_deg", "initial.headng_deg",
                "did you mean 'heading_deg'");
@@ -677,6 +732,144 @@ TEST(CaseOverrides, TargetsTheCaseCannotTake) {
   EXPECT_NE(twice.message.find("overridden twice"), std::string::npos) << twice.what();
 }
 
+// ---- assemblies ----
+
+// Three 1 m cubes in a row touching at their faces, and a small sphere touching the last one.
+const std::string kAssembly = kBase + R"([[component]]
+name = "a"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [10.0, 0.0, 0.0]
+[[component]]
+name = "b"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [11.0, 0.0, 0.0]
+[[component]]
+name = "c"
+shape = { type = "box", size_m = [1, 1, 1] }
+material = "test_metal"
+position_m = [12.0, 0.0, 0.0]
+[[component]]
+name = "d"
+shape = { type = "sphere", radius_m = 0.2, subdivisions = 1 }
+material = "test_metal"
+position_m = [12.7, 0.0, 0.0]
+[[joint]]
+name = "ab"
+components = ["a", "b"]
+trigger = { altitude_km = 73.0 }
+[[joint]]
+name = "bc"
+components = ["b", "c"]
+trigger = { temperature_K = 900.0, component = "c" }
+[[joint]]
+name = "ball_to_a"
+components = ["ball", "a"]
+trigger = "none"
+[[release]]
+component = "d"
+trigger = { time_s = 5 }
+[[body_name]]
+name = "main"
+contains = "a"
+)";
+
+TEST(CaseFile, AssemblyIsRead) {
+  const engine::CaseSpec spec = load_case(write_case(kAssembly, "assembly"));
+  using Quantity = engine::TriggerSpec::Quantity;
+  ASSERT_EQ(spec.joints.size(), 3u);
+  EXPECT_EQ(spec.joints[0].name, "ab");
+  EXPECT_EQ(spec.joints[0].components, (std::vector<std::size_t>{1, 2}));  // component order: ball a b c d
+  EXPECT_EQ(spec.joints[0].trigger.quantity, Quantity::altitude);
+  EXPECT_EQ(spec.joints[0].trigger.value, 73e3);  // km -> m
+  EXPECT_EQ(spec.joints[1].trigger.quantity, Quantity::temperature);
+  EXPECT_EQ(spec.joints[1].trigger.value, 900.0);
+  EXPECT_EQ(spec.joints[1].trigger.component, 3u);
+  EXPECT_EQ(spec.joints[2].trigger.quantity, Quantity::none);
+  ASSERT_EQ(spec.releases.size(), 1u);
+  EXPECT_EQ(spec.releases[0].component, 4u);
+  // No hosts given: the one component it touches, c (bounding boxes meet at x = 12.5).
+  EXPECT_EQ(spec.releases[0].hosts, (std::vector<std::size_t>{3}));
+  EXPECT_EQ(spec.releases[0].trigger.quantity, Quantity::time);
+  EXPECT_EQ(spec.releases[0].trigger.value, 5.0);
+  ASSERT_EQ(spec.body_names.size(), 1u);
+  EXPECT_EQ(spec.body_names[0].name, "main");
+  EXPECT_EQ(spec.body_names[0].component, 1u);
+
+  // Overrides reach triggers by joint name and by released component.
+  const engine::CaseSpec changed =
+      load_case(write_case(kAssembly, "assembly_override"),
+                std::vector<CaseOverride>{{"joint.ab.trigger.altitude_km", {70.5}},
+                                          {"release.d.trigger.time_s", {7.0}}});
+  EXPECT_EQ(changed.joints[0].trigger.value, 70.5e3);
+  EXPECT_EQ(changed.releases[0].trigger.value, 7.0);
+  const fs::path file = write_case(kAssembly, "assembly_targets");
+  EXPECT_NO_THROW(validate_override_target(file, "joint.bc.trigger.temperature_K", 1));
+  try {
+    validate_override_target(file, "joint.bc.trigger.altitude_km", 1);
+    ADD_FAILURE() << "an altitude override of a temperature trigger was accepted";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.key, "joint.bc.trigger.altitude_km");
+    EXPECT_NE(error.message.find("not on altitude_km"), std::string::npos) << error.what();
+  }
+}
+
+TEST(CaseFileErrors, BadAssemblies) {
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a", "bb"])"), "\"bb\"",
+               "joint[0].components", "unknown component \"bb\"; the case has: ball, a, b, c, d");
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a", "a"])"), "\"a\"]",
+               "joint[0].components", "listed twice");
+  expect_error(replaced(kAssembly, "name = \"bc\"", "name = \"ab\""), "name = \"ab\"\ncomponents = [\"b\"",
+               "joint[1].name", "duplicate joint name (first used on line");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }", "trigger = { pressure_Pa = 3.0 }"),
+               "trigger = { pressure_Pa", "joint[0].trigger", "exactly one quantity");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }",
+                        "trigger = { altitude_km = 73.0, time_s = 3.0 }"),
+               "trigger = { altitude_km = 73.0, time_s", "joint[0].trigger", "exactly one quantity");
+  expect_error(replaced(kAssembly, "trigger = { altitude_km = 73.0 }",
+                        "trigger = { altitude_km = 73.0, component = \"a\" }"),
+               "\"a\" }", "joint[0].trigger.component", "only to a temperature_K trigger");
+  expect_error(replaced(kAssembly, "component = \"c\" }", "component = \"x\" }"), "\"x\" }",
+               "joint[1].trigger.component", "unknown component \"x\"");
+  expect_error(replaced(kAssembly, "trigger = \"none\"", "trigger = \"never\""), "\"never\"",
+               "joint[2].trigger", "unknown value \"never\"");
+  expect_error(kAssembly + "[[release]]\ncomponent = \"d\"\ntrigger = \"none\"\n",
+               "\"d\"\ntrigger = \"none\"", "release[1].component", "already released on line");
+  expect_error(kAssembly + "[[body_name]]\nname = \"main\"\ncontains = \"b\"\n",
+               "name = \"main\"\ncontains = \"b\"", "body_name[1].name", "duplicate body name");
+  expect_error(kAssembly + "[[body_name]]\nname = \"b\"\ncontains = \"c\"\n",
+               "name = \"b\"\ncontains = \"c\"", "body_name[1].name", "is the name of another component");
+  // One component in two named bodies: both names would claim the body that holds it.
+  expect_error(kAssembly + "[[body_name]]\nname = \"other\"\ncontains  = \"a\"\n", "contains  = \"a\"",
+               "body_name[1].contains", "the component already names a body on line");
+  expect_error(replaced(kAssembly, R"(components = ["a", "b"])", R"(components = ["a"])"),
+               "components = [\"a\"]", "joint[0].components", "a joint joins at least two components");
+  expect_error(replaced(kAssembly, "component = \"d\"\n", "component = \"d\"\nhosts = [\"d\"]\n"), "\"d\"]",
+               "release[0].hosts", "a component is not its own host");
+  // Moved away from everything, d touches nothing: its release has no host.
+  expect_error(replaced(kAssembly, "position_m = [12.7, 0.0, 0.0]", "position_m = [30.0, 0.0, 0.0]"),
+               "component = \"d\"", "release[0].component", "touches no other component");
+  // A release could never free d from a host it is joined to by a joint that never fails.
+  expect_error(replaced(kAssembly, "component = \"d\"\n", "component = \"d\"\nhosts = [\"c\"]\n") +
+                   "[[joint]]\nname = \"weld\"\ncomponents = [\"c\", \"d\"]\ntrigger = \"none\"\n",
+               "hosts = [", "release[0].hosts", "could never free it");
+}
+
+TEST(CaseFileErrors, SeparateBodiesMustNotOverlapAtTheStart) {
+  // b moved 0.3 m into a: the centre of b's -x face lies 0.3 m deep in a (a's +x face is the nearest; the
+  // y and z faces are 1/3 m away from the triangle centroids). a and b are joined by "ab", which can fail,
+  // so they can be separate bodies. (0.3 to the rounding of coordinates near 10 m.)
+  const std::string text =
+      replaced(kAssembly, "position_m = [11.0, 0.0, 0.0]", "position_m = [10.7, 0.0, 0.0]");
+  expect_error(text, "name = \"b\"", "component[2].name", "overlaps component \"a\" by 0.3000000000000");
+  // Within the tolerance it is accepted.
+  EXPECT_NO_THROW(load_case(write_case(text + "[assembly]\noverlap_tolerance_m = 0.31\n", "overlap_ok")));
+  // Joined for good, they are one body and may overlap.
+  EXPECT_NO_THROW(load_case(
+      write_case(replaced(text, "trigger = { altitude_km = 73.0 }", "trigger = \"none\""), "overlap_rigid")));
+}
+
 // ---- the parser reads exactly the documented keys ----
 
 TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
@@ -705,6 +898,16 @@ TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
                   "\nmaterial = \"test_metal\"\n";
   }
   const std::string tail =
+      "[[joint]]\nname = \"j\"\ncomponents = [\"c0\", \"c1\"]\ntrigger = { temperature_K = 900, component = "
+      "\"c0\" }\n"
+      "[[joint]]\nname = \"k\"\ncomponents = [\"c1\", \"c2\"]\ntrigger = { time_s = 1 }\n"
+      "[[release]]\ncomponent = \"c3\"\nhosts = [\"c4\"]\ntrigger = { altitude_km = 70 }\n"
+      "[[body_name]]\nname = \"main\"\ncontains = \"c0\"\n"
+      "[assembly]\noverlap_tolerance_m = 1.0e6\n"
+      "[collision]\nenabled = true\nrestitution = 0.3\nfriction = 0.2\niterations = 20\ntolerance = 1e-8\n"
+      "stabilisation = \"baumgarte\"\nbaumgarte_beta = 0.2\nsplit_impulse_beta = 0.6\nslop_m = 1e-4\n"
+      "margin_m = 2e-3\nskin_m = 5e-4\nrestitution_threshold_m_s = 0.1\nmax_contacts = 64\n"
+      "max_candidates = 1000\n"
       "[initial.attitude]\nquaternion_wxyz = [1, 0, 0, 0]\n"
       "[environment]\natmosphere = { table = \"atmosphere.csv\" }\n"
       "[engine]\npoint_mass = { reference_area_m2 = 1.0, cd_table = \"cd.csv\", table_variable = \"mach\" "

@@ -1,5 +1,7 @@
 # breakup::campaign: the command line, the campaign driver and its worker processes.
-breakup_module(campaign DEPS breakup::io Boost::program_options Boost::filesystem Threads::Threads)
+# OpenMPI's C API for the MPI backend (campaign/mpi_backend.cpp); no other module links MPI.
+find_package(MPI REQUIRED COMPONENTS C)
+breakup_module(campaign DEPS breakup::io Boost::program_options Boost::filesystem Threads::Threads MPI::MPI_C)
 
 # The version stored with every result: project version plus the commit the build came from.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <regex>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "campaign/campaign.hpp"
 #include "campaign/cli_common.hpp"
 #include "campaign/farm.hpp"
+#include "campaign/mpi_backend.hpp"
 #include "campaign/plan.hpp"
 #include "io/io.hpp"
 
@@ -26,10 +28,14 @@ namespace {
 struct FarmOptions {
   FarmSettings settings;
   double memory_limit_mb = 0.0;
+  std::string backend = "local";
 
   void add_to(po::options_description& options) {
     options.add_options()("workers,j", po::value(&settings.workers)->default_value(0),
-                          "worker processes (0 = number of cores)")(
+                          "worker processes (0 = number of cores; local backend)")(
+        "backend", po::value(&backend)->default_value("local"),
+        "local (worker processes on this machine) or mpi (under mpirun: rank 0 schedules, the other ranks "
+        "run the attempts)")(
         "max-attempts", po::value(&settings.max_attempts)->default_value(3),
         "attempts of a run that crashes, hangs, runs out of memory or writes an invalid file")(
         "run-timeout", po::value(&settings.run_timeout_s)->default_value(3600.0),
@@ -52,6 +58,8 @@ struct FarmOptions {
     if (settings.max_attempts < 1) throw UsageError("--max-attempts must be >= 1");
     if (!(settings.run_timeout_s > 0.0)) throw UsageError("--run-timeout must be > 0");
     if (!(memory_limit_mb >= 0.0)) throw UsageError("--memory-limit-mb must be >= 0");
+    if (backend != "local" && backend != "mpi")
+      throw UsageError("--backend " + backend + ": expected local or mpi");
     FarmSettings result = settings;
     result.memory_limit_bytes = static_cast<std::uint64_t>(memory_limit_mb * 1024.0 * 1024.0);
     result.executable = fs::read_symlink("/proc/self/exe");
@@ -63,9 +71,19 @@ io::CampaignPaths paths_of(const std::string& directory) {
   return io::CampaignPaths{fs::absolute(directory).lexically_normal()};
 }
 
-int run_directory(const io::CampaignPaths& paths, const FarmSettings& settings) {
-  const std::unique_ptr<Backend> backend = make_local_backend();
-  return run_campaign_directory(paths, settings, *backend);
+/// Runs `work` where the options say: on the local backend, or under --backend mpi on rank 0 (which plans
+/// and schedules) while every other rank serves attempts until rank 0 is done or fails.
+int on_backend(const FarmOptions& farm, const std::function<int(Backend&)>& work) {
+  if (farm.backend == "local") {
+    const std::unique_ptr<Backend> backend = make_local_backend();
+    return work(*backend);
+  }
+  MpiSession session;
+  if (session.rank() != 0) return serve_attempts(session);
+  const std::unique_ptr<Backend> backend = make_mpi_backend(session);
+  const int code = work(*backend);
+  session.release_serving_ranks();
+  return code;
 }
 
 std::vector<std::uint64_t> parse_run_list(const std::string& text) {
@@ -137,17 +155,19 @@ int command_campaign(const std::vector<std::string>& args) {
                      positional, args, values))
     return kExitOk;
   const FarmSettings settings = farm.resolved();
-  if (fs::is_directory(source) && fs::exists(fs::path(source) / "plan.toml")) {
-    if (!output.empty() && paths_of(output).root != paths_of(source).root)
-      throw UsageError(source + " is a planned directory: run it in place, without -o");
-    return run_directory(paths_of(source), settings);
-  }
-  if (output.empty()) throw UsageError("breakup campaign: -o DIR is required with a campaign file");
-  PlanOptions plan;
-  if (!shard.empty()) plan.shard = parse_shard(shard);
-  const io::CampaignPaths paths = paths_of(output);
-  plan_directory(source, paths, plan);
-  return run_directory(paths, settings);
+  return on_backend(farm, [&](Backend& backend) {
+    if (fs::is_directory(source) && fs::exists(fs::path(source) / "plan.toml")) {
+      if (!output.empty() && paths_of(output).root != paths_of(source).root)
+        throw UsageError(source + " is a planned directory: run it in place, without -o");
+      return run_campaign_directory(paths_of(source), settings, backend);
+    }
+    if (output.empty()) throw UsageError("breakup campaign: -o DIR is required with a campaign file");
+    PlanOptions plan;
+    if (!shard.empty()) plan.shard = parse_shard(shard);
+    const io::CampaignPaths paths = paths_of(output);
+    plan_directory(source, paths, plan);
+    return run_campaign_directory(paths, settings, backend);
+  });
 }
 
 int command_resume(const std::vector<std::string>& args) {
@@ -169,14 +189,16 @@ int command_resume(const std::vector<std::string>& args) {
     return kExitOk;
   FarmSettings settings = farm.resolved();
   settings.retry_exhausted = retry_failed;
-  const io::CampaignPaths paths = paths_of(directory);
-  const io::CampaignManifest manifest = io::read_manifest(paths);
-  if (!new_directory.empty()) {
-    const io::CampaignPaths fresh = paths_of(new_directory);
-    plan_directory(manifest.campaign_file, fresh);
-    return run_directory(fresh, settings);
-  }
-  return run_directory(paths, settings);
+  return on_backend(farm, [&](Backend& backend) {
+    const io::CampaignPaths paths = paths_of(directory);
+    const io::CampaignManifest manifest = io::read_manifest(paths);
+    if (!new_directory.empty()) {
+      const io::CampaignPaths fresh = paths_of(new_directory);
+      plan_directory(manifest.campaign_file, fresh);
+      return run_campaign_directory(fresh, settings, backend);
+    }
+    return run_campaign_directory(paths, settings, backend);
+  });
 }
 
 int command_status(const std::vector<std::string>& args) {
@@ -296,20 +318,22 @@ int command_rerun(const std::vector<std::string>& args) {
   if (!parse_options("rerun", "DIR --runs 12,57 -o DIR2 [--workers P]", options, positional, args, values))
     return kExitOk;
   const FarmSettings settings = farm.resolved();
-  const io::CampaignPaths paths = paths_of(directory);
-  const io::CampaignManifest manifest = io::read_manifest(paths);
-  verify_sources(paths, manifest);
-  if (manifest.run_count != io::stored_campaign(paths, manifest).run_count)
-    throw UsageError("rerun of an extended campaign is not supported");
-  PlanOptions plan;
-  plan.only_runs = parse_run_list(runs);
-  const io::CampaignPaths fresh = paths_of(output);
-  io::CampaignManifest planned = plan_directory(manifest.campaign_file, fresh, plan);
-  if (planned.run_count != manifest.run_count) {
-    planned.run_count = manifest.run_count;
-    io::write_manifest(fresh, planned);
-  }
-  return run_directory(fresh, settings);
+  return on_backend(farm, [&](Backend& backend) {
+    const io::CampaignPaths paths = paths_of(directory);
+    const io::CampaignManifest manifest = io::read_manifest(paths);
+    verify_sources(paths, manifest);
+    if (manifest.run_count != io::stored_campaign(paths, manifest).run_count)
+      throw UsageError("rerun of an extended campaign is not supported");
+    PlanOptions plan;
+    plan.only_runs = parse_run_list(runs);
+    const io::CampaignPaths fresh = paths_of(output);
+    io::CampaignManifest planned = plan_directory(manifest.campaign_file, fresh, plan);
+    if (planned.run_count != manifest.run_count) {
+      planned.run_count = manifest.run_count;
+      io::write_manifest(fresh, planned);
+    }
+    return run_campaign_directory(fresh, settings, backend);
+  });
 }
 
 int command_extend(const std::vector<std::string>& args) {
@@ -326,22 +350,25 @@ int command_extend(const std::vector<std::string>& args) {
   if (!parse_options("extend", "DIR --runs M [--workers P]", options, positional, args, values))
     return kExitOk;
   const FarmSettings settings = farm.resolved();
-  const io::CampaignPaths paths = paths_of(directory);
-  io::CampaignManifest manifest = io::read_manifest(paths);
-  verify_sources(paths, manifest);
-  const io::CampaignSpec spec = io::stored_campaign(paths, manifest);
-  if (spec.design != samplers::Design::monte_carlo)
-    throw UsageError(std::string("breakup extend: the ") + std::string(io::design_name(spec.design)) +
-                     " design depends on N, so runs 0..N-1 would change: only monte_carlo campaigns extend");
-  if (runs <= manifest.run_count)
-    throw UsageError("breakup extend: --runs " + std::to_string(runs) +
-                     " must exceed the current N = " + std::to_string(manifest.run_count));
-  if (!manifest.only_runs.empty() || manifest.first_run != 0 || manifest.end_run != manifest.run_count)
-    throw UsageError("breakup extend: extend the whole campaign, not a shard or a rerun directory");
-  manifest.run_count = runs;
-  manifest.end_run = runs;
-  io::write_manifest(paths, manifest);
-  return run_directory(paths, settings);
+  return on_backend(farm, [&](Backend& backend) {
+    const io::CampaignPaths paths = paths_of(directory);
+    io::CampaignManifest manifest = io::read_manifest(paths);
+    verify_sources(paths, manifest);
+    const io::CampaignSpec spec = io::stored_campaign(paths, manifest);
+    if (spec.design != samplers::Design::monte_carlo)
+      throw UsageError(
+          std::string("breakup extend: the ") + std::string(io::design_name(spec.design)) +
+          " design depends on N, so runs 0..N-1 would change: only monte_carlo campaigns extend");
+    if (runs <= manifest.run_count)
+      throw UsageError("breakup extend: --runs " + std::to_string(runs) +
+                       " must exceed the current N = " + std::to_string(manifest.run_count));
+    if (!manifest.only_runs.empty() || manifest.first_run != 0 || manifest.end_run != manifest.run_count)
+      throw UsageError("breakup extend: extend the whole campaign, not a shard or a rerun directory");
+    manifest.run_count = runs;
+    manifest.end_run = runs;
+    io::write_manifest(paths, manifest);
+    return run_campaign_directory(paths, settings, backend);
+  });
 }
 
 }  // namespace breakup::campaign

@@ -95,9 +95,13 @@ Dispatcher::Dispatcher(io::CampaignPaths paths, const io::CampaignManifest& mani
       journal_(paths_.journal()),
       failures_(io::read_failures(paths_.journal())) {}
 
-fs::path Dispatcher::log_file(const Attempt& attempt) const {
-  return paths_.logs() /
+fs::path attempt_log_file(const io::CampaignPaths& paths, const Attempt& attempt) {
+  return paths.logs() /
          ("run_" + std::to_string(attempt.run_id) + ".attempt_" + std::to_string(attempt.attempt) + ".log");
+}
+
+fs::path Dispatcher::log_file(const Attempt& attempt) const {
+  return attempt_log_file(paths_, attempt);
 }
 
 int Dispatcher::attempt_limit(std::uint64_t run_id) const {
@@ -350,19 +354,6 @@ struct WorkerProcessSetup : bp::extend::handler {
   }
 };
 
-std::uint64_t default_memory_limit(std::size_t workers) {
-#if defined(__SANITIZE_ADDRESS__)
-  (void)workers;
-  return 0;  // AddressSanitizer reserves terabytes of address space: RLIMIT_AS would stop every worker
-#else
-  const long pages = ::sysconf(_SC_PHYS_PAGES);
-  const long page_size = ::sysconf(_SC_PAGESIZE);
-  if (pages <= 0 || page_size <= 0) return 0;
-  return static_cast<std::uint64_t>(0.9 * static_cast<double>(pages) * static_cast<double>(page_size) /
-                                    static_cast<double>(std::max<std::size_t>(workers, 1)));
-#endif
-}
-
 class LocalBackend final : public Backend {
  public:
   void run(Dispatcher& dispatcher) override;
@@ -392,18 +383,9 @@ void LocalBackend::fill(Dispatcher& dispatcher) {
     if (slot) continue;
     const std::optional<Attempt> attempt = dispatcher.next();
     if (!attempt) return;
-    WorkerProcessSetup setup;
-    setup.memory_limit_bytes = memory_limit_bytes_;
-    setup.driver = ::getpid();
-    const fs::path log = dispatcher.log_file(*attempt);
-    std::vector<std::string> args{"worker",    dispatcher.paths().root.string(),
-                                  "--run-id",  std::to_string(attempt->run_id),
-                                  "--attempt", std::to_string(attempt->attempt)};
-    bp::child child(bp::exe = dispatcher.settings().executable.string(), bp::args = args,
-                    (bp::std_out & bp::std_err) > log.string(), bp::std_in < bp::null, setup);
-    const pid_t pid = child.id();
-    ::setpgid(pid, pid);  // also from the parent, so that a kill right after spawning reaches the group
-    child.detach();       // reaped by waitpid below, not by Boost.Process
+    const auto pid =
+        static_cast<pid_t>(spawn_worker(dispatcher.settings().executable, dispatcher.paths().root, *attempt,
+                                        dispatcher.log_file(*attempt), memory_limit_bytes_));
     slot = Slot{*attempt, pid, std::chrono::steady_clock::now(), false, false};
     dispatcher.started(*attempt, pid);
   }
@@ -416,18 +398,12 @@ void LocalBackend::reap(Dispatcher& dispatcher) {
     const pid_t reaped = ::waitpid(slot->pid, &status, WNOHANG);
     if (reaped != slot->pid) continue;
     ::kill(-slot->pid, SIGKILL);  // anything the worker left in its group
-    AttemptEnd end;
-    end.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - slot->start).count();
+    AttemptEnd end = attempt_end_of_wait_status(
+        status, std::chrono::duration<double>(std::chrono::steady_clock::now() - slot->start).count());
     if (slot->stopped) {
       end.kind = AttemptEnd::Kind::killed_by_stop;
     } else if (slot->timed_out) {
       end.kind = AttemptEnd::Kind::timed_out;
-    } else if (WIFSIGNALED(status)) {
-      end.kind = AttemptEnd::Kind::signaled;
-      end.code = WTERMSIG(status);
-    } else {
-      end.kind = AttemptEnd::Kind::exited;
-      end.code = WEXITSTATUS(status);
     }
     const Attempt attempt = slot->attempt;
     slot.reset();
@@ -523,6 +499,48 @@ void LocalBackend::run(Dispatcher& dispatcher) {
 
 }  // namespace
 
+std::uint64_t default_memory_limit(std::size_t workers) {
+#if defined(__SANITIZE_ADDRESS__)
+  (void)workers;
+  return 0;  // AddressSanitizer reserves terabytes of address space: RLIMIT_AS would stop every worker
+#else
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page_size = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page_size <= 0) return 0;
+  return static_cast<std::uint64_t>(0.9 * static_cast<double>(pages) * static_cast<double>(page_size) /
+                                    static_cast<double>(std::max<std::size_t>(workers, 1)));
+#endif
+}
+
+long spawn_worker(const fs::path& executable, const fs::path& directory, const Attempt& attempt,
+                  const fs::path& log, std::uint64_t memory_limit_bytes) {
+  WorkerProcessSetup setup;
+  setup.memory_limit_bytes = memory_limit_bytes;
+  setup.driver = ::getpid();
+  const std::vector<std::string> args{"worker",    directory.string(),
+                                      "--run-id",  std::to_string(attempt.run_id),
+                                      "--attempt", std::to_string(attempt.attempt)};
+  bp::child child(bp::exe = executable.string(), bp::args = args, (bp::std_out & bp::std_err) > log.string(),
+                  bp::std_in < bp::null, setup);
+  const pid_t pid = child.id();
+  ::setpgid(pid, pid);  // also from the parent, so that a kill right after spawning reaches the group
+  child.detach();       // reaped by the caller's waitpid, not by Boost.Process
+  return pid;
+}
+
+AttemptEnd attempt_end_of_wait_status(int status, double wall_s) {
+  AttemptEnd end;
+  end.wall_s = wall_s;
+  if (WIFSIGNALED(status)) {
+    end.kind = AttemptEnd::Kind::signaled;
+    end.code = WTERMSIG(status);
+  } else {
+    end.kind = AttemptEnd::Kind::exited;
+    end.code = WEXITSTATUS(status);
+  }
+  return end;
+}
+
 std::unique_ptr<Backend> make_local_backend() {
   return std::make_unique<LocalBackend>();
 }
@@ -545,6 +563,7 @@ void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& 
   };
   check(manifest.campaign_file, manifest.campaign_sha256, "campaign");
   check(manifest.case_file, manifest.case_sha256, "case");
+  for (const io::FileDigest& file : manifest.dependencies) check(file.path, file.sha256, "case's input");
 }
 
 void remove_temporaries(const io::CampaignPaths& paths) {

@@ -1,8 +1,8 @@
 #pragma once
 // The campaign driver: which run to start next, what an ended attempt means, retries, halting, the journal
 // and the progress report (class Dispatcher, no processes, no physics), and the backends that start attempts
-// somewhere and report how they ended (class Backend: local worker processes now; MPI ranks can implement the
-// same interface). reference/campaign.md §B3 is the protocol.
+// somewhere and report how they ended (class Backend: local worker processes here, MPI ranks in
+// campaign/mpi_backend.hpp). reference/campaign.md §B3 is the protocol.
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -146,6 +146,22 @@ class Backend {
   virtual ~Backend() = default;
   virtual void run(Dispatcher& dispatcher) = 0;
 };
+
+/// DIR/logs/run_<k>.attempt_<a>.log: an attempt's stdout and stderr.
+std::filesystem::path attempt_log_file(const io::CampaignPaths& paths, const Attempt& attempt);
+
+/// 90 % of this machine's RAM / `workers` (0 under AddressSanitizer, which reserves terabytes of address
+/// space): the default RLIMIT_AS of a worker.
+std::uint64_t default_memory_limit(std::size_t workers);
+
+/// Starts `executable worker DIR --run-id K --attempt A` with Boost.Process in its own process group, with
+/// PR_SET_PDEATHSIG = SIGKILL and RLIMIT_AS = `memory_limit_bytes` (0: none), stdout and stderr to `log`.
+/// Returns its pid; the caller reaps it with waitpid and ends its group with kill(-pid, ...).
+long spawn_worker(const std::filesystem::path& executable, const std::filesystem::path& directory,
+                  const Attempt& attempt, const std::filesystem::path& log, std::uint64_t memory_limit_bytes);
+
+/// How an attempt ended, from its waitpid status.
+AttemptEnd attempt_end_of_wait_status(int status, double wall_s);
 
 /// Worker processes on this machine: `breakup worker DIR --run-id K --attempt A`, spawned by Boost.Process in
 /// their own process group (PR_SET_PDEATHSIG, RLIMIT_AS), supervised from one Boost.Asio loop (SIGCHLD +

@@ -32,6 +32,7 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
   manifest.case_file = spec.case_path;
   manifest.campaign_sha256 = io::sha256_hex(spec.source_text);
   manifest.case_sha256 = io::sha256_hex(case_text);
+  manifest.dependencies = io::digest_files(io::case_dependencies(spec.case_path));
   manifest.run_count = spec.run_count;
   manifest.first_run = options.shard.index * spec.run_count / options.shard.count;
   manifest.end_run = (options.shard.index + 1) * spec.run_count / options.shard.count;
@@ -49,11 +50,12 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
     if (fs::exists(paths.manifest())) {
       const io::CampaignManifest existing = io::read_manifest(paths);
       if (existing.campaign_sha256 != manifest.campaign_sha256 ||
-          existing.case_sha256 != manifest.case_sha256)
+          existing.case_sha256 != manifest.case_sha256 || existing.dependencies != manifest.dependencies)
         throw UsageError(paths.root.string() + ": holds a different campaign (planned from " +
                          existing.campaign_file.string() + ", campaign SHA-256 " +
                          existing.campaign_sha256.substr(0, 12) + "..., case SHA-256 " +
-                         existing.case_sha256.substr(0, 12) + "...); choose another output directory");
+                         existing.case_sha256.substr(0, 12) +
+                         "..., or other materials, meshes or tables); choose another output directory");
       if (existing.first_run != manifest.first_run || existing.end_run != manifest.end_run ||
           existing.only_runs != manifest.only_runs)
         throw UsageError(paths.root.string() + ": holds another slice of this campaign");

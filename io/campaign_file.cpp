@@ -371,6 +371,43 @@ std::string unit_of_key(std::string_view key_path) {
   return "1";
 }
 
+std::vector<fs::path> case_dependencies(const fs::path& case_file) {
+  toml::table root;
+  try {
+    root = toml::parse(read_text_file(case_file), case_file.string());
+  } catch (const toml::parse_error& error) {
+    throw InputError(case_file.string(), static_cast<int>(error.source().begin.line),
+                     static_cast<int>(error.source().begin.column), "", std::string(error.description()));
+  }
+  const fs::path folder = fs::absolute(case_file).parent_path();
+  const auto resolved = [&](const std::string& value) {
+    const fs::path path(value);
+    return (path.is_absolute() ? path : folder / path).lexically_normal();
+  };
+  std::vector<fs::path> files;
+  if (const auto named = root["materials_file"].value<std::string>()) {
+    files.push_back(resolved(*named));
+  } else {
+    for (fs::path dir = folder.lexically_normal();; dir = dir.parent_path()) {
+      if (fs::is_regular_file(dir / "materials.toml")) {
+        files.push_back(dir / "materials.toml");
+        break;
+      }
+      if (dir == dir.parent_path()) break;
+    }
+  }
+  if (const toml::array* components = root["component"].as_array())
+    for (const toml::node& component : *components)
+      if (const auto mesh = component.at_path("mesh").value<std::string>()) files.push_back(resolved(*mesh));
+  if (const auto table = root.at_path("environment.atmosphere.table").value<std::string>())
+    files.push_back(resolved(*table));
+  if (const auto table = root.at_path("engine.point_mass.cd_table").value<std::string>())
+    files.push_back(resolved(*table));
+  std::sort(files.begin(), files.end());
+  files.erase(std::unique(files.begin(), files.end()), files.end());
+  return files;
+}
+
 std::string read_text_file(const fs::path& path) {
   std::ifstream stream(path, std::ios::binary);
   if (!stream) throw InputError(path.string(), 0, 0, "", "cannot read the file");

@@ -68,6 +68,12 @@ std::string_view design_name(samplers::Design design);
 /// Unit of a case key path from its suffix: "_km" -> "km", "_deg_s" -> "deg/s", "_m_s" -> "m/s", none -> "1".
 std::string unit_of_key(std::string_view key_path);
 
+/// The files a case file reads besides itself, absolute, sorted, each once: its materials file
+/// (`materials_file`, or the materials.toml the case parser finds in the case's folder or a parent), every
+/// `component[].mesh`, `environment.atmosphere.table` and `engine.point_mass.cd_table`. Paths only (load_case
+/// checks the files); InputError when the case is not TOML.
+std::vector<std::filesystem::path> case_dependencies(const std::filesystem::path& case_file);
+
 /// SHA-256 (FIPS 180-4) of `bytes` as 64 lowercase hex digits.
 std::string sha256_hex(std::string_view bytes);
 

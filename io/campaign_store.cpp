@@ -261,9 +261,19 @@ fs::path CampaignPaths::run_file(std::uint64_t run_id) const {
   return runs() / name.data();
 }
 
+std::vector<FileDigest> digest_files(const std::vector<fs::path>& files) {
+  std::vector<FileDigest> digests;
+  digests.reserve(files.size());
+  for (const fs::path& file : files) digests.push_back({file, sha256_hex(read_text_file(file))});
+  return digests;
+}
+
 void write_manifest(const CampaignPaths& paths, const CampaignManifest& manifest) {
   toml::array only_runs;
   for (std::uint64_t run : manifest.only_runs) only_runs.push_back(static_cast<std::int64_t>(run));
+  toml::array dependencies;
+  for (const FileDigest& file : manifest.dependencies)
+    dependencies.push_back(toml::table{{"path", file.path.string()}, {"sha256", file.sha256}});
   const toml::table table{
       {"schema_version", 1},
       {"campaign_file", manifest.campaign_file.string()},
@@ -274,6 +284,7 @@ void write_manifest(const CampaignPaths& paths, const CampaignManifest& manifest
       {"first_run", static_cast<std::int64_t>(manifest.first_run)},
       {"end_run", static_cast<std::int64_t>(manifest.end_run)},
       {"only_runs", only_runs},
+      {"dependencies", dependencies},
   };
   std::ostringstream text;
   text << "# Written by breakup plan/campaign/extend: do not edit (docs/campaign.md).\n" << table << "\n";
@@ -314,6 +325,10 @@ CampaignManifest read_manifest(const CampaignPaths& paths) {
   if (const toml::array* only = table["only_runs"].as_array())
     for (const toml::node& run : *only)
       manifest.only_runs.push_back(static_cast<std::uint64_t>(run.value_or(0)));
+  if (const toml::array* dependencies = table["dependencies"].as_array())
+    for (const toml::node& file : *dependencies)
+      manifest.dependencies.push_back(
+          {file.at_path("path").value_or(std::string()), file.at_path("sha256").value_or(std::string())});
   return manifest;
 }
 

@@ -36,6 +36,13 @@ std::string_view to_string(RunOutcome outcome);
 /// Farm outcomes (crashed, timeout, out_of_memory, invalid_file) are retried; simulation outcomes are not.
 bool is_transient(RunOutcome outcome);
 
+/// A file and the SHA-256 of its bytes.
+struct FileDigest {
+  std::filesystem::path path;  ///< absolute
+  std::string sha256;
+  bool operator==(const FileDigest&) const = default;
+};
+
 /// DIR/plan.toml: what a campaign directory holds and where its inputs came from.
 struct CampaignManifest {
   std::filesystem::path campaign_file;  ///< the original campaign file, absolute
@@ -46,7 +53,11 @@ struct CampaignManifest {
   std::uint64_t first_run = 0;          ///< [1] this directory's slice of run ids: [first_run, end_run)
   std::uint64_t end_run = 0;            ///< [1] exclusive; N for a whole campaign
   std::vector<std::uint64_t> only_runs;  ///< when not empty, only these run ids (breakup rerun)
+  std::vector<FileDigest> dependencies;  ///< the case's materials, meshes and tables (io::case_dependencies)
 };
+
+/// The digests of `files` (io::case_dependencies of a case); InputError naming a file that is unreadable.
+std::vector<FileDigest> digest_files(const std::vector<std::filesystem::path>& files);
 
 /// Paths inside a campaign directory.
 struct CampaignPaths {

@@ -19,69 +19,17 @@
 
 #include "io/campaign_store.hpp"
 #include "io/hdf5.hpp"
+#include "tests/campaign/campaign_fixtures.hpp"
 #include "tests/support/support.hpp"
 
 namespace breakup {
 namespace {
 
 namespace fs = std::filesystem;
-
-/// A campaign file of `runs` runs of the 20 s point-mass case, in a fresh folder.
-fs::path write_campaign(const std::string& tag, int runs, const std::string& design = "monte_carlo") {
-  const fs::path folder = test::fresh_temp_dir(tag);
-  const std::string text =
-      "case = \"" + (test::source_dir() / "configs/examples/point_mass_short.toml").string() +
-      "\"\nruns = " + std::to_string(runs) + "\nseed = 987654321\ndesign = \"" + design + "\"\n" + R"(
-[[parameter]]
-name = "entry_altitude"
-target = "initial.altitude_km"
-distribution = { normal = { mean = 129.0, sigma = 2.0 } }
-
-[[parameter]]
-name = "initial_attitude"
-target = "initial.attitude.quaternion_wxyz"
-distribution = "haar_quaternion"
-
-[[parameter]]
-name = "initial_rotation_rate"
-target = "initial.angular_velocity_deg_s"
-distribution = { multivariate_normal = { mean = [0.0, 10.0, 0.0], covariance = [[9, 0, 0], [0, 9, 0], [0, 0, 9]] } }
-
-[[parameter]]
-name = "density_factor"
-target = "environment.density_factor"
-distribution = { uniform = { low = 0.8, high = 1.2 } }
-)";
-  return test::write_file(folder / "campaign.toml", text);
-}
-
-/// The `breakup` executable: BREAKUP_BINARY when CTest sets it, else the build tree's campaign/breakup beside
-/// tests/campaign/ (cmake/BreakupTargets.cmake passes its two ENVIRONMENT entries as one list, which CTest
-/// splits so that only the first arrives).
-fs::path breakup_binary() {
-  if (std::getenv("BREAKUP_BINARY") != nullptr) return test::breakup_binary();
-  return fs::read_symlink("/proc/self/exe").parent_path().parent_path().parent_path() / "campaign/breakup";
-}
-
-struct Result {
-  int code = 0;
-  std::string output;
-};
-
-Result breakup(const std::string& arguments, const std::string& environment = "") {
-  Result result;
-  result.code =
-      test::run_command(environment + " " + breakup_binary().string() + " " + arguments, result.output);
-  return result;
-}
-
-/// h5diff of two stores (or of `objects` in them); empty when equal.
-std::string store_difference(const fs::path& a, const fs::path& b, const std::string& objects = "") {
-  std::string output;
-  const int code = test::run_command(
-      "h5diff --exclude-path /runs/wall_s " + a.string() + " " + b.string() + " " + objects, output);
-  return code == 0 ? std::string() : "h5diff exit " + std::to_string(code) + ":\n" + output;
-}
+using test::breakup;
+using test::Result;
+using test::store_difference;
+using test::write_campaign;
 
 /// A finished reference campaign of `runs` runs with one worker.
 fs::path reference_campaign(const fs::path& campaign, const std::string& tag) {
@@ -102,7 +50,7 @@ std::vector<std::int32_t> read_int32(const fs::path& store, const std::string& g
 pid_t start_breakup(const std::vector<std::string>& arguments, const fs::path& log) {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    const std::string binary = breakup_binary().string();
+    const std::string binary = test::campaign_breakup_binary().string();
     std::vector<char*> argv{const_cast<char*>(binary.c_str())};
     for (const std::string& argument : arguments) argv.push_back(const_cast<char*>(argument.c_str()));
     argv.push_back(nullptr);
@@ -260,6 +208,71 @@ TEST(Farm, CorruptedRunFileIsRerunAndChangedInputsAreRefused) {
   EXPECT_EQ(io::read_text_file(directory / "campaign.h5"), before);
 }
 
+TEST(Farm, ChangedMaterialsOrTableOfTheCaseIsRefused) {
+  // The case names a materials file and an atmosphere table (copies in the test's folder): both are hashed
+  // into plan.toml, and resume refuses once either changed (issue 5 §4).
+  const fs::path folder = test::fresh_temp_dir("farm_dependencies");
+  fs::copy_file(test::source_dir() / "configs/materials.toml", folder / "my_materials.toml");
+  fs::copy_file(test::source_dir() / "configs/atmospheres/ussa76_composition.csv", folder / "air.csv");
+  std::string case_text = io::read_text_file(test::source_dir() / "configs/examples/point_mass_short.toml");
+  case_text.replace(case_text.find("name = \"point_mass_short\"\n"), 0,
+                    "materials_file = \"my_materials.toml\"\n");
+  case_text.replace(case_text.find("density_factor = 1.0"), 0, "atmosphere = { table = \"air.csv\" }\n");
+  test::write_file(folder / "case.toml", case_text);
+  std::string campaign_text = io::read_text_file(write_campaign("farm_dependencies_campaign", 2));
+  campaign_text.replace(campaign_text.find("case = \""), campaign_text.find('\n') + 1,
+                        "case = \"case.toml\"\n");
+  const fs::path campaign = test::write_file(folder / "campaign.toml", campaign_text);
+  const fs::path directory = folder / "out";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + directory.string()).code, 0);
+  const std::string manifest = io::read_text_file(directory / "plan.toml");
+  EXPECT_NE(manifest.find((folder / "my_materials.toml").string()), std::string::npos) << manifest;
+  EXPECT_NE(manifest.find((folder / "air.csv").string()), std::string::npos) << manifest;
+
+  for (const char* input : {"air.csv", "my_materials.toml"}) {
+    const std::string original = io::read_text_file(folder / input);
+    std::ofstream(folder / input, std::ios::app) << "# edited\n";
+    const Result refused = breakup("resume " + directory.string());
+    EXPECT_EQ(refused.code, 2) << refused.output;
+    EXPECT_NE(refused.output.find((folder / input).string() + ": the case's input file changed since"),
+              std::string::npos)
+        << refused.output;
+    EXPECT_EQ(count_run_files(directory), 0u);
+    test::write_file(folder / input, original);
+  }
+  const Result resumed = breakup("resume " + directory.string() + " --workers 2");
+  EXPECT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_EQ(count_run_files(directory), 2u);
+}
+
+TEST(Farm, ResumeWithMoreAttemptsRetriesExhaustedRuns) {
+  // docs/campaign.md: a resume with a larger --max-attempts gives exhausted runs attempts up to it;
+  // --retry-failed gives them another --max-attempts. Attempts are numbered on across sessions.
+  const fs::path campaign = write_campaign("farm_attempts", 4);
+  const fs::path directory = test::fresh_temp_dir("farm_attempts_out") / "out";
+  const fs::path store = directory / "campaign.h5";
+  const Result first =
+      breakup("campaign " + campaign.string() + " -o " + directory.string() + " --workers 2 --max-attempts 2",
+              "BREAKUP_INJECT_FAULTS=crash:1,crash:2");
+  EXPECT_EQ(first.code, 1) << first.output;
+  EXPECT_EQ(read_int32(store, "runs", "status"), (std::vector<std::int32_t>{0, 10, 10, 0}));
+  EXPECT_EQ(read_int32(store, "runs", "attempts"), (std::vector<std::int32_t>{1, 2, 2, 1}));
+
+  // Attempt 3 of run 1 succeeds, run 2 crashes again.
+  const Result more = breakup("resume " + directory.string() + " --workers 2 --max-attempts 3",
+                              "BREAKUP_INJECT_FAULTS=crash:1:2,crash:2");
+  EXPECT_EQ(more.code, 1) << more.output;
+  EXPECT_EQ(read_int32(store, "runs", "status"), (std::vector<std::int32_t>{0, 0, 10, 0}));
+  EXPECT_EQ(read_int32(store, "runs", "attempts"), (std::vector<std::int32_t>{1, 3, 3, 1}));
+
+  // --retry-failed --max-attempts 1: run 2 gets exactly one more attempt (its 4th), which succeeds.
+  const Result retried = breakup("resume " + directory.string() + " --retry-failed --max-attempts 1",
+                                 "BREAKUP_INJECT_FAULTS=crash:2:3");
+  EXPECT_EQ(retried.code, 0) << retried.output;
+  EXPECT_EQ(read_int32(store, "runs", "status"), (std::vector<std::int32_t>{0, 0, 0, 0}));
+  EXPECT_EQ(read_int32(store, "runs", "attempts"), (std::vector<std::int32_t>{1, 3, 4, 1}));
+}
+
 TEST(Farm, BadInputChangesNothingOnDisk) {
   const fs::path campaign = write_campaign("farm_bad", 4);
   const fs::path bad =
@@ -351,6 +364,43 @@ TEST(Farm, ShardsMergeToTheSingleMachineStore) {
                                 " " + (root / "shard1").string() + " " + (root / "shard2").string());
   ASSERT_EQ(merged.code, 0) << merged.output;
   EXPECT_EQ(store_difference(reference / "campaign.h5", root / "merged/campaign.h5"), "");
+}
+
+TEST(Farm, SlurmArrayScriptsRunLocallyMergeToTheSingleMachineStore) {
+  // scripts/slurm/ without slurmctld (reference/campaign.md §B4): each array task is the task script with
+  // SLURM_ARRAY_TASK_ID set; task 1 "was pre-empted" (not run) until missing_shards.sh lists it.
+  const fs::path campaign = write_campaign("farm_slurm", 7);
+  const fs::path reference = reference_campaign(campaign, "farm_slurm_reference");
+  const fs::path out = reference.parent_path() / "array";
+  const fs::path scripts = test::source_dir() / "scripts/slurm";
+  const std::string environment = "BREAKUP=" + test::campaign_breakup_binary().string() +
+                                  " BREAKUP_CAMPAIGN=" + campaign.string() + " BREAKUP_OUT=" + out.string() +
+                                  " BREAKUP_SHARDS=3 SLURM_CPUS_PER_TASK=1";
+  const auto run_task = [&](int task) {
+    std::string output;
+    const int code = test::run_command(environment + " SLURM_ARRAY_TASK_ID=" + std::to_string(task) +
+                                           " bash " + (scripts / "campaign_array.sbatch").string(),
+                                       output);
+    EXPECT_EQ(code, 0) << output;
+  };
+  const auto missing = [&] {
+    std::string output;
+    EXPECT_EQ(test::run_command("bash " + (scripts / "missing_shards.sh").string() + " " + campaign.string() +
+                                    " " + out.string() + " 3",
+                                output),
+              0)
+        << output;
+    return output;
+  };
+  run_task(2);
+  run_task(0);
+  EXPECT_EQ(missing(), "1\n");
+  run_task(1);
+  EXPECT_EQ(missing(), "\n");
+  std::string output;
+  ASSERT_EQ(test::run_command(environment + " bash " + (scripts / "merge.sbatch").string(), output), 0)
+      << output;
+  EXPECT_EQ(store_difference(reference / "campaign.h5", out / "all/campaign.h5"), "");
 }
 
 TEST(Farm, SigtermLeavesAResumableDirectory) {

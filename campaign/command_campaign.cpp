@@ -5,7 +5,6 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -103,11 +102,16 @@ std::vector<std::uint64_t> parse_run_list(const std::string& text) {
   return runs;
 }
 
-/// A number field of progress.json (written by Dispatcher::write_progress, one key per line).
+/// A field of progress.json (written by Dispatcher::write_progress, one `"key": value,` per line), without
+/// quotes; empty when absent.
 std::string progress_field(const std::string& json, const std::string& key) {
-  const std::regex pattern("\"" + key + "\": \"?([^\",\n]*)");
-  std::smatch match;
-  return std::regex_search(json, match, pattern) ? match[1].str() : std::string();
+  const std::string label = "\"" + key + "\": ";
+  const std::size_t at = json.find(label);
+  if (at == std::string::npos) return {};
+  std::size_t begin = at + label.size();
+  if (begin < json.size() && json[begin] == '"') ++begin;
+  const std::size_t end = json.find_first_of("\",\n", begin);
+  return json.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
 }
 
 }  // namespace

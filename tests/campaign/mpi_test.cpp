@@ -24,13 +24,15 @@ using test::write_campaign;
 
 /// Environment of an mpirun command line: root needs OpenMPI's two opt-ins (open-mpi/ompi#5598); under
 /// AddressSanitizer LeakSanitizer skips the allocations OpenMPI keeps until exit
-/// (tests/campaign/lsan_mpi.supp).
+/// (tests/campaign/lsan_mpi.supp), which it can name only with full unwinding and OpenMPI's and PMIx's
+/// plugins kept loaded.
 std::string mpi_environment(const std::string& faults = "") {
   std::string environment;
   if (::geteuid() == 0) environment += "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ";
   environment +=
       "LSAN_OPTIONS=suppressions=" + (test::source_dir() / "tests/campaign/lsan_mpi.supp").string() +
-      ":print_suppressions=0 ";
+      ":print_suppressions=0:fast_unwind_on_malloc=0 OMPI_MCA_mca_base_component_disable_dlclose=1 "
+      "PMIX_MCA_mca_base_component_disable_dlclose=1 ";
   if (!faults.empty()) environment += "BREAKUP_INJECT_FAULTS=" + faults + " ";
   return environment;
 }
@@ -39,7 +41,9 @@ std::string mpi_environment(const std::string& faults = "") {
 Result mpi_breakup(const std::string& arguments, const std::string& faults = "") {
   Result result;
   result.code = test::run_command(
-      mpi_environment(faults) + "mpirun --oversubscribe -np 3 -x LSAN_OPTIONS -x BREAKUP_INJECT_FAULTS " +
+      mpi_environment(faults) +
+          "mpirun --oversubscribe -np 3 -x LSAN_OPTIONS -x OMPI_MCA_mca_base_component_disable_dlclose "
+          "-x PMIX_MCA_mca_base_component_disable_dlclose -x BREAKUP_INJECT_FAULTS " +
           test::campaign_breakup_binary().string() + " " + arguments + " --backend mpi",
       result.output);
   return result;

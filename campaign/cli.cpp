@@ -24,6 +24,7 @@ struct Subcommand {
 const std::map<std::string, Subcommand>& subcommands() {
   static const std::map<std::string, Subcommand> table{
       {"run", {"one deterministic run of a case -> DIR/run.h5", command_run}},
+      {"export-vtk", {"a run's body surfaces over time as a ParaView time series (.vtp + .pvd)", command_export_vtk}},
       {"inspect", {"mass properties, bounding boxes and mesh repairs of a case", command_inspect}},
       {"aero", {"aerothermodynamics of a case's body at one condition or over a sweep", command_aero}},
       {"plan", {"sample a campaign's inputs into DIR without running anything", command_plan}},

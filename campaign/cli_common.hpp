@@ -32,6 +32,7 @@ void check_output_directory(const std::filesystem::path& directory, bool force);
 
 // The subcommands (one file each).
 int command_run(const std::vector<std::string>& args);
+int command_export_vtk(const std::vector<std::string>& args);
 int command_inspect(const std::vector<std::string>& args);
 int command_aero(const std::vector<std::string>& args);
 int command_plan(const std::vector<std::string>& args);

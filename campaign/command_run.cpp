@@ -39,8 +39,8 @@ double last_of(const engine::BodyTrack& track, std::string_view field) {
       .rows[(track.sample_count() - 1) * engine::body_sample_width() + engine::body_sample_offset(field)];
 }
 
-void print_run_summary(const engine::CaseSpec& spec, const engine::Model& model,
-                       const engine::RunRecord& record, const fs::path& output) {
+void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& record,
+                       const fs::path& output) {
   std::printf("case      %s (%s)\n", spec.name.c_str(), spec.source_path.c_str());
   std::printf("status    %s%s%s\n", std::string(engine::to_string(record.status)).c_str(),
               record.message.empty() ? "" : ": ", record.message.c_str());
@@ -56,11 +56,10 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::Model& model,
                 event.kind.c_str(), event.body.c_str(), event.detail.c_str());
   }
   std::printf("bodies\n");
-  for (std::size_t i = 0; i < record.bodies.size(); ++i) {
-    const engine::BodyTrack& track = record.bodies[i];
+  for (const engine::BodyTrack& track : record.bodies) {
     if (track.sample_count() == 0) continue;
-    std::printf("  %s: mass %.6g kg, %zu samples\n", track.name.c_str(), model.bodies[i].mass_kg,
-                track.sample_count());
+    std::printf("  %s: mass %.6g kg, %zu samples from t = %.3f s\n", track.name.c_str(),
+                last_of(track, "mass_kg"), track.sample_count(), track.rows[0]);
     std::printf(
         "    peak |omega| %.4g deg/s, peak stagnation heat flux %.4g W/m^2, peak temperature %.1f K\n",
         peak_of(track, "omega_B_rad_s", true) / kRadPerDeg, peak_of(track, "heat_flux_stag_W_m2"),
@@ -127,7 +126,7 @@ int command_run(const std::vector<std::string>& args) {
   metadata.case_text = spec.source_text;
   metadata.code_version = version();
   io::write_run_file(fs::path(output) / "run.h5", record, metadata);
-  print_run_summary(spec, model, record, output);
+  print_run_summary(spec, record, output);
   return record.status == engine::RunStatus::completed ? kExitOk : kExitRunFailed;
 }
 

@@ -7,12 +7,11 @@
 
 namespace breakup::io {
 
-void write_panel_field_vtp(const std::filesystem::path& path, const engine::TriangleMesh& mesh,
-                           const std::vector<CellField>& fields) {
-  std::ostringstream out;
-  out.precision(9);
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-      << "<PolyData>\n<Piece NumberOfPoints=\"" << mesh.vertices_m.size() << "\" NumberOfPolys=\""
+namespace {
+
+void write_piece(std::ostringstream& out, const engine::TriangleMesh& mesh,
+                 const std::vector<CellField>& fields) {
+  out << "<Piece NumberOfPoints=\"" << mesh.vertices_m.size() << "\" NumberOfPolys=\""
       << mesh.triangles.size()
       << "\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
   for (const engine::Vec3& v : mesh.vertices_m) out << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
@@ -28,7 +27,46 @@ void write_panel_field_vtp(const std::filesystem::path& path, const engine::Tria
     for (double value : field.values) out << value << '\n';
     out << "</DataArray>\n";
   }
-  out << "</CellData>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+  out << "</CellData>\n</Piece>\n";
+}
+
+constexpr const char* kPolyDataHeader =
+    "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+    "<PolyData>\n";
+constexpr const char* kPolyDataFooter = "</PolyData>\n</VTKFile>\n";
+
+}  // namespace
+
+void write_panel_field_vtp(const std::filesystem::path& path, const engine::TriangleMesh& mesh,
+                           const std::vector<CellField>& fields) {
+  std::ostringstream out;
+  out.precision(9);
+  out << kPolyDataHeader;
+  write_piece(out, mesh, fields);
+  out << kPolyDataFooter;
+  write_text_file_atomically(path, out.str());
+}
+
+void write_surface_pieces_vtp(const std::filesystem::path& path, std::span<const SurfacePiece> pieces) {
+  std::ostringstream out;
+  out.precision(12);  // metres: micrometre resolution over a few hundred kilometres of floating origin
+  out << kPolyDataHeader;
+  for (const SurfacePiece& piece : pieces) write_piece(out, *piece.mesh, piece.fields);
+  out << kPolyDataFooter;
+  write_text_file_atomically(path, out.str());
+}
+
+void write_time_series_pvd(const std::filesystem::path& path, std::span<const TimeSeriesEntry> entries) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+         "byte_order=\"LittleEndian\">\n"
+         "<Collection>\n";
+  for (const TimeSeriesEntry& entry : entries) {
+    out << "<DataSet timestep=\"" << entry.t_s << "\" group=\"\" part=\"0\" file=\"" << entry.file
+        << "\"/>\n";
+  }
+  out << "</Collection>\n</VTKFile>\n";
   write_text_file_atomically(path, out.str());
 }
 

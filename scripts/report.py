@@ -423,7 +423,38 @@ def quaternion_matrix(q):
     ], axis=-2)
 
 
+def followed_body(bodies, token):
+    """The time series of the body holding the named body `token`, stitched over its tracks: a body holding
+    several named components is named by all of them joined by '+', so the bay is one track per stage. At
+    each split the parent's last and the child's first row share a time; the child's is kept. Adds
+    'com_shift_B_m': where the current body's centre of mass is relative to that of the first track's, in
+    body axes (a split keeps the pose, so the shift is R^T (r_child - r_parent) at the split)."""
+    tracks = sorted((b for name, b in bodies.items() if token in name.split("+")), key=lambda b: b["t_s"][0])
+    if not tracks:
+        return None
+    pieces, shifts, shift = [], [], np.zeros(3)
+    for k, b in enumerate(tracks):
+        rows = len(b["t_s"])
+        if k + 1 < len(tracks) and tracks[k + 1]["t_s"][0] == b["t_s"][-1]:
+            rows -= 1  # the parent's last row, where the child's first row is
+        pieces.append({key: v[:rows] for key, v in b.items()})
+        shifts.append(np.repeat(shift[None, :], rows, axis=0))
+        if k + 1 < len(tracks):
+            following = tracks[k + 1]
+            shift = shift + quaternion_matrix(b["q_FB_wxyz"][-1:])[0].T @ (following["r_BF_F_m"][0] - b["r_BF_F_m"][-1])
+    series = {key: np.concatenate([p[key] for p in pieces]) for key in pieces[0]}
+    series["com_shift_B_m"] = np.concatenate(shifts)
+    return series
+
+
+def event_label(kind, detail):
+    return (detail.split(": ")[0] if kind == "fragmentation" else kind)[:40]
+
+
 def run_report(directory, bodies_option):
+    """Single-run figures: altitude against time, |omega| against altitude per body, the path of one body in
+    the frame of another (default the REBR in the equipped bay: --bodies FRAME,MOVING), the moving body's heat
+    flux, temperature and drag against altitude; the events marked on each."""
     out = os.path.join(directory, "report")
     os.makedirs(out, exist_ok=True)
     figures = []
@@ -433,64 +464,93 @@ def run_report(directory, bodies_option):
         status = text(f.attrs.get("status", ""))
         case_name = text(f.attrs.get("case_name", ""))
     kinds = [text(k) for k in events.get("kind", [])]
+    details = [text(d) for d in events.get("detail", [])]
     event_t = events.get("t_s", np.zeros(0))
     event_h = events.get("altitude_m", np.zeros(0)) / 1000.0
+    marked = [(t, h, event_label(k, d)) for t, h, k, d in zip(event_t, event_h, kinds, details)
+              if k not in ("collision_counters",)]
+
+    def mark_altitudes(ax, label=True):
+        for _, h, name in marked:
+            ax.axhline(h, color="0.6", lw=0.5, ls="--")
+            if label:
+                ax.text(ax.get_xlim()[1], h, name, fontsize=6, ha="right", va="bottom")
 
     fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
     for name, b in bodies.items():
-        ax.plot(b["t_s"], b["altitude_m"] / 1000.0, label=name)
-    for t, kind in zip(event_t, kinds):
+        ax.plot(b["t_s"], b["altitude_m"] / 1000.0, label=name, lw=0.8)
+    for t, _, name in marked:
         ax.axvline(t, color="0.6", lw=0.5, ls="--")
-        ax.text(t, ax.get_ylim()[1], kind, rotation=90, fontsize=6, va="top")
+        ax.text(t, ax.get_ylim()[1], name, rotation=90, fontsize=6, va="top")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("altitude [km]")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=5, ncol=2)
     save(fig, out, "altitude_time.png", figures)
 
     fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
     for name, b in bodies.items():
-        ax.plot(np.degrees(np.linalg.norm(b["omega_B_rad_s"], axis=1)), b["altitude_m"] / 1000.0, label=name)
-    for h, kind in zip(event_h, kinds):
-        ax.axhline(h, color="0.6", lw=0.5, ls="--")
-        ax.text(ax.get_xlim()[1], h, kind, fontsize=6, ha="right")
+        ax.plot(np.degrees(np.linalg.norm(b["omega_B_rad_s"], axis=1)), b["altitude_m"] / 1000.0, label=name,
+                lw=0.8)
+    ax.set_xscale("symlog", linthresh=1.0)
+    mark_altitudes(ax)
     ax.set_xlabel("|omega| [deg/s]")
     ax.set_ylabel("altitude [km]")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=5, ncol=2)
     save(fig, out, "omega_altitude.png", figures)
 
-    names = bodies_option or list(bodies.keys())[:2]
-    if len(names) >= 2 and names[0] in bodies and names[1] in bodies:
-        a, b = bodies[names[0]], bodies[names[1]]
-        t = a["t_s"]
-        keep = (t >= b["t_s"][0]) & (t <= b["t_s"][-1])
-        r_b = np.stack([np.interp(t[keep], b["t_s"], b["r_BF_F_m"][:, c]) for c in range(3)], axis=1)
-        d_F = r_b - a["r_BF_F_m"][keep]
-        d_A = np.einsum("nji,nj->ni", quaternion_matrix(a["q_FB_wxyz"][keep]), d_F)  # R_FA^T d: A's axes
+    names = bodies_option
+    if not names:  # the REBR in the equipped bay when the run has them, else the first two bodies
+        has_bay = any("equipped_bay" in name.split("+") for name in bodies)
+        names = ["equipped_bay", "rebr"] if has_bay and "rebr" in bodies else list(bodies)[:2]
+    host = followed_body(bodies, names[0]) if len(names) >= 2 else None
+    moving = bodies[names[1]] if len(names) >= 2 and names[1] in bodies else None
+    if host is not None and moving is not None:
+        t = moving["t_s"]
+        keep = (t >= host["t_s"][0]) & (t <= host["t_s"][-1])
+        index = np.searchsorted(host["t_s"], t[keep])  # both record at the output times
+        index = np.clip(index, 0, len(host["t_s"]) - 1)
+        same = host["t_s"][index] == t[keep]
+        index, t_kept = index[same], t[keep][same]
+        d_F = moving["r_BF_F_m"][keep][same] - host["r_BF_F_m"][index]
+        d_A = np.einsum("nji,nj->ni", quaternion_matrix(host["q_FB_wxyz"][index]), d_F)  # R_FA^T d: A's axes
+        d_A += host["com_shift_B_m"][index]
+        altitude_km = moving["altitude_m"][keep][same] / 1000.0
         fig, axes = plt.subplots(1, 3, figsize=FIGURE_SIZE_IN)
-        for ax, (i, j, label) in zip(axes, ((0, 1, "x-y"), (0, 2, "x-z"), (1, 2, "y-z"))):
-            sc = ax.scatter(d_A[:, i], d_A[:, j], c=t[keep], s=2, cmap="viridis")
+        for ax, (i, j, label) in zip(axes, ((0, 1, "x-y (top)"), (0, 2, "x-z (side)"), (1, 2, "y-z (front)"))):
+            ax.plot(d_A[:, i], d_A[:, j], color="0.8", lw=0.5)
+            sc = ax.scatter(d_A[:, i], d_A[:, j], c=altitude_km, s=3, cmap="viridis")
+            for t_event, _, name in marked:
+                at = np.searchsorted(t_kept, t_event)
+                if 0 < at < len(t_kept):
+                    ax.plot(d_A[at, i], d_A[at, j], "rx", ms=5)
+                    ax.annotate(name, (d_A[at, i], d_A[at, j]), fontsize=5)
             ax.set_xlabel(f"{'xyz'[i]} [m]")
             ax.set_ylabel(f"{'xyz'[j]} [m]")
             ax.set_title(label)
             ax.set_aspect("equal", adjustable="datalim")
-        fig.colorbar(sc, ax=axes, label="time [s]", shrink=0.6)
-        fig.suptitle(f"{names[1]} in the body frame of {names[0]}")
+        fig.colorbar(sc, ax=axes, label="altitude [km]", shrink=0.6)
+        fig.suptitle(f"{names[1]} in the frame of {names[0]}: vehicle axes, origin at the centre of mass of "
+                     f"the first body holding {names[0]}")
         save(fig, out, "relative_path.png", figures)
 
+    focus = moving if moving is not None else next(iter(bodies.values()))
+    focus_name = names[1] if moving is not None else next(iter(bodies))
     fig, axes = plt.subplots(1, 3, figsize=FIGURE_SIZE_IN, sharey=True)
-    for ax, field, label in zip(axes, ("heat_flux_max_W_m2", "temperature_K", "drag_N"),
-                                ("peak panel heat flux [W/m^2]", "temperature [K]", "drag [N]")):
-        for name, b in bodies.items():
-            ax.plot(b[field], b["altitude_m"] / 1000.0, label=name)
-        for h in event_h:
-            ax.axhline(h, color="0.6", lw=0.5, ls="--")
+    h_km = focus["altitude_m"] / 1000.0
+    axes[0].plot(focus["heat_flux_stag_W_m2"], h_km, label="stagnation")
+    axes[0].plot(focus["heat_flux_max_W_m2"], h_km, label="largest panel")
+    axes[0].legend(fontsize=7)
+    axes[1].plot(focus["temperature_K"], h_km)
+    axes[2].plot(focus["drag_N"], h_km)
+    for ax, label in zip(axes, ("heat flux [W/m^2]", "temperature [K]", "drag [N]")):
+        mark_altitudes(ax, label=ax is axes[2])
         ax.set_xlabel(label)
     axes[0].set_ylabel("altitude [km]")
-    axes[0].legend(fontsize=7)
+    fig.suptitle(f"{focus_name}: heat flux, temperature and drag")
     save(fig, out, "thermal_altitude.png", figures)
 
-    rows = [(fmt(t, 7), fmt(h, 6), html.escape(k), html.escape(text(bd)), html.escape(text(d)))
-            for t, h, k, bd, d in zip(event_t, event_h, kinds, events.get("body", []), events.get("detail", []))]
+    rows = [(fmt(t, 7), fmt(h, 6), html.escape(k), html.escape(text(bd)), html.escape(d))
+            for t, h, k, bd, d in zip(event_t, event_h, kinds, events.get("body", []), details)]
     parts = [f"<h2>Run</h2><p>case {html.escape(case_name)}, status {html.escape(status)}</p>",
              "<h2>Events</h2>", table(("t [s]", "altitude [km]", "kind", "body", "detail"), rows), "<h2>Figures</h2>"]
     parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'

@@ -1,14 +1,18 @@
 // The ATV-3 / REBR-4 reference case (configs/atv3/nominal.toml): the component masses of the study's
-// appendix table, the totals and the mass properties against the study's tab:ATV_mass.
+// appendix table, the totals and the mass properties against the study's tab:ATV_mass; the joint graph
+// (configs/atv3/README.md "Events and bodies") and the REBR inside the closed payload bay.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "engine/mesh.hpp"
+#include "engine/model.hpp"
 #include "io/case_file.hpp"
 #include "tests/support/support.hpp"
 
@@ -230,6 +234,67 @@ TEST(Atv3Case, TransverseInertiaIsTheDocumentedLayoutsValue) {
       std::sqrt((kStudyWithoutArrays.iyy - 0.5 * kStudyWithoutArrays.ixx) / kStudyWithoutArrays.mass_kg);
   std::printf("  rms axial spread about the CoG: %.3f m (study %.3f m)\n", spread_m, study_spread_m);
   EXPECT_NEAR(study_spread_m, 2.209, 1e-3);
+}
+
+// configs/atv3/README.md "Events and bodies": one body at the start; with every trigger fired, 20 bodies
+// (equipped bay, cap, propulsion bay, REBR, and each wing in four pieces) under their documented names.
+TEST(Atv3Case, JointGraphGivesTheDocumentedBodies) {
+  const engine::Model model = engine::build_model(load_nominal());
+  ASSERT_EQ(model.bodies.size(), 1u);
+  EXPECT_EQ(model.bodies.front().components.size(), 83u);
+  // 3 module structures, 2 separations, 7 joints per wing (root, inboard, 2 segments, 3 hinges), 1 release
+  ASSERT_EQ(model.assembly.triggers.size(), 5u + 4u * 7u + 1u);
+  std::vector<std::uint8_t> fired(model.assembly.triggers.size(), 0);
+  for (std::size_t t = 0; t < fired.size(); ++t) {
+    fired[t] = model.assembly.triggers[t].spec.quantity == engine::TriggerSpec::Quantity::none ? 0 : 1;
+  }
+  std::vector<std::size_t> group(model.components.size());
+  engine::partition(model.assembly, fired, group);
+  std::map<std::string, std::size_t> sizes;
+  for (const std::vector<std::size_t>& members : engine::groups_of(group)) {
+    sizes[engine::body_name(model, members)] = members.size();
+  }
+  const std::map<std::string, std::size_t> expected{{"equipped_bay", 28},
+                                                    {"cap", 3},
+                                                    {"propulsion_bay", 19},
+                                                    {"rebr", 1},
+                                                    {"wing_1", 3},
+                                                    {"wing_1_panel_2+wing_1_joint_2", 2},
+                                                    {"wing_1_panel_3+wing_1_joint_3", 2},
+                                                    {"wing_1_panel_4", 1},
+                                                    {"wing_2", 3},
+                                                    {"wing_2_panel_2+wing_2_joint_2", 2},
+                                                    {"wing_2_panel_3+wing_2_joint_3", 2},
+                                                    {"wing_2_panel_4", 1},
+                                                    {"wing_3", 3},
+                                                    {"wing_3_panel_2+wing_3_joint_2", 2},
+                                                    {"wing_3_panel_3+wing_3_joint_3", 2},
+                                                    {"wing_3_panel_4", 1},
+                                                    {"wing_4", 3},
+                                                    {"wing_4_panel_2+wing_4_joint_2", 2},
+                                                    {"wing_4_panel_3+wing_4_joint_3", 2},
+                                                    {"wing_4_panel_4", 1}};
+  EXPECT_EQ(sizes, expected);
+}
+
+// The payload bay (README): the racks' aisle |y|, |z| <= 1.15 m between the cap's aft face x = 1.728 m and
+// the EEB's front face x = 6.512 m. Every REBR vertex starts inside it, 2 cm above the lower rack (z = -1.15
+// m).
+TEST(Atv3Case, RebrStartsInsideTheClosedBay) {
+  const engine::Model model = engine::build_model(load_nominal());
+  const engine::ComponentModel* rebr = nullptr;
+  for (const engine::ComponentModel& component : model.components) {
+    if (component.name == "rebr") rebr = &component;
+  }
+  ASSERT_NE(rebr, nullptr);
+  double lowest_z = 1e9, clearance = 1e9;
+  for (const engine::Vec3& v : rebr->mesh_V.vertices_m) {
+    lowest_z = std::min(lowest_z, v.z());
+    clearance =
+        std::min({clearance, v.x() - 1.728, 6.512 - v.x(), 1.15 - std::abs(v.y()), 1.15 - std::abs(v.z())});
+  }
+  EXPECT_NEAR(lowest_z, -1.13, 1e-9);
+  EXPECT_NEAR(clearance, 0.02, 1e-9);
 }
 
 }  // namespace

@@ -61,9 +61,10 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
     std::printf("  %s: mass %.6g kg, %zu samples from t = %.3f s\n", track.name.c_str(),
                 last_of(track, "mass_kg"), track.sample_count(), track.rows[0]);
     std::printf(
-        "    peak |omega| %.4g deg/s, peak stagnation heat flux %.4g W/m^2, peak temperature %.1f K\n",
-        peak_of(track, "omega_B_rad_s", true) / kRadPerDeg, peak_of(track, "heat_flux_stag_W_m2"),
-        peak_of(track, "temperature_K"));
+        "    peak |omega| %.4g deg/s, peak heat flux %.4g W/m^2 on a panel (%.4g W/m^2 stagnation, "
+        "unshadowed), peak temperature %.1f K\n",
+        peak_of(track, "omega_B_rad_s", true) / kRadPerDeg, peak_of(track, "heat_flux_max_W_m2"),
+        peak_of(track, "heat_flux_stag_W_m2"), peak_of(track, "temperature_K"));
     std::printf(
         "    final: t %.3f s, altitude %.4f km, lat %.4f deg, lon %.4f deg, speed %.2f m/s, Mach %.2f, %.1f "
         "K\n",

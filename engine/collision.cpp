@@ -49,7 +49,7 @@ std::size_t CollisionWorld::body_count() const {
 }
 
 int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
-  impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B));
+  impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B, settings_.internal_edge_angle_rad));
   int deepest = 0;
   for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
   impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
@@ -140,6 +140,19 @@ double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, c
   return best;
 }
 
+/// Lower bound on the distance of triangles ta and tb from their planes: the gap between one triangle's
+/// plane and the other's vertices when all lie on one side (0 otherwise). Three dot products per side,
+/// against the exact distance's 6 point-triangle and 9 segment-segment tests.
+double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, const Vec3& normal_b) {
+  const auto side_gap = [](const Triangle& plane, const Vec3& normal, const Triangle& other) {
+    const double d0 = normal.dot(other[0] - plane[0]);
+    const double d1 = normal.dot(other[1] - plane[0]);
+    const double d2 = normal.dot(other[2] - plane[0]);
+    return std::max({0.0, std::min({d0, d1, d2}), -std::max({d0, d1, d2})});
+  };
+  return std::max(side_gap(ta, normal_a, tb), side_gap(tb, normal_b, ta));
+}
+
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
 /// Returns false when the capacity is exceeded.
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
@@ -152,6 +165,9 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
       [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Triangle tb = transformed(sb.triangles[static_cast<std::size_t>(j)], pose);
+        if (plane_gap(sa.triangles[static_cast<std::size_t>(i)], sa.normals[static_cast<std::size_t>(i)], tb,
+                      pose.rotation * sb.normals[static_cast<std::size_t>(j)]) > band_m)
+          return;
         const double d =
             collision_detail::triangle_distance(sa.triangles[static_cast<std::size_t>(i)], tb).distance_m;
         if (d > band_m) return;
@@ -253,10 +269,16 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               }
               const Triangle& ta = sa.triangles[si];
               const Triangle tb = transformed(sb.triangles[sj], pose);
+              const Vec3 normal_b = pose.rotation * sb.normals[sj];
+              // The face-normal directions alone bound the safe time from below: when that already covers
+              // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
+              if (safe_time(ta, tb, sa.normals[si], normal_b, collision_detail::TriangleDistance{},
+                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m) >= horizon_s - t)
+                return;
               ++result.triangle_tests;
               const auto closest = collision_detail::triangle_distance(ta, tb);
-              const double safe = safe_time(ta, tb, sa.normals[si], pose.rotation * sb.normals[sj], closest,
-                                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m);
+              const double safe = safe_time(ta, tb, sa.normals[si], normal_b, closest, sa.max_radius_m[si],
+                                            sb.max_radius_m[sj], motion, target_m);
               if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
                 hit = true;
                 hit_distance = closest.distance_m;
@@ -292,6 +314,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   out.clear();
   const double band_m = settings_.skin_m + settings_.margin_m;
   const double cos_angle = std::cos(settings_.manifold_angle_rad);
+  const double cos_internal = std::cos(settings_.internal_edge_angle_rad);
   const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
   auto& candidates = impl_->candidates;
   auto& cluster_of = impl_->cluster_of;
@@ -315,30 +338,62 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const auto sj = static_cast<std::size_t>(j);
             const Triangle& ta = sa.triangles[si];
             const Triangle tb = transformed(sb.triangles[sj], pose);
+            const Vec3 normal_b = pose.rotation * sb.normals[sj];
+            if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;
             ++report.candidates;
-            if (candidates.size() == settings_.max_candidates) {
-              report.overflow = true;
-              return;
+            const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
+              Vec3 normal_a;
+              if (distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
+                normal_a = (on_b - on_a) / distance_m;
+                // Ghost contact (reference/collision.md §1.1, internal edges): the closest point lies on an
+                // internal edge or vertex of a nearly flat region and the direction leans out of the face's
+                // normal cone, towards a neighbouring face that is at least as close and gives the true
+                // contact.
+                const auto ghost = [&](const Vec3& on, const Triangle& t, std::uint8_t features,
+                                       const Vec3& face_normal) {
+                  const std::uint8_t at = collision_detail::feature_of(on, t);
+                  return at != 0 && (at & features) == 0 &&
+                         std::abs(normal_a.dot(face_normal)) < cos_internal;
+                };
+                if (ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
+                    ghost(on_b, tb, sb.features[sj], normal_b))
+                  return;
+              } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
+                const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
+                normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
+              }
+              if (candidates.size() == settings_.max_candidates) {
+                report.overflow = true;
+                return;
+              }
+              Contact contact;
+              contact.body_a = static_cast<int>(ia);
+              contact.body_b = static_cast<int>(ib);
+              contact.point_O_m = pose.rotation_a * (0.5 * (on_a + on_b)) + a.r_BO_O_m;
+              contact.normal_O = pose.rotation_a * normal_a;
+              contact.separation_m = distance_m - settings_.skin_m;
+              contact.triangle_a = sa.original[si];
+              contact.triangle_b = sb.original[sj];
+              candidates.push_back(contact);
+            };
+            add(closest.on_a, closest.on_b, closest.distance_m);
+            // Faces nearly parallel within the band touch along a patch, and their closest points are not
+            // unique (rounding picks one): the vertices of each triangle over the other's face interior
+            // are contacts too, so that a manifold always gets the corners of the patch.
+            if (closest.distance_m <= 1e-12 * (1.0 + sa.bounding_radius_m)) return;
+            for (std::size_t k = 0; k < 3; ++k) {
+              const Vec3 on_a = collision_detail::closest_point_on_triangle(tb[k], ta);
+              const double d_b = (tb[k] - on_a).norm();
+              if (d_b <= band_m && tb[k] != closest.on_b && collision_detail::feature_of(on_a, ta) == 0)
+                add(on_a, tb[k], d_b);
+              const Vec3 on_b = collision_detail::closest_point_on_triangle(ta[k], tb);
+              const double d_a = (ta[k] - on_b).norm();
+              if (d_a <= band_m && ta[k] != closest.on_a && collision_detail::feature_of(on_b, tb) == 0)
+                add(ta[k], on_b, d_a);
             }
-            Vec3 normal_a;
-            if (closest.distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
-              normal_a = (closest.on_b - closest.on_a) / closest.distance_m;
-            } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
-              const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
-              normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
-            }
-            Contact contact;
-            contact.body_a = static_cast<int>(ia);
-            contact.body_b = static_cast<int>(ib);
-            contact.point_O_m = pose.rotation_a * (0.5 * (closest.on_a + closest.on_b)) + a.r_BO_O_m;
-            contact.normal_O = pose.rotation_a * normal_a;
-            contact.separation_m = closest.distance_m - settings_.skin_m;
-            contact.triangle_a = sa.original[si];
-            contact.triangle_b = sb.original[sj];
-            candidates.push_back(contact);
           });
       // Clusters by normal (greedy, in traversal order, against each cluster's first contact).
       cluster_of.clear();

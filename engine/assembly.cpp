@@ -61,7 +61,7 @@ Assembly build_assembly(const CaseSpec& spec) {
   assembly.component_count = spec.components.size();
   for (const JointSpec& joint : spec.joints) {
     const std::size_t trigger = assembly.triggers.size();
-    assembly.triggers.push_back({joint.name, joint.trigger, joint.components});
+    assembly.triggers.push_back({joint.name, joint.trigger, joint.components, false});
     for (std::size_t i = 1; i < joint.components.size(); ++i) {
       assembly.links.push_back({joint.components.front(), joint.components[i], trigger});
     }
@@ -71,7 +71,7 @@ Assembly build_assembly(const CaseSpec& spec) {
     std::vector<std::size_t> connected{release.component};
     connected.insert(connected.end(), release.hosts.begin(), release.hosts.end());
     assembly.triggers.push_back(
-        {"release " + spec.components[release.component].name, release.trigger, connected});
+        {"release " + spec.components[release.component].name, release.trigger, connected, true});
     for (std::size_t host : release.hosts) assembly.links.push_back({release.component, host, trigger});
   }
   return assembly;

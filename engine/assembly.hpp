@@ -24,6 +24,8 @@ struct TriggerModel {
   std::string name;                     ///< the joint's name, or "release <component>"
   TriggerSpec spec;                     ///< what makes it fire
   std::vector<std::size_t> components;  ///< the components it connects; the body holding the first is watched
+  bool release = false;  ///< a [[release]] mounting: the bodies it frees keep colliding with their hosts
+                         ///< (a failed [[joint]]'s do not while they still touch, see simulation.hpp)
 };
 
 /// The joint graph of a case.

@@ -30,6 +30,11 @@ struct CollisionWorld::Impl {
   mutable std::vector<int> cluster_seed;
   mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
   mutable collision_detail::ContactSolver solver;
+  std::vector<std::array<int, 2>> ignored_pairs;
+  bool ignored(std::size_t a, std::size_t b) const {
+    const std::array<int, 2> pair{static_cast<int>(a), static_cast<int>(b)};
+    return std::find(ignored_pairs.begin(), ignored_pairs.end(), pair) != ignored_pairs.end();
+  }
 };
 
 CollisionWorld::CollisionWorld(const ContactSettings& settings)
@@ -46,6 +51,10 @@ CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
 
 std::size_t CollisionWorld::body_count() const {
   return impl_->shapes.size();
+}
+
+void CollisionWorld::set_ignored_pairs(std::span<const std::array<int, 2>> pairs) {
+  impl_->ignored_pairs.assign(pairs.begin(), pairs.end());
 }
 
 int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
@@ -193,7 +202,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a0 = bodies[ia];
       const CollisionBody& b0 = bodies[ib];
-      if (!can_interact(a0, b0)) continue;
+      if (!can_interact(a0, b0) || impl_->ignored(ia, ib)) continue;
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
@@ -323,7 +332,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a = bodies[ia];
       const CollisionBody& b = bodies[ib];
-      if (!can_interact(a, b)) continue;
+      if (!can_interact(a, b) || impl_->ignored(ia, ib)) continue;
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
       if (sa.triangles.empty() || sb.triangles.empty()) continue;

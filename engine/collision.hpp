@@ -17,6 +17,7 @@
 // body), never in ECEF. One world per thread: the const queries use preallocated scratch buffers.
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -149,6 +150,10 @@ class CollisionWorld {
   /// to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate pseudo-velocity LCP
   /// and moves the poses by it. Modifies velocities (and poses for split impulse).
   SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
+
+  /// Body pairs {a, b} (a < b) that every query leaves out (bodies separated by a failed joint while they
+  /// still touch at the former interface). Copies `pairs`; replaces the previous set.
+  void set_ignored_pairs(std::span<const std::array<int, 2>> pairs);
 
   const ContactSettings& settings() const { return settings_; }
   std::size_t body_count() const;

@@ -1,6 +1,7 @@
 #pragma once
 // Time stepping: step(const Model&, State&, Workspace&) and run(...) (docs/architecture.md has the pipeline
 // order).
+#include <array>
 #include <memory>
 
 #include "engine/aerothermo.hpp"
@@ -45,6 +46,12 @@ class Workspace {
   std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations so far
   std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
   CollisionCounters collisions;
+
+  /// Body pairs {a, b} (a < b) split apart by a failed [[joint]] that still touch at the former interface:
+  /// left out of the collisions (like Box2D's collideConnected = false for jointed bodies) until their
+  /// shapes are apart by more than the contact margin, then they collide again. A [[release]]d body is never
+  /// in here. Kept by the workspace: a workspace taking over a copied State starts with none.
+  std::vector<std::array<int, 2>> separating_pairs;
 
   CollisionWorld& collision_world() { return *collision_world_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
@@ -101,6 +108,11 @@ bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, R
 
 /// [-] A demise (mass melted to zero) is located to within this fraction of the body's initial mass.
 inline constexpr double kDemiseMassFraction = 1e-9;
+
+/// [-] A body whose remaining mass is at or below this fraction of its initial mass at the start of a step
+/// has demised there: its shape does not shrink as it melts, so drag and torque over a vanishing mass give
+/// accelerations ~1/m that no step size resolves (an 8 kg ATV wing panel failed the step size at 7e-7).
+inline constexpr double kVanishingMassFraction = 1e-6;
 
 /// [K] Temperature triggers are located to within this.
 inline constexpr double kTemperatureEventTolerance_K = 1e-3;

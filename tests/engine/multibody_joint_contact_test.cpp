@@ -1,0 +1,124 @@
+// Bodies separated by a failed joint start in flush contact over their former interface: they do not
+// collide with each other while they still touch (Box2D's collideConnected = false for jointed bodies),
+// and collide again once their shapes are apart by more than the contact margin.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "engine/model.hpp"
+#include "engine/primitives.hpp"
+#include "engine/simulation.hpp"
+
+namespace breakup::engine {
+namespace {
+
+ComponentSpec cube(const std::string& name, double x_m) {
+  ComponentSpec spec;
+  spec.name = name;
+  TriangleMesh mesh = make_box(Vec3(1.0, 1.0, 1.0));
+  transform_mesh(mesh, Mat3::Identity(), Vec3(x_m, 0.0, 0.0));
+  spec.mesh = std::move(mesh);
+  spec.density_kg_m3 = 2700.0;
+  spec.material.name = "test";
+  spec.material.cp_J_kgK_by_K = {{300.0, 900.0}};
+  spec.material.emissivity_by_K = {{300.0, 0.5}};
+  spec.material.melt_temperature_K = 5000.0;
+  spec.material.latent_heat_J_kg = 4e5;
+  return spec;
+}
+
+// Two 1 m cubes bolted face to face at x = 0, spinning at 0.5 rad/s about z, 400 km up (drag ~1e-9 g).
+CaseSpec bolted_cubes() {
+  CaseSpec spec;
+  spec.name = "cubes";
+  spec.components.push_back(cube("left", -0.5));
+  spec.components.push_back(cube("right", 0.5));
+  spec.joints.push_back({"bolts", {0, 1}, {TriggerSpec::Quantity::time, 0.05, 0}});
+  spec.initial.altitude_m = 400e3;
+  spec.initial.speed_m_s = 7600.0;
+  spec.initial.flight_path_angle_rad = 0.0;
+  spec.initial.omega_BI_B_rad_s = Vec3(0.0, 0.0, 0.5);
+  spec.termination.altitude_m = 100e3;
+  spec.termination.time_s = 100.0;
+  return spec;
+}
+
+Vec3 momentum(const State& state) {
+  Vec3 sum = Vec3::Zero();
+  for (const BodyState& body : state.bodies) {
+    if (body.alive) sum += body.mass_kg * body.v_BF_F_m_s;
+  }
+  return sum;
+}
+
+TEST(MultibodyJointContact, SplitPartsIgnoreEachOtherUntilApartThenCollide) {
+  const CaseSpec spec = bolted_cubes();
+  const Model model = build_model(spec);
+  CaseSpec without_collisions = spec;
+  without_collisions.collision.enabled = false;
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  while (state.bodies.size() == 1) ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
+  ASSERT_EQ(state.bodies.size(), 3u);
+  const std::size_t left = 1, right = 2;
+  ASSERT_EQ(workspace.separating_pairs.size(), 1u);
+  EXPECT_EQ(workspace.separating_pairs[0], (std::array<int, 2>{1, 2}));
+
+  // Both keep the parent's attitude and (torque-free cubes) its rate, so the faces stay parallel and the
+  // face gap is (r_right - r_left) . x_left - 1 m; each moves straight on, so the gap opens as
+  // cos(w t) + w t sin(w t) - 1 ~ (w t)^2 / 2. Contacts exist up to a triangle distance skin + margin.
+  const double band_m = model.collision.contact.skin_m + model.collision.contact.margin_m;
+  const auto gap_m = [&] {
+    const Vec3 x_left_F = state.bodies[left].q_FB * Vec3::UnitX();
+    return (state.bodies[right].r_BF_F_m - state.bodies[left].r_BF_F_m).dot(x_left_F) - 1.0;
+  };
+  EXPECT_NEAR(gap_m(), 0.0, 1e-12);
+  double gap_at_rejoin_m = -1.0;
+  for (int i = 0; i < 100000 && gap_at_rejoin_m < 0.0; ++i) {
+    const double gap_before_m = gap_m();
+    ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
+    if (workspace.separating_pairs.empty()) {
+      gap_at_rejoin_m = gap_before_m;
+    } else {
+      EXPECT_LE(gap_before_m, band_m + 1e-9);  // still touching: kept out of the collisions
+    }
+  }
+  EXPECT_EQ(workspace.collisions.contact_steps, 0u);
+  EXPECT_GT(gap_at_rejoin_m, band_m);
+
+  // Drive them back together at 1 m/s along the face normal (the gap opens at w^2 t ~ 0.1 m/s by now):
+  // contacts again, momentum exchanged only between the two (the total equals that of the same step, same
+  // length, without collisions).
+  const Vec3 normal_F = state.bodies[left].q_FB * Vec3::UnitX();
+  state.bodies[left].v_BF_F_m_s += 0.5 * normal_F;
+  state.bodies[right].v_BF_F_m_s -= 0.5 * normal_F;
+  bool collided = false;
+  for (int i = 0; i < 100000 && !collided; ++i) {
+    const State before = state;
+    ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
+    collided = workspace.collisions.contact_steps > 0;
+    if (!collided) continue;
+    CaseSpec same_step = without_collisions;
+    same_step.engine.dt_max_s = state.t_s - before.t_s;
+    const Model twin_model = build_model(same_step);
+    Workspace twin_workspace(twin_model);
+    State twin = before;
+    twin.dt_next_s = same_step.engine.dt_max_s;
+    RunRecord twin_record;
+    ASSERT_EQ(step(twin_model, twin, twin_workspace, twin_record), StepOutcome::advanced);
+    ASSERT_EQ(twin.t_s, state.t_s);
+    const double impulse_N_s =
+        state.bodies[left].mass_kg * (state.bodies[left].v_BF_F_m_s - twin.bodies[left].v_BF_F_m_s).norm();
+    EXPECT_GT(impulse_N_s, state.bodies[left].mass_kg * 0.4);  // at least stopped the approach
+    // Newton's third law: the contact impulses cancel in the sum (to rounding of 7.6 km/s momenta).
+    EXPECT_LT((momentum(state) - momentum(twin)).norm(), 1e-9 * impulse_N_s);
+    const double closing_m_s = (state.bodies[left].v_BF_F_m_s - state.bodies[right].v_BF_F_m_s).dot(normal_F);
+    EXPECT_LT(closing_m_s, 0.0);  // they bounce apart
+  }
+  EXPECT_TRUE(collided);
+  EXPECT_TRUE(workspace.separating_pairs.empty());
+}
+
+}  // namespace
+}  // namespace breakup::engine

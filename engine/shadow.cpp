@@ -18,7 +18,6 @@ namespace breakup::engine {
 namespace {
 
 constexpr double origin_lift_relative = 1e-5;       // [-] of the body scale; see the header
-constexpr unsigned int rays_per_stream = 256;       // one rtcOccluded1M call (12 KiB of rays on the stack)
 constexpr double convex_tolerance_relative = 1e-6;  // [-] of the largest extent; see the header
 
 struct Body {
@@ -295,49 +294,31 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   FlushDenormalsScope denormals;
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-
-  std::array<RTCRay, rays_per_stream> rays;
-  unsigned int pending = 0;
   std::size_t cast = 0;
-  auto flush = [&] {
-    rtcOccluded1M(s.top, &context, rays.data(), pending, sizeof(RTCRay));
-    for (unsigned int k = 0; k < pending; ++k) {
-      if (rays[k].tfar < 0.0f) flags[rays[k].id] = 1;
-    }
-    cast += pending;
-    pending = 0;
-  };
-
-  // Pass 0: windward panels, parallel (coherent) rays upstream. Pass 1: leeward panels, each along its
-  // own normal (incoherent).
   const std::size_t n = panels_B.normal.size();
-  for (int pass = 0; pass < (leeward_rays ? 2 : 1); ++pass) {
-    const bool windward_pass = pass == 0;
-    context.flags =
-        windward_pass ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3& normal_B = panels_B.normal[i];
-      const bool windward = normal_B.dot(flow_hat_B) < 0.0;
-      if (windward != windward_pass || !(normal_B.squaredNorm() > 0.0)) continue;
-      const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
-      const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
-      if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
-      RTCRay& ray = rays[pending];
-      ray.org_x = static_cast<float>(origin_O.x());
-      ray.org_y = static_cast<float>(origin_O.y());
-      ray.org_z = static_cast<float>(origin_O.z());
-      ray.tnear = 0.0f;
-      ray.dir_x = static_cast<float>(direction_O.x());
-      ray.dir_y = static_cast<float>(direction_O.y());
-      ray.dir_z = static_cast<float>(direction_O.z());
-      ray.time = 0.0f;
-      ray.tfar = std::numeric_limits<float>::infinity();
-      ray.mask = 0xFFFFFFFFu;
-      ray.id = static_cast<unsigned int>(i);
-      ray.flags = 0;
-      if (++pending == rays_per_stream) flush();
-    }
-    if (pending > 0) flush();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& normal_B = panels_B.normal[i];
+    const bool windward = normal_B.dot(flow_hat_B) < 0.0;
+    if ((!windward && !leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
+    const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
+    const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
+    if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
+    RTCRay ray;
+    ray.org_x = static_cast<float>(origin_O.x());
+    ray.org_y = static_cast<float>(origin_O.y());
+    ray.org_z = static_cast<float>(origin_O.z());
+    ray.tnear = 0.0f;
+    ray.dir_x = static_cast<float>(direction_O.x());
+    ray.dir_y = static_cast<float>(direction_O.y());
+    ray.dir_z = static_cast<float>(direction_O.z());
+    ray.time = 0.0f;
+    ray.tfar = std::numeric_limits<float>::infinity();
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = 0;
+    ray.flags = 0;
+    rtcOccluded1(s.top, &context, &ray);
+    if (ray.tfar < 0.0f) flags[i] = 1;
+    ++cast;
   }
   return cast;
 }

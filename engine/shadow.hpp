@@ -22,8 +22,12 @@
 // (its largest vertex distance from the body origin plus the distance of that origin from O): about 100
 // float ulps, so the source triangle lies behind the ray (t < 0) even at grazing incidence, while a
 // neighbour meeting it at a concave edge still can shadow it. Rays with a non-finite origin or direction,
-// and panels with a zero normal, are not cast (Embree aborts on NaN). Tracing uses rtcOccluded1M streams
-// with the coherent flag under FTZ/DAZ; the caller's MXCSR is restored afterwards.
+// and panels with a zero normal, are not cast (Embree aborts on NaN). Each ray is traced alone with
+// rtcOccluded1 under FTZ/DAZ (the caller's MXCSR is restored afterwards), not in rtcOccluded1M streams:
+// Embree 3.13 clamps a direction component smaller than 1e-18 to +1e-18 before taking its reciprocal, and
+// its packet traversal then let such a ray with a tiny negative component (a normal perpendicular to the
+// flow rotated by a pose with 1e-20 rounding entries) through a closed box; its single-ray traversal does
+// not (issue 3 §2; shadow_test ClosedBoxBlocksEveryRayFromInside).
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's

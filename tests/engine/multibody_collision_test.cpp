@@ -57,7 +57,6 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
   ++state.output_index;
   const double slop_m = model.collision.contact.slop_m;
   double deepest_m = -1.0;  // largest vertex coordinate of the capsule in the box frame, over the run
-  double largest_capsule_force_N = 0.0;
   std::uint64_t steps = 0;
   while (!state.finished) {
     ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
@@ -71,25 +70,25 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
       deepest_m = std::max(deepest_m, in_box.cwiseAbs().maxCoeff());
       ASSERT_LE(in_box.cwiseAbs().maxCoeff(), kCavityHalf_m + slop_m) << "escaped at t = " << state.t_s;
     }
-    largest_capsule_force_N =
-        std::max(largest_capsule_force_N, body_loads(model, state, 1, workspace).aero.force_B_N.norm());
+    // Sealed in the box: exactly no load and no heat at every step (issue 3 §2; the oracle of
+    // shadow_test ClosedBoxBlocksEveryRayFromInside: a closed surface blocks every ray from inside).
+    const BodyLoads capsule_loads = body_loads(model, state, 1, workspace);
+    ASSERT_EQ(capsule_loads.aero.force_B_N.norm(), 0.0) << "t = " << state.t_s;
+    ASSERT_EQ(capsule_loads.aero.heat_rate_W, 0.0) << "t = " << state.t_s;
   }
-  // It did reach the wall (within the margin of the cavity's face). Its aerodynamic force is printed, not
-  // tested: the shadow test proves zero for a sealed cavity, but as the capsule moves some visibility ray
-  // can pass exactly through an edge or vertex shared by two wall triangles, which Embree's default
-  // (non-robust) traversal may let through (reported to the shadow module's owner).
+  // It did reach the wall (within the margin of the cavity's face).
   EXPECT_GT(deepest_m, kCavityHalf_m - model.collision.contact.margin_m);
   EXPECT_GT(workspace.collisions.contact_steps, 0u);
   EXPECT_GT(workspace.collisions.toi_limited_steps, 0u);
   EXPECT_LE(workspace.collisions.max_penetration_m, 10.0 * slop_m);
   std::printf(
       "  %llu steps, %llu with contacts, %llu landed on a contact, %llu ToI iterations, deepest %.6f m, "
-      "max penetration %.2e m, largest capsule force %.3g N\n",
+      "max penetration %.2e m\n",
       static_cast<unsigned long long>(steps),
       static_cast<unsigned long long>(workspace.collisions.contact_steps),
       static_cast<unsigned long long>(workspace.collisions.toi_limited_steps),
       static_cast<unsigned long long>(workspace.collisions.toi_iterations), deepest_m,
-      workspace.collisions.max_penetration_m, largest_capsule_force_N);
+      workspace.collisions.max_penetration_m);
 }
 
 TEST(MultibodyCollision, ContactCapacityOverflowEndsTheRunNamingTheSetting) {

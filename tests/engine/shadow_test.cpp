@@ -399,6 +399,79 @@ TEST(ShadowScene, BodyInsideClosedHollowBoxGetsNoLoad) {
   }
 }
 
+TEST(ShadowScene, ClosedBoxBlocksEveryRayFromInside) {
+  // Oracle: a closed surface blocks every ray that starts inside it. The cavity of a 2 m box with 5 cm
+  // walls (|x|, |y|, |z| <= 0.95) holds probe panels whose rays run exactly onto the cavity's face
+  // diagonals (make_hollow_box splits every face of both shells along the same diagonal), its edges and
+  // corners, along and across the diagonals, and with direction components of -1e-21: the failing step
+  // of MultibodyCollision.CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest (issue 3 §2) had four such
+  // leeward rays (normals perpendicular to the flow, box pose below) that Embree's packet traversal let
+  // through while its single-ray traversal blocked them.
+  const TriangleMesh hollow = make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt);
+  const TriangleMesh capsule = make_sphere(0.3, 2);
+  // R_OB of the box at that step (ECEF axes): box x along O z, with rounding entries of 1e-19.
+  Mat3 recorded_pose;
+  recorded_pose << 0.0, 8.5360763616302548e-06, -0.99999999996356803, -9.8255821881498839e-20,
+      0.9999999999635677, 8.5360763616302565e-06, 1.0000000000000002, 9.7408788934244539e-20, 0.0;
+  const double inner = 0.95;
+  for (const Mat3& R_OB : {Mat3(Mat3::Identity()), recorded_pose, rotation(0.7, Vec3(1.0, -2.0, 0.5))}) {
+    ShadowScene scene;
+    const int box_id = scene.add_body(hollow);
+    const int probe_id = scene.add_body(capsule);  // a second instance, as in the flight scene
+    scene.set_pose(box_id, R_OB, Vec3::Zero());
+    scene.set_pose(probe_id, R_OB, Vec3(0.013, -0.021, 0.017));
+    scene.commit();
+    // Probe rays in box axes. Upstream rays (windward): one flow per set, centroids on the lines whose
+    // rays meet the -flow face on its diagonal, on its edges and in its corners.
+    const std::vector<Vec3> flows_B{Vec3(-1.0, 0.0, 0.0),      Vec3(0.0, -1.0, 0.0),  Vec3(0.0, 0.0, -1.0),
+                                    Vec3(-1.0, -1e-21, 1e-21), Vec3(-1.0, -1.0, 0.0), Vec3(-1.0, -1.0, -1.0)};
+    for (const Vec3& flow_B : flows_B) {
+      PanelSet probes;
+      const Vec3 up = -flow_B.normalized();
+      for (int a = -4; a <= 4; ++a) {
+        const double t = inner * static_cast<double>(a) / 4.0;  // -0.95 .. 0.95, the ends on the edges
+        for (const Vec3& offset : {Vec3(t, t, t), Vec3(t, -t, t), Vec3(t, inner, t), Vec3(-inner, t, t),
+                                   Vec3(t, t, inner), Vec3(inner, -inner, t)}) {
+          probes.centroid_m.push_back(0.5 * offset - 0.6 * up);  // inside the cavity, with the ray ahead
+          probes.normal.push_back(up);
+        }
+      }
+      probes.area_m2.assign(probes.normal.size(), 1.0);
+      std::vector<std::uint8_t> flags(probes.normal.size());
+      // Probe panels belong to the capsule body, posed by R_OB: express them in its axes.
+      PanelSet probes_B = probes;
+      for (std::size_t i = 0; i < probes.normal.size(); ++i) {
+        probes_B.centroid_m[i] = probes.centroid_m[i] - R_OB.transpose() * Vec3(0.013, -0.021, 0.017);
+      }
+      EXPECT_EQ(scene.compute_shadowed(probe_id, probes_B, flow_B, flags, ShadowRays::windward_only),
+                probes.normal.size());
+      for (std::size_t i = 0; i < flags.size(); ++i) {
+        EXPECT_EQ(flags[i], 1) << "flow " << flow_B.transpose() << " probe at "
+                               << probes.centroid_m[i].transpose();
+      }
+    }
+    // Leeward rays (all_panels) along their own normals: flow along -x, normals across it (exactly zero
+    // along x, as on the capsule's icosphere faces) mixed with normals leaning downstream, rays from the
+    // capsule surface; with the recorded pose the old rtcOccluded1M streams let 32 of these through.
+    PanelSet probes;
+    for (int k = 0; k < 64; ++k) {
+      const double azimuth = 2.0 * pi * static_cast<double>(k) / 64.0;
+      const Vec3 across(0.0, std::cos(azimuth), std::sin(azimuth));
+      for (const Vec3& normal : {across, Vec3(across - Vec3(0.4, 0.0, 0.0)).normalized()}) {
+        probes.normal.push_back(normal);
+        probes.centroid_m.push_back(0.3 * normal);
+      }
+    }
+    probes.area_m2.assign(probes.normal.size(), 1.0);
+    std::vector<std::uint8_t> flags(probes.normal.size());
+    EXPECT_EQ(scene.compute_shadowed(probe_id, probes, Vec3(-1.0, 0.0, 0.0), flags, ShadowRays::all_panels),
+              probes.normal.size());
+    for (std::size_t i = 0; i < flags.size(); ++i) {
+      EXPECT_EQ(flags[i], 1) << "normal " << probes.normal[i].transpose();
+    }
+  }
+}
+
 TEST(ShadowScene, NonFiniteInputsCastNothingAndMovesKeepWorking) {
   const TriangleMesh sphere = make_sphere(1.0, 2);
   PanelSet panels = compute_panels(sphere);

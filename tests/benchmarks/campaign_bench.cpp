@@ -162,10 +162,13 @@ double campaign_wall_s(const fs::path& campaign, const fs::path& out, int worker
 }
 
 // CPU-bound runs (the full panel-method flight of configs/examples/sphere.toml, about 0.7 s of CPU each in a
-// release build) on 1 and 2 workers: target speed-up >= 1.9 on 2 otherwise idle cores.
+// release build) on 1 and 2 workers: target speed-up >= 1.9 on 2 otherwise idle cores. 32 runs, because the
+// fixed costs of a campaign (start-up, plan, merge) are serial: 8 runs measured only 1.46x on an idle
+// machine.
 void BM_FarmSpeedUp(benchmark::State& state) {
+  constexpr int kRuns = 32;
   const fs::path folder = fresh_dir("speedup");
-  const fs::path campaign = write_campaign(folder, source_dir() / "configs/examples/sphere.toml", 8);
+  const fs::path campaign = write_campaign(folder, source_dir() / "configs/examples/sphere.toml", kRuns);
   for (auto _ : state) {
     double cpu1 = 0.0, cpu2 = 0.0;
     const double one = campaign_wall_s(campaign, folder / "w1", 1, &cpu1);
@@ -173,7 +176,7 @@ void BM_FarmSpeedUp(benchmark::State& state) {
     state.counters["wall_1_worker_s"] = one;
     state.counters["wall_2_workers_s"] = two;
     state.counters["speed_up"] = one / two;
-    state.counters["driver_cpu_ms_per_run"] = 1e3 * cpu2 / 8.0;
+    state.counters["driver_cpu_ms_per_run"] = 1e3 * cpu2 / kRuns;
   }
   fs::remove_all(folder);
 }

@@ -13,27 +13,6 @@ using namespace breakup;
 
 namespace {
 
-// Two 1 m cubes bolted together, the bolts failing at 100.5 km; 101 -> 99.5 km.
-std::string two_cube_case() {
-  return "name = \"two_cubes_short\"\nmaterials_file = \"" +
-         (test::source_dir() / "configs" / "materials.toml").string() +
-         "\"\n"
-         "[[component]]\nname = \"front_cube\"\nshape = { type = \"box\", size_m = [1.0, 1.0, 1.0] }\n"
-         "material = \"aluminium\"\nposition_m = [0.5, 0.0, 0.0]\n"
-         "[[component]]\nname = \"rear_cube\"\nshape = { type = \"box\", size_m = [1.0, 1.0, 1.0] }\n"
-         "material = \"aluminium\"\nposition_m = [-0.5, 0.0, 0.0]\n"
-         "[[joint]]\nname = \"bolts\"\ncomponents = [\"front_cube\", \"rear_cube\"]\n"
-         "trigger = { altitude_km = 100.5 }\n"
-         "[initial]\naltitude_km = 101.0\nlatitude_deg = -21.1\nlongitude_deg = -174.1\nvelocity_m_s = "
-         "7564.3\n"
-         "flight_path_angle_deg = -1.4678\nheading_deg = 140.86\n"
-         "attitude = { roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 40.0 }\n"
-         "angular_velocity_deg_s = [3.0, 20.0, -7.0]\n"
-         "[engine]\nintegrator = \"dopri5\"\nrtol = 1e-8\n"
-         "[termination]\naltitude_km = 99.5\ntime_s = 60.0\n"
-         "[output]\ninterval_s = 1.0\n";
-}
-
 std::string read_all(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream text;
@@ -45,7 +24,7 @@ std::string read_all(const fs::path& path) {
 
 TEST(RunReport, EveryFigureOfATwoBodyRun) {
   const fs::path dir = test::fresh_temp_dir("report_run");
-  const fs::path case_file = test::write_file(dir / "two_cubes.toml", two_cube_case());
+  const fs::path case_file = test::write_file(dir / "two_cubes.toml", test::two_cubes_short_case());
   std::string output;
   ASSERT_EQ(test::run_command(test::breakup_binary().string() + " run " + case_file.string() + " -o " +
                                   (dir / "run").string(),

@@ -11,32 +11,20 @@
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
 #include "engine/simulation.hpp"
+#include "tests/engine/test_components.hpp"
 
 namespace breakup::engine {
 namespace {
-
-ComponentSpec component(const std::string& name, TriangleMesh mesh) {
-  ComponentSpec spec;
-  spec.name = name;
-  spec.mesh = std::move(mesh);
-  spec.density_kg_m3 = 2700.0;
-  spec.material.name = "test";
-  spec.material.cp_J_kgK_by_K = {{300.0, 900.0}};
-  spec.material.emissivity_by_K = {{300.0, 0.5}};
-  spec.material.melt_temperature_K = 5000.0;
-  spec.material.latent_heat_J_kg = 4e5;
-  return spec;
-}
 
 constexpr double kCavityHalf_m = 0.95;  // 2 m box, 5 cm walls
 
 CaseSpec capsule_in_closed_box() {
   CaseSpec spec;
   spec.name = "capsule_in_box";
-  spec.components.push_back(component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt)));
+  spec.components.push_back(test_component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt)));
   TriangleMesh capsule = make_sphere(0.3, 2);
   transform_mesh(capsule, Mat3::Identity(), Vec3(0.013, -0.021, 0.017));  // off-centre: see the shadow test
-  spec.components.push_back(component("capsule", std::move(capsule)));
+  spec.components.push_back(test_component("capsule", std::move(capsule)));
   // 75 km, 7 km/s: q ~ 1 kPa, the box decelerates by ~3 m/s^2 and the shadowed capsule not at all.
   spec.initial.altitude_m = 75e3;
   spec.initial.speed_m_s = 7000.0;
@@ -111,13 +99,14 @@ CaseSpec capsule_released_in_tumbling_box() {
   constexpr double deg = 3.14159265358979323846 / 180.0;
   CaseSpec spec;
   spec.name = "capsule_in_box";
-  spec.components.push_back(component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, parse_face("+x"))));
+  spec.components.push_back(
+      test_component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, parse_face("+x"))));
   TriangleMesh lid = make_box(Vec3(0.05, 2.0, 2.0));
   transform_mesh(lid, Mat3::Identity(), Vec3(1.025, 0.0, 0.0));
-  spec.components.push_back(component("lid", std::move(lid)));
+  spec.components.push_back(test_component("lid", std::move(lid)));
   TriangleMesh capsule = make_sphere(0.3, 2);
   transform_mesh(capsule, Mat3::Identity(), Vec3(0.013, -0.021, 0.017));
-  spec.components.push_back(component("capsule", std::move(capsule)));
+  spec.components.push_back(test_component("capsule", std::move(capsule)));
   spec.joints.push_back({"lid_hinges", {0, 1}, {TriggerSpec::Quantity::altitude, 105e3, 0}});
   spec.releases.push_back({2, {0}, {TriggerSpec::Quantity::altitude, 111e3, 0}});
   spec.body_names.push_back({"bay", 0});

@@ -8,31 +8,17 @@
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
 #include "engine/simulation.hpp"
+#include "tests/engine/test_components.hpp"
 
 namespace breakup::engine {
 namespace {
-
-ComponentSpec cube(const std::string& name, double x_m) {
-  ComponentSpec spec;
-  spec.name = name;
-  TriangleMesh mesh = make_box(Vec3(1.0, 1.0, 1.0));
-  transform_mesh(mesh, Mat3::Identity(), Vec3(x_m, 0.0, 0.0));
-  spec.mesh = std::move(mesh);
-  spec.density_kg_m3 = 2700.0;
-  spec.material.name = "test";
-  spec.material.cp_J_kgK_by_K = {{300.0, 900.0}};
-  spec.material.emissivity_by_K = {{300.0, 0.5}};
-  spec.material.melt_temperature_K = 5000.0;
-  spec.material.latent_heat_J_kg = 4e5;
-  return spec;
-}
 
 // Two 1 m cubes bolted face to face at x = 0, spinning at 0.5 rad/s about z, 400 km up (drag ~1e-9 g).
 CaseSpec bolted_cubes() {
   CaseSpec spec;
   spec.name = "cubes";
-  spec.components.push_back(cube("left", -0.5));
-  spec.components.push_back(cube("right", 0.5));
+  spec.components.push_back(test_component("left", make_box(Vec3(1.0, 1.0, 1.0)), Vec3(-0.5, 0.0, 0.0)));
+  spec.components.push_back(test_component("right", make_box(Vec3(1.0, 1.0, 1.0)), Vec3(0.5, 0.0, 0.0)));
   spec.joints.push_back({"bolts", {0, 1}, {TriggerSpec::Quantity::time, 0.05, 0}});
   spec.initial.altitude_m = 400e3;
   spec.initial.speed_m_s = 7600.0;

@@ -9,22 +9,10 @@
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
 #include "engine/simulation.hpp"
+#include "tests/engine/test_components.hpp"
 
 namespace breakup::engine {
 namespace {
-
-ComponentSpec component(const std::string& name, TriangleMesh mesh) {
-  ComponentSpec spec;
-  spec.name = name;
-  spec.mesh = std::move(mesh);
-  spec.density_kg_m3 = 2700.0;
-  spec.material.name = "test";
-  spec.material.cp_J_kgK_by_K = {{300.0, 900.0}};
-  spec.material.emissivity_by_K = {{300.0, 0.5}};
-  spec.material.melt_temperature_K = 900.0;
-  spec.material.latent_heat_J_kg = 4e5;
-  return spec;
-}
 
 // A 2 m box with 5 cm walls and a 0.3 m capsule near its centre: two bodies (no joint). Heading north with
 // zero attitude, so the body x axis points along the velocity and the +x wall faces the flow. The capsule
@@ -34,10 +22,11 @@ ComponentSpec component(const std::string& name, TriangleMesh mesh) {
 CaseSpec capsule_in_box(std::optional<int> open_face, double altitude_m) {
   CaseSpec spec;
   spec.name = "capsule_in_box";
-  spec.components.push_back(component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, open_face)));
+  spec.components.push_back(test_component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, open_face),
+                                           Vec3::Zero(), 2700.0, 900.0));
   TriangleMesh capsule = make_sphere(0.3, 3);
   transform_mesh(capsule, Mat3::Identity(), Vec3(0.013, -0.021, 0.017));
-  spec.components.push_back(component("capsule", std::move(capsule)));
+  spec.components.push_back(test_component("capsule", std::move(capsule), Vec3::Zero(), 2700.0, 900.0));
   spec.initial.altitude_m = altitude_m;
   spec.initial.speed_m_s = 7000.0;
   spec.termination.altitude_m = 10e3;

@@ -11,23 +11,10 @@
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
 #include "engine/simulation.hpp"
+#include "tests/engine/test_components.hpp"
 
 namespace breakup::engine {
 namespace {
-
-ComponentSpec component(const std::string& name, TriangleMesh mesh, const Vec3& position_m, double density) {
-  ComponentSpec spec;
-  spec.name = name;
-  transform_mesh(mesh, Mat3::Identity(), position_m);
-  spec.mesh = std::move(mesh);
-  spec.density_kg_m3 = density;
-  spec.material.name = "test";
-  spec.material.cp_J_kgK_by_K = {{300.0, 900.0}};
-  spec.material.emissivity_by_K = {{300.0, 0.5}};
-  spec.material.melt_temperature_K = 5000.0;
-  spec.material.latent_heat_J_kg = 4e5;
-  return spec;
-}
 
 TriggerSpec at_time(double t_s) {
   return {TriggerSpec::Quantity::time, t_s, 0};
@@ -37,9 +24,11 @@ TriggerSpec at_time(double t_s) {
 CaseSpec three_parts() {
   CaseSpec spec;
   spec.name = "vehicle";
-  spec.components.push_back(component("core", make_box(Vec3(2.0, 1.0, 1.5)), Vec3(0.0, 0.0, 0.0), 2700.0));
-  spec.components.push_back(component("plate", make_box(Vec3(0.1, 1.2, 0.8)), Vec3(1.05, 0.3, -0.2), 4400.0));
-  spec.components.push_back(component("ball", make_sphere(0.4, 2), Vec3(-0.2, 0.9, 0.6), 8000.0));
+  spec.components.push_back(
+      test_component("core", make_box(Vec3(2.0, 1.0, 1.5)), Vec3(0.0, 0.0, 0.0), 2700.0));
+  spec.components.push_back(
+      test_component("plate", make_box(Vec3(0.1, 1.2, 0.8)), Vec3(1.05, 0.3, -0.2), 4400.0));
+  spec.components.push_back(test_component("ball", make_sphere(0.4, 2), Vec3(-0.2, 0.9, 0.6), 8000.0));
   spec.joints.push_back({"plate_bolts", {0, 1}, at_time(1.0)});
   spec.joints.push_back({"ball_mount", {0, 2}, at_time(2.0)});
   spec.initial.altitude_m = 200e3;

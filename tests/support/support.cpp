@@ -2,13 +2,13 @@
 
 #include <sys/wait.h>
 
+#include <unistd.h>
 #include <array>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace breakup::test {
 
@@ -24,8 +24,9 @@ std::filesystem::path breakup_binary() {
 
 std::filesystem::path fresh_temp_dir(const std::string& tag) {
   static std::atomic<int> counter{0};
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("breakup_test_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("breakup_test_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -47,6 +48,26 @@ int run_command(const std::string& command, std::string& output) {
   while (std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) output += buffer.data();
   const int status = ::pclose(pipe);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+std::string two_cubes_short_case() {
+  return "name = \"two_cubes_short\"\nmaterials_file = \"" +
+         (test::source_dir() / "configs" / "materials.toml").string() +
+         "\"\n"
+         "[[component]]\nname = \"front_cube\"\nshape = { type = \"box\", size_m = [1.0, 1.0, 1.0] }\n"
+         "material = \"aluminium\"\nposition_m = [0.5, 0.0, 0.0]\n"
+         "[[component]]\nname = \"rear_cube\"\nshape = { type = \"box\", size_m = [1.0, 1.0, 1.0] }\n"
+         "material = \"aluminium\"\nposition_m = [-0.5, 0.0, 0.0]\n"
+         "[[joint]]\nname = \"bolts\"\ncomponents = [\"front_cube\", \"rear_cube\"]\n"
+         "trigger = { altitude_km = 100.5 }\n"
+         "[initial]\naltitude_km = 101.0\nlatitude_deg = -21.1\nlongitude_deg = -174.1\nvelocity_m_s = "
+         "7564.3\n"
+         "flight_path_angle_deg = -1.4678\nheading_deg = 140.86\n"
+         "attitude = { roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 40.0 }\n"
+         "angular_velocity_deg_s = [3.0, 20.0, -7.0]\n"
+         "[engine]\nintegrator = \"dopri5\"\nrtol = 1e-8\n"
+         "[termination]\naltitude_km = 99.5\ntime_s = 60.0\n"
+         "[output]\ninterval_s = 1.0\n";
 }
 
 }  // namespace breakup::test

@@ -20,4 +20,8 @@ std::filesystem::path write_file(const std::filesystem::path& path, const std::s
 /// Runs a shell command, returns its exit code; stdout+stderr are captured into `output`.
 int run_command(const std::string& command, std::string& output);
 
+/// A short two-body case file text: two 1 m aluminium cubes bolted together, the bolts failing at 100.5 km,
+/// flown from 101 to 99.5 km (about 8 s).
+std::string two_cubes_short_case();
+
 }  // namespace breakup::test

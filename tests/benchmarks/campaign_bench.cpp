@@ -161,25 +161,62 @@ double campaign_wall_s(const fs::path& campaign, const fs::path& out, int worker
   return wall;
 }
 
-// CPU-bound runs (the full panel-method flight of configs/examples/sphere.toml, about 0.7 s of CPU each in a
-// release build) on 1 and 2 workers: target speed-up >= 1.9 on 2 otherwise idle cores. 32 runs, because the
-// fixed costs of a campaign (start-up, plan, merge) are serial: 8 runs measured only 1.46x on an idle
-// machine.
+/// [s] sum of the attempts' own wall times recorded in a campaign journal ("end" lines, field 5).
+double journal_run_s(const fs::path& out) {
+  std::ifstream journal(out / "journal");
+  double total = 0.0;
+  for (std::string line; std::getline(journal, line);) {
+    if (line.rfind("end\t", 0) != 0) continue;
+    std::size_t field = 0;
+    for (int tab = 0; tab < 4 && field != std::string::npos; ++tab) field = line.find('\t', field + 1);
+    if (field != std::string::npos) total += std::stod(line.substr(field + 1));
+  }
+  return total;
+}
+
+// CPU-bound runs (the full panel-method flight of configs/examples/sphere.toml, about 0.9 s each in a release
+// build) on 1 and 2 workers: target speed-up >= 1.9 on 2 otherwise idle cores. Argument: runs. The fixed
+// costs of a campaign (start-up, plan, merge) are serial, and the last run leaves one worker idle for about
+// half a run, so few runs understate the speed-up of a real campaign. This VM's speed drifts by up to 20 %
+// between campaigns a minute apart (two 32-run campaigns measured 0.88 and 0.73 s per run), so the two worker
+// counts alternate three times and the fastest of each is used; `farm_efficiency` (summed run wall times over
+// workers x campaign wall time) does not depend on the drift: 1 means no farm overhead at all.
 void BM_FarmSpeedUp(benchmark::State& state) {
-  constexpr int kRuns = 32;
+  const auto runs = static_cast<int>(state.range(0));
+  constexpr int kRepeats = 3;
   const fs::path folder = fresh_dir("speedup");
-  const fs::path campaign = write_campaign(folder, source_dir() / "configs/examples/sphere.toml", kRuns);
+  const fs::path campaign =
+      write_campaign(folder, source_dir() / "configs/examples/sphere.toml", static_cast<std::uint64_t>(runs));
   for (auto _ : state) {
-    double cpu1 = 0.0, cpu2 = 0.0;
-    const double one = campaign_wall_s(campaign, folder / "w1", 1, &cpu1);
-    const double two = campaign_wall_s(campaign, folder / "w2", 2, &cpu2);
-    state.counters["wall_1_worker_s"] = one;
-    state.counters["wall_2_workers_s"] = two;
-    state.counters["speed_up"] = one / two;
-    state.counters["driver_cpu_ms_per_run"] = 1e3 * cpu2 / kRuns;
+    double best[3] = {0.0, 1e300, 1e300};  // indexed by worker count
+    double efficiency[3] = {0.0, 0.0, 0.0};
+    double cpu2 = 0.0;
+    for (int repeat = 0; repeat < kRepeats; ++repeat) {
+      for (int workers = 1; workers <= 2; ++workers) {
+        const fs::path out = folder / ("w" + std::to_string(workers) + "_" + std::to_string(repeat));
+        double cpu = 0.0;
+        const double wall = campaign_wall_s(campaign, out, workers, &cpu);
+        if (wall < 0.0) {
+          state.SkipWithError("breakup campaign failed (set BREAKUP_SOURCE_DIR to the source tree?)");
+          return;
+        }
+        if (wall < best[workers]) {
+          best[workers] = wall;
+          efficiency[workers] = journal_run_s(out) / (workers * wall);
+          if (workers == 2) cpu2 = cpu;
+        }
+        fs::remove_all(out);
+      }
+    }
+    state.counters["wall_1_worker_s"] = best[1];
+    state.counters["wall_2_workers_s"] = best[2];
+    state.counters["speed_up"] = best[1] / best[2];
+    state.counters["farm_efficiency_1_worker"] = efficiency[1];
+    state.counters["farm_efficiency_2_workers"] = efficiency[2];
+    state.counters["driver_cpu_ms_per_run"] = 1e3 * cpu2 / runs;
   }
   fs::remove_all(folder);
 }
-BENCHMARK(BM_FarmSpeedUp)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_FarmSpeedUp)->ArgName("runs")->Arg(32)->Arg(64)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace

@@ -95,29 +95,84 @@ bool can_interact(const CollisionBody& a, const CollisionBody& b) {
   return a.enabled && b.enabled && (movable(a) || movable(b));
 }
 
-/// [m/s] bound on the rate at which any point of b approaches any point of a (speeds of points about
-/// the centres of mass: |v_rel| + |omega| r).
-double speed_bound(const CollisionBody& a, const CollisionBody& b, double radius_a_m, double radius_b_m) {
-  return (b.v_BO_O_m_s - a.v_BO_O_m_s).norm() + a.omega_B_rad_s.norm() * radius_a_m +
-         b.omega_B_rad_s.norm() * radius_b_m;
-}
-
-/// Relative motion of b seen from a, in A components.
+/// Relative motion of b seen from a over one conservative-advancement iteration, in A components at its
+/// start. Two descriptions, each giving valid bounds: in O (both bodies translate and spin about their
+/// centres of mass) and in A's rotating frame (A at rest, b's centre moving at frame_velocity and b spinning
+/// at frame_omega). The second is the tight one for a body inside a tumbling host: a wall point 3 m from the
+/// host's centre moves at 5 m/s in O at 1.7 rad/s, while a capsule carried along barely moves relative to it.
 struct RelativeMotion {
-  Vec3 velocity = Vec3::Zero();  ///< [m/s] v_b - v_a
-  Vec3 omega_a = Vec3::Zero();   ///< [rad/s]
-  Vec3 omega_b = Vec3::Zero();   ///< [rad/s]
+  Vec3 velocity = Vec3::Zero();        ///< [m/s] v_b - v_a
+  Vec3 omega_a = Vec3::Zero();         ///< [rad/s] a's inertial rate; constant in O and in A (advance_pose)
+  Vec3 omega_b = Vec3::Zero();         ///< [rad/s] b's inertial rate
+  Vec3 centre_b = Vec3::Zero();        ///< [m] b's centre of mass in A
+  Vec3 frame_velocity = Vec3::Zero();  ///< [m/s] d(centre_b)/dt in A: velocity - omega_a x centre_b
+  Vec3 frame_omega = Vec3::Zero();     ///< [rad/s] b's rate relative to A: omega_b - omega_a
+  double frame_drift_m_s2 = 0.0;       ///< [m/s^2] bound on |d(frame_velocity)/dt| over the advance
 };
 
-/// Time for which triangles ta (frame A) and tb (in A components) stay farther apart than `target_m`:
-/// the largest over three fixed directions (closest-point direction and the two face normals) of
-/// (gap along the direction - target) / (closing speed bound along it). The gap along any fixed
-/// direction bounds the distance of the two convex triangles from below, and a point's speed along a
-/// fixed n is at most n.v + |n x omega| r.
+/// The motion of b relative to a at the current poses, for advances up to `horizon_s`.
+RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, const RelativePose& pose,
+                               double horizon_s) {
+  RelativeMotion motion;
+  motion.velocity = pose.rotation_a.transpose() * (b.v_BO_O_m_s - a.v_BO_O_m_s);
+  motion.omega_a = a.omega_B_rad_s;
+  motion.omega_b = pose.rotation * b.omega_B_rad_s;
+  motion.centre_b = pose.translation;
+  motion.frame_velocity = motion.velocity - motion.omega_a.cross(motion.centre_b);
+  motion.frame_omega = motion.omega_b - motion.omega_a;
+  // In A, d(frame_velocity)/dt = -omega_a x (R_a^T dv + frame_velocity), |frame_velocity| <= |dv| + |omega_a|
+  // |centre_b|, and |centre_b| grows by at most |dv| per second.
+  const double spin_a = motion.omega_a.norm();
+  const double speed = motion.velocity.norm();
+  motion.frame_drift_m_s2 = spin_a * (2.0 * speed + spin_a * (motion.centre_b.norm() + speed * horizon_s));
+  return motion;
+}
+
+/// [m/s] bound on how fast a point of b within `radius_b_m` of its centre can approach a point of a within
+/// `radius_a_m` of a's centre over an advance of up to `advance_s`: the smaller of the bounds in O and in A.
+double approach_speed_bound(const RelativeMotion& motion, double radius_a_m, double radius_b_m,
+                            double advance_s) {
+  const double in_o =
+      motion.velocity.norm() + motion.omega_a.norm() * radius_a_m + motion.omega_b.norm() * radius_b_m;
+  const double in_a = motion.frame_velocity.norm() + motion.frame_drift_m_s2 * advance_s +
+                      motion.frame_omega.norm() * radius_b_m;
+  return std::min(in_o, in_a);
+}
+
+/// [s] time for a gap of `room_m` to close at a speed of at most initial + growth tau (m/s, m/s^2):
+/// room = initial tau + growth tau^2 / 2, solved in the form that stays accurate for growth -> 0.
+double time_to_close(double room_m, double initial_m_s, double growth_m_s2) {
+  const double root = std::sqrt(initial_m_s * initial_m_s + 2.0 * growth_m_s2 * room_m);
+  const double denominator = initial_m_s + root;
+  return denominator > 0.0 ? 2.0 * room_m / denominator : std::numeric_limits<double>::infinity();
+}
+
+/// [m/s] largest |p.lever| over the vertices p of triangle t about `centre`: the spin's share of a speed
+/// along n with lever = n x omega. n.(omega x p) = p.(n x omega) is linear in p, so its extreme over the
+/// triangle is at a vertex.
+double spin_share(const Triangle& t, const Vec3& centre, const Vec3& lever) {
+  double share = 0.0;
+  for (const Vec3& vertex : t) share = std::max(share, std::abs((vertex - centre).dot(lever)));
+  return share;
+}
+
+/// Time for which triangles ta (frame A, about A's centre of mass) and tb (in A components) stay farther
+/// apart than `target_m`: the largest over three directions (closest-point direction and the two face
+/// normals) of the time the gap along the direction needs to close to the target. The gap along any
+/// direction bounds the distance of the two convex triangles from below. Four bounds on its closing speed,
+/// each valid over the whole advance; the longest time is kept:
+///  - n fixed in O: n.v + |n x omega| r per body (constant); or n.v + the vertices' spin shares, growing as
+///    the spin turns the vertices by at most |omega| r per second (growth |n x omega| |omega| r);
+///  - n fixed in A (A at rest): n.frame_velocity + |frame_omega| r_b, growing by the frame drift; or the
+///    spin share of b's vertices for frame_omega, whose growth also counts frame_omega turning in A at
+///    |omega_a|: r_b |frame_omega| (|frame_omega| + |omega_a|).
 double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, const Vec3& normal_b,
                  const collision_detail::TriangleDistance& closest, double radius_a_m, double radius_b_m,
                  const RelativeMotion& motion, double target_m) {
   double best = 0.0;
+  const double spin_a = motion.omega_a.norm();
+  const double spin_b = motion.omega_b.norm();
+  const double spin_rel = motion.frame_omega.norm();
   const auto try_direction = [&](const Vec3& direction) {
     if (direction.squaredNorm() == 0.0) return;
     double min_a = std::numeric_limits<double>::infinity();
@@ -138,10 +193,22 @@ double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, c
     const double gap = std::max(gap_forward, gap_backward);
     if (gap <= target_m) return;
     const Vec3 n = sign * direction;
-    const double closing = -n.dot(motion.velocity) + n.cross(motion.omega_a).norm() * radius_a_m +
-                           n.cross(motion.omega_b).norm() * radius_b_m;
-    best =
-        std::max(best, closing > 0.0 ? (gap - target_m) / closing : std::numeric_limits<double>::infinity());
+    const double room = gap - target_m;
+    const Vec3 lever_a = n.cross(motion.omega_a);
+    const Vec3 lever_b = n.cross(motion.omega_b);
+    const Vec3 lever_rel = n.cross(motion.frame_omega);
+    const double in_o = -n.dot(motion.velocity);
+    const double in_a = -n.dot(motion.frame_velocity);
+    const double times[4] = {
+        time_to_close(room, in_o + lever_a.norm() * radius_a_m + lever_b.norm() * radius_b_m, 0.0),
+        time_to_close(room,
+                      in_o + spin_share(ta, Vec3::Zero(), lever_a) + spin_share(tb, motion.centre_b, lever_b),
+                      lever_a.norm() * spin_a * radius_a_m + lever_b.norm() * spin_b * radius_b_m),
+        time_to_close(room, in_a + spin_rel * radius_b_m, motion.frame_drift_m_s2),
+        time_to_close(room, in_a + spin_share(tb, motion.centre_b, lever_rel),
+                      motion.frame_drift_m_s2 + radius_b_m * spin_rel * (spin_rel + spin_a)),
+    };
+    best = std::max({best, times[0], times[1], times[2], times[3]});
   };
   if (closest.distance_m > 0.0) try_direction((closest.on_b - closest.on_a) / closest.distance_m);
   try_direction(normal_a);
@@ -200,14 +267,19 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
   const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
   for (std::size_t ia = 0; ia < n; ++ia) {
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
-      const CollisionBody& a0 = bodies[ia];
-      const CollisionBody& b0 = bodies[ib];
-      if (!can_interact(a0, b0) || impl_->ignored(ia, ib)) continue;
-      const Shape& sa = impl_->shapes[ia];
-      const Shape& sb = impl_->shapes[ib];
+      if (!can_interact(bodies[ia], bodies[ib]) || impl_->ignored(ia, ib)) continue;
+      // The larger body is the frame body A: the rotating-frame bounds (RelativeMotion) are tight for a
+      // small body carried by a tumbling host, and loose the other way round.
+      const bool swap = impl_->shapes[ib].bounding_radius_m > impl_->shapes[ia].bounding_radius_m;
+      const CollisionBody& a0 = bodies[swap ? ib : ia];
+      const CollisionBody& b0 = bodies[swap ? ia : ib];
+      const Shape& sa = impl_->shapes[swap ? ib : ia];
+      const Shape& sb = impl_->shapes[swap ? ia : ib];
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
       const double horizon_s = result.time_s;  // only impacts earlier than the best so far matter
-      const double bound = speed_bound(a0, b0, sa.bounding_radius_m, sb.bounding_radius_m);
+      // Bounding spheres about the centres of mass contain the bodies whatever their attitude: only the
+      // centres' relative speed closes their gap.
+      const double bound = (b0.v_BO_O_m_s - a0.v_BO_O_m_s).norm();
       const double centre_gap =
           (b0.r_BO_O_m - a0.r_BO_O_m).norm() - sa.bounding_radius_m - sb.bounding_radius_m - contact_band_m;
       if (centre_gap > bound * horizon_s) continue;
@@ -243,13 +315,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         advance_pose(a, t);
         advance_pose(b, t);
         const RelativePose pose = relative_pose(a, b);
-        RelativeMotion motion;
-        motion.velocity = pose.rotation_a.transpose() * (b.v_BO_O_m_s - a.v_BO_O_m_s);
-        motion.omega_a = a.omega_B_rad_s;
-        motion.omega_b = pose.rotation * b.omega_B_rad_s;
-        const double linear_speed = motion.velocity.norm();
-        const double spin_a = motion.omega_a.norm();
-        const double spin_b = motion.omega_b.norm();
+        const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;
@@ -258,8 +324,8 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
             [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
                 double lower_bound) {
               if (hit) return false;
-              const double speed = linear_speed + spin_a * na.max_radius_m + spin_b * nb.max_radius_m;
-              return lower_bound - least_target_m < speed * advance_s;
+              return lower_bound - least_target_m <
+                     approach_speed_bound(motion, na.max_radius_m, nb.max_radius_m, advance_s) * advance_s;
             },
             [&](std::int32_t i, std::int32_t j) {
               if (hit) return;

@@ -10,8 +10,10 @@
 // Protocol of one step (what the engine does): time_of_impact -> move both bodies to that time ->
 // find_contacts -> resolve; repeat until the step is used up. time_of_impact never lets the triangles
 // of two bodies meet before the contacts have been resolved, including a full pass through a thin wall
-// within one step and a fast rotation: it is conservative advancement with a speed bound (linear plus
-// |omega| times the distance from the centre of mass) on every triangle pair, see collision.cpp.
+// within one step and a fast rotation: it is conservative advancement with bounds on the closing speed of
+// every triangle pair, both in O and in the larger body's rotating frame (so that a capsule carried by a
+// tumbling host, or a round body spinning along a wall, is not stopped by motion that does not close the
+// gap), see collision.cpp.
 //
 // Units SI; all poses in one local floating-origin frame O (metres near 0, e.g. centred on the largest
 // body), never in ECEF. One world per thread: the const queries use preallocated scratch buffers.

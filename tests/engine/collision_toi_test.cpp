@@ -1,0 +1,184 @@
+// Time of impact by conservative advancement (engine/collision.cpp): never past an impact (a brute-force
+// oracle sampling the exact triangle distance along the motion), and not stopped by a spin that moves
+// the surface along a wall rather than into it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "collision_harness.hpp"
+#include "engine/collision_geometry.hpp"
+
+namespace breakup::test {
+namespace {
+
+using engine::advance_pose;
+using engine::CollisionWorld;
+using engine::ToiResult;
+
+/// [m] smallest distance between any triangle of mesh a and any triangle of mesh b at the bodies' poses.
+double brute_force_distance(const TriangleMesh& mesh_a, const CollisionBody& a, const TriangleMesh& mesh_b,
+                            const CollisionBody& b) {
+  const std::vector<Vec3> va = world_vertices(mesh_a, a);
+  const std::vector<Vec3> vb = world_vertices(mesh_b, b);
+  double least = std::numeric_limits<double>::infinity();
+  for (const auto& ta : mesh_a.triangles) {
+    const engine::collision_detail::Triangle pa{va[ta[0]], va[ta[1]], va[ta[2]]};
+    for (const auto& tb : mesh_b.triangles) {
+      const engine::collision_detail::Triangle pb{vb[tb[0]], vb[tb[1]], vb[tb[2]]};
+      least = std::min(least, engine::collision_detail::triangle_distance(pa, pb).distance_m);
+    }
+  }
+  return least;
+}
+
+// Conservative advancement guarantees that a pair farther apart than skin + margin at the start stays
+// farther apart than skin + margin/2 until the returned time (engine/collision.hpp time_of_impact). Oracle:
+// the exact distance, by brute force over all triangle pairs, at 100 times along the same motion
+// (advance_pose), for 40 random configurations of a fast-spinning capsule near a plate: spins up to
+// 40 rad/s (2,300 deg/s, twice the REBR's peak in the ATV-3 case) about random axes, speeds up to 5 m/s.
+TEST(CollisionToi, NeverPassesTheFirstContactOfASpinningCapsule) {
+  const TriangleMesh capsule = make_capsule(0.15, 0.1, 12, 6);
+  const TriangleMesh plate = make_plate(1.0, 2);
+  ContactSettings settings;
+  const double guaranteed_m = settings.skin_m + 0.5 * settings.margin_m;
+  std::mt19937_64 random(20261214);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const auto random_vector = [&](double length) {
+    Vec3 v(unit(random), unit(random), unit(random));
+    return (length * v.normalized()).eval();
+  };
+  int impacts = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    CollisionWorld world(settings);
+    world.add_body(plate);
+    world.add_body(capsule);
+    std::vector<CollisionBody> bodies(2);
+    bodies[0].inverse_mass_1_kg = 0.0;  // the plate is static
+    bodies[1] = dynamic_body(Vec3(0.1 * unit(random), 0.1 * unit(random), 0.2 + 0.05 * unit(random)), 4.0,
+                             box_inertia(4.0, Vec3(0.3, 0.3, 0.4)));
+    bodies[1].q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
+    bodies[1].v_BO_O_m_s = random_vector(5.0 * std::abs(unit(random)));
+    bodies[1].v_BO_O_m_s.z() = -std::abs(bodies[1].v_BO_O_m_s.z());  // towards the plate
+    bodies[1].omega_B_rad_s = random_vector(40.0 * std::abs(unit(random)));
+    const double start_m = brute_force_distance(plate, bodies[0], capsule, bodies[1]);
+    if (start_m <= settings.skin_m + settings.margin_m) continue;  // starts touching: another guarantee
+    const ToiResult toi = world.time_of_impact(bodies, 0.1);
+    if (toi.time_s < 0.1) ++impacts;
+    for (int k = 0; k <= 100; ++k) {
+      std::vector<CollisionBody> moved = bodies;
+      advance_pose(moved[1], toi.time_s * k / 100.0);
+      ASSERT_GE(brute_force_distance(plate, moved[0], capsule, moved[1]), guaranteed_m - 1e-12)
+          << "trial " << trial << " at " << toi.time_s * k / 100.0 << " s of " << toi.time_s << " s";
+    }
+  }
+  EXPECT_GT(impacts, 10);  // the oracle really saw impacts, not only misses
+}
+
+// The same guarantee for a capsule carried inside a tumbling closed box (1 m, zero-thickness walls), the case
+// the rotating-frame bound serves: box rates up to 5 rad/s about random axes, the capsule moving with the
+// box's rotation (v = omega x r) plus up to 3 m/s and spinning at up to 40 rad/s. Both body orders, so that
+// each is once the frame body A of engine/collision.cpp's RelativeMotion.
+TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
+  const TriangleMesh capsule = make_capsule(0.1, 0.1, 8, 4);
+  const TriangleMesh box = make_bay(1.0, 2);
+  ContactSettings settings;
+  const double guaranteed_m = settings.skin_m + 0.5 * settings.margin_m;
+  std::mt19937_64 random(1214);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const auto random_vector = [&](double length) {
+    Vec3 v(unit(random), unit(random), unit(random));
+    return (length * v.normalized()).eval();
+  };
+  int impacts = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const bool box_first = trial % 2 == 0;
+    CollisionWorld world(settings);
+    world.add_body(box_first ? box : capsule);
+    world.add_body(box_first ? capsule : box);
+    CollisionBody host = dynamic_body(Vec3(0.3, -0.2, 0.1), 500.0, box_inertia(500.0, Vec3(1.0, 1.0, 1.0)));
+    host.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
+    host.v_BO_O_m_s = random_vector(2.0);
+    host.omega_B_rad_s = random_vector(5.0 * std::abs(unit(random)));
+    const Vec3 offset_O = host.q_OB * Vec3(0.25 * unit(random), 0.25 * unit(random), 0.25 * unit(random));
+    CollisionBody rebr = dynamic_body(host.r_BO_O_m + offset_O, 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+    rebr.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
+    rebr.v_BO_O_m_s = host.v_BO_O_m_s + (host.q_OB * host.omega_B_rad_s).cross(offset_O) +
+                      random_vector(3.0 * std::abs(unit(random)));
+    rebr.omega_B_rad_s = random_vector(40.0 * std::abs(unit(random)));
+    std::vector<CollisionBody> bodies =
+        box_first ? std::vector<CollisionBody>{host, rebr} : std::vector<CollisionBody>{rebr, host};
+    const auto distance = [&](const std::vector<CollisionBody>& state) {
+      return box_first ? brute_force_distance(box, state[0], capsule, state[1])
+                       : brute_force_distance(capsule, state[0], box, state[1]);
+    };
+    if (distance(bodies) <= settings.skin_m + settings.margin_m) continue;
+    const ToiResult toi = world.time_of_impact(bodies, 0.2);
+    if (toi.time_s < 0.2) ++impacts;
+    for (int k = 0; k <= 60; ++k) {
+      std::vector<CollisionBody> moved = bodies;
+      for (CollisionBody& body : moved) advance_pose(body, toi.time_s * k / 60.0);
+      ASSERT_GE(distance(moved), guaranteed_m - 1e-12)
+          << "trial " << trial << " at " << toi.time_s * k / 60.0 << " s of " << toi.time_s << " s";
+    }
+  }
+  EXPECT_GT(impacts, 10);
+}
+
+// A wall sweeping into a resting capsule: a 3 m plate turning at 5 rad/s about its in-plane x axis, the
+// capsule 0.5 m off the axis and 0.3 m above the plate. Seen from the plate, the capsule's approach speed
+// grows from omega y = 2.5 m/s as the plate turns (the plate meets the capsule's lowest point once
+// 0.5 tan(omega t) reaches its height, t ~ 0.1 s): a bound in the plate's frame that left out that growth
+// (the frame drift of engine/collision.cpp's RelativeMotion) would advance past the contact.
+TEST(CollisionToi, NeverPassesTheFirstContactOfAWallSweepingIntoACapsule) {
+  const TriangleMesh capsule = make_capsule(0.1, 0.1, 8, 4);
+  const TriangleMesh plate = make_plate(3.0, 6);
+  ContactSettings settings;
+  CollisionWorld world(settings);
+  world.add_body(plate);
+  world.add_body(capsule);
+  std::vector<CollisionBody> bodies(2);
+  bodies[0].omega_B_rad_s = Vec3(5.0, 0.0, 0.0);
+  bodies[1] = dynamic_body(Vec3(0.0, 0.5, 1.15), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+  const ToiResult toi = world.time_of_impact(bodies, 0.4);
+  EXPECT_LT(toi.time_s, 0.221);
+  for (int k = 0; k <= 200; ++k) {
+    std::vector<CollisionBody> moved = bodies;
+    for (CollisionBody& body : moved) advance_pose(body, toi.time_s * k / 200.0);
+    ASSERT_GE(brute_force_distance(plate, moved[0], capsule, moved[1]),
+              settings.skin_m + 0.5 * settings.margin_m - 1e-12)
+        << "at " << toi.time_s * k / 200.0 << " s of " << toi.time_s << " s";
+  }
+}
+
+// A round body spinning in place next to a wall, its axis parallel to the wall: its surface moves along the
+// wall, and the distance changes only by the faceting, r (1 - cos(pi / segments)) = 0.18 mm for r = 0.15 m
+// and 64 segments, well inside the 2 mm of room to the target (gap 3 mm - skin - margin/2). The constant
+// speed bound |n x omega| r = 17.5 rad/s x 0.15 m = 2.6 m/s would advance 2 mm / 2.6 m/s = 0.76 ms per
+// iteration, 26 iterations for a 20 ms step; the spin bound (engine/collision.cpp spin_speed) needs a
+// handful.
+TEST(CollisionToi, SpinAlongAWallDoesNotStopTheAdvance) {
+  const TriangleMesh capsule = make_capsule(0.15, 0.1, 64, 16);
+  const TriangleMesh plate = make_plate(2.0, 8);
+  ContactSettings settings;
+  CollisionWorld world(settings);
+  world.add_body(plate);
+  world.add_body(capsule);
+  std::vector<CollisionBody> bodies(2);
+  bodies[1] = dynamic_body(Vec3::Zero(), 4.0, box_inertia(4.0, Vec3(0.3, 0.3, 0.4)));
+  bodies[1].q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()));  // capsule axis along y
+  double lowest_z_m = 0.0;
+  for (const Vec3& vertex : world_vertices(capsule, bodies[1])) lowest_z_m = std::min(lowest_z_m, vertex.z());
+  bodies[1].r_BO_O_m.z() = 0.003 - lowest_z_m;     // lowest vertex 3 mm above the plate
+  bodies[1].omega_B_rad_s = Vec3(0.0, 0.0, 17.5);  // about the capsule's own axis (body z)
+  ASSERT_NEAR(brute_force_distance(plate, bodies[0], capsule, bodies[1]), 0.003, 1e-12);
+  const ToiResult toi = world.time_of_impact(bodies, 0.02);
+  EXPECT_EQ(toi.time_s, 0.02);
+  EXPECT_LE(toi.iterations, 8);
+}
+
+}  // namespace
+}  // namespace breakup::test

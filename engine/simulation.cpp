@@ -551,8 +551,8 @@ bool collision_capacity_exceeded(const Model& model, const State& state, const W
 /// The step allowed by the collisions from the current state, whose derivative is in the stage buffers'
 /// first stage: the first contact within dt_s, by conservative advancement on the motion with the
 /// step-average velocities v + a dt/2 and rates omega + alpha dt/2 (which end the step where the integrator
-/// will, and stray from its path by at most |a_rel| dt^2 / 8, held below half the skin); and, for bodies
-/// whose swept bounding spheres meet, the study's min(l_ref) / v_rel.
+/// will, and stray from its path by at most (|a_rel| + |alpha| r) dt^2 / 8, held below half the skin); and,
+/// for bodies whose swept bounding spheres meet, the study's min(l_ref) / v_rel.
 double collision_step_limit(const Model& model, const State& state, Workspace& workspace, double dt_s) {
   if (colliding_bodies(model, state) < 2) return dt_s;
   workspace.sync(state);
@@ -568,7 +568,11 @@ double collision_step_limit(const Model& model, const State& state, Workspace& w
       const CollisionBody& body_b = buffers.bodies[b];
       if (!body_a.enabled || !body_b.enabled || is_separating(workspace, a, b)) continue;
       const double v_rel = (body_a.v_BO_O_m_s - body_b.v_BO_O_m_s).norm();
-      const double a_rel = (stages.k[a][0].segment<3>(3) - stages.k[b][0].segment<3>(3)).norm();
+      // Linear plus angular acceleration (|alpha| times the bounding radius): what makes the integrated
+      // path stray from the constant-rate motion time_of_impact assumes.
+      const double a_rel = (stages.k[a][0].segment<3>(3) - stages.k[b][0].segment<3>(3)).norm() +
+                           stages.k[a][0].segment<3>(10).norm() * state.bodies[a].model->bounding_radius_m +
+                           stages.k[b][0].segment<3>(10).norm() * state.bodies[b].model->bounding_radius_m;
       const double gap = (body_a.r_BO_O_m - body_b.r_BO_O_m).norm() -
                          state.bodies[a].model->bounding_radius_m - state.bodies[b].model->bounding_radius_m;
       if (gap > v_rel * dt_s + 0.5 * a_rel * dt_s * dt_s + contact.margin_m) continue;

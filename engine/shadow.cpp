@@ -19,13 +19,18 @@ namespace {
 
 constexpr double origin_lift_relative = 1e-5;       // [-] of the body scale; see the header
 constexpr double convex_tolerance_relative = 1e-6;  // [-] of the largest extent; see the header
+constexpr double bounds_margin_relative = 1e-5;     // [-] of the body scales; see the header
+constexpr std::size_t max_bounds_candidates = 64;   // more bodies within reach: trace without the bounds test
+constexpr float tiny_direction = 1e-18f;            // Embree's smallest reciprocal input; see the header
 
 struct Body {
   RTCScene scene = nullptr;
   RTCGeometry instance = nullptr;
   Mat3 R_OB = Mat3::Identity();
   Vec3 r_BO_O_m = Vec3::Zero();
-  double radius_m = 0.0;  // largest vertex distance from the body origin
+  double radius_m = 0.0;                  // largest vertex distance from the body origin
+  Vec3 bounds_center_B_m = Vec3::Zero();  // bounding sphere of the vertices, body axes
+  double bounds_radius_m = 0.0;
   bool convex = false;
   bool enabled = true;            // as last requested
   bool enabled_committed = true;  // as the committed top-level scene has it
@@ -177,8 +182,20 @@ ShadowScene& ShadowScene::operator=(ShadowScene&&) noexcept = default;
 int ShadowScene::add_body(const TriangleMesh& mesh_B) {
   Impl& s = *impl_;
   Body body;
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
   for (const Vec3& v : mesh_B.vertices_m) {
-    if (v.allFinite()) body.radius_m = std::max(body.radius_m, v.norm());
+    if (!v.allFinite()) continue;
+    body.radius_m = std::max(body.radius_m, v.norm());
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  if (lo.x() <= hi.x()) {
+    body.bounds_center_B_m = 0.5 * (lo + hi);
+    for (const Vec3& v : mesh_B.vertices_m) {
+      if (v.allFinite())
+        body.bounds_radius_m = std::max(body.bounds_radius_m, (v - body.bounds_center_B_m).norm());
+    }
   }
   body.convex = is_convex_shell(mesh_B);
   const int index = static_cast<int>(s.bodies.size());
@@ -267,12 +284,87 @@ void ShadowScene::commit() {
   s.needs_commit = false;
 }
 
+namespace {
+
+/// A body's bounding sphere in O.
+struct Sphere {
+  Vec3 center_O_m = Vec3::Zero();
+  double radius_m = 0.0;
+};
+
+/// Whether the half-line origin + t direction (t >= 0) comes within `radius_m` of `center`.
+bool half_line_within(const Vec3& center, double radius_m, const Vec3& origin, const Vec3& direction) {
+  const Vec3 w = center - origin;
+  const double along = w.dot(direction);
+  const double distance2 =
+      along > 0.0 ? w.squaredNorm() - along * along / direction.squaredNorm() : w.squaredNorm();
+  return distance2 <= radius_m * radius_m;
+}
+
+/// A direction component as Embree gets it: magnitudes below Embree's reciprocal clamp become +0 (see the
+/// header).
+float embree_direction(double component) {
+  const float f = static_cast<float>(component);
+  return std::abs(f) < tiny_direction ? 0.0f : f;
+}
+
+/// Collects occlusion rays and traces them 16 at a time with rtcOccluded16; flush() traces the rest.
+/// flags[panel] = 1 for each blocked ray.
+class OcclusionPacket {
+ public:
+  static constexpr std::size_t width = 16;
+
+  OcclusionPacket(RTCScene scene, std::span<std::uint8_t> flags) : scene_(scene), flags_(flags) {
+    rtcInitIntersectContext(&context_);
+  }
+
+  void add(std::size_t panel, const Vec3& origin_O, const Vec3& direction_O) {
+    rays_.org_x[count_] = static_cast<float>(origin_O.x());
+    rays_.org_y[count_] = static_cast<float>(origin_O.y());
+    rays_.org_z[count_] = static_cast<float>(origin_O.z());
+    rays_.tnear[count_] = 0.0f;
+    rays_.dir_x[count_] = embree_direction(direction_O.x());
+    rays_.dir_y[count_] = embree_direction(direction_O.y());
+    rays_.dir_z[count_] = embree_direction(direction_O.z());
+    rays_.time[count_] = 0.0f;
+    rays_.tfar[count_] = std::numeric_limits<float>::infinity();
+    rays_.mask[count_] = 0xFFFFFFFFu;
+    rays_.id[count_] = 0;
+    rays_.flags[count_] = 0;
+    panel_[count_] = panel;
+    if (++count_ == width) flush();
+  }
+
+  void flush() {
+    if (count_ == 0) return;
+    for (std::size_t k = 0; k < width; ++k) valid_[k] = k < count_ ? -1 : 0;
+    rtcOccluded16(valid_.data(), scene_, &context_, &rays_);
+    for (std::size_t k = 0; k < count_; ++k) {
+      if (rays_.tfar[k] < 0.0f) flags_[panel_[k]] = 1;
+    }
+    count_ = 0;
+  }
+
+ private:
+  RTCScene scene_;
+  std::span<std::uint8_t> flags_;
+  RTCIntersectContext context_{};
+  RTCRay16 rays_{};
+  alignas(64) std::array<int, width> valid_{};
+  std::array<std::size_t, width> panel_{};
+  std::size_t count_ = 0;
+};
+
+}  // namespace
+
 std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
-                                          std::span<std::uint8_t> flags, ShadowRays rays_for) const {
+                                          std::span<std::uint8_t> flags, ShadowRays rays_for,
+                                          std::size_t* traced_rays) const {
   const Impl& s = *impl_;
   assert(body >= 0 && body < body_count());
   assert(flags.size() == panels_B.normal.size());
   std::fill(flags.begin(), flags.end(), std::uint8_t{0});
+  if (traced_rays != nullptr) *traced_rays = 0;
   if (!s.usable() || s.bodies.empty()) return 0;
   assert(!s.needs_commit && "ShadowScene::commit() after changes");
 
@@ -288,13 +380,48 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   const Vec3 flow_hat_B = flow_dir_B / flow_norm;
   const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
   if (!upstream_O.allFinite()) return 0;
-  const double lift_m = origin_lift_relative * (b.radius_m + b.r_BO_O_m.norm());
+  const double source_scale_m = b.radius_m + b.r_BO_O_m.norm();
+  const double lift_m = origin_lift_relative * source_scale_m;
   const bool leeward_rays = rays_for == ShadowRays::all_panels;
 
+  // Bounds test (see the header): the other bodies some windward or leeward ray of this body can reach.
+  std::array<Sphere, max_bounds_candidates> windward_reach;
+  std::array<Sphere, max_bounds_candidates> leeward_reach;
+  std::size_t windward_count = 0;
+  std::size_t leeward_count = 0;
+  bool bounds_test = b.convex || !b.enabled_committed;
+  if (bounds_test) {
+    const Vec3 source_center_O = b.R_OB * b.bounds_center_B_m + b.r_BO_O_m;
+    const double source_radius_m = b.bounds_radius_m + lift_m + bounds_margin_relative * source_scale_m;
+    for (std::size_t k = 0; k < s.bodies.size() && bounds_test; ++k) {
+      const Body& other = s.bodies[k];
+      if (k == static_cast<std::size_t>(body) || !other.enabled_committed) continue;
+      const double scale_m = other.radius_m + other.r_BO_O_m.norm();
+      const Sphere sphere{other.R_OB * other.bounds_center_B_m + other.r_BO_O_m,
+                          other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m)};
+      const double reach_m = sphere.radius_m + source_radius_m;
+      if (half_line_within(sphere.center_O_m, reach_m, source_center_O, upstream_O)) {
+        bounds_test = windward_count < max_bounds_candidates;
+        if (bounds_test) windward_reach[windward_count++] = sphere;
+      }
+      // Leeward rays run along normals with n . flow >= 0: they stay downstream of the source sphere's
+      // upstream side.
+      if (leeward_rays && (sphere.center_O_m - source_center_O).dot(upstream_O) <= reach_m) {
+        bounds_test = bounds_test && leeward_count < max_bounds_candidates;
+        if (bounds_test) leeward_reach[leeward_count++] = sphere;
+      }
+    }
+  }
+  const auto reaches_a_body = [](std::span<const Sphere> spheres, const Vec3& origin, const Vec3& direction) {
+    return std::any_of(spheres.begin(), spheres.end(), [&](const Sphere& sphere) {
+      return half_line_within(sphere.center_O_m, sphere.radius_m, origin, direction);
+    });
+  };
+
   FlushDenormalsScope denormals;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
+  OcclusionPacket packet(s.top, flags);
   std::size_t cast = 0;
+  std::size_t traced = 0;
   const std::size_t n = panels_B.normal.size();
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& normal_B = panels_B.normal[i];
@@ -303,23 +430,17 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
     const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
     if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
-    RTCRay ray;
-    ray.org_x = static_cast<float>(origin_O.x());
-    ray.org_y = static_cast<float>(origin_O.y());
-    ray.org_z = static_cast<float>(origin_O.z());
-    ray.tnear = 0.0f;
-    ray.dir_x = static_cast<float>(direction_O.x());
-    ray.dir_y = static_cast<float>(direction_O.y());
-    ray.dir_z = static_cast<float>(direction_O.z());
-    ray.time = 0.0f;
-    ray.tfar = std::numeric_limits<float>::infinity();
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
-    rtcOccluded1(s.top, &context, &ray);
-    if (ray.tfar < 0.0f) flags[i] = 1;
     ++cast;
+    if (bounds_test &&
+        !reaches_a_body(windward ? std::span<const Sphere>(windward_reach.data(), windward_count)
+                                 : std::span<const Sphere>(leeward_reach.data(), leeward_count),
+                        origin_O, direction_O))
+      continue;
+    packet.add(i, origin_O, direction_O);
+    ++traced;
   }
+  packet.flush();
+  if (traced_rays != nullptr) *traced_rays = traced;
   return cast;
 }
 

@@ -22,12 +22,24 @@
 // (its largest vertex distance from the body origin plus the distance of that origin from O): about 100
 // float ulps, so the source triangle lies behind the ray (t < 0) even at grazing incidence, while a
 // neighbour meeting it at a concave edge still can shadow it. Rays with a non-finite origin or direction,
-// and panels with a zero normal, are not cast (Embree aborts on NaN). Each ray is traced alone with
-// rtcOccluded1 under FTZ/DAZ (the caller's MXCSR is restored afterwards), not in rtcOccluded1M streams:
-// Embree 3.13 clamps a direction component smaller than 1e-18 to +1e-18 before taking its reciprocal, and
-// its packet traversal then let such a ray with a tiny negative component (a normal perpendicular to the
-// flow rotated by a pose with 1e-20 rounding entries) through a closed box; its single-ray traversal does
-// not (issue 3 §2; shadow_test ClosedBoxBlocksEveryRayFromInside).
+// and panels with a zero normal, are not cast (Embree aborts on NaN).
+//
+// Tracing: rays go to Embree in packets of 16 (rtcOccluded16, about 1.7 times the rate of rtcOccluded1 or
+// of rtcOccluded1M streams here) under FTZ/DAZ (the caller's MXCSR is restored afterwards). Embree 3.13
+// replaces a direction component of magnitude below 1e-18 by +1e-18 before taking its reciprocal, so a
+// component in (-1e-18, 0) gets a reciprocal of the wrong sign. Its rtcOccluded1M stream traversal let
+// such rays through a closed box (normals perpendicular to the flow, rotated by a pose with 1e-20
+// rounding entries: issue 3 §2). Components below 1e-18 in magnitude are passed as +0, which Embree
+// treats as the +1e-18 it would use anyway, now with a consistent sign: with that, the streams block
+// those rays too, and the packets block them with or without it (shadow_test
+// ClosedBoxBlocksEveryRayFromInside, TinyDirectionComponentsDoNotLeak).
+//
+// Bounds test: when the queried body cannot shadow itself (convex, or disabled), a ray can only be blocked
+// by another enabled body whose bounding sphere (about its bounding-box centre, in double, inflated by
+// 1e-5 of both bodies' scales: far more than the float rounding of vertices, poses and ray origins) the
+// ray's half-line meets. Rays that meet none are counted as cast and unblocked without tracing; the
+// others are traced against the whole scene. The bodies within reach of any ray of the queried body are
+// gathered first (at most 64; with more, every ray is traced).
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's
@@ -76,10 +88,11 @@ class ShadowScene {
   /// flags[i] = 1 if the visibility ray of panel i of `body` is blocked, 0 otherwise (and 0 for every
   /// leeward panel with ShadowRays::windward_only). `flow_dir_B` is the direction the air moves, in body
   /// axes (any length > 0). `flags.size()` must equal the panel count. Returns the number of rays cast
-  /// (0 under the convex shortcut).
+  /// (0 under the convex shortcut), whether the bounds test or Embree answered them; `traced_rays`, if
+  /// given, receives how many of them Embree traced.
   std::size_t compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
-                               std::span<std::uint8_t> flags,
-                               ShadowRays rays = ShadowRays::windward_only) const;
+                               std::span<std::uint8_t> flags, ShadowRays rays = ShadowRays::windward_only,
+                               std::size_t* traced_rays = nullptr) const;
 
   /// Whether add_body found the body's mesh convex (see the header comment).
   [[nodiscard]] bool is_convex(int body) const;

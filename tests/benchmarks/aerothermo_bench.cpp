@@ -2,8 +2,10 @@
 // Issue 2 §10 targets on one core: <= 0.2 ms at 3,164 facets, <= 10 ms at 100,000 facets.
 // Geodesic spheres of frequency f (each icosahedron face cut into f^2 triangles, welded): f = 13 gives
 // 3,380 facets (closest to 3,164), f = 71 gives 100,820.
-// Scenes: "alone" is the sphere by itself (convex: compute_shadowed casts no ray); "pair" adds a small box
-// 50 m away, so every ray is really cast (as in a multi-body scene) yet none is blocked.
+// Scenes: 0 "alone" is the sphere by itself (convex: compute_shadowed casts no ray); 1 "pair" adds a small
+// box 50 m away (as in a multi-body scene): every ray is cast, none is blocked, and the bounds test clears
+// all but the few leeward rays that point at the box; 2 "dented" is the sphere alone with one vertex pushed
+// in by 1 % of the radius, so it is not convex and every ray is traced against the body itself.
 // Regimes: Kn = 1e-4 continuum (windward rays only, no erf/exp per panel); Kn = 1 transitional (rays for
 // all panels, both models on windward panels, free-molecular on leeward ones).
 // Run: taskset -c 0 ./aerothermo_bench
@@ -90,10 +92,14 @@ struct Fixture {
   std::vector<std::uint8_t> flags;
   AeroInput in;
 
-  Fixture(int frequency, bool transitional, bool with_far_body)
+  Fixture(int frequency, bool transitional, int scene_kind)
       : mesh(geodesic_sphere(1.0, frequency)), panels(compute_panels(mesh)) {
+    if (scene_kind == 2) {
+      mesh.vertices_m[0] *= 0.99;
+      panels = compute_panels(mesh);
+    }
     body = scene.add_body(mesh);
-    if (with_far_body) {
+    if (scene_kind == 1) {
       const int far_box = scene.add_body(make_box(Vec3(0.1, 0.1, 0.1)));
       scene.set_pose(far_box, Mat3::Identity(), Vec3(50.0, 0.0, 0.0));
     }
@@ -108,36 +114,48 @@ struct Fixture {
   }
 };
 
-// Arguments: frequency, transitional (0/1), pair scene (0/1).
+// rays_per_s: rays cast (answered by the bounds test or by Embree); traced_per_s: rays Embree traced.
+void report_rays(benchmark::State& state, const Fixture& fx, std::size_t rays, std::size_t traced) {
+  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  state.counters["traced_per_s"] =
+      benchmark::Counter(static_cast<double>(traced), benchmark::Counter::kIsRate);
+}
+
+// Arguments: frequency, transitional (0/1), scene (0 alone, 1 pair, 2 dented).
 void BM_FullEvaluation(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, state.range(2) != 0);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
   const AeroSettings settings;
   AeroResult result;
   std::size_t rays = 0;
+  std::size_t traced = 0;
   for (auto _ : state) {
-    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays);
+    std::size_t traced_now = 0;
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays, &traced_now);
+    traced += traced_now;
     evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
     benchmark::DoNotOptimize(result);
   }
-  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  report_rays(state, fx, rays, traced);
 }
 
-// Arguments: frequency, leeward rays too (0/1); pair scene.
+// Arguments: frequency, leeward rays too (0/1), scene (1 pair, 2 dented).
 void BM_ShadowRays(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, true);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
   std::size_t rays = 0;
+  std::size_t traced = 0;
   for (auto _ : state) {
-    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays);
+    std::size_t traced_now = 0;
+    rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays, &traced_now);
+    traced += traced_now;
     benchmark::DoNotOptimize(fx.flags.data());
   }
-  state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays), benchmark::Counter::kIsRate);
+  report_rays(state, fx, rays, traced);
 }
 
 // Arguments: frequency, transitional (0/1); nothing shadowed.
 void BM_PanelLoads(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, false);
+  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, 0);
   const AeroSettings settings;
   AeroResult result;
   for (auto _ : state) {
@@ -147,8 +165,8 @@ void BM_PanelLoads(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace

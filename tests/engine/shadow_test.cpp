@@ -2,10 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -501,6 +504,144 @@ TEST(ShadowScene, NonFiniteInputsCastNothingAndMovesKeepWorking) {
             panels.normal.size() - 3);
   for (const std::uint8_t f : flags) EXPECT_EQ(f, 0);
   EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+}
+
+TEST(ShadowScene, TinyDirectionComponentsDoNotLeak) {
+  // Oracle: a closed surface blocks every ray that starts inside it. Rays from probe panels in the cavity
+  // of a closed box, traced in packets, with direction components that are tiny but not zero (+-1e-21,
+  // +-1e-300, +-1e-19, below Embree's 1e-18 reciprocal clamp), signed zeros, and +-1e-17 (just above it),
+  // under the identity pose and under a pose whose off-diagonal entries are +-1e-21.
+  const TriangleMesh hollow = make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt);
+  const TriangleMesh capsule = make_sphere(0.3, 2);
+  Mat3 tiny_pose;
+  tiny_pose << 1.0, -1e-21, 1e-21, 1e-21, 1.0, -1e-21, -1e-21, 1e-21, 1.0;
+  Mat3 recorded_pose;  // ClosedBoxBlocksEveryRayFromInside's pose from issue 3 §2
+  recorded_pose << 0.0, 8.5360763616302548e-06, -0.99999999996356803, -9.8255821881498839e-20,
+      0.9999999999635677, 8.5360763616302565e-06, 1.0000000000000002, 9.7408788934244539e-20, 0.0;
+  const std::vector<double> tiny{1e-21, -1e-21, 1e-300, -1e-300, 1e-19, -1e-19, 0.0, -0.0, 1e-17, -1e-17};
+  for (const Mat3& R_OB : {Mat3(Mat3::Identity()), tiny_pose, recorded_pose}) {
+    ShadowScene scene;
+    const int box_id = scene.add_body(hollow);
+    const int probe_id = scene.add_body(capsule);
+    scene.set_pose(box_id, R_OB, Vec3::Zero());
+    scene.set_pose(probe_id, R_OB, Vec3::Zero());
+    scene.commit();
+    for (const double e : tiny) {
+      // Windward: every axis direction with the two other components e and -e; probes on a 5^3 grid in the
+      // cavity (|x|, |y|, |z| <= 0.9), all facing upstream.
+      for (int axis = 0; axis < 3; ++axis) {
+        for (const double sign : {-1.0, 1.0}) {
+          Vec3 flow_B(e, -e, e);
+          flow_B[axis] = sign;
+          PanelSet probes;
+          for (int i = -2; i <= 2; ++i) {
+            for (int j = -2; j <= 2; ++j) {
+              for (int k = -2; k <= 2; ++k) {
+                probes.centroid_m.push_back(0.45 * Vec3(i, j, k));
+                probes.normal.push_back(-flow_B.normalized());
+              }
+            }
+          }
+          probes.area_m2.assign(probes.normal.size(), 1.0);
+          std::vector<std::uint8_t> flags(probes.normal.size());
+          std::size_t traced = 0;
+          EXPECT_EQ(
+              scene.compute_shadowed(probe_id, probes, flow_B, flags, ShadowRays::windward_only, &traced),
+              probes.normal.size());
+          EXPECT_EQ(traced, probes.normal.size());  // the box's bounds hold every probe
+          for (std::size_t i = 0; i < flags.size(); ++i) {
+            ASSERT_EQ(flags[i], 1) << "flow " << flow_B.transpose() << " probe at "
+                                   << probes.centroid_m[i].transpose();
+          }
+        }
+      }
+      // Leeward: flow along -x, normals across it with an x component e, or leaning downstream by -0.4 + e,
+      // from the capsule surface.
+      PanelSet probes;
+      for (int k = 0; k < 64; ++k) {
+        const double azimuth = 2.0 * pi * static_cast<double>(k) / 64.0;
+        for (const double lean : {e, -0.4 + e}) {
+          probes.normal.push_back(Vec3(lean, std::cos(azimuth), std::sin(azimuth)));
+          probes.centroid_m.push_back(0.3 * probes.normal.back());
+        }
+      }
+      probes.area_m2.assign(probes.normal.size(), 1.0);
+      std::vector<std::uint8_t> flags(probes.normal.size());
+      EXPECT_EQ(scene.compute_shadowed(probe_id, probes, Vec3(-1.0, 0.0, 0.0), flags, ShadowRays::all_panels),
+                probes.normal.size());
+      for (std::size_t i = 0; i < flags.size(); ++i) {
+        ASSERT_EQ(flags[i], 1) << "normal " << probes.normal[i].transpose();
+      }
+    }
+  }
+}
+
+TEST(ShadowScene, BoundsTestAgreesWithBruteForceOracle) {
+  // A convex sphere among four convex boxes at random poses: rays the bounds test clears and rays it hands
+  // to Embree both have to match the double-precision oracle (every triangle of every body).
+  std::mt19937 rng(20261214u);
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  const TriangleMesh sphere = make_sphere(1.0, 3);
+  const PanelSet panels = compute_panels(sphere);
+  ShadowScene scene;
+  const int ball = scene.add_body(sphere);
+  const Mat3 R_ball = rotation(0.9, Vec3(0.3, -1.0, 0.2));
+  const Vec3 r_ball(0.4, -0.3, 0.2);
+  scene.set_pose(ball, R_ball, r_ball);
+  std::vector<std::array<Vec3, 3>> triangles_O;
+  for (int k = 0; k < 4; ++k) {
+    const TriangleMesh box = make_box(Vec3(uniform(0.3, 1.5), uniform(0.3, 1.5), uniform(0.05, 0.5)));
+    const Mat3 R = rotation(uniform(0.0, pi), Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), 1.0));
+    const Vec3 direction = Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)).normalized();
+    const Vec3 r = r_ball + uniform(2.5, 4.0) * direction;
+    scene.set_pose(scene.add_body(box), R, r);
+    for (const auto& t : box.triangles) {
+      triangles_O.push_back(
+          {R * box.vertices_m[t[0]] + r, R * box.vertices_m[t[1]] + r, R * box.vertices_m[t[2]] + r});
+    }
+  }
+  scene.commit();
+  double body_radius = 0.0;
+  for (const Vec3& v : sphere.vertices_m) body_radius = std::max(body_radius, v.norm());
+  const double lift = 1e-5 * (body_radius + r_ball.norm());
+
+  std::size_t compared = 0;
+  std::size_t hits = 0;
+  std::size_t cast = 0;
+  std::size_t traced = 0;
+  std::vector<std::uint8_t> flags(panels.normal.size());
+  for (int trial = 0; trial < 60; ++trial) {
+    const double z = uniform(-1.0, 1.0);
+    const double phi = uniform(0.0, 2.0 * pi);
+    const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+    const bool all_panels = trial % 2 == 1;
+    std::size_t traced_now = 0;
+    cast +=
+        scene.compute_shadowed(ball, panels, flow_B, flags,
+                               all_panels ? ShadowRays::all_panels : ShadowRays::windward_only, &traced_now);
+    traced += traced_now;
+    for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+      const bool windward = panels.normal[i].dot(flow_B) < 0.0;
+      if (!windward && !all_panels) continue;
+      const Vec3 origin = R_ball * (panels.centroid_m[i] + lift * panels.normal[i]) + r_ball;
+      const Vec3 direction = windward ? Vec3(-(R_ball * flow_B)) : Vec3(R_ball * panels.normal[i]);
+      const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
+      if (expected.ambiguous) continue;
+      ++compared;
+      hits += expected.hit ? 1 : 0;
+      EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
+    }
+  }
+  RecordProperty("compared", static_cast<int>(compared));
+  RecordProperty("hits", static_cast<int>(hits));
+  RecordProperty("cast", static_cast<int>(cast));
+  RecordProperty("traced", static_cast<int>(traced));
+  EXPECT_GT(compared, 10000u);
+  EXPECT_GT(hits, compared / 200);  // the boxes do shadow the sphere
+  EXPECT_LT(traced, cast);          // and the bounds test cleared some rays
+  EXPECT_GT(traced, cast / 50);
 }
 
 }  // namespace

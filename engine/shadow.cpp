@@ -23,6 +23,11 @@ constexpr double bounds_margin_relative = 1e-5;     // [-] of the body scales; s
 constexpr std::size_t max_bounds_candidates = 64;   // more bodies within reach: trace without the bounds test
 constexpr float tiny_direction = 1e-18f;            // Embree's smallest reciprocal input; see the header
 
+/// Embree geometry mask of body k's instance: one of 32 bits (see the header).
+unsigned int mask_bit(std::size_t body) {
+  return 1u << (body % 32);
+}
+
 struct Body {
   RTCScene scene = nullptr;
   RTCGeometry instance = nullptr;
@@ -32,6 +37,10 @@ struct Body {
   Vec3 bounds_center_B_m = Vec3::Zero();  // bounding sphere of the vertices, body axes
   double bounds_radius_m = 0.0;
   bool convex = false;
+  // Not convex only: the mesh's own panels (compute_panels) and, per panel, 1 if no vertex of the mesh lies
+  // more than the convexity tolerance in front of its plane (see the header).
+  PanelSet own_panels_B;
+  std::vector<std::uint8_t> clear_of_self;
   bool enabled = true;            // as last requested
   bool enabled_committed = true;  // as the committed top-level scene has it
   bool pose_dirty = true;
@@ -43,6 +52,20 @@ std::size_t find_root(std::vector<std::size_t>& parent, std::size_t i) {
     i = parent[i];
   }
   return i;
+}
+
+/// The largest bounding-box extent of the mesh's vertices times the convexity tolerance.
+double convex_tolerance_m(const TriangleMesh& mesh) {
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  Vec3 hi = -lo;
+  for (const auto& t : mesh.triangles) {
+    for (const std::uint32_t v : t) {
+      if (v >= mesh.vertices_m.size() || !mesh.vertices_m[v].allFinite()) continue;
+      lo = lo.cwiseMin(mesh.vertices_m[v]);
+      hi = hi.cwiseMax(mesh.vertices_m[v]);
+    }
+  }
+  return lo.x() <= hi.x() ? convex_tolerance_relative * (hi - lo).maxCoeff() : 0.0;
 }
 
 /// One closed, consistently wound, edge-connected shell with every edge convex (see the header).
@@ -75,18 +98,7 @@ bool is_convex_shell(const TriangleMesh& mesh) {
   std::sort(edges.begin(), edges.end(),
             [](const Edge& x, const Edge& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
 
-  double tolerance_m = 0.0;
-  {
-    Vec3 lo = mesh.vertices_m[mesh.triangles[0][0]];
-    Vec3 hi = lo;
-    for (const auto& t : mesh.triangles) {
-      for (const std::uint32_t v : t) {
-        lo = lo.cwiseMin(mesh.vertices_m[v]);
-        hi = hi.cwiseMax(mesh.vertices_m[v]);
-      }
-    }
-    tolerance_m = convex_tolerance_relative * (hi - lo).maxCoeff();
-  }
+  const double tolerance_m = convex_tolerance_m(mesh);
   // Signed distance of `point` in front of triangle t's plane, or 0 for a degenerate triangle.
   const auto height_above = [&mesh](std::uint32_t t, const Vec3& point) {
     const auto& tri = mesh.triangles[t];
@@ -118,6 +130,95 @@ bool is_convex_shell(const TriangleMesh& mesh) {
     }
   }
   return shells == 1;
+}
+
+/// Per panel, 1 if no vertex of the mesh lies more than `tolerance_m` in front of the panel's plane (then
+/// no ray leaving the plane forwards can meet the mesh), 0 otherwise or for a zero normal. The vertices are
+/// sorted into a median-split box tree; a subtree is skipped when its box lies below the threshold.
+std::vector<std::uint8_t> panels_clear_of_mesh(const TriangleMesh& mesh, const PanelSet& panels,
+                                               double tolerance_m) {
+  struct Node {
+    Vec3 center = Vec3::Zero();
+    Vec3 half = Vec3::Zero();
+    std::uint32_t begin = 0;  // vertex range in `order` (leaves), or first child (inner nodes: +1 second)
+    std::uint32_t end = 0;
+    bool leaf = true;
+  };
+  constexpr std::uint32_t leaf_size = 8;
+  std::vector<std::uint32_t> order;
+  order.reserve(mesh.vertices_m.size());
+  for (std::uint32_t v = 0; v < mesh.vertices_m.size(); ++v) {
+    if (mesh.vertices_m[v].allFinite()) order.push_back(v);
+  }
+  std::vector<Node> nodes;
+  nodes.reserve(2 * (order.size() / leaf_size + 1));
+  const auto box_of = [&](std::uint32_t begin, std::uint32_t end) {
+    Vec3 lo = mesh.vertices_m[order[begin]];
+    Vec3 hi = lo;
+    for (std::uint32_t k = begin + 1; k < end; ++k) {
+      lo = lo.cwiseMin(mesh.vertices_m[order[k]]);
+      hi = hi.cwiseMax(mesh.vertices_m[order[k]]);
+    }
+    Node node;
+    node.center = 0.5 * (lo + hi);
+    node.half = 0.5 * (hi - lo);
+    node.begin = begin;
+    node.end = end;
+    return node;
+  };
+  std::vector<std::uint32_t> pending;  // nodes still to split
+  if (!order.empty()) {
+    nodes.push_back(box_of(0, static_cast<std::uint32_t>(order.size())));
+    pending.push_back(0);
+  }
+  while (!pending.empty()) {
+    const std::uint32_t index = pending.back();
+    pending.pop_back();
+    const Node node = nodes[index];
+    if (node.end - node.begin <= leaf_size) continue;
+    int axis = 0;
+    node.half.maxCoeff(&axis);
+    const std::uint32_t middle = node.begin + (node.end - node.begin) / 2;
+    std::nth_element(order.begin() + node.begin, order.begin() + middle, order.begin() + node.end,
+                     [&](std::uint32_t x, std::uint32_t y) {
+                       return mesh.vertices_m[x][axis] < mesh.vertices_m[y][axis];
+                     });
+    const auto first_child = static_cast<std::uint32_t>(nodes.size());
+    nodes.push_back(box_of(node.begin, middle));
+    nodes.push_back(box_of(middle, node.end));
+    nodes[index].leaf = false;
+    nodes[index].begin = first_child;
+    pending.push_back(first_child);
+    pending.push_back(first_child + 1);
+  }
+
+  std::vector<std::uint8_t> clear(panels.normal.size(), 0);
+  std::vector<std::uint32_t> stack;
+  for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+    const Vec3& n = panels.normal[i];
+    if (!(n.squaredNorm() > 0.0) || nodes.empty()) continue;
+    const double threshold = n.dot(panels.centroid_m[i]) + tolerance_m;
+    const Vec3 abs_n = n.cwiseAbs();
+    const auto box_top = [&](const Node& node) { return n.dot(node.center) + abs_n.dot(node.half); };
+    bool blocked = false;
+    stack.assign(1, 0);
+    while (!stack.empty() && !blocked) {
+      const Node& node = nodes[stack.back()];
+      stack.pop_back();
+      if (box_top(node) <= threshold) continue;
+      if (node.leaf) {
+        for (std::uint32_t k = node.begin; k < node.end && !blocked; ++k)
+          blocked = n.dot(mesh.vertices_m[order[k]]) > threshold;
+        continue;
+      }
+      // The higher child last, so that it is searched first.
+      const bool second_higher = box_top(nodes[node.begin + 1]) > box_top(nodes[node.begin]);
+      stack.push_back(second_higher ? node.begin : node.begin + 1);
+      stack.push_back(second_higher ? node.begin + 1 : node.begin);
+    }
+    clear[i] = blocked ? 0 : 1;
+  }
+  return clear;
 }
 
 /// Restores the caller's MXCSR on scope exit; sets flush-to-zero and denormals-are-zero for Embree.
@@ -198,6 +299,10 @@ int ShadowScene::add_body(const TriangleMesh& mesh_B) {
     }
   }
   body.convex = is_convex_shell(mesh_B);
+  if (!body.convex) {
+    body.own_panels_B = compute_panels(mesh_B);
+    body.clear_of_self = panels_clear_of_mesh(mesh_B, body.own_panels_B, convex_tolerance_m(mesh_B));
+  }
   const int index = static_cast<int>(s.bodies.size());
   if (!s.usable()) {
     s.bodies.push_back(body);
@@ -230,6 +335,7 @@ int ShadowScene::add_body(const TriangleMesh& mesh_B) {
   body.instance = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_INSTANCE);
   rtcSetGeometryInstancedScene(body.instance, body.scene);
   rtcSetGeometryTimeStepCount(body.instance, 1);
+  rtcSetGeometryMask(body.instance, mask_bit(static_cast<std::size_t>(index)));
   const unsigned int geometry_id = rtcAttachGeometry(s.top, body.instance);
   assert(geometry_id == static_cast<unsigned int>(index));
   (void)geometry_id;
@@ -286,10 +392,11 @@ void ShadowScene::commit() {
 
 namespace {
 
-/// A body's bounding sphere in O.
+/// A body's bounding sphere in O and its instance's mask bit.
 struct Sphere {
   Vec3 center_O_m = Vec3::Zero();
   double radius_m = 0.0;
+  unsigned int mask = 0;
 };
 
 /// Whether the half-line origin + t direction (t >= 0) comes within `radius_m` of `center`.
@@ -318,7 +425,7 @@ class OcclusionPacket {
     rtcInitIntersectContext(&context_);
   }
 
-  void add(std::size_t panel, const Vec3& origin_O, const Vec3& direction_O) {
+  void add(std::size_t panel, const Vec3& origin_O, const Vec3& direction_O, unsigned int mask) {
     rays_.org_x[count_] = static_cast<float>(origin_O.x());
     rays_.org_y[count_] = static_cast<float>(origin_O.y());
     rays_.org_z[count_] = static_cast<float>(origin_O.z());
@@ -328,7 +435,7 @@ class OcclusionPacket {
     rays_.dir_z[count_] = embree_direction(direction_O.z());
     rays_.time[count_] = 0.0f;
     rays_.tfar[count_] = std::numeric_limits<float>::infinity();
-    rays_.mask[count_] = 0xFFFFFFFFu;
+    rays_.mask[count_] = mask;
     rays_.id[count_] = 0;
     rays_.flags[count_] = 0;
     panel_[count_] = panel;
@@ -389,26 +496,27 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   std::array<Sphere, max_bounds_candidates> leeward_reach;
   std::size_t windward_count = 0;
   std::size_t leeward_count = 0;
-  bool bounds_test = b.convex || !b.enabled_committed;
-  if (bounds_test) {
+  bool others_bounded = true;  // false: too many bodies within reach, trace every ray
+  {
     const Vec3 source_center_O = b.R_OB * b.bounds_center_B_m + b.r_BO_O_m;
     const double source_radius_m = b.bounds_radius_m + lift_m + bounds_margin_relative * source_scale_m;
-    for (std::size_t k = 0; k < s.bodies.size() && bounds_test; ++k) {
+    for (std::size_t k = 0; k < s.bodies.size() && others_bounded; ++k) {
       const Body& other = s.bodies[k];
       if (k == static_cast<std::size_t>(body) || !other.enabled_committed) continue;
       const double scale_m = other.radius_m + other.r_BO_O_m.norm();
       const Sphere sphere{other.R_OB * other.bounds_center_B_m + other.r_BO_O_m,
-                          other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m)};
+                          other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m),
+                          mask_bit(k)};
       const double reach_m = sphere.radius_m + source_radius_m;
       if (half_line_within(sphere.center_O_m, reach_m, source_center_O, upstream_O)) {
-        bounds_test = windward_count < max_bounds_candidates;
-        if (bounds_test) windward_reach[windward_count++] = sphere;
+        others_bounded = windward_count < max_bounds_candidates;
+        if (others_bounded) windward_reach[windward_count++] = sphere;
       }
       // Leeward rays run along normals with n . flow >= 0: they stay downstream of the source sphere's
       // upstream side.
       if (leeward_rays && (sphere.center_O_m - source_center_O).dot(upstream_O) <= reach_m) {
-        bounds_test = bounds_test && leeward_count < max_bounds_candidates;
-        if (bounds_test) leeward_reach[leeward_count++] = sphere;
+        others_bounded = others_bounded && leeward_count < max_bounds_candidates;
+        if (others_bounded) leeward_reach[leeward_count++] = sphere;
       }
     }
   }
@@ -417,6 +525,29 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
       return half_line_within(sphere.center_O_m, sphere.radius_m, origin, direction);
     });
   };
+
+  // Which rays cannot meet the queried body itself (see the header): all of them when it is convex or
+  // disabled; otherwise those of its own panels that no vertex lies in front of.
+  const bool self_clear_all = b.convex || !b.enabled_committed;
+  const bool own_panels = !self_clear_all && panels_B.normal.size() == b.clear_of_self.size();
+  const auto clear_of_self = [&](std::size_t i) {
+    return self_clear_all ||
+           (own_panels && b.clear_of_self[i] != 0 && panels_B.normal[i] == b.own_panels_B.normal[i] &&
+            panels_B.centroid_m[i] == b.own_panels_B.centroid_m[i]);
+  };
+
+  // A ray clear of the queried body skips its instance (mask without its bit) unless a body within reach
+  // shares that bit.
+  const unsigned int own_bit = mask_bit(static_cast<std::size_t>(body));
+  const auto mask_for = [&](std::span<const Sphere> reach) {
+    const bool shared =
+        std::any_of(reach.begin(), reach.end(), [&](const Sphere& sphere) { return sphere.mask == own_bit; });
+    return others_bounded && !shared ? ~own_bit : ~0u;
+  };
+  const std::span<const Sphere> windward_span(windward_reach.data(), windward_count);
+  const std::span<const Sphere> leeward_span(leeward_reach.data(), leeward_count);
+  const unsigned int windward_mask = mask_for(windward_span);
+  const unsigned int leeward_mask = mask_for(leeward_span);
 
   FlushDenormalsScope denormals;
   OcclusionPacket packet(s.top, flags);
@@ -431,12 +562,13 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
     if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
     ++cast;
-    if (bounds_test &&
-        !reaches_a_body(windward ? std::span<const Sphere>(windward_reach.data(), windward_count)
-                                 : std::span<const Sphere>(leeward_reach.data(), leeward_count),
-                        origin_O, direction_O))
-      continue;
-    packet.add(i, origin_O, direction_O);
+    unsigned int mask = ~0u;
+    if (clear_of_self(i)) {
+      if (others_bounded && !reaches_a_body(windward ? windward_span : leeward_span, origin_O, direction_O))
+        continue;
+      mask = windward ? windward_mask : leeward_mask;
+    }
+    packet.add(i, origin_O, direction_O, mask);
     ++traced;
   }
   packet.flush();

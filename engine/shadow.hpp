@@ -34,12 +34,21 @@
 // those rays too, and the packets block them with or without it (shadow_test
 // ClosedBoxBlocksEveryRayFromInside, TinyDirectionComponentsDoNotLeak).
 //
-// Bounds test: when the queried body cannot shadow itself (convex, or disabled), a ray can only be blocked
-// by another enabled body whose bounding sphere (about its bounding-box centre, in double, inflated by
-// 1e-5 of both bodies' scales: far more than the float rounding of vertices, poses and ray origins) the
-// ray's half-line meets. Rays that meet none are counted as cast and unblocked without tracing; the
-// others are traced against the whole scene. The bodies within reach of any ray of the queried body are
-// gathered first (at most 64; with more, every ray is traced).
+// Rays that need no tracing (counted as cast, unblocked):
+// - Another body can block a ray only if the ray's half-line meets that body's bounding sphere (about its
+//   bounding-box centre, in double, inflated by 1e-5 of both bodies' scales: far more than the float
+//   rounding of vertices, poses and ray origins). The bodies within reach of any ray of the queried body
+//   are gathered first (at most 64; with more, every ray is traced).
+// - The queried body itself can block no ray when it is convex or disabled. Otherwise add_body records,
+//   for each of its own panels (compute_panels of its mesh), whether any mesh vertex lies more than the
+//   convexity tolerance (below) in front of the panel's plane. If none does, the whole mesh lies within
+//   the tolerance behind that plane, while the ray starts the lift (at least 5 tolerances) in front of it
+//   and moves away from it, so the body cannot block it. This applies to a panel of `panels_B` that
+//   equals (bit for bit) the body's own panel of that index; other panel sets are traced.
+// A ray that passes both tests is not traced. A ray clear of the queried body but within reach of another
+// is traced without the queried body's instance (each instance has the Embree geometry mask bit
+// 1 << (index % 32); the ray's mask leaves out the queried body's bit unless a body within reach shares
+// it). Every other ray is traced against the whole scene.
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's

@@ -5,7 +5,10 @@
 // Scenes: 0 "alone" is the sphere by itself (convex: compute_shadowed casts no ray); 1 "pair" adds a small
 // box 50 m away (as in a multi-body scene): every ray is cast, none is blocked, and the bounds test clears
 // all but the few leeward rays that point at the box; 2 "dented" is the sphere alone with one vertex pushed
-// in by 1 % of the radius, so it is not convex and every ray is traced against the body itself.
+// in by 1 % of the radius: not convex, yet only the rays of the few panels near the dent (which have a
+// vertex in front of their plane) are traced; 3 "tandem" puts a second copy of the sphere 3 m upstream,
+// 0.5 m off the axis, so most windward rays and the leeward rays pointing upstream are traced, and part
+// of them blocked.
 // Regimes: Kn = 1e-4 continuum (windward rays only, no erf/exp per panel); Kn = 1 transitional (rays for
 // all panels, both models on windward panels, free-molecular on leeward ones).
 // Run: taskset -c 0 ./aerothermo_bench
@@ -99,14 +102,19 @@ struct Fixture {
       panels = compute_panels(mesh);
     }
     body = scene.add_body(mesh);
+    in.v_air_B_m_s = Vec3(-0.3, 0.5, -0.81).normalized() * 7500.0;
     if (scene_kind == 1) {
       const int far_box = scene.add_body(make_box(Vec3(0.1, 0.1, 0.1)));
       scene.set_pose(far_box, Mat3::Identity(), Vec3(50.0, 0.0, 0.0));
     }
+    if (scene_kind == 3) {
+      const Vec3 upstream = -in.v_air_B_m_s.normalized();
+      const Vec3 aside = upstream.cross(Vec3::UnitX()).normalized();
+      scene.set_pose(scene.add_body(mesh), Mat3::Identity(), 3.0 * upstream + 0.5 * aside);
+    }
     scene.commit();
     flags.resize(panels.normal.size());
     in.gas = air_70km();
-    in.v_air_B_m_s = Vec3(-0.3, 0.5, -0.81).normalized() * 7500.0;
     const double knudsen = transitional ? 1.0 : 1e-4;
     in.reference_length_m = in.gas.mean_free_path_m / knudsen;
     rays =
@@ -122,7 +130,7 @@ void report_rays(benchmark::State& state, const Fixture& fx, std::size_t rays, s
       benchmark::Counter(static_cast<double>(traced), benchmark::Counter::kIsRate);
 }
 
-// Arguments: frequency, transitional (0/1), scene (0 alone, 1 pair, 2 dented).
+// Arguments: frequency, transitional (0/1), scene (0 alone, 1 pair, 2 dented, 3 tandem).
 void BM_FullEvaluation(benchmark::State& state) {
   Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
   const AeroSettings settings;
@@ -139,7 +147,7 @@ void BM_FullEvaluation(benchmark::State& state) {
   report_rays(state, fx, rays, traced);
 }
 
-// Arguments: frequency, leeward rays too (0/1), scene (1 pair, 2 dented).
+// Arguments: frequency, leeward rays too (0/1), scene (1 pair, 2 dented, 3 tandem).
 void BM_ShadowRays(benchmark::State& state) {
   Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
   std::size_t rays = 0;
@@ -165,8 +173,8 @@ void BM_PanelLoads(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -644,5 +644,99 @@ TEST(ShadowScene, BoundsTestAgreesWithBruteForceOracle) {
   EXPECT_GT(traced, cast / 50);
 }
 
+TEST(ShadowScene, SelfClearanceAgreesWithBruteForceOracle) {
+  // Non-convex bodies alone: a tube (its inner wall shadows itself, its outer wall and end rings cannot)
+  // and a sphere with one vertex pushed in by 5 %. Rays of panels with no vertex in front of their plane
+  // are not traced; every flag still has to match the double-precision oracle.
+  std::mt19937 rng(20261215u);
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  TriangleMesh dented = make_sphere(1.0, 3);
+  dented.vertices_m[5] *= 0.95;
+  for (const TriangleMesh& mesh : {make_hollow_cylinder(1.0, 0.8, 2.0, 32), dented}) {
+    const PanelSet panels = compute_panels(mesh);
+    ShadowScene scene;
+    const int body = scene.add_body(mesh);
+    ASSERT_FALSE(scene.is_convex(body));
+    const Mat3 R = rotation(0.6, Vec3(1.0, 0.5, -0.2));
+    const Vec3 r(0.1, 0.2, -0.3);
+    scene.set_pose(body, R, r);
+    scene.commit();
+    std::vector<std::array<Vec3, 3>> triangles_O;
+    for (const auto& t : mesh.triangles) {
+      triangles_O.push_back(
+          {R * mesh.vertices_m[t[0]] + r, R * mesh.vertices_m[t[1]] + r, R * mesh.vertices_m[t[2]] + r});
+    }
+    double body_radius = 0.0;
+    for (const Vec3& v : mesh.vertices_m) body_radius = std::max(body_radius, v.norm());
+    const double lift = 1e-5 * (body_radius + r.norm());
+    std::size_t compared = 0;
+    std::size_t hits = 0;
+    std::size_t cast = 0;
+    std::size_t traced = 0;
+    std::vector<std::uint8_t> flags(panels.normal.size());
+    for (int trial = 0; trial < 20; ++trial) {
+      const double z = uniform(-1.0, 1.0);
+      const double phi = uniform(0.0, 2.0 * pi);
+      const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+      const bool all_panels = trial % 2 == 1;
+      std::size_t traced_now = 0;
+      cast += scene.compute_shadowed(body, panels, flow_B, flags,
+                                     all_panels ? ShadowRays::all_panels : ShadowRays::windward_only,
+                                     &traced_now);
+      traced += traced_now;
+      for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+        const bool windward = panels.normal[i].dot(flow_B) < 0.0;
+        if (!windward && !all_panels) continue;
+        const Vec3 origin = R * (panels.centroid_m[i] + lift * panels.normal[i]) + r;
+        const Vec3 direction = windward ? Vec3(-(R * flow_B)) : Vec3(R * panels.normal[i]);
+        const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
+        if (expected.ambiguous) continue;
+        ++compared;
+        hits += expected.hit ? 1 : 0;
+        EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
+      }
+    }
+    RecordProperty("cast", static_cast<int>(cast));
+    RecordProperty("traced", static_cast<int>(traced));
+    RecordProperty("hits", static_cast<int>(hits));
+    EXPECT_GT(compared, cast * 9 / 10);
+    EXPECT_GT(hits, 0u);
+    EXPECT_LT(traced, cast);  // the clear panels' rays were not traced
+    EXPECT_GT(traced, 0u);    // the others were
+  }
+}
+
+TEST(ShadowScene, BodiesSharingTheQueriedBodysMaskBitStillShadowIt) {
+  // Rays clear of the queried body skip its Embree instance through a 32-bit mask, so body 32 shares body
+  // 0's bit. A plate upstream of a sphere shadows the same panels whether the plate is body 1 (its own
+  // bit) or body 32 (behind 31 far-off boxes): oracle, the two-body scene.
+  const TriangleMesh sphere = make_sphere(1.0, 3);
+  const PanelSet panels = compute_panels(sphere);
+  const TriangleMesh plate = make_box(Vec3(0.02, 1.2, 1.2));
+  const Vec3 flow(-1.0, 0.1, 0.05);
+  const auto shadow_flags = [&](int fillers, ShadowRays rays) {
+    ShadowScene scene;
+    const int ball = scene.add_body(sphere);
+    for (int k = 0; k < fillers; ++k) {
+      scene.set_pose(scene.add_body(make_box(Vec3(0.1, 0.1, 0.1))), Mat3::Identity(),
+                     Vec3(0.0, 40.0 + k, 0.0));
+    }
+    const int blocker = scene.add_body(plate);
+    EXPECT_EQ(blocker, fillers + 1);
+    scene.set_pose(blocker, Mat3::Identity(), Vec3(3.0, 0.0, 0.0));
+    scene.commit();
+    std::vector<std::uint8_t> flags(panels.normal.size());
+    scene.compute_shadowed(ball, panels, flow, flags, rays);
+    return flags;
+  };
+  for (const ShadowRays rays : {ShadowRays::windward_only, ShadowRays::all_panels}) {
+    const std::vector<std::uint8_t> two_bodies = shadow_flags(0, rays);
+    EXPECT_GT(std::count(two_bodies.begin(), two_bodies.end(), std::uint8_t{1}), 20);
+    EXPECT_EQ(shadow_flags(31, rays), two_bodies);
+  }
+}
+
 }  // namespace
 }  // namespace breakup::engine

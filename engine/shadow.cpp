@@ -144,7 +144,7 @@ std::vector<std::uint8_t> panels_clear_of_mesh(const TriangleMesh& mesh, const P
     std::uint32_t end = 0;
     bool leaf = true;
   };
-  constexpr std::uint32_t leaf_size = 8;
+  constexpr std::uint32_t leaf_size = 32;
   std::vector<std::uint32_t> order;
   order.reserve(mesh.vertices_m.size());
   for (std::uint32_t v = 0; v < mesh.vertices_m.size(); ++v) {

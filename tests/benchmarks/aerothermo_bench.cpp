@@ -173,9 +173,22 @@ void BM_PanelLoads(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
 }
 
+// Arguments: frequency, dented (0/1). Building a body's Embree scene; a non-convex (dented) body also gets
+// its per-panel self-clearance flags.
+void BM_AddBody(benchmark::State& state) {
+  TriangleMesh mesh = geodesic_sphere(1.0, static_cast<int>(state.range(0)));
+  if (state.range(1) != 0) mesh.vertices_m[0] *= 0.99;
+  for (auto _ : state) {
+    ShadowScene scene;
+    benchmark::DoNotOptimize(scene.add_body(mesh));
+  }
+  state.counters["facets"] = static_cast<double>(mesh.triangles.size());
+}
+
 BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_AddBody)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace breakup::engine

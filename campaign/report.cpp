@@ -267,8 +267,12 @@ struct BandSeries {
 /// Buffers of the band pass, kept by a worker from body to body (no re-allocation and page faulting).
 struct BandWorkspace {
   std::vector<double> values;  // [q][g][run] of one block of grid points
-  std::vector<double> row;     // [q][g] of one run
+  std::vector<double> rows;    // [run in tile][q][g] of a tile of runs
 };
+
+/// Runs filled before their values are transposed into the [q][g][run] layout together: each (q, g) then
+/// receives a cache line of consecutive runs instead of one value per run.
+constexpr std::size_t kRunTile = 16;
 
 /// Streams the runs through the band statistics of every grid point: load(first) reads the batch of runs
 /// first .. end - 1 and returns end; fill(run, grid_block, out) writes out[q * grid_block.size() + g] for
@@ -283,19 +287,31 @@ std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs
   const std::size_t per_point = std::max<std::size_t>(1, quantities * runs * sizeof(double));
   const std::size_t block = std::clamp<std::size_t>(memory_budget_bytes / per_point, 1, grid.size());
   if (workspace.values.size() < quantities * block * runs) workspace.values.resize(quantities * block * runs);
-  if (workspace.row.size() < quantities * block) workspace.row.resize(quantities * block);
+  if (workspace.rows.size() < kRunTile * quantities * block)
+    workspace.rows.resize(kRunTile * quantities * block);
   std::vector<double>& values = workspace.values;
-  std::vector<double>& row = workspace.row;
   for (std::size_t g0 = 0; g0 < grid.size(); g0 += block) {
     const std::size_t length = std::min(block, grid.size() - g0);
-    for (std::size_t run = 0; run < runs;) {
-      for (const std::size_t end = load(run); run < end; ++run) {
-        fill(run, grid.subspan(g0, length), std::span<double>(row.data(), quantities * length));
-        for (std::size_t q = 0; q < quantities; ++q) {
-          for (std::size_t g = 0; g < length; ++g) values[(q * block + g) * runs + run] = row[q * length + g];
+    const std::size_t row_size = quantities * length;
+    std::size_t tile_first = 0;
+    const auto transpose_tile = [&](std::size_t tile_end) {
+      for (std::size_t q = 0; q < quantities; ++q) {
+        for (std::size_t g = 0; g < length; ++g) {
+          double* out = values.data() + (q * block + g) * runs;
+          for (std::size_t run = tile_first; run < tile_end; ++run)
+            out[run] = workspace.rows[(run - tile_first) * row_size + q * length + g];
         }
       }
+      tile_first = tile_end;
+    };
+    for (std::size_t run = 0; run < runs;) {
+      for (const std::size_t end = load(run); run < end; ++run) {
+        fill(run, grid.subspan(g0, length),
+             std::span<double>(workspace.rows.data() + (run - tile_first) * row_size, row_size));
+        if (run + 1 - tile_first == kRunTile) transpose_tile(run + 1);
+      }
     }
+    transpose_tile(runs);
     for (std::size_t q = 0; q < quantities; ++q) {
       for (std::size_t g = 0; g < length; ++g) {
         series[q].set(g0 + g,
@@ -456,9 +472,15 @@ double time_at(const TrackView& track, const GridLocation& at) {
   return at.weight == 0.0 ? track.t_s[i] : (1.0 - at.weight) * track.t_s[i] + at.weight * track.t_s[i + 1];
 }
 
-std::vector<BandSeries> pair_bands(BodyReader& a, BodyReader& b, std::span<const double> grid,
-                                   bool altitude_axis, std::size_t runs, std::size_t budget,
-                                   BandWorkspace& workspace) {
+/// The bands of a pair of bodies on the time grid, then on the altitude grid (at a's crossing time), in one
+/// pass over the runs of both bodies.
+std::vector<BandSeries> pair_bands(BodyReader& a, BodyReader& b, std::span<const double> time_grid,
+                                   std::span<const double> altitude_grid, std::size_t runs,
+                                   std::size_t budget, BandWorkspace& workspace,
+                                   std::vector<BandSeries>& altitude_series) {
+  std::vector<double> grid(time_grid.begin(), time_grid.end());  // time points, then altitude points
+  grid.insert(grid.end(), altitude_grid.begin(), altitude_grid.end());
+  const std::size_t time_points = time_grid.size();
   auto load = [&](std::size_t first) {
     const std::size_t end = std::min(a.batch_end(first, batch_rows(a, budget / 2)),
                                      b.batch_end(first, batch_rows(b, budget / 2)));
@@ -470,17 +492,26 @@ std::vector<BandSeries> pair_bands(BodyReader& a, BodyReader& b, std::span<const
   auto fill = [&](std::size_t run, std::span<const double> block, std::span<double> out) {
     const TrackView ta = a.view(run);
     const TrackView tb = b.view(run);
+    const auto g0 = static_cast<std::size_t>(block.data() - grid.data());
+    const std::size_t in_time = g0 < time_points ? std::min(block.size(), time_points - g0) : 0;
     const std::span<GridLocation> at(locations.data(), block.size());
-    if (altitude_axis) locate_in_altitude({ta.altitude_m, ta.samples}, block, at);
+    locate_in_altitude({ta.altitude_m, ta.samples}, block.subspan(in_time), at.subspan(in_time));
     for (std::size_t q = 0; q < kPairQuantityCount; ++q) {
       for (std::size_t g = 0; g < block.size(); ++g) {
-        const double t = altitude_axis ? time_at(ta, at[g]) : block[g];
+        const double t = g < in_time ? block[g] : time_at(ta, at[g]);
         out[q * block.size() + g] =
             std::isnan(t) ? kNaN : pair_quantity_at(ta, tb, static_cast<PairQuantity>(q), t);
       }
     }
   };
-  return band_pass(grid, runs, kPairQuantityCount, budget, workspace, load, fill);
+  const auto both = band_pass(grid, runs, kPairQuantityCount, budget, workspace, load, fill);
+  std::vector<BandSeries> time_series;
+  altitude_series.clear();
+  for (const BandSeries& series : both) {
+    time_series.push_back(slice(series, 0, time_points));
+    altitude_series.push_back(slice(series, time_points, altitude_grid.size()));
+  }
+  return time_series;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -642,10 +673,6 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
     scalars_csv << ',' << label << ',' << label << "_low," << label << "_high";
   scalars_csv << '\n';
   convergence_csv << "scalar,count,mean,std,mean_half_width,mean_cov\n";
-  const SampleStatistics band_percentiles = [](std::span<double> sample, std::span<double> out) {
-    std::sort(sample.begin(), sample.end());
-    for (std::size_t k = 0; k < 7; ++k) out[k] = percentile_type7(sample, kBandProbabilities[k]);
-  };
   for (std::size_t s = 0; s < s_count; ++s) {
     const MomentSummary m = summarize_moments(scalars[s]);
     count[s] = m.count;
@@ -664,7 +691,7 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
     std::vector<double> sorted = finite;
     std::sort(sorted.begin(), sorted.end());
     const BootstrapSettings bootstrap{options.bootstrap_resamples, 0.95, data.seed, bootstrap_slot(names[s])};
-    const auto intervals = bootstrap_intervals(finite, band_percentiles, 7, bootstrap);
+    const auto intervals = bootstrap_percentile_intervals(finite, kBandProbabilities, bootstrap);
     for (std::size_t k = 0; k < 7; ++k) {
       pct[s * 7 + k] = percentile_type7(sorted, kBandProbabilities[k]);
       pct_low[s * 7 + k] = intervals[k].low;
@@ -1235,10 +1262,13 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     std::vector<std::string> names;
     for (std::size_t q = 0; q < kPairQuantityCount; ++q)
       names.emplace_back(name_of(static_cast<PairQuantity>(q)));
+    std::vector<BandSeries> altitude_series;
+    const std::vector<BandSeries> time_series =
+        pair_bands(a, b, config.time_grid_s, config.altitude_grid_m, data.runs, options.memory_budget_bytes,
+                   pair_workspace, altitude_series);
     for (const bool altitude_axis : {false, true}) {
       const auto& grid = altitude_axis ? config.altitude_grid_m : config.time_grid_s;
-      const auto series =
-          pair_bands(a, b, grid, altitude_axis, data.runs, options.memory_budget_bytes, pair_workspace);
+      const auto& series = altitude_axis ? altitude_series : time_series;
       const io::H5Group axis = pair.create_group(altitude_axis ? "altitude" : "time");
       std::vector<const BandSeries*> ptrs;
       for (std::size_t q = 0; q < kPairQuantityCount; ++q) {

@@ -47,6 +47,31 @@ GridLocation locate_time(std::span<const double> t_s, double t) {
   return {i, t == t0 ? 0.0 : (t - t0) / (t1 - t0)};
 }
 
+/// Type 7 of n ascending order statistics, order_statistic(i) giving the i-th (0-based).
+template <class OrderStatistic>
+double type7(std::size_t n, double p, OrderStatistic&& order_statistic) {
+  if (n == 0) return kNaN;
+  const double h = static_cast<double>(n - 1) * p;
+  const double below = std::floor(h);
+  const std::size_t i = static_cast<std::size_t>(below);
+  if (i + 1 >= n) return order_statistic(n - 1);
+  const double fraction = h - below;
+  const double x = order_statistic(i);
+  return fraction == 0.0 ? x : x + fraction * (order_statistic(i + 1) - x);
+}
+
+/// The n indices of bootstrap resample r, in draw order: draw d gives 2d and 2d + 1 as floor(n w / 2^32) of
+/// its high and low 32-bit words w (n < 2^32).
+template <class Use>
+void resample_indices(const BootstrapSettings& settings, std::size_t r, std::size_t n, Use&& use) {
+  const samplers::Stream stream(settings.seed, r, settings.slot);
+  for (std::size_t j = 0; j < n; j += 2) {
+    const std::uint64_t bits = stream.bits(j / 2);
+    use(static_cast<std::size_t>(((bits >> 32) * n) >> 32));
+    if (j + 1 < n) use(static_cast<std::size_t>(((bits & 0xFFFF'FFFFu) * n) >> 32));
+  }
+}
+
 /// Puts the order statistics of the ascending distinct `ranks` (positions in [first, last)) at their sorted
 /// positions: nth_element on the middle rank, then the ranks left and right of it in their own sub-ranges.
 void select_ranks(std::span<double> values, std::span<const std::size_t> ranks, std::size_t first,
@@ -61,16 +86,54 @@ void select_ranks(std::span<double> values, std::span<const std::size_t> ranks, 
   select_ranks(values, ranks.subspan(middle + 1), pivot + 1, last);
 }
 
+constexpr std::size_t kMaxSelectionBuckets = 1024;
+
+/// Equal-width value buckets over [lowest, highest]; the bucket index is non-decreasing in the value (IEEE
+/// subtraction, multiplication by a positive factor and truncation are all monotone), so bucket b holds
+/// exactly the order statistics at sorted positions [start_b, start_b + count_b).
+struct ValueBuckets {
+  double lowest;
+  double scale;
+  std::size_t last;  // index of the top bucket
+  std::size_t of(double v) const { return std::min(last, static_cast<std::size_t>((v - lowest) * scale)); }
+};
+
+/// The order statistics of `values` at the ascending distinct `ranks`, into `selected`: one pass moves the
+/// values of the buckets that hold a rank to the front (a few per cent of them when the values spread), and
+/// select_ranks finds the ranks among those. `counts` holds the bucket counts of `values`.
+void select_ranks_bucketed(std::span<double> values, std::span<const std::size_t> ranks,
+                           const ValueBuckets& buckets, std::span<const std::uint32_t> counts,
+                           std::span<double> selected) {
+  std::array<bool, kMaxSelectionBuckets> holds_rank;
+  std::fill_n(holds_rank.begin(), counts.size(), false);
+  std::array<std::size_t, 2 * kBandProbabilities.size()> bucket_of_rank{}, start_of_rank{};
+  std::size_t bucket = 0, start = 0;
+  for (std::size_t i = 0; i < ranks.size(); ++i) {
+    while (start + counts[bucket] <= ranks[i]) start += counts[bucket++];
+    holds_rank[bucket] = true;
+    bucket_of_rank[i] = bucket;
+    start_of_rank[i] = start;  // sorted position of the bucket's first value
+  }
+  std::size_t front = 0;
+  for (double& v : values) {
+    if (holds_rank[buckets.of(v)]) std::swap(v, values[front++]);
+  }
+  // In the front, the values of the rank-holding buckets in bucket order: bucket b starts at the counts of
+  // the rank-holding buckets below b.
+  std::array<std::size_t, 2 * kBandProbabilities.size()> local{};
+  std::size_t below = 0;
+  for (std::size_t i = 0, b = 0; i < ranks.size(); ++i) {
+    for (; b < bucket_of_rank[i]; ++b) below += holds_rank[b] ? counts[b] : 0;
+    local[i] = below + (ranks[i] - start_of_rank[i]);
+  }
+  select_ranks(values, std::span<const std::size_t>(local.data(), ranks.size()), 0, front);
+  for (std::size_t i = 0; i < ranks.size(); ++i) selected[i] = values[local[i]];
+}
+
 }  // namespace
 
 double percentile_type7(std::span<const double> sorted, double p) {
-  if (sorted.empty()) return kNaN;
-  const double h = static_cast<double>(sorted.size() - 1) * p;
-  const double below = std::floor(h);
-  const std::size_t i = static_cast<std::size_t>(below);
-  if (i + 1 >= sorted.size()) return sorted.back();
-  const double fraction = h - below;
-  return fraction == 0.0 ? sorted[i] : sorted[i] + fraction * (sorted[i + 1] - sorted[i]);
+  return type7(sorted.size(), p, [&](std::size_t i) { return sorted[i]; });
 }
 
 std::int64_t order_statistic_minimum_runs(double p, double confidence) {
@@ -103,13 +166,23 @@ BandPoint summarize_values(std::span<double> values) {
   point.mean = sum / n;
   point.min = lowest;
   point.max = highest;
-  if (live.size() > 1) {
-    double squares = 0.0;
-    for (const double v : live) squares += (v - point.mean) * (v - point.mean);
-    point.std = std::sqrt(squares / (n - 1.0));
+  // Bucketing needs a finite, non-zero value range; otherwise (all equal, infinities) plain selection.
+  const std::size_t bucket_count = std::clamp<std::size_t>(live.size() / 4, 1, kMaxSelectionBuckets);
+  const double range = highest - lowest;
+  const double scale = static_cast<double>(bucket_count) / range;
+  const bool bucketed = bucket_count > 1 && range > 0.0 && std::isfinite(range) && std::isfinite(scale) &&
+                        live.size() <= std::numeric_limits<std::uint32_t>::max();
+  const ValueBuckets buckets{lowest, scale, bucket_count - 1};
+  std::array<std::uint32_t, kMaxSelectionBuckets> counts;
+  std::fill_n(counts.begin(), bucket_count, 0u);
+  double squares = 0.0;
+  for (const double v : live) {
+    squares += (v - point.mean) * (v - point.mean);
+    if (bucketed) ++counts[buckets.of(v)];
   }
-  // Type 7 reads the order statistics floor(h) and floor(h) + 1 only: selecting those (O(n log 14)) gives
-  // the values a full sort would.
+  if (live.size() > 1) point.std = std::sqrt(squares / (n - 1.0));
+  // Type 7 reads the order statistics floor(h) and floor(h) + 1 only: selecting those gives the values a
+  // full sort would.
   std::array<std::size_t, 2 * kBandProbabilities.size()> ranks{};
   std::size_t count = 0;
   for (const double p : kBandProbabilities) {
@@ -118,9 +191,19 @@ BandPoint summarize_values(std::span<double> values) {
       if (rank < live.size() && (count == 0 || rank > ranks[count - 1])) ranks[count++] = rank;
     }
   }
-  select_ranks(live, std::span<const std::size_t>(ranks.data(), count), 0, live.size());
+  const std::span<const std::size_t> wanted(ranks.data(), count);
+  std::array<double, 2 * kBandProbabilities.size()> selected{};
+  if (bucketed) {
+    select_ranks_bucketed(live, wanted, buckets, std::span(counts.data(), bucket_count), selected);
+  } else {
+    select_ranks(live, wanted, 0, live.size());
+    for (std::size_t i = 0; i < count; ++i) selected[i] = live[wanted[i]];
+  }
+  const auto order_statistic = [&](std::size_t rank) {
+    return selected[static_cast<std::size_t>(std::find(wanted.begin(), wanted.end(), rank) - wanted.begin())];
+  };
   for (std::size_t k = 0; k < kBandProbabilities.size(); ++k) {
-    point.percentiles[k] = percentile_type7(live, kBandProbabilities[k]);
+    point.percentiles[k] = type7(live.size(), kBandProbabilities[k], order_statistic);
   }
   return point;
 }
@@ -183,15 +266,65 @@ std::vector<Interval> bootstrap_intervals(std::span<const double> values, const 
   std::vector<double> sample(n);
   std::vector<double> result(statistic_count);
   for (std::size_t r = 0; r < resamples; ++r) {
-    const samplers::Stream stream(settings.seed, r, settings.slot);
-    // two indices per 64 random bits: index = floor(n w / 2^32) of each 32-bit half w (n < 2^32)
-    for (std::size_t j = 0; j < n; j += 2) {
-      const std::uint64_t bits = stream.bits(j / 2);
-      sample[j] = values[static_cast<std::size_t>(((bits >> 32) * n) >> 32)];
-      if (j + 1 < n) sample[j + 1] = values[static_cast<std::size_t>(((bits & 0xFFFF'FFFFu) * n) >> 32)];
-    }
+    std::size_t j = 0;
+    resample_indices(settings, r, n, [&](std::size_t index) { sample[j++] = values[index]; });
     statistics(sample, result);
     for (std::size_t s = 0; s < statistic_count; ++s) replicates[s * resamples + r] = result[s];
+  }
+  const double tail = 0.5 * (1.0 - settings.confidence);
+  for (std::size_t s = 0; s < statistic_count; ++s) {
+    const std::span<double> column(replicates.data() + s * resamples, resamples);
+    std::sort(column.begin(), column.end());
+    intervals[s] = {percentile_type7(column, tail), percentile_type7(column, 1.0 - tail)};
+  }
+  return intervals;
+}
+
+std::vector<Interval> bootstrap_percentile_intervals(std::span<const double> values,
+                                                     std::span<const double> probabilities,
+                                                     const BootstrapSettings& settings) {
+  const std::size_t statistic_count = probabilities.size();
+  std::vector<Interval> intervals(statistic_count);
+  const std::size_t n = values.size();
+  if (n == 0 || settings.resamples <= 0) return intervals;
+  const auto resamples = static_cast<std::size_t>(settings.resamples);
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  std::vector<double> sorted(n);
+  std::vector<std::size_t> rank_of(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    sorted[i] = values[order[i]];
+    rank_of[order[i]] = i;
+  }
+  // the positions in a sorted resample that type 7 reads, ascending
+  std::vector<std::size_t> positions;
+  for (const double p : probabilities) {
+    type7(n, p, [&](std::size_t i) {
+      positions.push_back(i);
+      return 0.0;
+    });
+  }
+  std::sort(positions.begin(), positions.end());
+  positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
+  std::vector<double> at_position(positions.size());
+  std::vector<std::uint32_t> multiplicity(n);  // how often the resample drew each order statistic of values
+  std::vector<double> replicates(statistic_count * resamples);  // [statistic][resample]
+  for (std::size_t r = 0; r < resamples; ++r) {
+    std::fill(multiplicity.begin(), multiplicity.end(), 0u);
+    resample_indices(settings, r, n, [&](std::size_t index) { ++multiplicity[rank_of[index]]; });
+    std::size_t below = 0, rank = 0;  // resample values below order statistic `rank` of values
+    for (std::size_t k = 0; k < positions.size(); ++k) {
+      while (below + multiplicity[rank] <= positions[k]) below += multiplicity[rank++];
+      at_position[k] = sorted[rank];
+    }
+    const auto order_statistic = [&](std::size_t i) {
+      return at_position[static_cast<std::size_t>(std::lower_bound(positions.begin(), positions.end(), i) -
+                                                  positions.begin())];
+    };
+    for (std::size_t s = 0; s < statistic_count; ++s)
+      replicates[s * resamples + r] = type7(n, probabilities[s], order_statistic);
   }
   const double tail = 0.5 * (1.0 - settings.confidence);
   for (std::size_t s = 0; s < statistic_count; ++s) {

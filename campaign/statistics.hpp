@@ -45,8 +45,9 @@ struct BandPoint {
   std::array<double, 7> percentiles{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};  ///< at kBandProbabilities
 };
 
-/// Summarises `values`, ignoring NaN. Reorders `values`: the live values first, in an order that is not
-/// sorted but has each order statistic percentile_type7 reads at its sorted position.
+/// Summarises `values`, ignoring NaN. Reorders `values`, the live values first. The order statistics that
+/// type 7 reads are selected, not sorted: the live values are counted into equal-width value buckets, and
+/// only those of the buckets holding a wanted rank are searched (the values a full sort gives).
 BandPoint summarize_values(std::span<double> values);
 
 /// Welford's streaming mean and variance with min and max; values are added in a fixed (run-id) order.
@@ -110,6 +111,13 @@ using SampleStatistics = std::function<void(std::span<double> sample, std::span<
 /// each of `statistic_count` statistics of `values`. NaN intervals when values is empty.
 std::vector<Interval> bootstrap_intervals(std::span<const double> values, const SampleStatistics& statistics,
                                           std::size_t statistic_count, const BootstrapSettings& settings);
+
+/// bootstrap_intervals of the type-7 percentiles at `probabilities` (the same resamples, hence the same
+/// intervals) in O(n) per resample instead of a sort: a resample is a multiplicity per order statistic of
+/// `values`, and its order statistics are read off the running sum of the multiplicities.
+std::vector<Interval> bootstrap_percentile_intervals(std::span<const double> values,
+                                                     std::span<const double> probabilities,
+                                                     const BootstrapSettings& settings);
 
 /// One row of a convergence table: the statistics of the first n finite values in run-id order.
 struct ConvergenceRow {

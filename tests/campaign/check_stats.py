@@ -1,8 +1,13 @@
 #!/usr/bin/python3
-"""Independent numpy recomputation of the /stats bands and histograms of DIR/campaign.h5 (docs/statistics.md):
-per run, values on the fixed grids (np.interp in time; the first descending crossing in altitude), then
-count, mean, std (ddof 1), min, max and np.percentile (linear = Hyndman-Fan type 7) per grid point, and
-np.histogram per time bin. Exit status 1 on any mismatch."""
+"""Independent numpy recomputation of /stats in DIR/campaign.h5 (docs/statistics.md), exit status 1 on any
+mismatch. Bands: per run, values on the fixed grids (linear interpolation in time; the first descending
+crossing in altitude), then count, mean, std (ddof 1), min, max and np.percentile (linear = Hyndman-Fan type 7)
+per grid point; pair bands against time and against altitude (at the first body's crossing time); np.histogram
+per time bin. Scalars: count, mean, std, min, max, the 95 % t-interval of the mean (the Student-t quantile by
+bisection on the regularised incomplete beta function, so no scipy) and np.percentile. Values agree to 1e-12
+relative to the largest magnitude of the values summarised (angles: 180 deg), as sums and interpolations
+round differently in numpy; counts exactly."""
+import math
 import sys
 
 import h5py
@@ -10,6 +15,7 @@ import numpy as np
 
 PROBABILITIES = np.array([0.0013498980316301, 0.0227501319481792, 0.1586552539314571, 0.5, 0.8413447460685429,
                           0.9772498680518208, 0.9986501019683699])
+RELATIVE = 1e-12
 failures = []
 
 
@@ -101,22 +107,108 @@ def altitude_locations(h, grid):
     return index, weight
 
 
-def compare(label, got, expected, exact=False):
+def compare(label, got, expected, exact=False, scale=None):
+    """Exact, or within RELATIVE * scale (default: the largest magnitude in expected)."""
     got, expected = np.asarray(got, dtype=float), np.asarray(expected, dtype=float)
     if got.shape != expected.shape:
         failures.append(f"{label}: shape {got.shape} != {expected.shape}")
         return
-    ok = np.array_equal(got, expected, equal_nan=True) if exact else np.allclose(
-        got, expected, rtol=1e-10, atol=1e-9, equal_nan=True)
-    if not ok:
-        bad = np.argwhere(~np.isclose(got, expected, rtol=1e-10, atol=1e-9, equal_nan=True))[:3]
-        failures.append(f"{label}: mismatch at {bad.tolist()}")
+    if exact:
+        bad = ~((got == expected) | (np.isnan(got) & np.isnan(expected)))
+    else:
+        if scale is None:
+            finite = expected[np.isfinite(expected)]
+            scale = np.max(np.abs(finite)) if finite.size else 0.0
+        tolerance = RELATIVE * scale
+        with np.errstate(invalid="ignore"):
+            bad = ~((np.abs(got - expected) <= tolerance) | (np.isnan(got) & np.isnan(expected)))
+    if np.any(bad):
+        where = np.argwhere(bad)[:3].tolist()
+        failures.append(f"{label}: mismatch at {where}: {got[bad][:3]} != {expected[bad][:3]}")
+
+
+def lerp_at(t, column, x):
+    """column at times x by (1 - w) a + w b between the samples around x (NaN outside [t0, t_end])."""
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 1)
+    j = np.minimum(i + 1, len(t) - 1)
+    span = np.where(j > i, t[j] - t[i], 1.0)
+    w = np.where((j > i) & (x != t[i]), (x - t[i]) / span, 0.0)
+    if column.ndim == 2:
+        value = (1 - w)[:, None] * column[i] + w[:, None] * column[j]
+    else:
+        value = (1 - w) * column[i] + w * column[j]
+    live = (x >= t[0]) & (x <= t[-1])
+    return np.where(live[:, None] if column.ndim == 2 else live, value, np.nan)
+
+
+def incomplete_beta(a, b, x):
+    """Regularised I_x(a, b) by the continued fraction (modified Lentz), Numerical Recipes 6.4."""
+    if x <= 0.0 or x >= 1.0:
+        return 0.0 if x <= 0.0 else 1.0
+    if x > (a + 1.0) / (a + b + 2.0):
+        return 1.0 - incomplete_beta(b, a, 1.0 - x)
+    front = math.exp(math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)) / a
+    tiny = 1e-300
+    c, d = 1.0, 1.0 - (a + b) * x / (a + 1.0)
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    f = d
+    for m in range(1, 10000):
+        for numerator in (m * (b - m) * x / ((a + 2 * m - 1) * (a + 2 * m)),
+                          -(a + m) * (a + b + m) * x / ((a + 2 * m) * (a + 2 * m + 1))):
+            d = 1.0 + numerator * d
+            d = 1.0 / (d if abs(d) > tiny else tiny)
+            c = 1.0 + numerator / c
+            c = c if abs(c) > tiny else tiny
+            f *= c * d
+        if abs(c * d - 1.0) < 1e-16:
+            break
+    return front * f
+
+
+def student_t_quantile(p, degrees):
+    """t with P(T <= t) = p (p > 0.5) by bisection; P(T > t) = I_{nu / (nu + t^2)}(nu / 2, 1 / 2) / 2."""
+    low, high = 0.0, 1e3
+    for _ in range(200):
+        middle = 0.5 * (low + high)
+        if middle in (low, high):
+            break
+        upper_tail = 0.5 * incomplete_beta(0.5 * degrees, 0.5, degrees / (degrees + middle * middle))
+        low, high = (middle, high) if 1.0 - upper_tail < p else (low, middle)
+    return 0.5 * (low + high)
+
+
+def check_scalars(f, stats):
+    names = [n.decode() for n in stats["scalars/names"][:]]
+    completed = f["runs/status"][:] == 0
+    got = {key: stats[f"scalars/{key}"][:] for key in
+           ("count", "mean", "std", "min", "max", "mean_low", "mean_high", "percentiles")}
+    for s, name in enumerate(names):
+        v = f[f"scalars/{name}"][:]
+        v = v[completed & np.isfinite(v)]
+        n = len(v)
+        compare(f"scalars/{name}/count", got["count"][s], n, exact=True)
+        if n < 2:
+            continue
+        mean, std = np.mean(v), np.std(v, ddof=1)
+        half = student_t_quantile(0.975, n - 1) * std / math.sqrt(n)
+        scale = np.max(np.abs(v))  # the mean may be near zero: tolerances relative to the values
+        for key, expected in (("mean", mean), ("std", std), ("min", np.min(v)), ("max", np.max(v)),
+                              ("mean_low", mean - half), ("mean_high", mean + half)):
+            if abs(got[key][s] - expected) > RELATIVE * scale:
+                failures.append(f"scalars/{name}/{key}: {got[key][s]!r} != {expected!r}")
+        compare(f"scalars/{name}/percentiles", got["percentiles"][s], np.percentile(v, PROBABILITIES * 100),
+                scale=scale)
+    return len(names)
 
 
 def check_band(label, band, values):
-    """values [G, runs] with NaN where not live."""
+    """values [G, runs] with NaN where not live. Tolerances relative to the largest run value, and for angles
+    to 180 deg (an angle that is 0 exactly comes out as rounding noise of asin/atan2 in both codes)."""
     live = np.sum(~np.isnan(values), axis=1)
     compare(label + "/live", band["live"][:], live, exact=True)
+    scale = np.nanmax(np.abs(values)) if np.any(live) else 0.0
+    if label.endswith("_deg"):
+        scale = max(scale, 180.0)
     with np.errstate(all="ignore"):
         mean = np.array([np.mean(v[~np.isnan(v)]) if n > 0 else np.nan for v, n in zip(values, live)])
         std = np.array([np.std(v[~np.isnan(v)], ddof=1) if n > 1 else np.nan for v, n in zip(values, live)])
@@ -124,11 +216,11 @@ def check_band(label, band, values):
         hi = np.array([np.max(v[~np.isnan(v)]) if n > 0 else np.nan for v, n in zip(values, live)])
         pct = np.array([np.percentile(v[~np.isnan(v)], PROBABILITIES * 100) if n > 0 else np.full(7, np.nan)
                         for v, n in zip(values, live)])
-    compare(label + "/mean", band["mean"][:], mean)
-    compare(label + "/std", band["std"][:], std)
-    compare(label + "/min", band["min"][:], lo)
-    compare(label + "/max", band["max"][:], hi)
-    compare(label + "/percentiles", band["percentiles"][:], pct)
+    compare(label + "/mean", band["mean"][:], mean, scale=scale)
+    compare(label + "/std", band["std"][:], std, scale=scale)
+    compare(label + "/min", band["min"][:], lo, scale=scale)
+    compare(label + "/max", band["max"][:], hi, scale=scale)
+    compare(label + "/percentiles", band["percentiles"][:], pct, scale=scale)
 
 
 def main(directory):
@@ -177,24 +269,39 @@ def main(directory):
             for pair_name, pair in stats["pairs"].items():
                 a, b = f["bodies"][pair.attrs["body_a"].decode()], f["bodies"][pair.attrs["body_b"].decode()]
                 oa, ob = a["run_offset"][:], b["run_offset"][:]
-                speeds = []
+                columns_a = {k: a[k][:] for k in ("t_s", "altitude_m", "v_BF_F_m_s", "r_BF_F_m")}
+                columns_b = {k: b[k][:] for k in ("t_s", "v_BF_F_m_s", "r_BF_F_m")}
+                per_axis = {"time": {"relative_speed_m_s": [], "distance_m": []},
+                            "altitude": {"relative_speed_m_s": [], "distance_m": []}}
                 for k in range(runs):
                     ra, rb = slice(int(oa[k]), int(oa[k + 1])), slice(int(ob[k]), int(ob[k + 1]))
-                    ta, tb = a["t_s"][ra], b["t_s"][rb]
-                    v = np.full(t_grid.shape, np.nan)
-                    if len(ta) and len(tb):
-                        live = (t_grid >= max(ta[0], tb[0])) & (t_grid <= min(ta[-1], tb[-1]))
-                        va = np.stack([np.interp(t_grid, ta, a["v_BF_F_m_s"][ra][:, c]) for c in range(3)], 1)
-                        vb = np.stack([np.interp(t_grid, tb, b["v_BF_F_m_s"][rb][:, c]) for c in range(3)], 1)
-                        v = np.where(live, np.linalg.norm(va - vb, axis=1), np.nan)
-                    speeds.append(v)
-                check_band(f"{pair_name}/time/relative_speed_m_s", pair["time/relative_speed_m_s"],
-                           np.stack(speeds, axis=1))
-                checked += 1
+                    ta, tb = columns_a["t_s"][ra], columns_b["t_s"][rb]
+                    # the altitude axis samples both bodies at a's first descending crossing time
+                    t_cross = np.full(h_grid.shape, np.nan)
+                    if len(ta):
+                        index, weight = altitude_locations(columns_a["altitude_m"][ra], h_grid)
+                        i = np.maximum(index, 0)
+                        j = np.minimum(i + 1, len(ta) - 1)
+                        t_cross = np.where(index < 0, np.nan,
+                                           np.where(weight == 0.0, ta[i], (1 - weight) * ta[i] + weight * ta[j]))
+                    for axis, times in (("time", t_grid), ("altitude", t_cross)):
+                        for name, column in (("relative_speed_m_s", "v_BF_F_m_s"), ("distance_m", "r_BF_F_m")):
+                            v = np.full(times.shape, np.nan)
+                            if len(ta) and len(tb):
+                                with np.errstate(invalid="ignore"):
+                                    difference = (lerp_at(ta, columns_a[column][ra], times) -
+                                                  lerp_at(tb, columns_b[column][rb], times))
+                                v = np.linalg.norm(difference, axis=1)
+                            per_axis[axis][name].append(v)
+                for axis, quantities in per_axis.items():
+                    for name, runs_values in quantities.items():
+                        check_band(f"{pair_name}/{axis}/{name}", pair[f"{axis}/{name}"], np.stack(runs_values, axis=1))
+                        checked += 1
+        scalars = check_scalars(f, stats)
     if failures:
         print("\n".join(failures))
         return 1
-    print(f"check_stats: {checked} band series and the histograms agree with numpy")
+    print(f"check_stats: {checked} band series, the histograms and {scalars} scalars agree with numpy")
     return 0
 
 

@@ -299,6 +299,30 @@ TEST_F(SyntheticReport, AltitudeBandsAndPairs) {
     for (const double d : distances) sum += d;
     EXPECT_NEAR(distance_mean[g], sum / static_cast<double>(distances.size()), 1e-6);
   }
+  // against altitude: both bodies at the capsule's crossing time t(h) = (100 km - h) / 250 m/s, so the same
+  // closing speed c_k and distance 10 m + c_k t(h), live while the bay (20 s shorter) still flies at t(h)
+  const io::H5Group by_altitude = stats.open_group("pairs").open_group("capsule__bay").open_group("altitude");
+  const io::H5Group h_speed = by_altitude.open_group("relative_speed_m_s");
+  const auto h_speed_live = h_speed.open_dataset("live").read_int64();
+  const auto h_speed_p = h_speed.open_dataset("percentiles").read_doubles();
+  const auto h_distance_max = by_altitude.open_group("distance_m").open_dataset("max").read_doubles();
+  EXPECT_EQ(h_speed_live[0], 0);  // 101 km: above every start
+  for (const std::size_t g : {1u, 10u, 20u, 30u}) {
+    const double t = (100000.0 - grid[g]) / 250.0;
+    std::vector<double> speeds;
+    double farthest = -1.0;
+    for (std::size_t k = 0; k < kRuns; ++k) {
+      const SyntheticRun run = synthetic_run(k, 1.0);
+      if (run.failed || t > run.duration_s - 20.0) continue;
+      speeds.push_back(run.closing_m_s);
+      farthest = std::max(farthest, 10.0 + run.closing_m_s * t);
+    }
+    ASSERT_EQ(h_speed_live[g], static_cast<std::int64_t>(speeds.size())) << grid[g];
+    ASSERT_FALSE(speeds.empty()) << grid[g];
+    for (const std::size_t p : {0u, 3u, 6u})
+      EXPECT_NEAR(h_speed_p[g * 7 + p], type7_oracle(speeds, kBandProbabilities[p]), 1e-6) << grid[g];
+    EXPECT_NEAR(h_distance_max[g], farthest, 1e-6) << grid[g];
+  }
 }
 
 TEST_F(SyntheticReport, TimeBinnedMarginalCountsAreExact) {
@@ -395,12 +419,36 @@ TEST_F(SyntheticReport, ScalarsFailuresAndSensitivity) {
             0.2);  // attitude: none
 }
 
-TEST_F(SyntheticReport, NumpyCrossCheckOfBands) {
+/// The numpy cross-check of /stats (tests/campaign/check_stats.py) on DIR; skipped only when /usr/bin/python3
+/// has no h5py (CI installs python3-h5py, so there it runs).
+void expect_numpy_agrees(const fs::path& directory) {
   std::string output;
+  if (test::run_command("/usr/bin/python3 -c 'import h5py, numpy'", output) != 0)
+    GTEST_SKIP() << "/usr/bin/python3 cannot import h5py and numpy: " << output;
   const std::string command = "/usr/bin/python3 " +
                               (test::source_dir() / "tests/campaign/check_stats.py").string() + " " +
-                              directory_->string();
+                              directory.string();
   EXPECT_EQ(test::run_command(command, output), 0) << output;
+  EXPECT_NE(output.find("agree with numpy"), std::string::npos) << output;
+}
+
+TEST_F(SyntheticReport, NumpyCrossCheckOfBands) {
+  expect_numpy_agrees(*directory_);  // in-process statistics, several grid blocks (64 KiB budget)
+}
+
+TEST(CommandLine, ReportStatsAgreeWithNumpy) {
+  // `breakup report` itself (both worker threads, a 1 MiB budget: many grid blocks), then numpy recomputes
+  // the bands of every quantity on both axes, the pair bands against time and altitude, the histograms and
+  // the scalars' moments, 95 % mean intervals and percentiles from the runs in campaign.h5.
+  const fs::path directory = test::fresh_temp_dir("report_numpy") / "campaign";
+  write_synthetic_campaign(directory, 300);
+  std::string output;
+  ASSERT_EQ(test::run_command(test::breakup_binary().string() + " report " + directory.string() +
+                                  " --no-figures --memory-mb 1",
+                              output),
+            0)
+      << output;
+  expect_numpy_agrees(directory);
 }
 
 TEST(MeasuredData, HandMadeCoverage) {

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <vector>
 
@@ -64,6 +65,40 @@ TEST(Percentiles, BandSummaryMatchesSortedOracleAndNormalQuantiles) {
   EXPECT_NEAR(point.std, 1.0, 4 * 0.00707);  // SE of s ~ 1 / sqrt(2 N)
   EXPECT_EQ(point.min, *std::min_element(values.begin(), values.end()));
   EXPECT_EQ(point.max, *std::max_element(values.begin(), values.end()));
+}
+
+TEST(Percentiles, BandSummaryEqualsFullSortOnTiesOutliersAndInfinities) {
+  // The bucketed selection must give exactly the order statistics of a full sort (the oracle: std::sort, then
+  // type 7 on the sorted array) whatever the spread: heavy ties, one far outlier that squeezes every other
+  // value into one bucket, +-inf, all equal, small n.
+  std::vector<std::vector<double>> cases;
+  std::vector<double> ties;
+  for (int i = 0; i < 1000; ++i) ties.push_back(static_cast<double>(i % 7));
+  cases.push_back(ties);
+  std::vector<double> outlier = normal_sample(3, 0, 999);
+  outlier.push_back(1e300);
+  cases.push_back(outlier);
+  std::vector<double> infinite = normal_sample(3, 1, 500);
+  infinite.push_back(std::numeric_limits<double>::infinity());
+  infinite.push_back(-std::numeric_limits<double>::infinity());
+  cases.push_back(infinite);
+  cases.push_back(std::vector<double>(300, 2.5));
+  for (const std::size_t n : {1u, 2u, 3u, 7u, 8u, 131u}) cases.push_back(normal_sample(4, n, n));
+  for (const auto& values : cases) {
+    std::vector<double> work = values;
+    const BandPoint point = summarize_values(work);
+    std::vector<double> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 0; k < kBandProbabilities.size(); ++k) {
+      const double expected = percentile_type7(sorted, kBandProbabilities[k]);  // NaN where -inf meets inf
+      EXPECT_TRUE(point.percentiles[k] == expected ||
+                  (std::isnan(expected) && std::isnan(point.percentiles[k])))
+          << values.size() << " values, p = " << kBandProbabilities[k] << ": " << point.percentiles[k]
+          << " != " << expected;
+    }
+    std::sort(work.begin(), work.end());
+    EXPECT_EQ(work, sorted);  // only reordered
+  }
 }
 
 TEST(Moments, OneToTenWithIntervals) {
@@ -178,6 +213,26 @@ TEST(Bootstrap, ReproducibleAndCoversMean) {
   EXPECT_GE(first[0].low, -0.03);
   EXPECT_LE(first[0].high, 0.03);
   EXPECT_NEAR(first[0].high - first[0].low, 2 * 1.96 * 0.01, 0.1 * 2 * 1.96 * 0.01);
+}
+
+TEST(Bootstrap, PercentileIntervalsEqualSortingEachResample) {
+  // bootstrap_percentile_intervals counts how often each order statistic is drawn instead of sorting the
+  // resample: the same resamples must give bit-identical intervals to the generic form with a sort (oracle).
+  auto values = normal_sample(6, 2, 1001);
+  for (std::size_t i = 0; i < 50; ++i) values[i] = values[i + 50];  // ties
+  const SampleStatistics sorted_percentiles = [](std::span<double> sample, std::span<double> out) {
+    std::sort(sample.begin(), sample.end());
+    for (std::size_t k = 0; k < kBandProbabilities.size(); ++k)
+      out[k] = percentile_type7(sample, kBandProbabilities[k]);
+  };
+  const BootstrapSettings settings{200, 0.95, 99, samplers::kFirstPostProcessingSlot + 5};
+  const auto oracle = bootstrap_intervals(values, sorted_percentiles, kBandProbabilities.size(), settings);
+  const auto counted = bootstrap_percentile_intervals(values, kBandProbabilities, settings);
+  ASSERT_EQ(counted.size(), oracle.size());
+  for (std::size_t k = 0; k < oracle.size(); ++k) {
+    EXPECT_EQ(counted[k].low, oracle[k].low) << k;
+    EXPECT_EQ(counted[k].high, oracle[k].high) << k;
+  }
 }
 
 TEST(Convergence, RowsAtPowersOfTwoAndTheEnd) {

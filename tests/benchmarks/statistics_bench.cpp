@@ -2,7 +2,7 @@
 // the DESIGN.md grids: 731 time points, 281 altitude points, the study's five time bins, one body pair, 90
 // scalars, 4 input groups). Target (issue 6): 1,000 runs under 30 s on 2 cores, memory bounded independent
 // of N. ReportStatistics1000Runs times compute_statistics in process; BreakupReport/N runs `breakup report
-// DIR --no-figures` as a child for N = 250, 500, 1000 and reports its own peak RSS (wait4). Figures
+// DIR --no-figures` as a child for N = 250, 500, 1000 and reports its peak RSS and CPU time (wait4). Figures
 // (report.py) not included.
 #include <benchmark/benchmark.h>
 #include <spawn.h>
@@ -171,6 +171,11 @@ void BreakupReport(benchmark::State& state) {
     }
   }
   state.counters["peak_rss_MiB"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  // user + system CPU of the child: steadier than wall time on a machine shared with other jobs
+  const auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+  };
+  state.counters["cpu_s"] = seconds(usage.ru_utime) + seconds(usage.ru_stime);
   state.counters["runs"] = static_cast<double>(state.range(0));
 }
 BENCHMARK(BreakupReport)

@@ -11,6 +11,7 @@ void ContactSolver::reserve(std::size_t contacts, std::size_t bodies) {
   blocks_.reserve(contacts);
   motion_.reserve(bodies);
   pseudo_.reserve(bodies);
+  sweep_start_.reserve(bodies);
   island_parent_.reserve(bodies);
   island_bounces_.reserve(bodies);
 }
@@ -45,7 +46,7 @@ constexpr double kRegularisation = 1e-8;  ///< [-] relative proximal diagonal of
 constexpr double kLeastPivot = 1e-13;     ///< [-] relative pivot below which a set counts as singular
 }  // namespace
 
-double ContactSolver::solve_block(const Block& block, std::vector<Motion>& motion, bool push) {
+void ContactSolver::solve_block(const Block& block, std::vector<Motion>& motion, bool push) {
   constexpr int kMax = Block::kMaxRows;
   const int m = block.count;
   const auto row_at = [&](int i) -> Row& { return rows_[static_cast<std::size_t>(block.first + i)]; };
@@ -120,32 +121,29 @@ double ContactSolver::solve_block(const Block& block, std::vector<Motion>& motio
       best = candidate;
     }
   }
-  double largest_change = 0.0;
   for (int i = 0; i < m; ++i) {
     Row& row = row_at(i);
     const double lambda = std::max(0.0, best[i]);
-    const double change = lambda - row.lambda;
+    apply(row, motion, (lambda - row.lambda) * row.normal);
     row.lambda = lambda;
-    apply(row, motion, change * row.normal);
-    largest_change = std::max(largest_change, std::abs(change));
   }
-  return largest_change;
 }
 
 int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& motion, bool push,
                          bool& converged) {
   converged = false;
   int iteration = 0;
+  const bool friction = !push && settings.friction > 0.0;
   while (iteration < settings.max_iterations && !converged) {
     ++iteration;
-    double largest_change = 0.0;
+    sweep_start_ = motion;
     double largest_impulse = 0.0;
     for (const Block& block : blocks_) {
-      largest_change = std::max(largest_change, solve_block(block, motion, push));
+      solve_block(block, motion, push);
       for (int i = 0; i < block.count; ++i) {
         Row& row = rows_[static_cast<std::size_t>(block.first + i)];
         largest_impulse = std::max(largest_impulse, row.lambda);
-        if (push || settings.friction <= 0.0) continue;
+        if (!friction) continue;
         // Coulomb friction: both tangential impulses from the same velocities, then clamped to the disc
         // mu lambda_n.
         double t1 = row.lambda_tangent_1 - relative_velocity(row, motion, row.tangent_1) / row.k_tangent_1;
@@ -161,8 +159,26 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
         row.lambda_tangent_1 = t1;
         row.lambda_tangent_2 = t2;
         apply(row, motion, c1 * row.tangent_1 + c2 * row.tangent_2);
-        largest_change = std::max({largest_change, std::abs(c1), std::abs(c2)});
         largest_impulse = std::max(largest_impulse, std::hypot(t1, t2));
+      }
+    }
+    // The sweep's impulse change as the bodies receive it: at every row, the change of the contact
+    // velocity over the sweep divided by the row's effective inverse mass. Changes of the impulses along
+    // the null space of J^T (redundant contacts: the 4 points of a flat manifold, three collinear points,
+    // a face on the floor plus an edge against a wall) move no body; there the LCP's impulses are not
+    // unique and Gauss-Seidel keeps sliding along that family at ~2e-4 of the impulse per sweep, driven by
+    // a rounding-sized residual (~1e-14 m/s), so that their raw change never reaches a relative 1e-10.
+    double largest_change = 0.0;
+    for (const Row& row : rows_) {
+      const auto change = [&](const Vec3& direction, double k) {
+        return std::abs(relative_velocity(row, motion, direction) -
+                        relative_velocity(row, sweep_start_, direction)) /
+               k;
+      };
+      largest_change = std::max(largest_change, change(row.normal, row.k_normal));
+      if (friction) {
+        largest_change = std::max(
+            {largest_change, change(row.tangent_1, row.k_tangent_1), change(row.tangent_2, row.k_tangent_2)});
       }
     }
     converged = largest_change <= settings.tolerance * largest_impulse;
@@ -293,9 +309,19 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     const double w = relative_velocity(row, motion_, row.normal) - row.target_m_s;
     report.residual_m_s = std::max(report.residual_m_s, std::abs(std::min(w, row.k_normal * row.lambda)));
   }
+  // Restitution returns e times the whole compression impulse of every contact of a bouncing island,
+  // friction included. With w the velocities after compression, the kinetic energy then changes by
+  // (1 + e) lambda.w - (1 - e^2) lambda.A.lambda / 2 over all rows: lambda_n w_n = lambda_n target_n = 0
+  // (complementarity, targets 0 in a bouncing island) and lambda_t.w_t <= 0 (friction opposes the slip
+  // or the slip is 0), so it never gains. Returning the normal part alone does not bound it: an
+  // off-centre contact couples the normal and tangential rows, and e = 1, mu = 0.5 fragments gained up to
+  // 4e-2 of their energy in one impact. For a sticking contact the contact velocity leaves at -e times its
+  // approach (tangential restitution e); for one slipping throughout, friction stays mu times the normal.
   for (const Row& row : rows_) {
     if (row.lambda > 0.0 && island_bounces_[static_cast<std::size_t>(island(row))]) {
-      apply(row, motion_, settings.restitution * row.lambda * row.normal);
+      apply(row, motion_,
+            settings.restitution * (row.lambda * row.normal + row.lambda_tangent_1 * row.tangent_1 +
+                                    row.lambda_tangent_2 * row.tangent_2));
     }
   }
   for (std::size_t i = 0; i < bodies.size(); ++i) {

@@ -55,12 +55,13 @@ class ContactSolver {
 
   static double relative_velocity(const Row& row, const std::vector<Motion>& motion, const Vec3& direction);
   static void apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse);
-  /// Sweeps until converged; `push` solves the pseudo-velocity LCP (normal only) instead of the real one.
+  /// Sweeps until converged (see the measure in the .cpp); `push` solves the pseudo-velocity LCP (normal
+  /// only) instead of the real one.
   int sweep(const ContactSettings& settings, std::vector<Motion>& motion, bool push, bool& converged);
 
   /// Exact solution of the block's normal LCP given the other rows' impulses (the least-violation active
-  /// set of all 2^count); applies the impulse change and returns its largest magnitude.
-  double solve_block(const Block& block, std::vector<Motion>& motion, bool push);
+  /// set of all 2^count); applies the impulse change.
+  void solve_block(const Block& block, std::vector<Motion>& motion, bool push);
 
   int island_of(int body);
 
@@ -70,6 +71,7 @@ class ContactSolver {
   std::vector<char> island_bounces_;  ///< per island root: some contact of the island bounces
   std::vector<Motion> motion_;
   std::vector<Motion> pseudo_;
+  std::vector<Motion> sweep_start_;  ///< motion at the start of the current sweep (convergence measure)
 };
 
 }  // namespace breakup::engine::collision_detail

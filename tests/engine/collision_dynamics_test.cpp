@@ -82,12 +82,13 @@ TEST(CollisionDynamics, BounceHeightsFollowRestitutionSquared) {
 
 // §3 #5: random fragments in a closed box: E = KE + PE never increases (1e-9 E0; with gravity also m g s
 // per new contact, the split impulse lifting a body by up to the slop).
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests). With manifolds solved as exact blocks
-// and ghost contacts dropped, the first failures are now at e = 0: with g off, clusters of touching
-// fragments (several coupled manifolds per body) leave PGS unconverged after 1,000 sweeps; with g on, a gain
-// just above 1e-9 E0 at step 1487 (not yet traced: the split-impulse lift or an unconverged cluster). The
-// e = 1 cases were not reached within the time box. 2,000 steps instead of 10^4 and still ~60 s per case at
-// -O1. See the collision report.
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests). Fixed in the solver: e = 1, mu = 0.5
+// gained up to 4e-2 E0 in one impact (restitution returned the normal impulse only), and the impulse
+// convergence test could not be met on redundant contacts. Left: with g on and mu = 0 (e = 0 and 0.5) the
+// split-impulse position projection lifts resting fragments by more than gravity sank them in that step,
+// a potential-energy gain of up to 7e-7 E0 in steps without new contacts (the velocity solve never gains
+// more than 1e-14 J); and a few solves (at most 150 of 2,000 steps, mu = 0.5 with g) end in a
+// 1e-10-level limit cycle of PGS. 2,000 steps instead of 10^4; ~30 s for all 12 cases at -O1.
 TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBox) {
   constexpr int kSteps = 2000;
   const TriangleMesh fragment_sphere = make_sphere(0.05, 0);  // 20 triangles

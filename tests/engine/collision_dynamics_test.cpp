@@ -81,84 +81,109 @@ TEST(CollisionDynamics, BounceHeightsFollowRestitutionSquared) {
 }
 
 // §3 #5: random fragments in a closed box: E = KE + PE never increases (1e-9 E0; with gravity also m g s
-// per new contact, the split impulse lifting a body by up to the slop).
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests). Fixed in the solver: e = 1, mu = 0.5
-// gained up to 4e-2 E0 in one impact (restitution returned the normal impulse only), and the impulse
-// convergence test could not be met on redundant contacts. Left: with g on and mu = 0 (e = 0 and 0.5) the
-// split-impulse position projection lifts resting fragments by more than gravity sank them in that step,
-// a potential-energy gain of up to 7e-7 E0 in steps without new contacts (the velocity solve never gains
-// more than 1e-14 J); and a few solves (at most 150 of 2,000 steps, mu = 0.5 with g) end in a
-// 1e-10-level limit cycle of PGS. 2,000 steps instead of 10^4; ~30 s for all 12 cases at -O1.
-TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBox) {
+// per new contact, the split impulse lifting a body by up to the slop). 20 fragments (icosahedra and
+// boxes) at 2 m/s and 5 rad/s, 2,000 steps of 1 ms instead of 10^4 (at -O1 a case with every fragment
+// resting on the floor costs ~2.5 s, mostly contact finding).
+void expect_energy_never_increases(double e, double mu, bool gravity) {
   constexpr int kSteps = 2000;
   const TriangleMesh fragment_sphere = make_sphere(0.05, 0);  // 20 triangles
   const Vec3 box_size(0.08, 0.06, 0.04);
   const TriangleMesh fragment_box = make_box(box_size);
-  for (const double e : {0.0, 0.5, 1.0}) {
-    for (const double mu : {0.0, 0.5}) {
-      for (const bool gravity : {false, true}) {
-        ContactSettings settings;
-        settings.restitution = e;
-        settings.friction = mu;
-        // Simultaneous e = 1 impacts of several face contacts need ~120 sweeps to reach the tolerance; at the
-        // default cap of 50 the unconverged impulses gained up to 1.2e-6 E (reported, not hidden).
-        settings.max_iterations = 1000;
-        Stepper stepper(settings);
-        const double g = gravity ? 9.81 : 0.0;
-        stepper.gravity_m_s2 = Vec3(0, 0, -g);
-        stepper.add(make_bay(1.0, 1), CollisionBody{});
-        std::uint64_t seed = 7;
-        const auto next = [&] {
-          seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-          return static_cast<double>(seed >> 11) * 0x1.0p-53 * 2.0 - 1.0;
-        };
-        for (int k = 0; k < 20; ++k) {
-          const Vec3 at(-0.3 + 0.2 * (k % 4), -0.3 + 0.3 * ((k / 4) % 3), -0.2 + 0.4 * (k / 12));
-          const bool sphere = k % 2 == 0;
-          CollisionBody b = sphere ? dynamic_body(at, 0.5, 0.4 * 0.5 * 0.05 * 0.05 * Mat3::Identity())
-                                   : dynamic_body(at, 0.3, box_inertia(0.3, box_size));
-          b.v_BO_O_m_s = 2.0 * Vec3(next(), next(), next());
-          b.omega_B_rad_s = 5.0 * Vec3(next(), next(), next());
-          b.q_OB = Eigen::Quaterniond(next(), next(), next(), next()).normalized();
-          stepper.add(sphere ? fragment_sphere : fragment_box, b);
-        }
-        const auto energy = [&] {
-          double total = 0.0;
-          for (const auto& b : stepper.bodies) {
-            total += kinetic_energy(b);
-            if (b.inverse_mass_1_kg > 0.0) total += g * b.r_BO_O_m.z() / b.inverse_mass_1_kg;
-          }
-          return total;
-        };
-        const double e0 = energy() + 10.0;  // PE measured from 10 J below, so that E0 > 0 sets the scale
-        double previous = energy();
-        // A contact is new when its (body pair, triangle pair) was not in the previous step's list.
-        const auto key = [](const Contact& c) {
-          return std::array<std::uint32_t, 4>{static_cast<std::uint32_t>(c.body_a),
-                                              static_cast<std::uint32_t>(c.body_b), c.triangle_a,
-                                              c.triangle_b};
-        };
-        std::vector<std::array<std::uint32_t, 4>> previous_keys;
-        for (int step = 0; step < kSteps; ++step) {
-          stepper.step(1e-3);
-          const double now = energy();
-          std::vector<std::array<std::uint32_t, 4>> keys;
-          for (const Contact& c : stepper.contacts) keys.push_back(key(c));
-          std::sort(keys.begin(), keys.end());
-          std::size_t new_contacts = 0;
-          for (const auto& k : keys)
-            new_contacts += std::binary_search(previous_keys.begin(), previous_keys.end(), k) ? 0 : 1;
-          const double heaviest_kg = 0.5;
-          const double allowance =
-              1e-9 * e0 + static_cast<double>(new_contacts) * heaviest_kg * g * settings.slop_m;
-          ASSERT_LE(now, previous + allowance) << "e " << e << " mu " << mu << " g " << g << " step " << step;
-          previous = now;
-          previous_keys = keys;
-        }
-        EXPECT_FALSE(stepper.overflow);
-        EXPECT_TRUE(stepper.all_converged);
-      }
+  ContactSettings settings;
+  settings.restitution = e;
+  settings.friction = mu;
+  // Simultaneous e = 1 impacts of several face contacts need ~120 sweeps to reach the tolerance; at the
+  // default cap of 50 the unconverged impulses gained up to 1.2e-6 E (reported, not hidden).
+  settings.max_iterations = 1000;
+  Stepper stepper(settings);
+  const double g = gravity ? 9.81 : 0.0;
+  stepper.gravity_m_s2 = Vec3(0, 0, -g);
+  stepper.add(make_bay(1.0, 1), CollisionBody{});
+  std::uint64_t seed = 7;
+  const auto next = [&] {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(seed >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  };
+  for (int k = 0; k < 20; ++k) {
+    const Vec3 at(-0.3 + 0.2 * (k % 4), -0.3 + 0.3 * ((k / 4) % 3), -0.2 + 0.4 * (k / 12));
+    const bool sphere = k % 2 == 0;
+    CollisionBody b = sphere ? dynamic_body(at, 0.5, 0.4 * 0.5 * 0.05 * 0.05 * Mat3::Identity())
+                             : dynamic_body(at, 0.3, box_inertia(0.3, box_size));
+    b.v_BO_O_m_s = 2.0 * Vec3(next(), next(), next());
+    b.omega_B_rad_s = 5.0 * Vec3(next(), next(), next());
+    b.q_OB = Eigen::Quaterniond(next(), next(), next(), next()).normalized();
+    stepper.add(sphere ? fragment_sphere : fragment_box, b);
+  }
+  const auto energy = [&] {
+    double total = 0.0;
+    for (const auto& b : stepper.bodies) {
+      total += kinetic_energy(b);
+      if (b.inverse_mass_1_kg > 0.0) total += g * b.r_BO_O_m.z() / b.inverse_mass_1_kg;
     }
+    return total;
+  };
+  const double e0 = energy() + 10.0;  // PE measured from 10 J below, so that E0 > 0 sets the scale
+  double previous = energy();
+  // A contact is new when its (body pair, triangle pair) was not in the previous step's list.
+  const auto key = [](const Contact& c) {
+    return std::array<std::uint32_t, 4>{static_cast<std::uint32_t>(c.body_a),
+                                        static_cast<std::uint32_t>(c.body_b), c.triangle_a, c.triangle_b};
+  };
+  std::vector<std::array<std::uint32_t, 4>> previous_keys;
+  for (int step = 0; step < kSteps; ++step) {
+    stepper.step(1e-3);
+    const double now = energy();
+    std::vector<std::array<std::uint32_t, 4>> keys;
+    for (const Contact& c : stepper.contacts) keys.push_back(key(c));
+    std::sort(keys.begin(), keys.end());
+    std::size_t new_contacts = 0;
+    for (const auto& k : keys)
+      new_contacts += std::binary_search(previous_keys.begin(), previous_keys.end(), k) ? 0 : 1;
+    const double heaviest_kg = 0.5;
+    const double allowance =
+        1e-9 * e0 + static_cast<double>(new_contacts) * heaviest_kg * g * settings.slop_m;
+    ASSERT_LE(now, previous + allowance) << "e " << e << " mu " << mu << " g " << g << " step " << step;
+    previous = now;
+    previous_keys = keys;
+  }
+  EXPECT_FALSE(stepper.overflow);
+  EXPECT_TRUE(stepper.all_converged);
+}
+
+// The cases that hold as stated: without gravity (mu = 0.5 only with e = 0.5), and with gravity for e = 1.
+TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
+  struct Case {
+    double e, mu;
+    bool gravity;
+  };
+  for (const Case c : {Case{0.0, 0.0, false}, Case{0.5, 0.0, false}, Case{0.5, 0.5, false},
+                       Case{1.0, 0.0, false}, Case{1.0, 0.0, true}}) {
+    expect_energy_never_increases(c.e, c.mu, c.gravity);
+    if (HasFatalFailure()) return;
+  }
+}
+
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other seven cases.
+// (1) g on, mu = 0, e = 0 and 0.5: E rises by up to 1.5e-7 and 7e-7 E0 in steps without new contacts.
+// The velocity solve never gains (at most +4e-15 J per solve); the gain is the split-impulse position
+// projection: e.g. e = 0 step 1442, an icosahedron resting on an edge on the floor and leaning on a wall
+// (frictionless, slumping at 3.7 cm/s) is lifted 4.18e-6 m per step (+2.05e-5 J) while the velocity solve
+// takes 1.97e-5 J, +8.6e-7 J = 4e-8 E0 per step for tens of steps. The projection returns m g times the
+// depth it removes; the solve removes the kinetic energy of the approach at the contacts; the two agree
+// only for a body at rest in steady state, so the "m g s per new contact" allowance of collision.md §3 #5
+// does not cover persistent contacts (beta = 1 instead of 0.6 still gains 2e-7 E0).
+// (2) mu = 0.5 (e = 0 with g off, every e with g on): energy holds, but 1 to 150 of the 2,000 steps have a
+// solve that ends in a PGS limit cycle with friction (the contact-velocity change stays at 5e-8 of the
+// largest impulse per sweep for 1,000 sweeps), so all_converged fails.
+TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxWithGravityOrFriction) {
+  struct Case {
+    double e, mu;
+    bool gravity;
+  };
+  for (const Case c :
+       {Case{0.0, 0.0, true}, Case{0.5, 0.0, true}, Case{0.0, 0.5, false}, Case{0.0, 0.5, true},
+        Case{0.5, 0.5, true}, Case{1.0, 0.5, false}, Case{1.0, 0.5, true}}) {
+    expect_energy_never_increases(c.e, c.mu, c.gravity);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "engine/collision.hpp"
@@ -271,6 +272,67 @@ TEST(CollisionSolver, FlatAndNearDuplicateManifoldsMatchTheDenseLcpAtDefaultSett
       EXPECT_NEAR(omega_O[k], u_ref[3 + k], 1e-9 * scale) << "problem " << problem;
     }
   }
+}
+
+// §3 #5 at one impact: with friction, restitution that returned only the normal impulse could gain energy
+// (an off-centre contact couples the normal and tangential rows). Returning e times the whole compression
+// impulse changes the kinetic energy by (1 + e) lambda.w - (1 - e^2) lambda.A.lambda / 2 with lambda.w <= 0
+// (complementarity; friction opposes the slip), so KE never increases for e <= 1, and with e = 1 it is
+// conserved when the contact sticks (w = 0). Random boxes striking a static plate with a corner.
+TEST(CollisionSolver, FrictionalRestitutionNeverGainsEnergy) {
+  Uniform uniform{11};
+  int sticking = 0;
+  for (int problem = 0; problem < 40; ++problem) {
+    for (const double e : {0.5, 1.0}) {
+      ContactSettings settings;
+      settings.restitution = e;
+      settings.friction = problem % 2 ? 0.5 : 2.0;  // 2.0: most impacts stick
+      settings.max_iterations = 100000;
+      settings.tolerance = 1e-15;  // the bound is for the converged impulses
+      engine::CollisionWorld world(settings);
+      world.add_body(make_box(Vec3(1.0, 1.0, 1.0)));
+      const Vec3 size(0.4, 0.2, 0.1);
+      world.add_body(make_box(size));
+      std::vector<CollisionBody> bodies(2);
+      const double mass = uniform(0.5, 3.0);
+      bodies[1] = dynamic_body(Vec3::Zero(), mass, box_inertia(mass, size));
+      bodies[1].q_OB =
+          Eigen::Quaterniond(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized();
+      bodies[1].v_BO_O_m_s = Vec3(uniform(-2.0, 2.0), uniform(-2.0, 2.0), -uniform(0.5, 2.0));
+      bodies[1].omega_B_rad_s = uniform.vec(-10.0, 10.0);
+      // The lowest corner touches the static plate there (normal +z, plate -> box; resolve uses only the
+      // contact, not the meshes).
+      Vec3 corner = Vec3::Zero();
+      for (int k = 0; k < 8; ++k) {
+        const Vec3 c(k & 1 ? 0.2 : -0.2, k & 2 ? 0.1 : -0.1, k & 4 ? 0.05 : -0.05);
+        const Vec3 c_O = bodies[1].q_OB * c;
+        if (c_O.z() < corner.z()) corner = c_O;
+      }
+      Contact contact;
+      contact.body_a = 0;
+      contact.body_b = 1;
+      contact.point_O_m = corner;
+      contact.normal_O = Vec3::UnitZ();
+      contact.separation_m = 0.0;
+      const auto contact_velocity = [&] {
+        return Vec3(bodies[1].v_BO_O_m_s + (bodies[1].q_OB * bodies[1].omega_B_rad_s).cross(corner));
+      };
+      const Vec3 approach = contact_velocity();
+      if (approach.z() >= 0.0) continue;  // not approaching
+      const double ke0 = kinetic_energy(bodies);
+      const auto report = world.resolve(bodies, std::span<const Contact>(&contact, 1), 1e-3);
+      ASSERT_TRUE(report.converged) << "problem " << problem;
+      const double ke1 = kinetic_energy(bodies);
+      EXPECT_LE(ke1, ke0 * (1 + 1e-12)) << "problem " << problem << " e " << e;
+      // Sticking (the contact velocity leaves at -e times its approach): lambda.w = 0, so with e = 1 the
+      // energy is kept exactly.
+      if (e == 1.0 && (contact_velocity() + approach).norm() <= 1e-9 * approach.norm()) {
+        EXPECT_NEAR(ke1, ke0, 1e-9 * ke0) << "problem " << problem;
+        ++sticking;
+      }
+    }
+  }
+  EXPECT_GE(sticking, 5);
 }
 
 // §3 #2: equal masses, e = 1, head-on: velocities swap. Boxes (face to face) rather than polygonal spheres,

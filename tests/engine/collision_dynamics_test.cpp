@@ -166,14 +166,16 @@ TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
 // KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other seven cases.
 // (1) g on, mu = 0, e = 0 and 0.5: E rises by up to 1.5e-7 and 7e-7 E0 in steps without new contacts.
 // The velocity solve never gains (at most +4e-15 J per solve); the gain is the split-impulse position
-// projection: e.g. e = 0 step 1442, an icosahedron resting on an edge on the floor and leaning on a wall
-// (frictionless, slumping at 3.7 cm/s) is lifted 4.18e-6 m per step (+2.05e-5 J) while the velocity solve
-// takes 1.97e-5 J, +8.6e-7 J = 4e-8 E0 per step for tens of steps. The projection returns m g times the
-// depth it removes; the solve removes the kinetic energy of the approach at the contacts; the two agree
-// only for a body at rest in steady state, so the "m g s per new contact" allowance of collision.md §3 #5
-// does not cover persistent contacts (beta = 1 instead of 0.6 still gains 2e-7 E0).
-// (2) mu = 0.5 (e = 0 with g off, every e with g on): energy holds, but 1 to 150 of the 2,000 steps have a
-// solve that ends in a PGS limit cycle with friction (the contact-velocity change stays at 5e-8 of the
+// projection. E.g. e = 0 step 1442: an icosahedron (0.5 kg) on an edge on the floor, leaning on a wall and
+// slumping at 3.7 cm/s. The floor carries sum(lambda)/dt = 4.15 N of its weight m g = 4.905 N (it is
+// accelerating down); the projection lifts its contact points 4.74e-6 m and its centre 4.18e-6 m. Its work
+// against the contact loads, sum(lambda lift)/dt = 1.968e-5 J, equals what the velocity solve took
+// (1.966e-5 J), but the body is lifted against its whole weight: m g dz = 2.052e-5 J, a net +8.6e-7 J
+// = 4e-8 E0 per step, for tens of steps (beta = 1 instead of 0.6 still gains 2e-7 E0). The "m g s per new
+// contact" allowance of collision.md §3 #5 only covers a body at rest; bounding the projection's
+// potential energy needs the external acceleration, which resolve is not given.
+// (2) mu = 0.5 (e = 0 and 1 with g off, every e with g on): energy holds, but 1 to 150 of the 2,000 steps
+// have a solve that ends in a PGS limit cycle with friction (the contact-velocity change stays at 5e-8 of the
 // largest impulse per sweep for 1,000 sweeps), so all_converged fails.
 TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxWithGravityOrFriction) {
   struct Case {

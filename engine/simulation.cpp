@@ -384,13 +384,9 @@ void mark_separating_pairs(const Model& model, const State& state, Workspace& wo
   workspace.collision_world().set_ignored_pairs(workspace.separating_pairs);
 }
 
-/// [m/s] a contact of a separating pair closing faster than this ends the pair's exemption: above the
-/// rounding of the identical velocities the parts inherit at the split, far below any approach that matters.
-constexpr double kClosingSpeed_m_s = 1e-6;
-
 /// Drops the separating pairs whose shapes are now apart by more than the contact margin (no contact
-/// within it, found with only the pair's two bodies enabled), whose contacts close, or of which a body is
-/// gone: they collide again from here on.
+/// within it, found with only the pair's two bodies enabled), or of which a body is gone: they collide
+/// again from here on.
 void rejoin_separated_pairs(const Model& model, const State& state, Workspace& workspace) {
   if (workspace.separating_pairs.empty()) return;
   workspace.sync(state);
@@ -414,17 +410,7 @@ void rejoin_separated_pairs(const Model& model, const State& state, Workspace& w
         bodies[i].enabled = bodies[i].enabled && (i == a || i == b);
       world.set_ignored_pairs({});
       const ContactReport found = world.find_contacts(bodies, buffers.contacts);
-      // Pushed together (the equipped bay into the cap that its drag holds back), the pair collides again:
-      // left out, the bodies would pass through each other and crush whatever lies between them.
-      const auto closing = [&](const Contact& contact) {
-        const auto point_velocity = [&](const CollisionBody& body) -> Vec3 {
-          return body.v_BO_O_m_s + (body.q_OB * body.omega_B_rad_s).cross(contact.point_O_m - body.r_BO_O_m);
-        };
-        return (point_velocity(bodies[b]) - point_velocity(bodies[a])).dot(contact.normal_O) <
-               -kClosingSpeed_m_s;
-      };
-      const bool approaching = std::any_of(buffers.contacts.begin(), buffers.contacts.end(), closing);
-      touching = (found.overflow || !buffers.contacts.empty()) && !approaching;
+      touching = found.overflow || !buffers.contacts.empty();
       fill_collision_bodies(model, state, buffers);
     }
     if (touching) pairs[kept++] = pair;

@@ -35,7 +35,8 @@ struct ContactSettings {
   double restitution = 0.5;  ///< [-] coefficient of restitution e (Newton, on the normal velocity)
   double friction = 0.0;     ///< [-] Coulomb coefficient mu (0 = frictionless)
   int max_iterations = 50;   ///< [-] PGS iteration cap (velocity solve and position solve each)
-  double tolerance = 1e-10;  ///< [-] PGS convergence: largest impulse change relative to the largest impulse
+  double tolerance = 1e-10;  ///< [-] PGS convergence: largest impulse change as the bodies receive it
+                             ///< (contact-velocity change / k per sweep) relative to the largest impulse
   enum class Stabilisation {
     baumgarte,     ///< penetration beyond the slop pushed out through a bias on the real velocity
     split_impulse  ///< penetration removed by pseudo-velocities moving the poses; real velocities untouched

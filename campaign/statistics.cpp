@@ -256,6 +256,22 @@ Interval clopper_pearson(std::int64_t successes, std::int64_t trials, double con
   return interval;
 }
 
+namespace {
+
+/// The central `confidence` interval of each statistic's bootstrap replicates (`replicates` holds them as
+/// [statistic][resample], `resamples` per statistic; sorted in place): type-7 percentiles of the tails.
+void percentile_intervals_of_replicates(std::vector<double>& replicates, std::size_t resamples,
+                                        double confidence, std::vector<Interval>& intervals) {
+  const double tail = 0.5 * (1.0 - confidence);
+  for (std::size_t s = 0; s < intervals.size(); ++s) {
+    const std::span<double> column(replicates.data() + s * resamples, resamples);
+    std::sort(column.begin(), column.end());
+    intervals[s] = {percentile_type7(column, tail), percentile_type7(column, 1.0 - tail)};
+  }
+}
+
+}  // namespace
+
 std::vector<Interval> bootstrap_intervals(std::span<const double> values, const SampleStatistics& statistics,
                                           std::size_t statistic_count, const BootstrapSettings& settings) {
   std::vector<Interval> intervals(statistic_count);
@@ -271,12 +287,7 @@ std::vector<Interval> bootstrap_intervals(std::span<const double> values, const 
     statistics(sample, result);
     for (std::size_t s = 0; s < statistic_count; ++s) replicates[s * resamples + r] = result[s];
   }
-  const double tail = 0.5 * (1.0 - settings.confidence);
-  for (std::size_t s = 0; s < statistic_count; ++s) {
-    const std::span<double> column(replicates.data() + s * resamples, resamples);
-    std::sort(column.begin(), column.end());
-    intervals[s] = {percentile_type7(column, tail), percentile_type7(column, 1.0 - tail)};
-  }
+  percentile_intervals_of_replicates(replicates, resamples, settings.confidence, intervals);
   return intervals;
 }
 
@@ -326,12 +337,7 @@ std::vector<Interval> bootstrap_percentile_intervals(std::span<const double> val
     for (std::size_t s = 0; s < statistic_count; ++s)
       replicates[s * resamples + r] = type7(n, probabilities[s], order_statistic);
   }
-  const double tail = 0.5 * (1.0 - settings.confidence);
-  for (std::size_t s = 0; s < statistic_count; ++s) {
-    const std::span<double> column(replicates.data() + s * resamples, resamples);
-    std::sort(column.begin(), column.end());
-    intervals[s] = {percentile_type7(column, tail), percentile_type7(column, 1.0 - tail)};
-  }
+  percentile_intervals_of_replicates(replicates, resamples, settings.confidence, intervals);
   return intervals;
 }
 

@@ -35,6 +35,36 @@ double brute_force_distance(const TriangleMesh& mesh_a, const CollisionBody& a, 
   return least;
 }
 
+/// Seeded draws for the oracle tests: numbers uniform in [-1, 1), and vectors of a given length along the
+/// direction of a point uniform in the cube [-1, 1)^3 (not uniform on the sphere; any spread serves here).
+struct RandomVectors {
+  std::mt19937_64 random;
+  std::uniform_real_distribution<double> unit{-1.0, 1.0};
+  explicit RandomVectors(std::uint64_t seed) : random(seed) {}
+  double operator()() { return unit(random); }  ///< uniform in [-1, 1)
+  Vec3 vector(double length) {
+    const Vec3 v(unit(random), unit(random), unit(random));
+    return length * v.normalized();
+  }
+};
+
+/// Whether the exact distance between the two meshes stays at or above `guaranteed_m` at `samples` + 1 times
+/// in [0, toi_s] as both bodies move by advance_pose.
+::testing::AssertionResult stays_apart(const TriangleMesh& mesh_a, const TriangleMesh& mesh_b,
+                                       const std::vector<CollisionBody>& bodies, double toi_s, int samples,
+                                       double guaranteed_m) {
+  for (int k = 0; k <= samples; ++k) {
+    const double t_s = toi_s * k / samples;
+    std::vector<CollisionBody> moved = bodies;
+    for (CollisionBody& body : moved) advance_pose(body, t_s);
+    const double distance_m = brute_force_distance(mesh_a, moved[0], mesh_b, moved[1]);
+    if (distance_m < guaranteed_m - 1e-12)
+      return ::testing::AssertionFailure()
+             << "distance " << distance_m << " m at " << t_s << " s of " << toi_s << " s";
+  }
+  return ::testing::AssertionSuccess();
+}
+
 // Conservative advancement guarantees that a pair farther apart than skin + margin at the start stays
 // farther apart than skin + margin/2 until the returned time (engine/collision.hpp time_of_impact). Oracle:
 // the exact distance, by brute force over all triangle pairs, at 100 times along the same motion
@@ -45,12 +75,7 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfASpinningCapsule) {
   const TriangleMesh plate = make_plate(1.0, 2);
   ContactSettings settings;
   const double guaranteed_m = settings.skin_m + 0.5 * settings.margin_m;
-  std::mt19937_64 random(20261214);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  const auto random_vector = [&](double length) {
-    Vec3 v(unit(random), unit(random), unit(random));
-    return (length * v.normalized()).eval();
-  };
+  RandomVectors unit(20261214);
   int impacts = 0;
   for (int trial = 0; trial < 40; ++trial) {
     CollisionWorld world(settings);
@@ -58,22 +83,17 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfASpinningCapsule) {
     world.add_body(capsule);
     std::vector<CollisionBody> bodies(2);
     bodies[0].inverse_mass_1_kg = 0.0;  // the plate is static
-    bodies[1] = dynamic_body(Vec3(0.1 * unit(random), 0.1 * unit(random), 0.2 + 0.05 * unit(random)), 4.0,
+    bodies[1] = dynamic_body(Vec3(0.1 * unit(), 0.1 * unit(), 0.2 + 0.05 * unit()), 4.0,
                              box_inertia(4.0, Vec3(0.3, 0.3, 0.4)));
-    bodies[1].q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
-    bodies[1].v_BO_O_m_s = random_vector(5.0 * std::abs(unit(random)));
+    bodies[1].q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(), unit.vector(1.0)));
+    bodies[1].v_BO_O_m_s = unit.vector(5.0 * std::abs(unit()));
     bodies[1].v_BO_O_m_s.z() = -std::abs(bodies[1].v_BO_O_m_s.z());  // towards the plate
-    bodies[1].omega_B_rad_s = random_vector(40.0 * std::abs(unit(random)));
+    bodies[1].omega_B_rad_s = unit.vector(40.0 * std::abs(unit()));
     const double start_m = brute_force_distance(plate, bodies[0], capsule, bodies[1]);
     if (start_m <= settings.skin_m + settings.margin_m) continue;  // starts touching: another guarantee
     const ToiResult toi = world.time_of_impact(bodies, 0.1);
     if (toi.time_s < 0.1) ++impacts;
-    for (int k = 0; k <= 100; ++k) {
-      std::vector<CollisionBody> moved = bodies;
-      advance_pose(moved[1], toi.time_s * k / 100.0);
-      ASSERT_GE(brute_force_distance(plate, moved[0], capsule, moved[1]), guaranteed_m - 1e-12)
-          << "trial " << trial << " at " << toi.time_s * k / 100.0 << " s of " << toi.time_s << " s";
-    }
+    ASSERT_TRUE(stays_apart(plate, capsule, bodies, toi.time_s, 100, guaranteed_m)) << "trial " << trial;
   }
   EXPECT_GT(impacts, 10);  // the oracle really saw impacts, not only misses
 }
@@ -87,43 +107,32 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   const TriangleMesh box = make_bay(1.0, 2);
   ContactSettings settings;
   const double guaranteed_m = settings.skin_m + 0.5 * settings.margin_m;
-  std::mt19937_64 random(1214);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  const auto random_vector = [&](double length) {
-    Vec3 v(unit(random), unit(random), unit(random));
-    return (length * v.normalized()).eval();
-  };
+  RandomVectors unit(1214);
   int impacts = 0;
   for (int trial = 0; trial < 30; ++trial) {
     const bool box_first = trial % 2 == 0;
     CollisionWorld world(settings);
-    world.add_body(box_first ? box : capsule);
-    world.add_body(box_first ? capsule : box);
+    const TriangleMesh& first = box_first ? box : capsule;
+    const TriangleMesh& second = box_first ? capsule : box;
+    world.add_body(first);
+    world.add_body(second);
     CollisionBody host = dynamic_body(Vec3(0.3, -0.2, 0.1), 500.0, box_inertia(500.0, Vec3(1.0, 1.0, 1.0)));
-    host.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
-    host.v_BO_O_m_s = random_vector(2.0);
-    host.omega_B_rad_s = random_vector(5.0 * std::abs(unit(random)));
-    const Vec3 offset_O = host.q_OB * Vec3(0.25 * unit(random), 0.25 * unit(random), 0.25 * unit(random));
+    host.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(), unit.vector(1.0)));
+    host.v_BO_O_m_s = unit.vector(2.0);
+    host.omega_B_rad_s = unit.vector(5.0 * std::abs(unit()));
+    const Vec3 offset_O = host.q_OB * Vec3(0.25 * unit(), 0.25 * unit(), 0.25 * unit());
     CollisionBody rebr = dynamic_body(host.r_BO_O_m + offset_O, 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
-    rebr.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(random), random_vector(1.0)));
+    rebr.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(), unit.vector(1.0)));
     rebr.v_BO_O_m_s = host.v_BO_O_m_s + (host.q_OB * host.omega_B_rad_s).cross(offset_O) +
-                      random_vector(3.0 * std::abs(unit(random)));
-    rebr.omega_B_rad_s = random_vector(40.0 * std::abs(unit(random)));
+                      unit.vector(3.0 * std::abs(unit()));
+    rebr.omega_B_rad_s = unit.vector(40.0 * std::abs(unit()));
     std::vector<CollisionBody> bodies =
         box_first ? std::vector<CollisionBody>{host, rebr} : std::vector<CollisionBody>{rebr, host};
-    const auto distance = [&](const std::vector<CollisionBody>& state) {
-      return box_first ? brute_force_distance(box, state[0], capsule, state[1])
-                       : brute_force_distance(capsule, state[0], box, state[1]);
-    };
-    if (distance(bodies) <= settings.skin_m + settings.margin_m) continue;
+    if (brute_force_distance(first, bodies[0], second, bodies[1]) <= settings.skin_m + settings.margin_m)
+      continue;
     const ToiResult toi = world.time_of_impact(bodies, 0.2);
     if (toi.time_s < 0.2) ++impacts;
-    for (int k = 0; k <= 60; ++k) {
-      std::vector<CollisionBody> moved = bodies;
-      for (CollisionBody& body : moved) advance_pose(body, toi.time_s * k / 60.0);
-      ASSERT_GE(distance(moved), guaranteed_m - 1e-12)
-          << "trial " << trial << " at " << toi.time_s * k / 60.0 << " s of " << toi.time_s << " s";
-    }
+    ASSERT_TRUE(stays_apart(first, second, bodies, toi.time_s, 60, guaranteed_m)) << "trial " << trial;
   }
   EXPECT_GT(impacts, 10);
 }
@@ -145,13 +154,8 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfAWallSweepingIntoACapsule) {
   bodies[1] = dynamic_body(Vec3(0.0, 0.5, 1.15), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
   const ToiResult toi = world.time_of_impact(bodies, 0.4);
   EXPECT_LT(toi.time_s, 0.221);
-  for (int k = 0; k <= 200; ++k) {
-    std::vector<CollisionBody> moved = bodies;
-    for (CollisionBody& body : moved) advance_pose(body, toi.time_s * k / 200.0);
-    ASSERT_GE(brute_force_distance(plate, moved[0], capsule, moved[1]),
-              settings.skin_m + 0.5 * settings.margin_m - 1e-12)
-        << "at " << toi.time_s * k / 200.0 << " s of " << toi.time_s << " s";
-  }
+  EXPECT_TRUE(
+      stays_apart(plate, capsule, bodies, toi.time_s, 200, settings.skin_m + 0.5 * settings.margin_m));
 }
 
 // A round body spinning in place next to a wall, its axis parallel to the wall: its surface moves along the

@@ -275,6 +275,49 @@ TriangleMesh random_soup(std::mt19937& rng, int count) {
   return mesh;
 }
 
+/// Appends the triangles of `mesh` posed at (R, r) in O, as the oracle takes them.
+void append_posed_triangles(const TriangleMesh& mesh, const Mat3& R, const Vec3& r,
+                            std::vector<std::array<Vec3, 3>>& triangles_O) {
+  for (const auto& t : mesh.triangles) {
+    triangles_O.push_back(
+        {R * mesh.vertices_m[t[0]] + r, R * mesh.vertices_m[t[1]] + r, R * mesh.vertices_m[t[2]] + r});
+  }
+}
+
+/// Counts of one oracle comparison (summed over trials).
+struct OracleTally {
+  std::size_t compared = 0;  ///< flags checked against an unambiguous oracle answer
+  std::size_t hits = 0;      ///< of those, shadowed
+  std::size_t cast = 0;      ///< rays compute_shadowed reports as cast
+  std::size_t traced = 0;    ///< rays it handed to Embree
+};
+
+/// One flow direction: compute_shadowed for `body` (posed at R, r; rays lifted by `lift_m` as documented),
+/// then every ray it answers checked against the oracle (windward rays upstream, with `all_panels` leeward
+/// rays along the panel normal). Mismatches are test failures naming `trial` and the panel.
+void check_flow_against_oracle(ShadowScene& scene, int body, const PanelSet& panels, const Mat3& R,
+                               const Vec3& r, double lift_m,
+                               const std::vector<std::array<Vec3, 3>>& triangles_O, const Vec3& flow_B,
+                               bool all_panels, int trial, std::vector<std::uint8_t>& flags,
+                               OracleTally& tally) {
+  std::size_t traced_now = 0;
+  tally.cast +=
+      scene.compute_shadowed(body, panels, flow_B, flags,
+                             all_panels ? ShadowRays::all_panels : ShadowRays::windward_only, &traced_now);
+  tally.traced += traced_now;
+  for (std::size_t i = 0; i < panels.normal.size(); ++i) {
+    const bool windward = panels.normal[i].dot(flow_B) < 0.0;
+    if (!windward && !all_panels) continue;
+    const Vec3 origin = R * (panels.centroid_m[i] + lift_m * panels.normal[i]) + r;
+    const Vec3 direction = windward ? Vec3(-(R * flow_B)) : Vec3(R * panels.normal[i]);
+    const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
+    if (expected.ambiguous) continue;
+    ++tally.compared;
+    tally.hits += expected.hit ? 1 : 0;
+    EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
+  }
+}
+
 TEST(ShadowScene, AgreesWithBruteForceOracle) {
   // Two random triangle soups (self-shadowing and mutual shadowing) at random poses, many flow directions;
   // the oracle reproduces the documented ray: origin lifted along the normal by 1e-5 of the body scale.
@@ -292,13 +335,7 @@ TEST(ShadowScene, AgreesWithBruteForceOracle) {
 
   std::vector<std::array<Vec3, 3>> triangles_O;
   const std::array<const TriangleMesh*, 2> meshes{&soup_a, &soup_b};
-  for (std::size_t k = 0; k < 2; ++k) {
-    for (const auto& t : meshes[k]->triangles) {
-      triangles_O.push_back({R[k] * meshes[k]->vertices_m[t[0]] + r[k],
-                             R[k] * meshes[k]->vertices_m[t[1]] + r[k],
-                             R[k] * meshes[k]->vertices_m[t[2]] + r[k]});
-    }
-  }
+  for (std::size_t k = 0; k < 2; ++k) append_posed_triangles(*meshes[k], R[k], r[k], triangles_O);
   const PanelSet panels = compute_panels(soup_a);
   double body_radius = 0.0;
   for (const Vec3& v : soup_a.vertices_m) body_radius = std::max(body_radius, v.norm());
@@ -597,51 +634,30 @@ TEST(ShadowScene, BoundsTestAgreesWithBruteForceOracle) {
     const Vec3 direction = Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)).normalized();
     const Vec3 r = r_ball + uniform(2.5, 4.0) * direction;
     scene.set_pose(scene.add_body(box), R, r);
-    for (const auto& t : box.triangles) {
-      triangles_O.push_back(
-          {R * box.vertices_m[t[0]] + r, R * box.vertices_m[t[1]] + r, R * box.vertices_m[t[2]] + r});
-    }
+    append_posed_triangles(box, R, r, triangles_O);
   }
   scene.commit();
   double body_radius = 0.0;
   for (const Vec3& v : sphere.vertices_m) body_radius = std::max(body_radius, v.norm());
   const double lift = 1e-5 * (body_radius + r_ball.norm());
 
-  std::size_t compared = 0;
-  std::size_t hits = 0;
-  std::size_t cast = 0;
-  std::size_t traced = 0;
+  OracleTally tally;
   std::vector<std::uint8_t> flags(panels.normal.size());
   for (int trial = 0; trial < 60; ++trial) {
     const double z = uniform(-1.0, 1.0);
     const double phi = uniform(0.0, 2.0 * pi);
     const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
-    const bool all_panels = trial % 2 == 1;
-    std::size_t traced_now = 0;
-    cast +=
-        scene.compute_shadowed(ball, panels, flow_B, flags,
-                               all_panels ? ShadowRays::all_panels : ShadowRays::windward_only, &traced_now);
-    traced += traced_now;
-    for (std::size_t i = 0; i < panels.normal.size(); ++i) {
-      const bool windward = panels.normal[i].dot(flow_B) < 0.0;
-      if (!windward && !all_panels) continue;
-      const Vec3 origin = R_ball * (panels.centroid_m[i] + lift * panels.normal[i]) + r_ball;
-      const Vec3 direction = windward ? Vec3(-(R_ball * flow_B)) : Vec3(R_ball * panels.normal[i]);
-      const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
-      if (expected.ambiguous) continue;
-      ++compared;
-      hits += expected.hit ? 1 : 0;
-      EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
-    }
+    check_flow_against_oracle(scene, ball, panels, R_ball, r_ball, lift, triangles_O, flow_B, trial % 2 == 1,
+                              trial, flags, tally);
   }
-  RecordProperty("compared", static_cast<int>(compared));
-  RecordProperty("hits", static_cast<int>(hits));
-  RecordProperty("cast", static_cast<int>(cast));
-  RecordProperty("traced", static_cast<int>(traced));
-  EXPECT_GT(compared, 10000u);
-  EXPECT_GT(hits, compared / 200);  // the boxes do shadow the sphere
-  EXPECT_LT(traced, cast);          // and the bounds test cleared some rays
-  EXPECT_GT(traced, cast / 50);
+  RecordProperty("compared", static_cast<int>(tally.compared));
+  RecordProperty("hits", static_cast<int>(tally.hits));
+  RecordProperty("cast", static_cast<int>(tally.cast));
+  RecordProperty("traced", static_cast<int>(tally.traced));
+  EXPECT_GT(tally.compared, 10000u);
+  EXPECT_GT(tally.hits, tally.compared / 200);  // the boxes do shadow the sphere
+  EXPECT_LT(tally.traced, tally.cast);          // and the bounds test cleared some rays
+  EXPECT_GT(tally.traced, tally.cast / 50);
 }
 
 TEST(ShadowScene, SelfClearanceAgreesWithBruteForceOracle) {
@@ -664,47 +680,26 @@ TEST(ShadowScene, SelfClearanceAgreesWithBruteForceOracle) {
     scene.set_pose(body, R, r);
     scene.commit();
     std::vector<std::array<Vec3, 3>> triangles_O;
-    for (const auto& t : mesh.triangles) {
-      triangles_O.push_back(
-          {R * mesh.vertices_m[t[0]] + r, R * mesh.vertices_m[t[1]] + r, R * mesh.vertices_m[t[2]] + r});
-    }
+    append_posed_triangles(mesh, R, r, triangles_O);
     double body_radius = 0.0;
     for (const Vec3& v : mesh.vertices_m) body_radius = std::max(body_radius, v.norm());
     const double lift = 1e-5 * (body_radius + r.norm());
-    std::size_t compared = 0;
-    std::size_t hits = 0;
-    std::size_t cast = 0;
-    std::size_t traced = 0;
+    OracleTally tally;
     std::vector<std::uint8_t> flags(panels.normal.size());
     for (int trial = 0; trial < 20; ++trial) {
       const double z = uniform(-1.0, 1.0);
       const double phi = uniform(0.0, 2.0 * pi);
       const Vec3 flow_B(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
-      const bool all_panels = trial % 2 == 1;
-      std::size_t traced_now = 0;
-      cast += scene.compute_shadowed(body, panels, flow_B, flags,
-                                     all_panels ? ShadowRays::all_panels : ShadowRays::windward_only,
-                                     &traced_now);
-      traced += traced_now;
-      for (std::size_t i = 0; i < panels.normal.size(); ++i) {
-        const bool windward = panels.normal[i].dot(flow_B) < 0.0;
-        if (!windward && !all_panels) continue;
-        const Vec3 origin = R * (panels.centroid_m[i] + lift * panels.normal[i]) + r;
-        const Vec3 direction = windward ? Vec3(-(R * flow_B)) : Vec3(R * panels.normal[i]);
-        const OracleHit expected = oracle_occluded(origin, direction, triangles_O);
-        if (expected.ambiguous) continue;
-        ++compared;
-        hits += expected.hit ? 1 : 0;
-        EXPECT_EQ(flags[i] != 0, expected.hit) << "trial " << trial << " panel " << i;
-      }
+      check_flow_against_oracle(scene, body, panels, R, r, lift, triangles_O, flow_B, trial % 2 == 1, trial,
+                                flags, tally);
     }
-    RecordProperty("cast", static_cast<int>(cast));
-    RecordProperty("traced", static_cast<int>(traced));
-    RecordProperty("hits", static_cast<int>(hits));
-    EXPECT_GT(compared, cast * 9 / 10);
-    EXPECT_GT(hits, 0u);
-    EXPECT_LT(traced, cast);  // the clear panels' rays were not traced
-    EXPECT_GT(traced, 0u);    // the others were
+    RecordProperty("cast", static_cast<int>(tally.cast));
+    RecordProperty("traced", static_cast<int>(tally.traced));
+    RecordProperty("hits", static_cast<int>(tally.hits));
+    EXPECT_GT(tally.compared, tally.cast * 9 / 10);
+    EXPECT_GT(tally.hits, 0u);
+    EXPECT_LT(tally.traced, tally.cast);  // the clear panels' rays were not traced
+    EXPECT_GT(tally.traced, 0u);          // the others were
   }
 }
 

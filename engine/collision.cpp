@@ -30,10 +30,10 @@ struct CollisionWorld::Impl {
   mutable std::vector<int> cluster_seed;
   mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
   mutable collision_detail::ContactSolver solver;
-  std::vector<std::array<int, 2>> ignored_pairs;
-  bool ignored(std::size_t a, std::size_t b) const {
+  std::vector<std::array<int, 2>> interface_pairs;
+  bool is_interface(std::size_t a, std::size_t b) const {
     const std::array<int, 2> pair{static_cast<int>(a), static_cast<int>(b)};
-    return std::find(ignored_pairs.begin(), ignored_pairs.end(), pair) != ignored_pairs.end();
+    return std::find(interface_pairs.begin(), interface_pairs.end(), pair) != interface_pairs.end();
   }
 };
 
@@ -53,8 +53,8 @@ std::size_t CollisionWorld::body_count() const {
   return impl_->shapes.size();
 }
 
-void CollisionWorld::set_ignored_pairs(std::span<const std::array<int, 2>> pairs) {
-  impl_->ignored_pairs.assign(pairs.begin(), pairs.end());
+void CollisionWorld::set_interface_pairs(std::span<const std::array<int, 2>> pairs) {
+  impl_->interface_pairs.assign(pairs.begin(), pairs.end());
 }
 
 int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
@@ -267,7 +267,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
   const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
   for (std::size_t ia = 0; ia < n; ++ia) {
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
-      if (!can_interact(bodies[ia], bodies[ib]) || impl_->ignored(ia, ib)) continue;
+      if (!can_interact(bodies[ia], bodies[ib])) continue;
       // The larger body is the frame body A: the rotating-frame bounds (RelativeMotion) are tight for a
       // small body carried by a tumbling host, and loose the other way round.
       const bool swap = impl_->shapes[ib].bounding_radius_m > impl_->shapes[ia].bounding_radius_m;
@@ -283,6 +283,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double centre_gap =
           (b0.r_BO_O_m - a0.r_BO_O_m).norm() - sa.bounding_radius_m - sb.bounding_radius_m - contact_band_m;
       if (centre_gap > bound * horizon_s) continue;
+      const bool interface = impl_->is_interface(ia, ib);
       ++result.pairs_tested;
       // Triangle pairs separated by more than the band now are stopped when they reach the band
       // [skin + m/2, skin + 3m/4]. Pairs within the band now (touching features, kept apart by their
@@ -293,7 +294,10 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       }
       const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
       const double free_tolerance_m = 0.25 * settings_.margin_m;
-      const double deep_m = 1e-12 * (1.0 + sa.bounding_radius_m);
+      // Triangles that meet have no distance to advance on. At a broken joint's flush interface no pair
+      // within the contact band is advanced on: the faces there are in contact, which keeps them apart,
+      // and they jitter about the skin as the contacts push (stopping each approach would cut the steps).
+      const double deep_m = interface ? contact_band_m : 1e-12 * (1.0 + sa.bounding_radius_m);
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
         ++result.deep_pairs;  // some triangles already meet: those pairs have no distance to advance on
       }
@@ -398,9 +402,13 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a = bodies[ia];
       const CollisionBody& b = bodies[ib];
-      if (!can_interact(a, b) || impl_->ignored(ia, ib)) continue;
+      if (!can_interact(a, b)) continue;
+      const bool interface = impl_->is_interface(ia, ib);
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
+      // [m] below this triangle distance the closest points give no direction (the triangles meet; or, at a
+      // flush interface, lie within the skin, where a rounded dimension leaves µm steps and overlaps).
+      const double meet_m = interface ? settings_.skin_m : 1e-12 * (1.0 + sa.bounding_radius_m);
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
@@ -421,7 +429,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             ++report.candidates;
             const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
               Vec3 normal_a;
-              if (distance_m > 1e-12 * (1.0 + sa.bounding_radius_m)) {
+              if (distance_m > meet_m) {
                 normal_a = (on_b - on_a) / distance_m;
                 // Ghost contact (reference/collision.md §1.1, internal edges): the closest point lies on an
                 // internal edge or vertex of a nearly flat region and the direction leans out of the face's
@@ -436,6 +444,12 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 if (ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
                     ghost(on_b, tb, sb.features[sj], normal_b))
                   return;
+              } else if (interface) {
+                // A flush interface: opposed faces push apart along a's outward normal. Continuing faces
+                // and edge-on faces meet only along the cut's seams; their face normals (one per
+                // segment of a round cut) point along the interface, not across it.
+                if (sa.normals[si].dot(normal_b) > -cos_angle) return;
+                normal_a = sa.normals[si];
               } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
                 const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
                 normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
@@ -458,16 +472,19 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             // Faces nearly parallel within the band touch along a patch, and their closest points are not
             // unique (rounding picks one): the vertices of each triangle over the other's face interior
             // are contacts too, so that a manifold always gets the corners of the patch.
-            if (closest.distance_m <= 1e-12 * (1.0 + sa.bounding_radius_m)) return;
+            // At a flush interface the faces coincide: vertices on the other face's boundary are corners of
+            // the patch too.
+            if (closest.distance_m <= 1e-12 * (1.0 + sa.bounding_radius_m) && !interface) return;
+            const auto on_patch = [&](const Vec3& on, const Triangle& t, double distance_m) {
+              return collision_detail::feature_of(on, t) == 0 || (interface && distance_m <= meet_m);
+            };
             for (std::size_t k = 0; k < 3; ++k) {
               const Vec3 on_a = collision_detail::closest_point_on_triangle(tb[k], ta);
               const double d_b = (tb[k] - on_a).norm();
-              if (d_b <= band_m && tb[k] != closest.on_b && collision_detail::feature_of(on_a, ta) == 0)
-                add(on_a, tb[k], d_b);
+              if (d_b <= band_m && tb[k] != closest.on_b && on_patch(on_a, ta, d_b)) add(on_a, tb[k], d_b);
               const Vec3 on_b = collision_detail::closest_point_on_triangle(ta[k], tb);
               const double d_a = (ta[k] - on_b).norm();
-              if (d_a <= band_m && ta[k] != closest.on_a && collision_detail::feature_of(on_b, tb) == 0)
-                add(ta[k], on_b, d_a);
+              if (d_a <= band_m && ta[k] != closest.on_a && on_patch(on_b, tb, d_a)) add(ta[k], on_b, d_a);
             }
           });
       // Clusters by normal (greedy, in traversal order, against each cluster's first contact).

@@ -154,9 +154,12 @@ class CollisionWorld {
   /// and moves the poses by it. Modifies velocities (and poses for split impulse).
   SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
 
-  /// Body pairs {a, b} (a < b) that every query leaves out (bodies separated by a failed joint while they
-  /// still touch at the former interface). Copies `pairs`; replaces the previous set.
-  void set_ignored_pairs(std::span<const std::array<int, 2>> pairs);
+  /// Body pairs {a, b} (a < b) that still touch over the former interface of a failed joint. Such a pair
+  /// collides like any other, except for triangles closer than the skin (every face of the interface at
+  /// the split): there only opposed faces make a contact, along a's outward normal, and continuing or
+  /// edge-on faces (the seams of the cut) make none; the time of impact does not advance on them. Copies
+  /// `pairs`; replaces the set.
+  void set_interface_pairs(std::span<const std::array<int, 2>> pairs);
 
   const ContactSettings& settings() const { return settings_; }
   std::size_t body_count() const;

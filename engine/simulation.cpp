@@ -357,18 +357,18 @@ double locate(const Model& model, const State& state, Workspace& workspace, Stag
   return tau;
 }
 
-/// Whether bodies a and b are a pair split apart by a failed joint that does not collide yet.
-bool is_separating(const Workspace& workspace, std::size_t a, std::size_t b) {
+/// Whether bodies a and b touch over the former interface of a failed joint.
+bool is_interface(const Workspace& workspace, std::size_t a, std::size_t b) {
   const std::array<int, 2> pair{static_cast<int>(std::min(a, b)), static_cast<int>(std::max(a, b))};
-  return std::find(workspace.separating_pairs.begin(), workspace.separating_pairs.end(), pair) !=
-         workspace.separating_pairs.end();
+  return std::find(workspace.interface_pairs.begin(), workspace.interface_pairs.end(), pair) !=
+         workspace.interface_pairs.end();
 }
 
 /// After a split (bodies from index `first_new` on are new): every pair of living bodies, one of them new,
-/// that a fired [[joint]] link connected stops colliding while it still touches (the parts of a broken
-/// joint start in flush contact over their former interface). Released bodies keep colliding.
-void mark_separating_pairs(const Model& model, const State& state, Workspace& workspace,
-                           std::size_t first_new) {
+/// that a fired [[joint]] link connected is an interface pair (its parts start in flush contact over the
+/// former interface). Released bodies are not.
+void mark_interface_pairs(const Model& model, const State& state, Workspace& workspace,
+                          std::size_t first_new) {
   StageBuffers& b = workspace.stages();
   map_components(state, b);
   for (const Link& link : model.assembly.links) {
@@ -377,47 +377,30 @@ void mark_separating_pairs(const Model& model, const State& state, Workspace& wo
     const std::size_t body_b = b.body_of[link.b];
     if (body_a == body_b || body_a >= state.bodies.size() || body_b >= state.bodies.size()) continue;
     if (body_a < first_new && body_b < first_new) continue;
-    if (is_separating(workspace, body_a, body_b)) continue;
-    workspace.separating_pairs.push_back(
+    if (is_interface(workspace, body_a, body_b)) continue;
+    workspace.interface_pairs.push_back(
         {static_cast<int>(std::min(body_a, body_b)), static_cast<int>(std::max(body_a, body_b))});
   }
-  workspace.collision_world().set_ignored_pairs(workspace.separating_pairs);
+  workspace.collision_world().set_interface_pairs(workspace.interface_pairs);
 }
 
-/// Drops the separating pairs whose shapes are now apart by more than the contact margin (no contact
-/// within it, found with only the pair's two bodies enabled), or of which a body is gone: they collide
-/// again from here on.
-void rejoin_separated_pairs(const Model& model, const State& state, Workspace& workspace) {
-  if (workspace.separating_pairs.empty()) return;
-  workspace.sync(state);
-  CollisionBuffers& buffers = workspace.collision_buffers();
-  CollisionWorld& world = workspace.collision_world();
-  fill_collision_bodies(model, state, buffers);
-  const std::span<CollisionBody> bodies(buffers.bodies.data(), state.bodies.size());
-  std::vector<std::array<int, 2>>& pairs = workspace.separating_pairs;
-  const double margin_m = model.collision.contact.margin_m;
-  std::size_t kept = 0;
-  for (std::size_t p = 0; p < pairs.size(); ++p) {
-    const std::array<int, 2> pair = pairs[p];
-    const auto a = static_cast<std::size_t>(pair[0]);
-    const auto b = static_cast<std::size_t>(pair[1]);
-    bool touching =
-        bodies[a].enabled && bodies[b].enabled &&
-        (bodies[a].r_BO_O_m - bodies[b].r_BO_O_m).norm() <=
-            state.bodies[a].model->bounding_radius_m + state.bodies[b].model->bounding_radius_m + margin_m;
-    if (touching) {
-      for (std::size_t i = 0; i < bodies.size(); ++i)
-        bodies[i].enabled = bodies[i].enabled && (i == a || i == b);
-      world.set_ignored_pairs({});
-      const ContactReport found = world.find_contacts(bodies, buffers.contacts);
-      touching = found.overflow || !buffers.contacts.empty();
-      fill_collision_bodies(model, state, buffers);
-    }
-    if (touching) pairs[kept++] = pair;
-  }
-  pairs.resize(kept);
-  buffers.contacts.clear();
-  world.set_ignored_pairs(pairs);
+/// Keeps the interface pairs that have a contact in `contacts` (this step's, within the contact margin) and
+/// drops the rest: apart by more than the margin, or a body gone, a later meeting of the two is an impact
+/// like any other. After an overflow (contacts dropped) every pair stays.
+void drop_parted_interfaces(Workspace& workspace, std::span<const Contact> contacts, bool overflow) {
+  std::vector<std::array<int, 2>>& pairs = workspace.interface_pairs;
+  if (pairs.empty() || overflow) return;
+  const auto touching = [&](const std::array<int, 2>& pair) {
+    return std::any_of(contacts.begin(), contacts.end(), [&](const Contact& contact) {
+      return std::min(contact.body_a, contact.body_b) == pair[0] &&
+             std::max(contact.body_a, contact.body_b) == pair[1];
+    });
+  };
+  const auto parted =
+      std::remove_if(pairs.begin(), pairs.end(), [&](const auto& pair) { return !touching(pair); });
+  if (parted == pairs.end()) return;
+  pairs.erase(parted, pairs.end());
+  workspace.collision_world().set_interface_pairs(pairs);
 }
 
 /// One sample row of body `index` appended to the track of its name (created the first time).
@@ -507,7 +490,7 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
                              parent.model->name, cause + ": " + parent.model->name + " -> " + children});
   }
   workspace.sync(state);
-  mark_separating_pairs(model, state, workspace, existing);
+  mark_interface_pairs(model, state, workspace, existing);
   // The children's first rows with their own shadows (a body freed inside another stays unloaded).
   update_shadowing(model, state, workspace);
   for (std::size_t i = existing; i < state.bodies.size(); ++i)
@@ -566,7 +549,7 @@ double collision_step_limit(const Model& model, const State& state, Workspace& w
     for (std::size_t b = a + 1; b < n; ++b) {
       const CollisionBody& body_a = buffers.bodies[a];
       const CollisionBody& body_b = buffers.bodies[b];
-      if (!body_a.enabled || !body_b.enabled || is_separating(workspace, a, b)) continue;
+      if (!body_a.enabled || !body_b.enabled) continue;
       const double v_rel = (body_a.v_BO_O_m_s - body_b.v_BO_O_m_s).norm();
       // Linear plus angular acceleration (|alpha| times the bounding radius): what makes the integrated
       // path stray from the constant-rate motion time_of_impact assumes.
@@ -614,7 +597,7 @@ Workspace::Workspace(const Model& model)
   }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
-  separating_pairs.reserve(model.assembly.links.size());
+  interface_pairs.reserve(model.assembly.links.size());
 }
 
 Workspace::~Workspace() = default;
@@ -678,7 +661,10 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
 }
 
 bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
-  if (colliding_bodies(model, state) < 2) return false;
+  if (colliding_bodies(model, state) < 2) {
+    drop_parted_interfaces(workspace, {}, false);
+    return false;
+  }
   workspace.sync(state);
   CollisionBuffers& buffers = workspace.collision_buffers();
   fill_collision_bodies(model, state, buffers);
@@ -694,10 +680,14 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
               state.bodies[a].model->bounding_radius_m + state.bodies[b].model->bounding_radius_m + margin_m;
     }
   }
-  if (!close) return false;
+  if (!close) {
+    drop_parted_interfaces(workspace, {}, false);
+    return false;
+  }
   const ContactReport found = workspace.collision_world().find_contacts(bodies, buffers.contacts);
   CollisionCounters& counters = workspace.collisions;
   counters.overflow = counters.overflow || found.overflow;
+  drop_parted_interfaces(workspace, buffers.contacts, found.overflow);
   if (buffers.contacts.empty()) return false;
   const SolveReport solved = workspace.collision_world().resolve(bodies, buffers.contacts, dt_s);
   ++counters.contact_steps;
@@ -758,7 +748,6 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     }
   }
   // Contacts first (they change velocities), then shadows, then the step.
-  rejoin_separated_pairs(model, state, workspace);
   resolve_contacts(model, state, workspace,
                    std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;

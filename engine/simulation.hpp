@@ -47,11 +47,12 @@ class Workspace {
   std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
   CollisionCounters collisions;
 
-  /// Body pairs {a, b} (a < b) split apart by a failed [[joint]] that still touch at the former interface:
-  /// left out of the collisions (like Box2D's collideConnected = false for jointed bodies) until their
-  /// shapes are apart by more than the contact margin, then they collide again. A [[release]]d body is never
-  /// in here. Kept by the workspace: a workspace taking over a copied State starts with none.
-  std::vector<std::array<int, 2>> separating_pairs;
+  /// Body pairs {a, b} (a < b) split apart by a failed [[joint]] that still touch at the former interface.
+  /// They collide from the split on; while in here, their flush faces push apart only across the interface
+  /// (CollisionWorld::set_interface_pairs). A pair leaves once its shapes are apart by more than the contact
+  /// margin. A [[release]]d body is never in here. Kept by the workspace: a workspace taking over a copied
+  /// State starts with none.
+  std::vector<std::array<int, 2>> interface_pairs;
 
   CollisionWorld& collision_world() { return *collision_world_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }

@@ -2,6 +2,8 @@
 // against brute force over all triangle pairs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -113,6 +115,46 @@ TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {
     EXPECT_EQ(report.candidates, brute) << "trial " << trial;
     EXPECT_LE(report.contacts, 4 * report.manifolds);
   }
+}
+
+// Two 1 m cubes face to face at x = 0, as a failed joint leaves them: every triangle pair of the interface
+// and of its seams (the side faces continuing across x = 0, and each cube's side faces edge-on to the
+// other's end face) is at distance 0. As an interface pair only the opposed end faces make contacts, all
+// along the left cube's outward normal +x and at the full skin of penetration; left to the general rule,
+// the seams add contacts along y and z, which would hold the parts against sliding apart sideways.
+TEST(CollisionGeometry, FlushInterfaceContactsPushOnlyAcrossTheInterface) {
+  ContactSettings settings;
+  engine::CollisionWorld world(settings);
+  world.add_body(engine::make_box(Vec3(1.0, 1.0, 1.0)));
+  world.add_body(engine::make_box(Vec3(1.0, 1.0, 1.0)));
+  std::vector<CollisionBody> bodies(2);
+  for (CollisionBody& body : bodies) body.inverse_mass_1_kg = 1.0;
+  bodies[0].r_BO_O_m = Vec3(-0.5, 0.0, 0.0);
+  bodies[1].r_BO_O_m = Vec3(0.5, 0.0, 0.0);
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+
+  const std::vector<std::array<int, 2>> interface {
+    { 0, 1 }
+  };
+  world.set_interface_pairs(interface);
+  const auto report = world.find_contacts(bodies, contacts);
+  EXPECT_FALSE(report.overflow);
+  ASSERT_GE(contacts.size(), 3u);  // a support polygon
+  EXPECT_LE(contacts.size(), 4u);  // one manifold
+  for (const Contact& contact : contacts) {
+    EXPECT_EQ(contact.normal_O, Vec3::UnitX());
+    EXPECT_NEAR(contact.separation_m, -settings.skin_m, 1e-15);
+    EXPECT_NEAR(contact.point_O_m.x(), 0.0, 1e-15);
+    EXPECT_LE(contact.point_O_m.tail<2>().cwiseAbs().maxCoeff(), 0.5 + 1e-15);
+  }
+
+  world.set_interface_pairs({});
+  world.find_contacts(bodies, contacts);
+  const auto along_the_interface = [](const Contact& contact) {
+    return std::abs(contact.normal_O.x()) < 0.5;
+  };
+  EXPECT_TRUE(std::any_of(contacts.begin(), contacts.end(), along_the_interface));
 }
 
 }  // namespace

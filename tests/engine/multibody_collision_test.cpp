@@ -94,7 +94,9 @@ TEST(MultibodyCollision, ContactCapacityOverflowEndsTheRunNamingTheSetting) {
 }
 
 // configs/examples/capsule_in_box.toml in code: the capsule is mounted in a closed box (a cup open at +x
-// closed by a lid) pitching at 10 deg/s; the mounting lets go at 111 km, the lid at 105 km.
+// closed by a lid) pitching at 30 deg/s; the mounting lets go at 111 km, the lid at 105 km. The freed
+// lid collides with the box; pressed onto the rim by the drag, it comes off only because the tumble flings
+// it (at 10 deg/s it stays on, and the capsule is never loaded).
 CaseSpec capsule_released_in_tumbling_box() {
   constexpr double deg = 3.14159265358979323846 / 180.0;
   CaseSpec spec;
@@ -113,7 +115,7 @@ CaseSpec capsule_released_in_tumbling_box() {
   spec.initial.altitude_m = 112e3;
   spec.initial.speed_m_s = 7400.0;
   spec.initial.flight_path_angle_rad = -1.5 * deg;
-  spec.initial.omega_BI_B_rad_s = Vec3(0.0, 10.0 * deg, 0.0);
+  spec.initial.omega_BI_B_rad_s = Vec3(0.0, 30.0 * deg, 0.0);
   spec.collision.contact.restitution_threshold_m_s = 2.0 * 9.80665 * spec.engine.dt_s;  // as io's default
   spec.termination.altitude_m = 100e3;
   spec.termination.time_s = 200.0;

@@ -1,8 +1,10 @@
-// Bodies separated by a failed joint start in flush contact over their former interface: they do not
-// collide with each other while they still touch (Box2D's collideConnected = false for jointed bodies),
-// and collide again once their shapes are apart by more than the contact margin.
+// Bodies separated by a failed joint start in flush contact over their former interface. They collide from
+// the split on, but their interface contacts push only across the interface: parts that drift apart get no
+// impulse from each other (and once apart by more than the contact margin are an ordinary pair), and parts
+// driven together bounce.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "engine/model.hpp"
@@ -37,19 +39,31 @@ Vec3 momentum(const State& state) {
   return sum;
 }
 
-TEST(MultibodyJointContact, SplitPartsIgnoreEachOtherUntilApartThenCollide) {
+/// `before` advanced by one step of `dt_s` with collisions off: the motion without any contact impulse.
+State step_without_collisions(const CaseSpec& spec, const State& before, double dt_s) {
+  CaseSpec same_step = spec;
+  same_step.collision.enabled = false;
+  same_step.engine.dt_max_s = dt_s;
+  const Model model = build_model(same_step);
+  Workspace workspace(model);
+  State twin = before;
+  twin.dt_next_s = dt_s;
+  RunRecord record;
+  EXPECT_EQ(step(model, twin, workspace, record), StepOutcome::advanced);
+  return twin;
+}
+
+TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTogether) {
   const CaseSpec spec = bolted_cubes();
   const Model model = build_model(spec);
-  CaseSpec without_collisions = spec;
-  without_collisions.collision.enabled = false;
   State state = initial_state(model);
   Workspace workspace(model);
   RunRecord record;
   while (state.bodies.size() == 1) ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
   ASSERT_EQ(state.bodies.size(), 3u);
   const std::size_t left = 1, right = 2;
-  ASSERT_EQ(workspace.separating_pairs.size(), 1u);
-  EXPECT_EQ(workspace.separating_pairs[0], (std::array<int, 2>{1, 2}));
+  ASSERT_EQ(workspace.interface_pairs.size(), 1u);
+  EXPECT_EQ(workspace.interface_pairs[0], (std::array<int, 2>{1, 2}));
 
   // Both keep the parent's attitude and (torque-free cubes) its rate, so the faces stay parallel and the
   // face gap is (r_right - r_left) . x_left - 1 m; each moves straight on, so the gap opens as
@@ -60,18 +74,30 @@ TEST(MultibodyJointContact, SplitPartsIgnoreEachOtherUntilApartThenCollide) {
     return (state.bodies[right].r_BF_F_m - state.bodies[left].r_BF_F_m).dot(x_left_F) - 1.0;
   };
   EXPECT_NEAR(gap_m(), 0.0, 1e-12);
-  double gap_at_rejoin_m = -1.0;
-  for (int i = 0; i < 100000 && gap_at_rejoin_m < 0.0; ++i) {
+  // While they touch, the interface contacts are resolved every step (the first pushes the faces, which
+  // start at distance 0, out to the skin less the slop, by moving the poses only), and the velocities stay
+  // those of the same step without collisions: the parts separate by themselves, nothing pushes them.
+  double gap_at_parting_m = -1.0;
+  double largest_velocity_change_m_s = 0.0;
+  for (int i = 0; i < 100000 && gap_at_parting_m < 0.0; ++i) {
     const double gap_before_m = gap_m();
+    const State before = state;
     ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
-    if (workspace.separating_pairs.empty()) {
-      gap_at_rejoin_m = gap_before_m;
+    const State twin = step_without_collisions(spec, before, state.t_s - before.t_s);
+    for (const std::size_t body : {left, right}) {
+      largest_velocity_change_m_s = std::max(
+          largest_velocity_change_m_s, (state.bodies[body].v_BF_F_m_s - twin.bodies[body].v_BF_F_m_s).norm());
+      EXPECT_LT((state.bodies[body].omega_BI_B_rad_s - twin.bodies[body].omega_BI_B_rad_s).norm(), 1e-12);
+    }
+    if (workspace.interface_pairs.empty()) {
+      gap_at_parting_m = gap_before_m;
     } else {
-      EXPECT_LE(gap_before_m, band_m + 1e-9);  // still touching: kept out of the collisions
+      EXPECT_LE(gap_before_m, band_m + 1e-9);
     }
   }
-  EXPECT_EQ(workspace.collisions.contact_steps, 0u);
-  EXPECT_GT(gap_at_rejoin_m, band_m);
+  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+  EXPECT_LT(largest_velocity_change_m_s, 1e-9);  // rounding of the 7.6 km/s velocities
+  EXPECT_GT(gap_at_parting_m, band_m);
 
   // Drive them back together at 1 m/s along the face normal (the gap opens at w^2 t ~ 0.1 m/s by now):
   // contacts again, momentum exchanged only between the two (the total equals that of the same step, same
@@ -79,20 +105,14 @@ TEST(MultibodyJointContact, SplitPartsIgnoreEachOtherUntilApartThenCollide) {
   const Vec3 normal_F = state.bodies[left].q_FB * Vec3::UnitX();
   state.bodies[left].v_BF_F_m_s += 0.5 * normal_F;
   state.bodies[right].v_BF_F_m_s -= 0.5 * normal_F;
+  const std::uint64_t contact_steps_apart = workspace.collisions.contact_steps;
   bool collided = false;
   for (int i = 0; i < 100000 && !collided; ++i) {
     const State before = state;
     ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
-    collided = workspace.collisions.contact_steps > 0;
+    collided = workspace.collisions.contact_steps > contact_steps_apart;
     if (!collided) continue;
-    CaseSpec same_step = without_collisions;
-    same_step.engine.dt_max_s = state.t_s - before.t_s;
-    const Model twin_model = build_model(same_step);
-    Workspace twin_workspace(twin_model);
-    State twin = before;
-    twin.dt_next_s = same_step.engine.dt_max_s;
-    RunRecord twin_record;
-    ASSERT_EQ(step(twin_model, twin, twin_workspace, twin_record), StepOutcome::advanced);
+    const State twin = step_without_collisions(spec, before, state.t_s - before.t_s);
     ASSERT_EQ(twin.t_s, state.t_s);
     const double impulse_N_s =
         state.bodies[left].mass_kg * (state.bodies[left].v_BF_F_m_s - twin.bodies[left].v_BF_F_m_s).norm();
@@ -103,7 +123,7 @@ TEST(MultibodyJointContact, SplitPartsIgnoreEachOtherUntilApartThenCollide) {
     EXPECT_LT(closing_m_s, 0.0);  // they bounce apart
   }
   EXPECT_TRUE(collided);
-  EXPECT_TRUE(workspace.separating_pairs.empty());
+  EXPECT_TRUE(workspace.interface_pairs.empty());
 }
 
 }  // namespace

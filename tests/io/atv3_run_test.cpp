@@ -6,7 +6,8 @@
 // step: the REBR never crosses a wall of the payload bay (configs/atv3/README.md: the racks' aisle,
 // x 1.728-6.512 m, |y|, |z| <= 1.15 m in the vehicle frame) and leaves it only through the front opening the
 // cap leaves; while the cap is on, it is shadowed (zero drag, zero heat flux: a closed cavity blocks every
-// ray, tests/engine shadow oracle).
+// ray, tests/engine shadow oracle). The run stops once the REBR is out in front of the bay, which leaves
+// nothing to check (at 13.2 s; the cap and the bay collide on until the 16 s limit, the costliest part).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -86,7 +87,7 @@ TEST(Atv3Run, RebrStaysInTheBayUntilItOpensAndLeavesOnlyThroughTheOpening) {
     if (!closed && opened_s < 0.0) opened_s = state.t_s;
     rebr_peak_deg_s = std::max(rebr_peak_deg_s, rebr->omega_BI_B_rad_s.norm() * 180.0 / M_PI);
     host_peak_deg_s = std::max(host_peak_deg_s, host->omega_BI_B_rad_s.norm() * 180.0 / M_PI);
-    if (escaped_s >= 0.0) continue;
+    if (escaped_s >= 0.0) break;  // out through the opening: nothing left to check
     // Every REBR vertex in the host's vehicle frame.
     bool all_in_front = true;
     for (const Vec3& vertex_B : rebr->model->mesh_B.vertices_m) {
@@ -119,7 +120,9 @@ TEST(Atv3Run, RebrStaysInTheBayUntilItOpensAndLeavesOnlyThroughTheOpening) {
       steps, released_s, opened_s, escaped_s, static_cast<unsigned long long>(collisions.contacts),
       static_cast<unsigned long long>(collisions.contact_steps), collisions.max_penetration_m, closest_wall_m,
       rebr_peak_deg_s, host_peak_deg_s);
-  EXPECT_EQ(record.status, engine::RunStatus::completed) << record.message;
+  if (escaped_s < 0.0) {
+    EXPECT_EQ(record.status, engine::RunStatus::completed) << record.message;
+  }
   EXPECT_GT(released_s, 0.0);
   EXPECT_GT(opened_s, released_s);
   EXPECT_GT(collisions.contacts, 0u);  // it really hit the walls: the containment checks were exercised

@@ -75,6 +75,12 @@ struct RelativePose {
   Vec3 translation = Vec3::Zero();
 };
 
+/// [m] triangle distance at or below which two triangles of a body pair of shape `sa` meet: rounding of
+/// coordinates of that size, not a gap (the closest points then give no direction).
+double meeting_distance_m(const Shape& sa) {
+  return 1e-12 * (1.0 + sa.bounding_radius_m);
+}
+
 RelativePose relative_pose(const CollisionBody& a, const CollisionBody& b) {
   RelativePose pose;
   pose.rotation_a = a.q_OB.toRotationMatrix();
@@ -297,7 +303,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       // Triangles that meet have no distance to advance on. At a broken joint's flush interface no pair
       // within the contact band is advanced on: the faces there are in contact, which keeps them apart,
       // and they jitter about the skin as the contacts push (stopping each approach would cut the steps).
-      const double deep_m = interface ? contact_band_m : 1e-12 * (1.0 + sa.bounding_radius_m);
+      const double deep_m = interface ? contact_band_m : meeting_distance_m(sa);
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
         ++result.deep_pairs;  // some triangles already meet: those pairs have no distance to advance on
       }
@@ -408,7 +414,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       const Shape& sb = impl_->shapes[ib];
       // [m] below this triangle distance the closest points give no direction (the triangles meet; or, at a
       // flush interface, lie within the skin, where a rounded dimension leaves µm steps and overlaps).
-      const double meet_m = interface ? settings_.skin_m : 1e-12 * (1.0 + sa.bounding_radius_m);
+      const double rounding_m = meeting_distance_m(sa);
+      const double meet_m = interface ? settings_.skin_m : rounding_m;
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
@@ -474,7 +481,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             // are contacts too, so that a manifold always gets the corners of the patch.
             // At a flush interface the faces coincide: vertices on the other face's boundary are corners of
             // the patch too.
-            if (closest.distance_m <= 1e-12 * (1.0 + sa.bounding_radius_m) && !interface) return;
+            if (closest.distance_m <= rounding_m && !interface) return;
             const auto on_patch = [&](const Vec3& on, const Triangle& t, double distance_m) {
               return collision_detail::feature_of(on, t) == 0 || (interface && distance_m <= meet_m);
             };

@@ -3,14 +3,16 @@
 find_package(MPI REQUIRED COMPONENTS C)
 breakup_module(campaign DEPS breakup::io Boost::program_options Boost::filesystem Threads::Threads MPI::MPI_C)
 
-# The version stored with every result: project version plus the commit the build came from.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                OUTPUT_VARIABLE breakup_git_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT breakup_git_commit)
-  set(breakup_git_commit "unknown")
-endif()
-set_property(SOURCE cli.cpp APPEND PROPERTY COMPILE_DEFINITIONS
-             BREAKUP_VERSION="${PROJECT_VERSION}+${breakup_git_commit}")
+# The version stored with every result: project version plus the commit the build came from, stamped at
+# every build (cmake/write_version.cmake), not once at configure time.
+set(breakup_version_header ${CMAKE_CURRENT_BINARY_DIR}/generated/breakup_version.hpp)
+add_custom_target(breakup_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${breakup_version_header}
+          -DVERSION=${PROJECT_VERSION} -P ${PROJECT_SOURCE_DIR}/cmake/write_version.cmake
+  BYPRODUCTS ${breakup_version_header}
+  COMMENT "Stamping the code version")
+add_dependencies(breakup_campaign breakup_version)
+target_include_directories(breakup_campaign PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 add_executable(breakup main.cpp)
 target_link_libraries(breakup PRIVATE breakup::campaign breakup_warnings breakup_fp)

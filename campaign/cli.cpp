@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "breakup_version.hpp"  // generated at build time: BREAKUP_VERSION
 #include "campaign/campaign.hpp"
 #include "campaign/cli_common.hpp"
 #include "io/io.hpp"
@@ -24,7 +25,8 @@ struct Subcommand {
 const std::map<std::string, Subcommand>& subcommands() {
   static const std::map<std::string, Subcommand> table{
       {"run", {"one deterministic run of a case -> DIR/run.h5", command_run}},
-      {"export-vtk", {"a run's body surfaces over time as a ParaView time series (.vtp + .pvd)", command_export_vtk}},
+      {"export-vtk",
+       {"a run's body surfaces over time as a ParaView time series (.vtp + .pvd)", command_export_vtk}},
       {"inspect", {"mass properties, bounding boxes and mesh repairs of a case", command_inspect}},
       {"aero", {"aerothermodynamics of a case's body at one condition or over a sweep", command_aero}},
       {"plan", {"sample a campaign's inputs into DIR without running anything", command_plan}},

@@ -15,11 +15,13 @@ namespace breakup::engine {
 /// A material: thermal properties for the lumped-mass model.
 struct Material {
   std::string name;
-  double density_kg_m3 = 0.0;                              ///< [kg/m^3] bulk density
-  std::vector<std::pair<double, double>> cp_J_kgK_by_K;   ///< (T [K], cp [J/(kg K)]) piecewise linear, clamped at the ends
-  std::vector<std::pair<double, double>> emissivity_by_K;  ///< (T [K], emissivity [-]) piecewise linear, clamped
-  double melt_temperature_K = 0.0;                          ///< [K] melting temperature
-  double latent_heat_J_kg = 0.0;                            ///< [J/kg] latent heat of melting
+  double density_kg_m3 = 0.0;  ///< [kg/m^3] bulk density
+  std::vector<std::pair<double, double>>
+      cp_J_kgK_by_K;  ///< (T [K], cp [J/(kg K)]) piecewise linear, clamped at the ends
+  std::vector<std::pair<double, double>>
+      emissivity_by_K;              ///< (T [K], emissivity [-]) piecewise linear, clamped
+  double melt_temperature_K = 0.0;  ///< [K] melting temperature
+  double latent_heat_J_kg = 0.0;    ///< [J/kg] latent heat of melting
 };
 
 /// One rigid component: a closed surface with a density.
@@ -28,8 +30,8 @@ struct ComponentSpec {
   TriangleMesh mesh;                 ///< [m] surface in the vehicle frame (placement already applied)
   std::string shape_description;     ///< e.g. "sphere radius 1 m, 4 subdivisions" or the mesh file path
   std::vector<std::string> repairs;  ///< repairs io made while loading the mesh
-  double density_kg_m3 = 0.0;        ///< [kg/m^3] resolved density (from density, mass/volume or the material)
-  Material material;                 ///< thermal properties
+  double density_kg_m3 = 0.0;  ///< [kg/m^3] resolved density (from density, mass/volume or the material)
+  Material material;           ///< thermal properties
 };
 
 /// Aerodynamics skipped: drag from a given coefficient (DRAMA-style object-oriented run).
@@ -37,20 +39,21 @@ struct PointMassAero {
   double reference_area_m2 = 0.0;  ///< [m^2] drag reference area
   double cd = 0.0;                 ///< [-] constant drag coefficient, used when the table is empty
   enum class Variable { mach, knudsen } table_variable = Variable::mach;  ///< abscissa of `cd_table`
-  std::vector<std::pair<double, double>> cd_table;  ///< (Mach or Kn, Cd); interpolated linearly in Mach or in log10 Kn
+  std::vector<std::pair<double, double>>
+      cd_table;  ///< (Mach or Kn, Cd); interpolated linearly in Mach or in log10 Kn
 };
 
 /// Attitude at the entry interface: q_NB maps body components to local North-East-Down components.
 struct InitialSpec {
-  double altitude_m = 0.0;               ///< [m] WGS-84 geodetic height
-  double latitude_rad = 0.0;             ///< [rad] geodetic latitude
-  double longitude_rad = 0.0;            ///< [rad] longitude, east positive
-  double speed_m_s = 0.0;                ///< [m/s] Earth-relative speed
-  double flight_path_angle_rad = 0.0;    ///< [rad] above local horizontal, negative descending
-  double heading_rad = 0.0;              ///< [rad] from north, clockwise
+  double altitude_m = 0.0;                              ///< [m] WGS-84 geodetic height
+  double latitude_rad = 0.0;                            ///< [rad] geodetic latitude
+  double longitude_rad = 0.0;                           ///< [rad] longitude, east positive
+  double speed_m_s = 0.0;                               ///< [m/s] Earth-relative speed
+  double flight_path_angle_rad = 0.0;                   ///< [rad] above local horizontal, negative descending
+  double heading_rad = 0.0;                             ///< [rad] from north, clockwise
   std::array<double, 4> q_NB_wxyz{1.0, 0.0, 0.0, 0.0};  ///< attitude, scalar first
-  Vec3 omega_BI_B_rad_s = Vec3::Zero();  ///< [rad/s] inertial angular velocity in body axes
-  double temperature_K = 300.0;          ///< [K] initial lumped temperature of every body
+  Vec3 omega_BI_B_rad_s = Vec3::Zero();                 ///< [rad/s] inertial angular velocity in body axes
+  double temperature_K = 300.0;                         ///< [K] initial lumped temperature of every body
 };
 
 /// One row of a tabulated atmosphere (NRLMSISE-00 or GRAM output, converted by io).
@@ -65,44 +68,45 @@ struct AtmosphereRow {
 struct EnvironmentSpec {
   enum class Atmosphere { ussa76, table } atmosphere = Atmosphere::ussa76;
   std::vector<AtmosphereRow> atmosphere_table;  ///< used when atmosphere == table, ascending altitude
-  double density_factor = 1.0;                   ///< [-] multiplies density (and pressure) everywhere
+  double density_factor = 1.0;                  ///< [-] multiplies density (and pressure) everywhere
   enum class Gravity { point_mass, j2 } gravity = Gravity::point_mass;
-  double mu_m3_s2 = 3.986004418e14;              ///< [m^3/s^2] Earth gravitational parameter (WGS-84)
-  double j2 = 1.08262668e-3;                     ///< [-] second zonal harmonic (EGM96 -C20)
-  double earth_rate_rad_s = 7.292115e-5;         ///< [rad/s] Earth rotation rate (WGS-84)
+  double mu_m3_s2 = 3.986004418e14;       ///< [m^3/s^2] Earth gravitational parameter (WGS-84)
+  double j2 = 1.08262668e-3;              ///< [-] second zonal harmonic (EGM96 -C20)
+  double earth_rate_rad_s = 7.292115e-5;  ///< [rad/s] Earth rotation rate (WGS-84)
 };
 
 enum class HeatFluxModel { van_driest, scarab, sutton_graves, detra_kemp_riddell };
 
 /// Panel-method settings (reference physics.md §2-3; defaults are TITAN uq-dev's).
 struct AeroSettings {
-  double knudsen_continuum = 1e-3;       ///< [-] below: continuum pressure (Modified Newtonian)
+  double knudsen_continuum = 1e-3;        ///< [-] below: continuum pressure (Modified Newtonian)
   double knudsen_free_molecular = 100.0;  ///< [-] above: free-molecular pressure and heat flux
-  double knudsen_continuum_heat = 5e-2;  ///< [-] below: continuum heat flux
-  double accommodation_normal = 1.0;     ///< [-] Schaaf-Chambre sigma_n
+  double knudsen_continuum_heat = 5e-2;   ///< [-] below: continuum heat flux
+  double accommodation_normal = 1.0;      ///< [-] Schaaf-Chambre sigma_n
   double accommodation_tangential = 1.0;  ///< [-] Schaaf-Chambre sigma_t
-  double accommodation_thermal = 1.0;    ///< [-] free-molecular energy accommodation alpha
-  double lees_floor = 0.1;               ///< [-] K in q = q_stag (K + (1 - K) sin theta)
+  double accommodation_thermal = 1.0;     ///< [-] free-molecular energy accommodation alpha
+  double lees_floor = 0.1;                ///< [-] K in q = q_stag (K + (1 - K) sin theta)
   HeatFluxModel heat_flux_model = HeatFluxModel::van_driest;
-  bool shadowing = true;                 ///< cast occlusion rays upstream from windward panels
-  double sutton_graves_k = 1.7415e-4;    ///< [kg^0.5/m] Sutton-Graves constant for Earth air
+  bool shadowing = true;               ///< cast occlusion rays upstream from windward panels
+  double sutton_graves_k = 1.7415e-4;  ///< [kg^0.5/m] Sutton-Graves constant for Earth air
 };
 
 enum class Integrator { rk4, dopri5 };
 
 struct EngineSettings {
   Integrator integrator = Integrator::dopri5;
-  double rtol = 1e-8;           ///< [-] relative tolerance (dopri5)
-  double atol = 1e-6;           ///< [-] absolute tolerance on the scaled state (dopri5)
-  double dt_s = 0.1;            ///< [s] fixed step (rk4) and first trial step (dopri5)
-  double dt_min_s = 1e-6;       ///< [s] smallest step before the run fails
-  double dt_max_s = 0.5;        ///< [s] largest step
+  double rtol = 1e-8;              ///< [-] relative tolerance (dopri5)
+  double atol = 1e-6;              ///< [-] absolute tolerance on the scaled state (dopri5)
+  double dt_s = 0.1;               ///< [s] fixed step (rk4) and first trial step (dopri5)
+  double dt_min_s = 1e-6;          ///< [s] smallest step before the run fails
+  double dt_max_s = 0.5;           ///< [s] largest step
   double event_tolerance_m = 1.0;  ///< [m] altitude accuracy of located triggers and termination
   AeroSettings aero;
   std::optional<PointMassAero> point_mass;  ///< set: skip the panel method for the body
-  std::optional<double> nose_radius_m;      ///< [m] stagnation heat-flux radius; unset: half the smallest extent
-  std::size_t max_steps = 10'000'000;       ///< capacity: the run fails with a status beyond it
-  double radiation_sink_temperature_K = 273.0;  ///< [K] bodies re-radiate towards this temperature (TITAN: 273 K)
+  std::optional<double> nose_radius_m;  ///< [m] stagnation heat-flux radius; unset: half the smallest extent
+  std::size_t max_steps = 10'000'000;   ///< capacity: the run fails with a status beyond it
+  double radiation_sink_temperature_K =
+      273.0;  ///< [K] bodies re-radiate towards this temperature (TITAN: 273 K)
 };
 
 /// What makes a joint or a release mounting fail. Located like the termination altitude (altitude,

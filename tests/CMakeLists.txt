@@ -16,3 +16,10 @@ add_subdirectory(campaign)
 if(BREAKUP_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+# Every tracked C++ source is clang-formatted (the repository's .clang-format): the style rule of the brief,
+# checked by the same test run as everything else.
+find_program(CLANG_FORMAT clang-format REQUIRED)
+add_test(NAME SourceFormat.EveryTrackedSourceIsClangFormatted
+         COMMAND sh -c "git ls-files '*.cpp' '*.hpp' | xargs ${CLANG_FORMAT} --dry-run -Werror"
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

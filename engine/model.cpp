@@ -24,7 +24,7 @@ Model build_model(const CaseSpec& spec) {
   for (const ComponentSpec& component : spec.components) {
     model.components.push_back({component.name, component.mesh,
                                 rigid_mass(compute_mass_properties(component.mesh), component.density_kg_m3),
-                                component.material});
+                                component.material, component.collision_mesh.value_or(component.mesh)});
   }
   std::vector<std::size_t> group(spec.components.size());
   partition(model.assembly, std::vector<std::uint8_t>(model.assembly.triggers.size(), 0), group);
@@ -43,6 +43,7 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
     const ComponentModel& component = model.components[c];
     total = total.mass_kg > 0.0 ? combine(total, component.mass) : component.mass;
     append_mesh(body.mesh_B, component.mesh_V);
+    append_mesh(body.collision_mesh_B, component.collision_mesh_V);
     if (component.mass.mass_kg > heaviest_kg) {
       heaviest_kg = component.mass.mass_kg;
       body.material = component.material;
@@ -52,6 +53,7 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
   body.inertia_B_kg_m2 = total.inertia_kg_m2;
   body.com_in_vehicle_m = total.center_of_mass_m;
   transform_mesh(body.mesh_B, Mat3::Identity(), -total.center_of_mass_m);
+  transform_mesh(body.collision_mesh_B, Mat3::Identity(), -total.center_of_mass_m);
   body.panels_B = compute_panels(body.mesh_B);
   for (double area : body.panels_B.area_m2) body.surface_area_m2 += area;
   body.reference_length_m = largest_extent_m(body.mesh_B);

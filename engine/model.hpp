@@ -22,7 +22,8 @@ struct BodyModel {
   std::vector<std::size_t> components;  ///< indices into the case's components, sorted
   TriangleMesh mesh_B;                  ///< [m] surface in body axes about the centre of mass
   PanelSet panels_B;                    ///< one panel per triangle of mesh_B
-  double mass_kg = 0.0;                 ///< [kg] initial mass
+  TriangleMesh collision_mesh_B;  ///< [m] what collides (body axes); mesh_B unless coarser ones are given
+  double mass_kg = 0.0;           ///< [kg] initial mass
   Mat3 inertia_B_kg_m2 = Mat3::Zero();  ///< [kg m^2] about the centre of mass, body axes, at the initial mass
   Vec3 com_in_vehicle_m =
       Vec3::Zero();                 ///< [m] centre of mass in the vehicle frame (where B sits in the vehicle)
@@ -40,6 +41,7 @@ struct ComponentModel {
   TriangleMesh mesh_V;  ///< [m] surface in the vehicle frame
   RigidMass mass;       ///< exact mass properties in the vehicle frame
   Material material;
+  TriangleMesh collision_mesh_V;  ///< [m] collision surface in the vehicle frame (mesh_V unless coarser)
 };
 
 struct Model {

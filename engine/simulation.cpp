@@ -593,7 +593,7 @@ Workspace::Workspace(const Model& model)
           std::make_unique<CollisionBuffers>(body_capacity(model), model.collision.contact.max_contacts)) {
   for (const BodyModel& body : model.bodies) {
     shadow_scene_->add_body(body.mesh_B);
-    collision_world_->add_body(body.mesh_B);
+    collision_world_->add_body(body.collision_mesh_B);
   }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
@@ -605,7 +605,7 @@ Workspace::~Workspace() = default;
 void Workspace::sync(const State& state) {
   for (; synced_bodies_ < state.bodies.size(); ++synced_bodies_) {
     shadow_scene_->add_body(state.bodies[synced_bodies_].model->mesh_B);
-    collision_world_->add_body(state.bodies[synced_bodies_].model->mesh_B);
+    collision_world_->add_body(state.bodies[synced_bodies_].model->collision_mesh_B);
   }
   std::size_t flags = 0;
   for (const BodyState& body : state.bodies) flags = std::max(flags, body.shadowed.size());

@@ -27,7 +27,10 @@ struct Material {
 /// One rigid component: a closed surface with a density.
 struct ComponentSpec {
   std::string name;
-  TriangleMesh mesh;                 ///< [m] surface in the vehicle frame (placement already applied)
+  TriangleMesh mesh;  ///< [m] surface in the vehicle frame (placement already applied)
+  /// [m] coarser surface for collisions only (vehicle frame); absent: `mesh` collides. Mass properties,
+  /// aerodynamics, shadowing and heating always use `mesh`.
+  std::optional<TriangleMesh> collision_mesh;
   std::string shape_description;     ///< e.g. "sphere radius 1 m, 4 subdivisions" or the mesh file path
   std::vector<std::string> repairs;  ///< repairs io made while loading the mesh
   double density_kg_m3 = 0.0;  ///< [kg/m^3] resolved density (from density, mass/volume or the material)

@@ -45,7 +45,8 @@ void require_regular_file(const ConfigTable& table, std::string_view key, const 
 struct ComponentInput {
   ConfigTable table;
   std::string name;
-  std::function<engine::TriangleMesh()> make_primitive{};  ///< empty for a mesh file
+  std::function<engine::TriangleMesh()> make_primitive{};            ///< empty for a mesh file
+  std::function<engine::TriangleMesh()> make_collision_primitive{};  ///< empty: the primitive itself collides
   std::string shape_description{};
   fs::path mesh_file{};
   double scale_m = 1.0;
@@ -60,8 +61,17 @@ int segments(const ConfigTable& shape) {
   return static_cast<int>(shape.integer("segments", 3, kMaxSegments));
 }
 
-std::string with_segments(std::string text, int count) {
-  return text + ", " + std::to_string(count) + " segments";
+/// `collision_segments`: the ring count of the surface that collides, at most `segments` (default: the
+/// same). Coarser rings make the time of impact and the contact search cheaper; the flow still sees
+/// `segments` (docs/config.md, Components).
+int collision_segments(const ConfigTable& shape, int count) {
+  return static_cast<int>(shape.integer_or("collision_segments", count, 3, count));
+}
+
+std::string with_segments(std::string text, int count, int collide) {
+  text += ", " + std::to_string(count) + " segments";
+  if (collide != count) text += " (" + std::to_string(collide) + " for collisions)";
+  return text;
 }
 
 void read_shape(const ConfigTable& shape, ComponentInput& input) {
@@ -103,10 +113,13 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
       const double radius_m = shape.number("radius_m", positive);
       const double length_m = shape.number("length_m", positive);
       const int count = segments(shape);
+      const int collide = collision_segments(shape, count);
       input.make_primitive = [=] { return engine::make_cylinder(radius_m, length_m, count); };
+      if (collide != count)
+        input.make_collision_primitive = [=] { return engine::make_cylinder(radius_m, length_m, collide); };
       input.shape_description = with_segments(
           "cylinder radius " + format_number(radius_m) + " m, length " + format_number(length_m) + " m",
-          count);
+          count, collide);
       return;
     }
     case 3: {
@@ -114,11 +127,17 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
       const double inner_m = shape.number("inner_radius_m", Interval{0.0, outer_m, true, true});
       const double length_m = shape.number("length_m", positive);
       const int count = segments(shape);
+      const int collide = collision_segments(shape, count);
       input.make_primitive = [=] { return engine::make_hollow_cylinder(outer_m, inner_m, length_m, count); };
+      if (collide != count) {
+        input.make_collision_primitive = [=] {
+          return engine::make_hollow_cylinder(outer_m, inner_m, length_m, collide);
+        };
+      }
       input.shape_description =
           with_segments("hollow cylinder radii " + format_number(outer_m) + " / " + format_number(inner_m) +
                             " m, length " + format_number(length_m) + " m",
-                        count);
+                        count, collide);
       return;
     }
     case 4: {
@@ -127,11 +146,16 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
       if (start_m == 0.0 && end_m == 0.0) throw shape.error("radius_end_m", "both frustum radii are 0");
       const double length_m = shape.number("length_m", positive);
       const int count = segments(shape);
+      const int collide = collision_segments(shape, count);
       input.make_primitive = [=] { return engine::make_frustum(start_m, end_m, length_m, count); };
+      if (collide != count)
+        input.make_collision_primitive = [=] {
+          return engine::make_frustum(start_m, end_m, length_m, collide);
+        };
       input.shape_description =
           with_segments("frustum radii " + format_number(start_m) + " -> " + format_number(end_m) +
                             " m, length " + format_number(length_m) + " m",
-                        count);
+                        count, collide);
       return;
     }
     case 5: {
@@ -153,11 +177,17 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
                                                format_number(nose_m * std::cos(half_angle_rad)) + " m");
       }
       const int count = segments(shape);
+      const int collide = collision_segments(shape, count);
       input.make_primitive = [=] { return engine::make_sphere_cone(nose_m, base_m, half_angle_rad, count); };
+      if (collide != count) {
+        input.make_collision_primitive = [=] {
+          return engine::make_sphere_cone(nose_m, base_m, half_angle_rad, collide);
+        };
+      }
       input.shape_description = with_segments("sphere-cone nose radius " + format_number(nose_m) +
                                                   " m, base radius " + format_number(base_m) +
                                                   " m, half angle " + format_number(half_angle_deg) + " deg",
-                                              count);
+                                              count, collide);
       return;
     }
   }
@@ -222,6 +252,10 @@ engine::ComponentSpec build_component(const ComponentInput& input) {
     }
   }
   engine::transform_mesh(component.mesh, input.rotation, input.position_m);
+  if (input.make_collision_primitive) {
+    component.collision_mesh = input.make_collision_primitive();
+    engine::transform_mesh(*component.collision_mesh, input.rotation, input.position_m);
+  }
 
   if (input.mass_kg) {
     const double volume_m3 = engine::compute_mass_properties(component.mesh).volume_m3;
@@ -660,9 +694,16 @@ void check_assembly(engine::CaseSpec& spec, const AssemblyTables& tables, const 
   for (std::size_t a = 0; a < spec.components.size(); ++a) {
     for (std::size_t b = a + 1; b < spec.components.size(); ++b) {
       if (rigid[a] == rigid[b] || !boxes_touch(boxes[a], boxes[b], 0.0)) continue;
-      const double depth_m =
-          std::max(engine::overlap_depth_m(spec.components[a].mesh, spec.components[b].mesh),
-                   engine::overlap_depth_m(spec.components[b].mesh, spec.components[a].mesh));
+      double depth_m = std::max(engine::overlap_depth_m(spec.components[a].mesh, spec.components[b].mesh),
+                                engine::overlap_depth_m(spec.components[b].mesh, spec.components[a].mesh));
+      if (spec.components[a].collision_mesh || spec.components[b].collision_mesh) {
+        const auto collides = [&](std::size_t c) -> const engine::TriangleMesh& {
+          return spec.components[c].collision_mesh ? *spec.components[c].collision_mesh
+                                                   : spec.components[c].mesh;
+        };
+        depth_m = std::max({depth_m, engine::overlap_depth_m(collides(a), collides(b)),
+                            engine::overlap_depth_m(collides(b), collides(a))});
+      }
       if (depth_m > tables.overlap_tolerance_m) {
         throw inputs[b].table.error(
             "name", "overlaps component \"" + spec.components[a].name + "\" by " + format_number(depth_m) +
@@ -1221,6 +1262,7 @@ std::vector<std::string> case_keys() {
       "component[].shape.radius_m",
       "component[].shape.length_m",
       "component[].shape.segments",
+      "component[].shape.collision_segments",
       "component[].shape.outer_radius_m",
       "component[].shape.inner_radius_m",
       "component[].shape.radius_start_m",

@@ -14,6 +14,7 @@
 
 #include "engine/mesh.hpp"
 #include "engine/model.hpp"
+#include "engine/primitives.hpp"
 #include "engine/simulation.hpp"
 #include "io/config_reader.hpp"
 #include "io/errors.hpp"
@@ -289,6 +290,56 @@ TEST(CaseFile, ComponentPlacementIsApplied) {
   EXPECT_NEAR(box.min_m.z(), -0.5, 1e-12);
   EXPECT_NEAR(box.max_m.z(), 0.5, 1e-12);
   EXPECT_EQ(component.shape_description, "box 2 x 1 x 1 m");
+}
+
+TEST(CaseFile, CollisionSegmentsCoarsenOnlyTheSurfaceThatCollides) {
+  // A hollow cylinder flown as a 48-gon and collided as a 16-gon, moved to x = 3 m. Oracle: the primitive
+  // builder itself at each ring count, placed the same way; the mass properties and the aerodynamic body
+  // surface stay those of the 48-gon, and the body's collision surface is the 16-gon about the same centre
+  // of mass.
+  const std::string text = replaced(kBase, R"(shape = { type = "sphere", radius_m = 1.0, subdivisions = 2 })",
+                                    "shape = { type = \"hollow_cylinder\", outer_radius_m = 2.0, "
+                                    "inner_radius_m = 1.9, length_m = 1.0, segments = 48, "
+                                    "collision_segments = 16 }\nposition_m = [3.0, 0.0, 0.0]");
+  const engine::CaseSpec spec = load_case(write_case(text));
+  const engine::ComponentSpec& component = spec.components.at(0);
+  engine::TriangleMesh flown = engine::make_hollow_cylinder(2.0, 1.9, 1.0, 48);
+  engine::TriangleMesh collided = engine::make_hollow_cylinder(2.0, 1.9, 1.0, 16);
+  engine::transform_mesh(flown, engine::Mat3::Identity(), engine::Vec3(3.0, 0.0, 0.0));
+  engine::transform_mesh(collided, engine::Mat3::Identity(), engine::Vec3(3.0, 0.0, 0.0));
+  EXPECT_EQ(component.mesh.vertices_m, flown.vertices_m);
+  EXPECT_EQ(component.mesh.triangles, flown.triangles);
+  ASSERT_TRUE(component.collision_mesh.has_value());
+  EXPECT_EQ(component.collision_mesh->vertices_m, collided.vertices_m);
+  EXPECT_EQ(component.collision_mesh->triangles, collided.triangles);
+  EXPECT_EQ(component.shape_description,
+            "hollow cylinder radii 2 / 1.9 m, length 1 m, 48 segments (16 for collisions)");
+
+  const engine::Model model = engine::build_model(spec);
+  const engine::BodyModel& body = model.bodies.at(0);
+  const engine::MassProperties exact = engine::compute_mass_properties(flown);
+  EXPECT_EQ(body.mass_kg, 2000.0 * exact.volume_m3);
+  EXPECT_EQ(body.mesh_B.triangles.size(), flown.triangles.size());
+  ASSERT_EQ(body.collision_mesh_B.vertices_m.size(), collided.vertices_m.size());
+  for (std::size_t v = 0; v < collided.vertices_m.size(); ++v) {
+    EXPECT_EQ(body.collision_mesh_B.vertices_m[v], collided.vertices_m[v] - body.com_in_vehicle_m) << v;
+  }
+  // Without the key the flown surface collides.
+  const engine::CaseSpec plain = load_case(write_case(replaced(text, ", collision_segments = 16", "")));
+  EXPECT_FALSE(plain.components.at(0).collision_mesh.has_value());
+  EXPECT_EQ(engine::build_model(plain).bodies.at(0).collision_mesh_B.vertices_m,
+            engine::build_model(plain).bodies.at(0).mesh_B.vertices_m);
+}
+
+TEST(CaseFile, CollisionSegmentsAboveTheFlownOnesOrOnABoxAreErrors) {
+  const std::string tube = replaced(kBase, R"(shape = { type = "sphere", radius_m = 1.0, subdivisions = 2 })",
+                                    "shape = { type = \"cylinder\", radius_m = 1.0, length_m = 1.0, "
+                                    "segments = 12, collision_segments = 24 }");
+  expect_error(tube, "shape = { type = \"cylinder\"", "component[0].shape.collision_segments", "12");
+  const std::string box =
+      replaced(kBase, R"(shape = { type = "sphere", radius_m = 1.0, subdivisions = 2 })",
+               "shape = { type = \"box\", size_m = [1.0, 1.0, 1.0], collision_segments = 8 }");
+  expect_error(box, "shape = { type = \"box\"", "component[0].shape.collision_segments", "");
 }
 
 TEST(CaseFile, DensityResolution) {

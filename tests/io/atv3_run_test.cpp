@@ -7,7 +7,8 @@
 // x 1.728-6.512 m, |y|, |z| <= 1.15 m in the vehicle frame) and leaves it only through the front opening the
 // cap leaves; while the cap is on, it is shadowed (zero drag, zero heat flux: a closed cavity blocks every
 // ray, tests/engine shadow oracle). The run stops once the REBR is out in front of the bay, which leaves
-// nothing to check (at 13.2 s; the cap and the bay collide on until the 16 s limit, the costliest part).
+// nothing to check. Whether and when it gets out is chaotic: with the 48-gon collision surfaces it left at
+// 13.2 s; with the 16-gons (configs/atv3/README.md) it stays in to the 16 s limit.
 #include <gtest/gtest.h>
 
 #include <algorithm>

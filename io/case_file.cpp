@@ -57,21 +57,17 @@ struct ComponentInput {
   engine::Mat3 rotation = engine::Mat3::Identity();  ///< component axes -> vehicle axes
 };
 
-int segments(const ConfigTable& shape) {
-  return static_cast<int>(shape.integer("segments", 3, kMaxSegments));
-}
-
-/// `collision_segments`: the ring count of the surface that collides, at most `segments` (default: the
-/// same). Coarser rings make the time of impact and the contact search cheaper; the flow still sees
-/// `segments` (docs/config.md, Components).
-int collision_segments(const ConfigTable& shape, int count) {
-  return static_cast<int>(shape.integer_or("collision_segments", count, 3, count));
-}
-
-std::string with_segments(std::string text, int count, int collide) {
-  text += ", " + std::to_string(count) + " segments";
-  if (collide != count) text += " (" + std::to_string(collide) + " for collisions)";
-  return text;
+/// A shape with circular cross-sections: built by `make` at `segments` sides for the flow, and at
+/// `collision_segments` (at most `segments`, default the same) for the surface that collides. Coarser rings
+/// make the time of impact and the contact search cheaper (docs/config.md, Components).
+void set_ring_primitive(const ConfigTable& shape, ComponentInput& input, const std::string& description,
+                        const std::function<engine::TriangleMesh(int)>& make) {
+  const int count = static_cast<int>(shape.integer("segments", 3, kMaxSegments));
+  const int collide = static_cast<int>(shape.integer_or("collision_segments", count, 3, count));
+  input.make_primitive = [=] { return make(count); };
+  if (collide != count) input.make_collision_primitive = [=] { return make(collide); };
+  input.shape_description = description + ", " + std::to_string(count) + " segments";
+  if (collide != count) input.shape_description += " (" + std::to_string(collide) + " for collisions)";
 }
 
 void read_shape(const ConfigTable& shape, ComponentInput& input) {
@@ -112,32 +108,20 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
     case 2: {
       const double radius_m = shape.number("radius_m", positive);
       const double length_m = shape.number("length_m", positive);
-      const int count = segments(shape);
-      const int collide = collision_segments(shape, count);
-      input.make_primitive = [=] { return engine::make_cylinder(radius_m, length_m, count); };
-      if (collide != count)
-        input.make_collision_primitive = [=] { return engine::make_cylinder(radius_m, length_m, collide); };
-      input.shape_description = with_segments(
+      set_ring_primitive(
+          shape, input,
           "cylinder radius " + format_number(radius_m) + " m, length " + format_number(length_m) + " m",
-          count, collide);
+          [=](int n) { return engine::make_cylinder(radius_m, length_m, n); });
       return;
     }
     case 3: {
       const double outer_m = shape.number("outer_radius_m", positive);
       const double inner_m = shape.number("inner_radius_m", Interval{0.0, outer_m, true, true});
       const double length_m = shape.number("length_m", positive);
-      const int count = segments(shape);
-      const int collide = collision_segments(shape, count);
-      input.make_primitive = [=] { return engine::make_hollow_cylinder(outer_m, inner_m, length_m, count); };
-      if (collide != count) {
-        input.make_collision_primitive = [=] {
-          return engine::make_hollow_cylinder(outer_m, inner_m, length_m, collide);
-        };
-      }
-      input.shape_description =
-          with_segments("hollow cylinder radii " + format_number(outer_m) + " / " + format_number(inner_m) +
-                            " m, length " + format_number(length_m) + " m",
-                        count, collide);
+      set_ring_primitive(shape, input,
+                         "hollow cylinder radii " + format_number(outer_m) + " / " + format_number(inner_m) +
+                             " m, length " + format_number(length_m) + " m",
+                         [=](int n) { return engine::make_hollow_cylinder(outer_m, inner_m, length_m, n); });
       return;
     }
     case 4: {
@@ -145,17 +129,10 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
       const double end_m = shape.number("radius_end_m", Interval::non_negative());
       if (start_m == 0.0 && end_m == 0.0) throw shape.error("radius_end_m", "both frustum radii are 0");
       const double length_m = shape.number("length_m", positive);
-      const int count = segments(shape);
-      const int collide = collision_segments(shape, count);
-      input.make_primitive = [=] { return engine::make_frustum(start_m, end_m, length_m, count); };
-      if (collide != count)
-        input.make_collision_primitive = [=] {
-          return engine::make_frustum(start_m, end_m, length_m, collide);
-        };
-      input.shape_description =
-          with_segments("frustum radii " + format_number(start_m) + " -> " + format_number(end_m) +
-                            " m, length " + format_number(length_m) + " m",
-                        count, collide);
+      set_ring_primitive(shape, input,
+                         "frustum radii " + format_number(start_m) + " -> " + format_number(end_m) +
+                             " m, length " + format_number(length_m) + " m",
+                         [=](int n) { return engine::make_frustum(start_m, end_m, length_m, n); });
       return;
     }
     case 5: {
@@ -176,18 +153,11 @@ void read_shape(const ConfigTable& shape, ComponentInput& input) {
         throw shape.error("base_radius_m", "must be at least nose_radius_m * cos(half_angle_deg) = " +
                                                format_number(nose_m * std::cos(half_angle_rad)) + " m");
       }
-      const int count = segments(shape);
-      const int collide = collision_segments(shape, count);
-      input.make_primitive = [=] { return engine::make_sphere_cone(nose_m, base_m, half_angle_rad, count); };
-      if (collide != count) {
-        input.make_collision_primitive = [=] {
-          return engine::make_sphere_cone(nose_m, base_m, half_angle_rad, collide);
-        };
-      }
-      input.shape_description = with_segments("sphere-cone nose radius " + format_number(nose_m) +
-                                                  " m, base radius " + format_number(base_m) +
-                                                  " m, half angle " + format_number(half_angle_deg) + " deg",
-                                              count, collide);
+      set_ring_primitive(shape, input,
+                         "sphere-cone nose radius " + format_number(nose_m) + " m, base radius " +
+                             format_number(base_m) + " m, half angle " + format_number(half_angle_deg) +
+                             " deg",
+                         [=](int n) { return engine::make_sphere_cone(nose_m, base_m, half_angle_rad, n); });
       return;
     }
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -91,9 +92,15 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
   return loads;
 }
 
+// Whether a step starting at y0 may melt: only one that starts at or above the melt temperature. A step
+// starting below it keeps warming in every stage, and the onset is located (kMeltOnsetTolerance_K).
+bool step_may_melt(const BodyModel& body_model, const BodyVector& y0) {
+  return y0(13) >= body_model.material.melt_temperature_K;
+}
+
 // dy/dt of one body (physics.md §4.2-4.3; thermal §3.5).
 BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
-                      BodyState& scratch, Workspace& workspace) {
+                      bool melting_allowed, BodyState& scratch, Workspace& workspace) {
   BodyVector dy = BodyVector::Zero();
   unpack(y, scratch);
   if (scratch.demised) return dy;
@@ -119,9 +126,9 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
   dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm - omega_BI_B.cross(inertia * omega_BI_B));
 
   if (!body_model.point_mass) {
-    const ThermalRates rates =
-        lumped_thermal_rates(body_model.material, scratch.temperature_K, mass, loads.aero.heat_rate_W,
-                             body_model.surface_area_m2, model.engine.radiation_sink_temperature_K);
+    const ThermalRates rates = lumped_thermal_rates(
+        body_model.material, scratch.temperature_K, mass, loads.aero.heat_rate_W, body_model.surface_area_m2,
+        model.engine.radiation_sink_temperature_K, melting_allowed);
     dy(13) = rates.temperature_K_s;
     dy(14) = rates.mass_kg_s;
   }
@@ -221,10 +228,11 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
     if (!state.bodies[i].alive) continue;
     const BodyModel& bm = *state.bodies[i].model;
     auto& k = b.k[i];
+    const bool melting_allowed = step_may_melt(bm, b.y0[i]);
     if (model.engine.integrator == Integrator::rk4) {
-      k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], b.scratch[i], workspace);
-      k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], b.scratch[i], workspace);
-      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], b.scratch[i], workspace);
+      k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], melting_allowed, b.scratch[i], workspace);
+      k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], melting_allowed, b.scratch[i], workspace);
+      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace);
       b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
       b.y_err[i].setZero();
       continue;
@@ -235,7 +243,7 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
         if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
       }
       if (stage == 6) b.y_new[i] = y;
-      k[stage] = derivative(model, bm, y, b.scratch[i], workspace);
+      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace);
     }
     b.y_err[i].setZero();
     for (int j = 0; j < 7; ++j) b.y_err[i] += (dt * kDopriError[j]) * k[j];
@@ -258,11 +266,21 @@ double error_norm(const Model& model, const State& state, const StageBuffers& b)
   return std::sqrt(sum / count);
 }
 
-bool all_finite(const State& state, const StageBuffers& b) {
+// The first living body whose trial state is not finite, as "body 'name' (quantity)"; empty if none.
+std::string nonfinite_trial_state(const State& state, const StageBuffers& b) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (state.bodies[i].alive && !b.y_new[i].allFinite()) return false;
+    if (!state.bodies[i].alive || b.y_new[i].allFinite()) continue;
+    int c = 0;
+    while (std::isfinite(b.y_new[i](c))) ++c;
+    const char* quantity = c < 3    ? "position"
+                           : c < 6  ? "velocity"
+                           : c < 10 ? "attitude"
+                           : c < 13 ? "angular velocity"
+                           : c < 14 ? "temperature"
+                                    : "mass";
+    return "body '" + state.bodies[i].model->name + "' (" + quantity + ")";
   }
-  return true;
+  return {};
 }
 
 double lowest_altitude_m(const State& state, const std::vector<BodyVector>& y) {
@@ -759,8 +777,9 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     if (!state.bodies[i].alive) continue;
     b.y0[i] = pack(state.bodies[i]);
     b.scratch[i] = state.bodies[i];
-    b.k[i][0] =
-        reuse ? b.k[i][6] : derivative(model, *state.bodies[i].model, b.y0[i], b.scratch[i], workspace);
+    b.k[i][0] = reuse ? b.k[i][6]
+                      : derivative(model, *state.bodies[i].model, b.y0[i],
+                                   step_may_melt(*state.bodies[i].model, b.y0[i]), b.scratch[i], workspace);
   }
   map_components(state, b);
 
@@ -787,18 +806,30 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
     const double dt = lands_on_stop ? stop_time_s - state.t_s : proposal;
     trial_step(model, state, workspace, b, dt);
-    if (!all_finite(state, b)) {
+    const std::string nonfinite = nonfinite_trial_state(state, b);
+    if (!adaptive && !nonfinite.empty()) {
       fail(record, RunStatus::failed_nonfinite,
-           "non-finite state at t = " + std::to_string(state.t_s) + " s");
+           "non-finite state of " + nonfinite + " at t = " + std::to_string(state.t_s) +
+               " s; lower engine.dt_s or use engine.integrator = \"dopri5\"");
       return StepOutcome::failed;
     }
     double growth = 1.0;
     if (adaptive) {
-      const double err = error_norm(model, state, b);
+      // A trial step whose state or error estimate is not finite (a stage pushed outside the model's
+      // domain, e.g. a melting body's mass below zero) fails the error test like any other and is retried
+      // at the smallest step ratio; a NaN must not slip through the comparison below as a pass.
+      double err = error_norm(model, state, b);
+      if (!nonfinite.empty() || !std::isfinite(err)) err = std::numeric_limits<double>::infinity();
       growth = err > 0.0 ? std::clamp(0.9 * std::pow(err, -0.2), 0.2, 5.0) : 5.0;
       if (err > 1.0) {
         ++record.counters.steps_rejected;
         proposal = dt * growth;
+        if (proposal < settings.dt_min_s && !nonfinite.empty()) {
+          fail(record, RunStatus::failed_nonfinite,
+               "non-finite state of " + nonfinite + " at t = " + std::to_string(state.t_s) +
+                   " s, still at a step of engine.dt_min_s = " + std::to_string(settings.dt_min_s) + " s");
+          return StepOutcome::failed;
+        }
         if (proposal < settings.dt_min_s) {
           fail(record, RunStatus::failed_step_size,
                "step size fell below engine.dt_min_s = " + std::to_string(settings.dt_min_s) + " s at t = " +
@@ -821,7 +852,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     const double termination_m = model.termination.altitude_m;
     const auto termination_margin = [&] { return lowest_altitude_m(state, b.y_new) - termination_m; };
     double earliest = dt;
-    int first_event = -2;  // -2 none, -1 termination, -3 demise, else a trigger
+    int first_event = -2;  // -2 none, -1 termination, -3 demise, -4 melt onset, else a trigger
     if (termination_margin() < 0.0) {
       earliest = locate(model, state, workspace, b, dt, lowest_altitude_m(state, b.y0) - termination_m,
                         termination_margin(), settings.event_tolerance_m, termination_margin);
@@ -856,6 +887,26 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
         demising = i;
       }
     }
+    // Melt onset: a step that began below the melt temperature warmed the body past it (every stage held
+    // the warming phase); located, and the body set to its melt temperature, so the next step melts.
+    std::size_t melting = state.bodies.size();
+    for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+      const BodyModel& bm = *state.bodies[i].model;
+      if (!state.bodies[i].alive || state.bodies[i].demised || bm.point_mass || step_may_melt(bm, b.y0[i])) {
+        continue;
+      }
+      const double T_melt = bm.material.melt_temperature_K;
+      const auto melt_margin = [&] { return T_melt - b.y_new[i](13); };
+      if (!(melt_margin() <= 0.0)) continue;
+      const double tau = locate(model, state, workspace, b, dt, T_melt - b.y0[i](13), melt_margin(),
+                                kMeltOnsetTolerance_K, melt_margin);
+      trial_step(model, state, workspace, b, dt);
+      if (tau < earliest || first_event == -2) {
+        earliest = tau;
+        first_event = -4;
+        melting = i;
+      }
+    }
     if (first_event != -2) {
       trial_step(model, state, workspace, b, earliest);
       commit(b, state);
@@ -863,6 +914,11 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       state.dt_next_s = std::min(std::max(earliest, dt * growth), settings.dt_max_s);
       b.last_stage_is_first = adaptive;
       if (first_event == -3) return demise(model, state, workspace, record, demising);
+      if (first_event == -4) {
+        state.bodies[melting].temperature_K = state.bodies[melting].model->material.melt_temperature_K;
+        b.last_stage_is_first = false;  // the state moved (by at most kMeltOnsetTolerance_K)
+        return StepOutcome::advanced;
+      }
       if (first_event == -1) {
         state.finished = true;
         record.events.push_back(

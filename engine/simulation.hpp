@@ -115,6 +115,11 @@ inline constexpr double kDemiseMassFraction = 1e-9;
 /// accelerations ~1/m that no step size resolves (an 8 kg ATV wing panel failed the step size at 7e-7).
 inline constexpr double kVanishingMassFraction = 1e-6;
 
+/// [K] The onset of melting (a body heating through its melt temperature, where the lumped model switches
+/// from warming to melting, a kink in the rates) is located to within this and the body set to its melt
+/// temperature, so that no step integrates across the switch.
+inline constexpr double kMeltOnsetTolerance_K = 1e-6;
+
 /// [K] Temperature triggers are located to within this.
 inline constexpr double kTemperatureEventTolerance_K = 1e-3;
 

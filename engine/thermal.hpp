@@ -17,9 +17,11 @@ struct ThermalRates {
 };
 
 /// Rates of the lumped model. Below the melt temperature the net heat warms the body; at or above it with net
-/// heating, the temperature holds and the net heat melts mass at net / latent heat.
+/// heating, the temperature holds and the net heat melts mass at net / latent heat. With `melting_allowed`
+/// false the body keeps warming past its melt temperature: an integration step that starts below it holds
+/// that phase in every stage and locates the onset instead of integrating across the switch.
 ThermalRates lumped_thermal_rates(const Material& material, double temperature_K, double mass_kg,
-                                  double absorbed_heat_W, double radiating_area_m2,
-                                  double sink_temperature_K);
+                                  double absorbed_heat_W, double radiating_area_m2, double sink_temperature_K,
+                                  bool melting_allowed);
 
 }  // namespace breakup::engine

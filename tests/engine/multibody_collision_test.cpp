@@ -79,6 +79,36 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
       workspace.collisions.max_penetration_m);
 }
 
+TEST(MultibodyCollision, TheCollisionSurfaceCollidesNotTheFlownOne) {
+  // The box collides through a smaller hollow box (cavity half-width 0.80 m against the flown 0.95 m;
+  // ComponentSpec::collision_mesh): the capsule, driven into the front wall by the box's drag, stops at the
+  // collision surface's wall. Oracle: the same containment bound as above, on the smaller cavity; with the
+  // flown mesh in the CollisionWorld it would travel on to 0.95 m.
+  constexpr double kCollisionCavityHalf_m = 0.80;
+  CaseSpec spec = capsule_in_closed_box();
+  spec.components[0].collision_mesh =
+      make_hollow_box(Vec3(1.7, 1.7, 1.7), 0.05, std::nullopt);  // 1.7 m box, 5 cm walls
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  const double slop_m = model.collision.contact.slop_m;
+  double deepest_m = -1.0;
+  while (!state.finished) {
+    ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
+    const BodyState& box = state.bodies[0];
+    const BodyState& capsule = state.bodies[1];
+    for (const Vec3& vertex : capsule.model->mesh_B.vertices_m) {
+      const Vec3 in_box = box.q_FB.conjugate() * (capsule.r_BF_F_m - box.r_BF_F_m + capsule.q_FB * vertex) +
+                          box.model->com_in_vehicle_m;
+      deepest_m = std::max(deepest_m, in_box.cwiseAbs().maxCoeff());
+      ASSERT_LE(in_box.cwiseAbs().maxCoeff(), kCollisionCavityHalf_m + slop_m) << "t = " << state.t_s;
+    }
+  }
+  EXPECT_GT(deepest_m, kCollisionCavityHalf_m - model.collision.contact.margin_m);
+  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+}
+
 TEST(MultibodyCollision, ContactCapacityOverflowEndsTheRunNamingTheSetting) {
   // The capsule resting on the box's front wall touches it with several points (a face of the icosphere
   // against the wall: up to 4 per manifold); one contact of room is too little (issue 3 §1 capacities).

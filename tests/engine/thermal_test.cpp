@@ -36,7 +36,7 @@ TEST(Thermal, HeatingBelowTheMeltTemperatureWarmsTheBody) {
   // dT/dt = (Q_in - eps sigma (T^4 - T_sink^4) A) / (m cp(T)).
   const Material m = aluminium();
   const double T = 500.0, mass = 10.0, area = 2.0, q_in = 5e4, sink = 273.0;
-  const ThermalRates rates = lumped_thermal_rates(m, T, mass, q_in, area, sink);
+  const ThermalRates rates = lumped_thermal_rates(m, T, mass, q_in, area, sink, true);
   const double emissivity = 0.12 + (500.0 - 360.0) / (580.0 - 360.0) * (0.14 - 0.12);
   const double radiated =
       emissivity * kStefanBoltzmann_W_m2K4 * (T * T * T * T - sink * sink * sink * sink) * area;
@@ -51,7 +51,7 @@ TEST(Thermal, RadiativeEquilibriumHoldsTheTemperature) {
   const Material m = aluminium();
   const double T = 800.0, area = 3.0, sink = 273.0;
   const double radiated = 0.16 * kStefanBoltzmann_W_m2K4 * (T * T * T * T - sink * sink * sink * sink) * area;
-  const ThermalRates rates = lumped_thermal_rates(m, T, 5.0, radiated, area, sink);
+  const ThermalRates rates = lumped_thermal_rates(m, T, 5.0, radiated, area, sink, true);
   EXPECT_NEAR(rates.temperature_K_s, 0.0, 1e-12);
   EXPECT_EQ(rates.mass_kg_s, 0.0);
 }
@@ -60,14 +60,18 @@ TEST(Thermal, AtTheMeltTemperatureNetHeatMeltsMassAtTheLatentHeat) {
   // dm/dt = -Q_net / L_melt and T holds (physics.md §3.5).
   const Material m = aluminium();
   const double T = m.melt_temperature_K, area = 1.0, q_in = 1e6, sink = 273.0;
-  const ThermalRates rates = lumped_thermal_rates(m, T, 2.0, q_in, area, sink);
+  const ThermalRates rates = lumped_thermal_rates(m, T, 2.0, q_in, area, sink, true);
   EXPECT_EQ(rates.temperature_K_s, 0.0);
   EXPECT_NEAR(rates.mass_kg_s, -rates.net_heat_W / 361.5e3, 1e-15);
   EXPECT_LT(rates.mass_kg_s, 0.0);
   // Net cooling at the melt temperature: it cools, nothing melts.
-  const ThermalRates cooling = lumped_thermal_rates(m, T, 2.0, 0.0, area, sink);
+  const ThermalRates cooling = lumped_thermal_rates(m, T, 2.0, 0.0, area, sink, true);
   EXPECT_LT(cooling.temperature_K_s, 0.0);
   EXPECT_EQ(cooling.mass_kg_s, 0.0);
+  // A step that began below the melt temperature keeps warming past it (cp clamped at the table's end).
+  const ThermalRates held = lumped_thermal_rates(m, T + 0.5, 2.0, q_in, area, sink, false);
+  EXPECT_EQ(held.mass_kg_s, 0.0);
+  EXPECT_NEAR(held.temperature_K_s, held.net_heat_W / (2.0 * 1131.6), 1e-12);
 }
 
 TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
@@ -117,6 +121,69 @@ TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
   const std::size_t last = (track.sample_count() - 1) * body_sample_width();
   EXPECT_EQ(track.rows[last + body_sample_offset("t_s")], record.events[0].t_s);
   EXPECT_EQ(track.rows[last + body_sample_offset("mass_kg")], 0.0);
+}
+
+TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
+  // Regression (ATV-3 demo campaign, seed 20121003, run 10: a melted-down wing mount ended the run
+  // "non-finite state"). A body reaching its melt temperature inside a step switches from dm/dt = 0 to
+  // dm/dt = -Q/L between dopri5 stages; stage 5 weights the third stage's rates by a_42 = 64448/6561 = 9.8,
+  // so a long step drives that stage's mass below zero and the rates overflow. Such a trial step must be
+  // rejected like any failed error test (a NaN error norm used to pass it: the 20,000 K case demised 10 %
+  // late), and the onset must be located so that no step integrates across the switch (the 4000 K case
+  // was 3.9e-6 late without it). Oracle: heating from T0 to T_melt takes t_h = integral m0 cp(T) / Q(T) dT
+  // (Simpson, 2000 intervals), Q(T) = eps sigma (T_sink^4 - T^4) A with eps clamped at 0.16, then melting
+  // takes t_m = m0 L / Q(T_melt) (physics.md §3.5). The radiative sink is the heat source: on a 5 cm
+  // sphere Q = 73 kW at 4000 K (t_h = 22 ms, t_m = 6.9 s) and 46 MW at 20,000 K (t_m = 11 ms), so the 2 s
+  // first step (engine.dt_s) straddles the onset; the aerodynamic heat at 600 km with the density scaled
+  // by 1e-6 is below 1e-9 of Q. Tolerance 1e-8: the onset is located to 1e-6 K (at most 2e-8 s of
+  // heating), the demise to 1e-9 of m0.
+  for (const double T_sink : {4000.0, 20000.0}) {
+    SCOPED_TRACE("sink " + std::to_string(T_sink) + " K");
+    CaseSpec spec;
+    spec.name = "melt_onset";
+    ComponentSpec ball;
+    ball.name = "ball";
+    ball.mesh = make_sphere(0.05, 2);
+    ball.density_kg_m3 = 2700.0;
+    ball.material = aluminium();
+    spec.components.push_back(ball);
+    const double T_melt = ball.material.melt_temperature_K, T0 = T_melt - 1.0;
+    spec.initial.altitude_m = 600e3;
+    spec.initial.speed_m_s = 7500.0;
+    spec.initial.temperature_K = T0;
+    spec.environment.density_factor = 1e-6;
+    spec.engine.radiation_sink_temperature_K = T_sink;
+    spec.engine.dt_s = 2.0;
+    spec.engine.dt_max_s = 2.0;
+    spec.termination.altitude_m = 100e3;
+    spec.termination.time_s = 100.0;
+    spec.output.interval_s = 10.0;
+    const Model model = build_model(spec);
+    const BodyModel& body = model.bodies.front();
+    const Material& m = ball.material;
+    const auto net_heat_W = [&](double T) {
+      return 0.16 * kStefanBoltzmann_W_m2K4 * (T_sink * T_sink * T_sink * T_sink - T * T * T * T) *
+             body.surface_area_m2;
+    };
+    const auto dt_dT = [&](double T) {
+      return body.mass_kg * interpolate_clamped(m.cp_J_kgK_by_K, T) / net_heat_W(T);
+    };
+    constexpr int kIntervals = 2000;
+    const double h = (T_melt - T0) / kIntervals;
+    double simpson = dt_dT(T0) + dt_dT(T_melt);
+    for (int i = 1; i < kIntervals; ++i) simpson += (i % 2 == 1 ? 4.0 : 2.0) * dt_dT(T0 + i * h);
+    const double heating_s = simpson * h / 3.0;
+    const double demise_s = heating_s + body.mass_kg * m.latent_heat_J_kg / net_heat_W(T_melt);
+
+    State state = initial_state(model);
+    Workspace workspace(model);
+    const RunRecord record = run(model, state, workspace);
+    EXPECT_EQ(record.status, RunStatus::completed) << record.message;
+    ASSERT_GE(record.events.size(), 1u);
+    EXPECT_EQ(record.events[0].kind, "demise");
+    EXPECT_NEAR(record.events[0].t_s, demise_s, 1e-8 * demise_s);
+    EXPECT_GT(record.counters.steps_rejected, 0u);  // the 2 s first trial
+  }
 }
 
 }  // namespace

@@ -35,19 +35,20 @@ struct FarmOptions {
         "backend", po::value(&backend)->default_value("local"),
         "local (worker processes on this machine) or mpi (under mpirun: rank 0 schedules, the other ranks "
         "run the attempts)")(
-        "max-attempts", po::value(&settings.max_attempts)->default_value(3),
+        "max-attempts", po::value(&settings.max_attempts)->default_value(settings.max_attempts),
         "attempts of a run that crashes, hangs, runs out of memory or writes an invalid file")(
-        "run-timeout", po::value(&settings.run_timeout_s)->default_value(3600.0),
+        "run-timeout", po::value(&settings.run_timeout_s)->default_value(settings.run_timeout_s),
         "[s] hard cap on one attempt")(
-        "timeout-factor", po::value(&settings.timeout_factor)->default_value(10.0),
+        "timeout-factor", po::value(&settings.timeout_factor)->default_value(settings.timeout_factor),
         "once 5 runs completed, an attempt is killed after this many times their median wall time")(
-        "min-timeout", po::value(&settings.min_timeout_s)->default_value(5.0),
+        "min-timeout", po::value(&settings.min_timeout_s)->default_value(settings.min_timeout_s),
         "[s] the median-based timeout is never shorter")(
-        "halt-fail-fraction", po::value(&settings.halt_fail_fraction)->default_value(0.05),
+        "halt-fail-fraction",
+        po::value(&settings.halt_fail_fraction)->default_value(settings.halt_fail_fraction),
         "stop dispatching when more than this fraction of ended runs failed ...")(
-        "halt-min-ended", po::value(&settings.halt_min_ended)->default_value(50),
+        "halt-min-ended", po::value(&settings.halt_min_ended)->default_value(settings.halt_min_ended),
         "... once this many runs ended")(
-        "grace", po::value(&settings.grace_s)->default_value(10.0),
+        "grace", po::value(&settings.grace_s)->default_value(settings.grace_s),
         "[s] after SIGINT/SIGTERM, running attempts may finish this long before they are killed")(
         "memory-limit-mb", po::value(&memory_limit_mb)->default_value(0.0),
         "[MiB] address-space limit of each worker (0 = 90 % of RAM / workers)");

@@ -31,7 +31,7 @@ struct FarmSettings {
   std::size_t workers = 0;           ///< [1] concurrent worker processes, 0 = number of cores
   int max_attempts = 3;              ///< [1] attempts of a run that fails transiently
   double run_timeout_s = 3600.0;     ///< [s] hard cap on one attempt
-  double timeout_factor = 10.0;      ///< [1] once 5 runs completed: timeout = factor x their median wall time
+  double timeout_factor = 50.0;      ///< [1] once 5 runs completed: timeout = factor x their median wall time
   double min_timeout_s = 5.0;        ///< [s] the median-based timeout is never shorter
   double halt_fail_fraction = 0.05;  ///< [1] dispatch stops when failed / ended runs exceeds this ...
   std::uint64_t halt_min_ended = 50;     ///< [1] ... once this many runs ended

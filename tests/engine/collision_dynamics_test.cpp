@@ -150,41 +150,45 @@ void expect_energy_never_increases(double e, double mu, bool gravity) {
   EXPECT_TRUE(stepper.all_converged);
 }
 
-// The cases that hold as stated: without gravity (mu = 0.5 only with e = 0.5), and with gravity for e = 1.
+// The cases that hold as stated: all nine of e in {0, 0.5, 1} x mu in {0, 0.5} without gravity or with it,
+// except the three below.
 TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
   struct Case {
     double e, mu;
     bool gravity;
   };
   for (const Case c : {Case{0.0, 0.0, false}, Case{0.5, 0.0, false}, Case{0.5, 0.5, false},
-                       Case{1.0, 0.0, false}, Case{1.0, 0.0, true}}) {
+                       Case{1.0, 0.0, false}, Case{1.0, 0.0, true}, Case{0.5, 0.0, true},
+                       Case{0.0, 0.5, false}, Case{1.0, 0.5, false}, Case{1.0, 0.5, true}}) {
+    SCOPED_TRACE("e " + std::to_string(c.e) + " mu " + std::to_string(c.mu) +
+                 (c.gravity ? " g on" : " g off"));
     expect_energy_never_increases(c.e, c.mu, c.gravity);
     if (HasFatalFailure()) return;
   }
 }
 
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other seven cases.
-// (1) g on, mu = 0, e = 0 and 0.5: E rises by up to 1.5e-7 and 7e-7 E0 in steps without new contacts.
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other three cases, as of e1dc534.
+// (1) g on, e = 0, mu = 0 (step 1059) and mu = 0.5 (step 1427): E rises in a step without new contacts.
 // The velocity solve never gains (at most +4e-15 J per solve); the gain is the split-impulse position
-// projection. E.g. e = 0 step 1442: an icosahedron (0.5 kg) on an edge on the floor, leaning on a wall and
-// slumping at 3.7 cm/s. The floor carries sum(lambda)/dt = 4.15 N of its weight m g = 4.905 N (it is
-// accelerating down); the projection lifts its contact points 4.74e-6 m and its centre 4.18e-6 m. Its work
-// against the contact loads, sum(lambda lift)/dt = 1.968e-5 J, equals what the velocity solve took
-// (1.966e-5 J), but the body is lifted against its whole weight: m g dz = 2.052e-5 J, a net +8.6e-7 J
-// = 4e-8 E0 per step, for tens of steps (beta = 1 instead of 0.6 still gains 2e-7 E0). The "m g s per new
-// contact" allowance of collision.md §3 #5 only covers a body at rest; bounding the projection's
-// potential energy needs the external acceleration, which resolve is not given.
-// (2) mu = 0.5 (e = 0 and 1 with g off, every e with g on): energy holds, but 1 to 150 of the 2,000 steps
-// have a solve that ends in a PGS limit cycle with friction (the contact-velocity change stays at 5e-8 of the
-// largest impulse per sweep for 1,000 sweeps), so all_converged fails.
+// projection. Diagnosed in an earlier version on e = 0, mu = 0 (then step 1442): an icosahedron (0.5 kg) on
+// an edge on the floor, leaning on a wall and slumping at 3.7 cm/s. The floor carries sum(lambda)/dt =
+// 4.15 N of its weight m g = 4.905 N (it is accelerating down); the projection lifts its contact points
+// 4.74e-6 m and its centre 4.18e-6 m. Its work against the contact loads, sum(lambda lift)/dt = 1.968e-5 J,
+// equals what the velocity solve took (1.966e-5 J), but the body is lifted against its whole weight: m g dz
+// = 2.052e-5 J, a net +8.6e-7 J = 4e-8 E0 per step, for tens of steps (beta = 1 instead of 0.6 still gains
+// 2e-7 E0). The "m g s per new contact" allowance of collision.md §3 #5 only covers a body at rest;
+// bounding the projection's potential energy needs the external acceleration, which resolve is not given.
+// (2) g on, e = 0.5, mu = 0.5: energy holds, but a solve ends in a PGS limit cycle with friction (the
+// contact-velocity change stays above the tolerance for the 1,000 sweeps), so all_converged fails.
+// Until then four more cases were listed here; they now pass as stated and run above.
 TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxWithGravityOrFriction) {
   struct Case {
     double e, mu;
     bool gravity;
   };
-  for (const Case c :
-       {Case{0.0, 0.0, true}, Case{0.5, 0.0, true}, Case{0.0, 0.5, false}, Case{0.0, 0.5, true},
-        Case{0.5, 0.5, true}, Case{1.0, 0.5, false}, Case{1.0, 0.5, true}}) {
+  for (const Case c : {Case{0.0, 0.0, true}, Case{0.0, 0.5, true}, Case{0.5, 0.5, true}}) {
+    SCOPED_TRACE("e " + std::to_string(c.e) + " mu " + std::to_string(c.mu) +
+                 (c.gravity ? " g on" : " g off"));
     expect_energy_never_increases(c.e, c.mu, c.gravity);
   }
 }

@@ -22,8 +22,63 @@ void advance_pose(CollisionBody& body, double t_s) {
   }
 }
 
+namespace {
+
+/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
+struct RelativePose {
+  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
+  Mat3 rotation = Mat3::Identity();
+  Vec3 translation = Vec3::Zero();
+};
+
+Triangle transformed(const Triangle& t, const RelativePose& pose) {
+  return {pose.rotation * t[0] + pose.translation, pose.rotation * t[1] + pose.translation,
+          pose.rotation * t[2] + pose.translation};
+}
+
+/// Body B's triangles and face normals in A's frame at one relative pose, each computed on first use: a
+/// triangle of B meets many of A's in one traversal. `begin` starts a pose; storage is sized by add_body.
+class PosedTriangles {
+ public:
+  void reserve(std::size_t triangles) {
+    if (stamp_.size() >= triangles) return;
+    triangles_.resize(triangles);
+    normals_.resize(triangles);
+    stamp_.resize(triangles, 0);
+  }
+  void begin(const Shape& shape, const RelativePose& pose) {
+    shape_ = &shape;
+    pose_ = &pose;
+    if (++current_ == 0) {  // the stamp wrapped: forget every entry
+      std::fill(stamp_.begin(), stamp_.end(), 0u);
+      current_ = 1;
+    }
+  }
+  /// Triangle j of the shape given to begin, in A's frame; `normal` gets its face normal there.
+  const Triangle& get(std::size_t j, const Vec3*& normal) {
+    if (stamp_[j] != current_) {
+      stamp_[j] = current_;
+      triangles_[j] = transformed(shape_->triangles[j], *pose_);
+      normals_[j] = pose_->rotation * shape_->normals[j];
+    }
+    normal = &normals_[j];
+    return triangles_[j];
+  }
+
+ private:
+  std::vector<Triangle> triangles_;
+  std::vector<Vec3> normals_;
+  std::vector<std::uint32_t> stamp_;
+  std::uint32_t current_ = 0;
+  const Shape* shape_ = nullptr;
+  const RelativePose* pose_ = nullptr;
+};
+
+}  // namespace
+
 struct CollisionWorld::Impl {
   std::vector<Shape> shapes;
+  mutable PosedTriangles posed_b;
   mutable std::vector<std::array<std::int32_t, 2>> stack;
   mutable std::vector<Contact> candidates;
   mutable std::vector<int> cluster_of;
@@ -62,18 +117,12 @@ int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
   int deepest = 0;
   for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
   impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
+  impl_->posed_b.reserve(impl_->shapes.back().triangles.size());
   impl_->solver.reserve(settings_.max_contacts, impl_->shapes.size());
   return static_cast<int>(impl_->shapes.size()) - 1;
 }
 
 namespace {
-
-/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
-struct RelativePose {
-  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
-  Mat3 rotation = Mat3::Identity();
-  Vec3 translation = Vec3::Zero();
-};
 
 /// [m] triangle distance at or below which two triangles of a body pair of shape `sa` meet: rounding of
 /// coordinates of that size, not a gap (the closest points then give no direction).
@@ -87,11 +136,6 @@ RelativePose relative_pose(const CollisionBody& a, const CollisionBody& b) {
   pose.rotation = pose.rotation_a.transpose() * b.q_OB.toRotationMatrix();
   pose.translation = pose.rotation_a.transpose() * (b.r_BO_O_m - a.r_BO_O_m);
   return pose;
-}
-
-Triangle transformed(const Triangle& t, const RelativePose& pose) {
-  return {pose.rotation * t[0] + pose.translation, pose.rotation * t[1] + pose.translation,
-          pose.rotation * t[2] + pose.translation};
 }
 
 bool can_interact(const CollisionBody& a, const CollisionBody& b) {
@@ -238,17 +282,19 @@ double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, c
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
 /// Returns false when the capacity is exceeded.
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
-                    std::vector<std::array<std::int32_t, 2>>& stack,
+                    std::vector<std::array<std::int32_t, 2>>& stack, PosedTriangles& posed_b,
                     std::vector<std::pair<std::uint64_t, double>>& touching) {
   touching.clear();
   bool fits = true;
+  posed_b.begin(sb, pose);
   collision_detail::traverse(
       sa, sb, pose.rotation, pose.translation, stack,
       [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
-        const Triangle tb = transformed(sb.triangles[static_cast<std::size_t>(j)], pose);
+        const Vec3* normal_b = nullptr;
+        const Triangle& tb = posed_b.get(static_cast<std::size_t>(j), normal_b);
         if (plane_gap(sa.triangles[static_cast<std::size_t>(i)], sa.normals[static_cast<std::size_t>(i)], tb,
-                      pose.rotation * sb.normals[static_cast<std::size_t>(j)]) > band_m)
+                      *normal_b) > band_m)
           return;
         const double d =
             collision_detail::triangle_distance(sa.triangles[static_cast<std::size_t>(i)], tb).distance_m;
@@ -295,7 +341,8 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       // [skin + m/2, skin + 3m/4]. Pairs within the band now (touching features, kept apart by their
       // contacts) are stopped only before they come closer than 3/4 of min(skin, their distance now).
       auto& touching = impl_->touching;
-      if (!touching_pairs(sa, sb, relative_pose(a0, b0), contact_band_m, impl_->stack, touching)) {
+      const RelativePose pose_now = relative_pose(a0, b0);
+      if (!touching_pairs(sa, sb, pose_now, contact_band_m, impl_->stack, impl_->posed_b, touching)) {
         result.overflow = true;
       }
       const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
@@ -326,6 +373,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         advance_pose(b, t);
         const RelativePose pose = relative_pose(a, b);
         const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
+        impl_->posed_b.begin(sb, pose);
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;
@@ -353,8 +401,9 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
                 tolerance_m = 0.5 * target_m;
               }
               const Triangle& ta = sa.triangles[si];
-              const Triangle tb = transformed(sb.triangles[sj], pose);
-              const Vec3 normal_b = pose.rotation * sb.normals[sj];
+              const Vec3* posed_normal_b = nullptr;
+              const Triangle& tb = impl_->posed_b.get(sj, posed_normal_b);
+              const Vec3& normal_b = *posed_normal_b;
               // The face-normal directions alone bound the safe time from below: when that already covers
               // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
               if (safe_time(ta, tb, sa.normals[si], normal_b, collision_detail::TriangleDistance{},
@@ -420,6 +469,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
       candidates.clear();
+      impl_->posed_b.begin(sb, pose);
       collision_detail::traverse(
           sa, sb, pose.rotation, pose.translation, impl_->stack,
           [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
@@ -427,8 +477,9 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);
             const Triangle& ta = sa.triangles[si];
-            const Triangle tb = transformed(sb.triangles[sj], pose);
-            const Vec3 normal_b = pose.rotation * sb.normals[sj];
+            const Vec3* posed_normal_b = nullptr;
+            const Triangle& tb = impl_->posed_b.get(sj, posed_normal_b);
+            const Vec3& normal_b = *posed_normal_b;
             if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);

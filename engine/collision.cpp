@@ -22,63 +22,9 @@ void advance_pose(CollisionBody& body, double t_s) {
   }
 }
 
-namespace {
-
-/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
-struct RelativePose {
-  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
-  Mat3 rotation = Mat3::Identity();
-  Vec3 translation = Vec3::Zero();
-};
-
-Triangle transformed(const Triangle& t, const RelativePose& pose) {
-  return {pose.rotation * t[0] + pose.translation, pose.rotation * t[1] + pose.translation,
-          pose.rotation * t[2] + pose.translation};
-}
-
-/// Body B's triangles and face normals in A's frame at one relative pose, each computed on first use: a
-/// triangle of B meets many of A's in one traversal. `begin` starts a pose; storage is sized by add_body.
-class PosedTriangles {
- public:
-  void reserve(std::size_t triangles) {
-    if (stamp_.size() >= triangles) return;
-    triangles_.resize(triangles);
-    normals_.resize(triangles);
-    stamp_.resize(triangles, 0);
-  }
-  void begin(const Shape& shape, const RelativePose& pose) {
-    shape_ = &shape;
-    pose_ = &pose;
-    if (++current_ == 0) {  // the stamp wrapped: forget every entry
-      std::fill(stamp_.begin(), stamp_.end(), 0u);
-      current_ = 1;
-    }
-  }
-  /// Triangle j of the shape given to begin, in A's frame; `normal` gets its face normal there.
-  const Triangle& get(std::size_t j, const Vec3*& normal) {
-    if (stamp_[j] != current_) {
-      stamp_[j] = current_;
-      triangles_[j] = transformed(shape_->triangles[j], *pose_);
-      normals_[j] = pose_->rotation * shape_->normals[j];
-    }
-    normal = &normals_[j];
-    return triangles_[j];
-  }
-
- private:
-  std::vector<Triangle> triangles_;
-  std::vector<Vec3> normals_;
-  std::vector<std::uint32_t> stamp_;
-  std::uint32_t current_ = 0;
-  const Shape* shape_ = nullptr;
-  const RelativePose* pose_ = nullptr;
-};
-
-}  // namespace
-
 struct CollisionWorld::Impl {
   std::vector<Shape> shapes;
-  mutable PosedTriangles posed_b;
+  mutable collision_detail::PosedShape posed_b;
   mutable std::vector<std::array<std::int32_t, 2>> stack;
   mutable std::vector<Contact> candidates;
   mutable std::vector<int> cluster_of;
@@ -117,12 +63,19 @@ int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
   int deepest = 0;
   for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
   impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
-  impl_->posed_b.reserve(impl_->shapes.back().triangles.size());
+  impl_->posed_b.reserve(impl_->shapes.back());
   impl_->solver.reserve(settings_.max_contacts, impl_->shapes.size());
   return static_cast<int>(impl_->shapes.size()) - 1;
 }
 
 namespace {
+
+/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
+struct RelativePose {
+  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
+  Mat3 rotation = Mat3::Identity();
+  Vec3 translation = Vec3::Zero();
+};
 
 /// [m] triangle distance at or below which two triangles of a body pair of shape `sa` meet: rounding of
 /// coordinates of that size, not a gap (the closest points then give no direction).
@@ -282,17 +235,16 @@ double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, c
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
 /// Returns false when the capacity is exceeded.
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
-                    std::vector<std::array<std::int32_t, 2>>& stack, PosedTriangles& posed_b,
+                    std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
                     std::vector<std::pair<std::uint64_t, double>>& touching) {
   touching.clear();
   bool fits = true;
-  posed_b.begin(sb, pose);
   collision_detail::traverse(
-      sa, sb, pose.rotation, pose.translation, stack,
+      sa, sb, pose.rotation, pose.translation, stack, posed_b,
       [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Vec3* normal_b = nullptr;
-        const Triangle& tb = posed_b.get(static_cast<std::size_t>(j), normal_b);
+        const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
         if (plane_gap(sa.triangles[static_cast<std::size_t>(i)], sa.normals[static_cast<std::size_t>(i)], tb,
                       *normal_b) > band_m)
           return;
@@ -373,12 +325,11 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         advance_pose(b, t);
         const RelativePose pose = relative_pose(a, b);
         const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
-        impl_->posed_b.begin(sb, pose);
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;
         collision_detail::traverse(
-            sa, sb, pose.rotation, pose.translation, impl_->stack,
+            sa, sb, pose.rotation, pose.translation, impl_->stack, impl_->posed_b,
             [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
                 double lower_bound) {
               if (hit) return false;
@@ -402,7 +353,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               }
               const Triangle& ta = sa.triangles[si];
               const Vec3* posed_normal_b = nullptr;
-              const Triangle& tb = impl_->posed_b.get(sj, posed_normal_b);
+              const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
               const Vec3& normal_b = *posed_normal_b;
               // The face-normal directions alone bound the safe time from below: when that already covers
               // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
@@ -469,16 +420,15 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
       candidates.clear();
-      impl_->posed_b.begin(sb, pose);
       collision_detail::traverse(
-          sa, sb, pose.rotation, pose.translation, impl_->stack,
+          sa, sb, pose.rotation, pose.translation, impl_->stack, impl_->posed_b,
           [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);
             const Triangle& ta = sa.triangles[si];
             const Vec3* posed_normal_b = nullptr;
-            const Triangle& tb = impl_->posed_b.get(sj, posed_normal_b);
+            const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
             const Vec3& normal_b = *posed_normal_b;
             if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
             ++report.triangle_tests;

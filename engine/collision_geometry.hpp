@@ -2,6 +2,7 @@
 // Internal to the collision library: exact triangle-triangle distance and a bounding-volume tree built
 // once per body in its body frame, traversed tree against tree under the relative transform of two
 // bodies (no rebuild for rigid motion).
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -64,29 +65,85 @@ Shape build_shape(const TriangleMesh& mesh, double internal_edge_angle_rad);
 /// degenerate triangle reports all its bits.
 std::uint8_t feature_of(const Vec3& p, const Triangle& t);
 
-/// Lower bound on the distance between box a (frame A) and box b given in frame B, with x_A = R x_B + t.
-inline double box_distance(const BvhNode& a, const BvhNode& b, const Mat3& rotation_AB,
-                           const Mat3& abs_rotation_AB, const Vec3& translation_AB) {
-  const Vec3 center_b = rotation_AB * b.center_m + translation_AB;
-  const Vec3 half_b = abs_rotation_AB * b.half_m;
-  const Vec3 gap = ((center_b - a.center_m).cwiseAbs() - a.half_m - half_b).cwiseMax(0.0);
-  return gap.norm();
-}
+/// Shape b's boxes, triangles and face normals in A's frame (x_A = R x_B + t) at one pose, each computed
+/// on first use: in a traversal a node or triangle of b meets many of a's. `begin` starts a pose (traverse
+/// calls it); `reserve` sizes the storage once, outside the hot loop.
+class PosedShape {
+ public:
+  void reserve(const Shape& shape) {
+    if (node_stamp_.size() < shape.nodes.size()) {
+      centers_m_.resize(shape.nodes.size());
+      halves_m_.resize(shape.nodes.size());
+      node_stamp_.resize(shape.nodes.size(), 0u);
+    }
+    if (triangle_stamp_.size() < shape.triangles.size()) {
+      triangles_.resize(shape.triangles.size());
+      normals_.resize(shape.triangles.size());
+      triangle_stamp_.resize(shape.triangles.size(), 0u);
+    }
+  }
+  void begin(const Shape& shape, const Mat3& rotation_AB, const Vec3& translation_AB) {
+    shape_ = &shape;
+    rotation_ = rotation_AB;
+    abs_rotation_ = rotation_AB.cwiseAbs();
+    translation_ = translation_AB;
+    if (++current_ == 0) {  // the stamp wrapped: forget every entry
+      std::fill(node_stamp_.begin(), node_stamp_.end(), 0u);
+      std::fill(triangle_stamp_.begin(), triangle_stamp_.end(), 0u);
+      current_ = 1;
+    }
+  }
+  /// Lower bound on the distance between box a (frame A) and node ib of the posed shape (their gap along A's
+  /// axes, b's box enlarged to the axis-aligned box around it).
+  double box_distance(const BvhNode& a, std::size_t ib) {
+    if (node_stamp_[ib] != current_) {
+      node_stamp_[ib] = current_;
+      centers_m_[ib] = rotation_ * shape_->nodes[ib].center_m + translation_;
+      halves_m_[ib] = abs_rotation_ * shape_->nodes[ib].half_m;
+    }
+    const Vec3 gap = ((centers_m_[ib] - a.center_m).cwiseAbs() - a.half_m - halves_m_[ib]).cwiseMax(0.0);
+    return gap.norm();
+  }
+  /// Triangle j in A's frame; `normal` gets its face normal there.
+  const Triangle& triangle(std::size_t j, const Vec3*& normal) {
+    if (triangle_stamp_[j] != current_) {
+      triangle_stamp_[j] = current_;
+      const Triangle& t = shape_->triangles[j];
+      triangles_[j] = {rotation_ * t[0] + translation_, rotation_ * t[1] + translation_,
+                       rotation_ * t[2] + translation_};
+      normals_[j] = rotation_ * shape_->normals[j];
+    }
+    normal = &normals_[j];
+    return triangles_[j];
+  }
+
+ private:
+  std::vector<Vec3> centers_m_, halves_m_;
+  std::vector<Triangle> triangles_;
+  std::vector<Vec3> normals_;
+  std::vector<std::uint32_t> node_stamp_, triangle_stamp_;
+  std::uint32_t current_ = 0;
+  const Shape* shape_ = nullptr;
+  Mat3 rotation_ = Mat3::Identity(), abs_rotation_ = Mat3::Identity();
+  Vec3 translation_ = Vec3::Zero();
+};
 
 /// Depth-first traversal of the node pairs of two trees. `visit(node_a, node_b, lower_bound_distance)`
 /// returns false to prune the pair; `leaf(triangle_a, triangle_b)` is called for the triangle pairs
-/// below unpruned leaf pairs. `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries.
+/// below unpruned leaf pairs, and may read b's posed triangles from `posed_b`. `stack` is scratch of at
+/// least 2 (depth_a + depth_b) + 2 entries; `posed_b` is reserved for b.
 template <class Visit, class Leaf>
 void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
-              std::vector<std::array<std::int32_t, 2>>& stack, Visit&& visit, Leaf&& leaf) {
-  const Mat3 abs_rotation = rotation_AB.cwiseAbs();
+              std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+              Leaf&& leaf) {
+  posed_b.begin(b, rotation_AB, translation_AB);
   std::size_t top = 0;
   stack[top++] = {0, 0};
   while (top > 0) {
     const auto [ia, ib] = stack[--top];
     const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
     const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
-    if (!visit(na, nb, box_distance(na, nb, rotation_AB, abs_rotation, translation_AB))) continue;
+    if (!visit(na, nb, posed_b.box_distance(na, static_cast<std::size_t>(ib)))) continue;
     if (na.count > 0 && nb.count > 0) {
       for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
         for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);

@@ -94,11 +94,10 @@ double closest_points_of_segments(const Vec3& p0, const Vec3& p1, const Vec3& q0
 
 namespace {
 
-/// Point where segment [p, q] crosses triangle t (not coplanar), if it does.
-bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Triangle& t, Vec3& crossing) {
-  const Vec3 normal = (t[1] - t[0]).cross(t[2] - t[0]);
-  const double dp = normal.dot(p - t[0]);
-  const double dq = normal.dot(q - t[0]);
+/// Point where edge [p, q] of one triangle crosses triangle t (not coplanar), if it does. `normal` is t's
+/// (unnormalised) normal, dp and dq are normal . (p - t[0]) and normal . (q - t[0]).
+bool segment_crosses_triangle(const Vec3& p, const Vec3& q, double dp, double dq, const Triangle& t,
+                              const Vec3& normal, Vec3& crossing) {
   if ((dp > 0.0 && dq > 0.0) || (dp < 0.0 && dq < 0.0) || dp == dq) return false;
   const Vec3 x = p + (q - p) * (dp / (dp - dq));
   // Inside test by the signs of the three edge normals (closed triangle).
@@ -115,12 +114,21 @@ bool segment_crosses_triangle(const Vec3& p, const Vec3& q, const Triangle& t, V
 
 TriangleDistance triangle_distance(const Triangle& a, const Triangle& b) {
   TriangleDistance best;
+  // Each triangle's normal and the other's vertices along it, once for the six edge crossings.
+  const Vec3 normal_a = (a[1] - a[0]).cross(a[2] - a[0]);
+  const Vec3 normal_b = (b[1] - b[0]).cross(b[2] - b[0]);
+  std::array<double, 3> a_along_b{};
+  std::array<double, 3> b_along_a{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    a_along_b[k] = normal_b.dot(a[k] - b[0]);
+    b_along_a[k] = normal_a.dot(b[k] - a[0]);
+  }
   for (int i = 0; i < 3; ++i) {
     Vec3 crossing;
     const auto i0 = static_cast<std::size_t>(i);
     const auto i1 = static_cast<std::size_t>((i + 1) % 3);
-    if (segment_crosses_triangle(a[i0], a[i1], b, crossing) ||
-        segment_crosses_triangle(b[i0], b[i1], a, crossing)) {
+    if (segment_crosses_triangle(a[i0], a[i1], a_along_b[i0], a_along_b[i1], b, normal_b, crossing) ||
+        segment_crosses_triangle(b[i0], b[i1], b_along_a[i0], b_along_a[i1], a, normal_a, crossing)) {
       best.distance_m = 0.0;
       best.on_a = crossing;
       best.on_b = crossing;

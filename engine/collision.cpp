@@ -111,6 +111,9 @@ struct RelativeMotion {
   Vec3 frame_velocity = Vec3::Zero();  ///< [m/s] d(centre_b)/dt in A: velocity - omega_a x centre_b
   Vec3 frame_omega = Vec3::Zero();     ///< [rad/s] b's rate relative to A: omega_b - omega_a
   double frame_drift_m_s2 = 0.0;       ///< [m/s^2] bound on |d(frame_velocity)/dt| over the advance
+  double spin_a = 0.0;                 ///< [rad/s] |omega_a|
+  double spin_b = 0.0;                 ///< [rad/s] |omega_b|
+  double frame_spin = 0.0;             ///< [rad/s] |frame_omega|
 };
 
 /// The motion of b relative to a at the current poses, for advances up to `horizon_s`.
@@ -128,6 +131,9 @@ RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, c
   const double spin_a = motion.omega_a.norm();
   const double speed = motion.velocity.norm();
   motion.frame_drift_m_s2 = spin_a * (2.0 * speed + spin_a * (motion.centre_b.norm() + speed * horizon_s));
+  motion.spin_a = spin_a;
+  motion.spin_b = motion.omega_b.norm();
+  motion.frame_spin = motion.frame_omega.norm();
   return motion;
 }
 
@@ -160,63 +166,54 @@ double spin_share(const Triangle& t, const Vec3& centre, const Vec3& lever) {
 }
 
 /// Time for which triangles ta (frame A, about A's centre of mass) and tb (in A components) stay farther
-/// apart than `target_m`: the largest over three directions (closest-point direction and the two face
-/// normals) of the time the gap along the direction needs to close to the target. The gap along any
-/// direction bounds the distance of the two convex triangles from below. Four bounds on its closing speed,
-/// each valid over the whole advance; the longest time is kept:
+/// apart than `target_m` along `direction` (unit, or zero for none: 0): the time the gap along it needs
+/// to close to the target; 0 when it is already within. The gap along any direction bounds the distance of
+/// the two convex triangles from below, so the largest over several directions is safe too (the caller
+/// takes the closest-point direction and the two face normals). Four bounds on its closing speed, each
+/// valid over the whole advance; the longest time is kept:
 ///  - n fixed in O: n.v + |n x omega| r per body (constant); or n.v + the vertices' spin shares, growing as
 ///    the spin turns the vertices by at most |omega| r per second (growth |n x omega| |omega| r);
 ///  - n fixed in A (A at rest): n.frame_velocity + |frame_omega| r_b, growing by the frame drift; or the
 ///    spin share of b's vertices for frame_omega, whose growth also counts frame_omega turning in A at
 ///    |omega_a|: r_b |frame_omega| (|frame_omega| + |omega_a|).
-double safe_time(const Triangle& ta, const Triangle& tb, const Vec3& normal_a, const Vec3& normal_b,
-                 const collision_detail::TriangleDistance& closest, double radius_a_m, double radius_b_m,
-                 const RelativeMotion& motion, double target_m) {
-  double best = 0.0;
-  const double spin_a = motion.omega_a.norm();
-  const double spin_b = motion.omega_b.norm();
-  const double spin_rel = motion.frame_omega.norm();
-  const auto try_direction = [&](const Vec3& direction) {
-    if (direction.squaredNorm() == 0.0) return;
-    double min_a = std::numeric_limits<double>::infinity();
-    double max_a = -min_a;
-    double min_b = min_a;
-    double max_b = -min_a;
-    for (int k = 0; k < 3; ++k) {
-      const double pa = direction.dot(ta[static_cast<std::size_t>(k)]);
-      const double pb = direction.dot(tb[static_cast<std::size_t>(k)]);
-      min_a = std::min(min_a, pa);
-      max_a = std::max(max_a, pa);
-      min_b = std::min(min_b, pb);
-      max_b = std::max(max_b, pb);
-    }
-    const double gap_forward = min_b - max_a;  // b ahead of a along +direction
-    const double gap_backward = min_a - max_b;
-    const double sign = gap_forward >= gap_backward ? 1.0 : -1.0;
-    const double gap = std::max(gap_forward, gap_backward);
-    if (gap <= target_m) return;
-    const Vec3 n = sign * direction;
-    const double room = gap - target_m;
-    const Vec3 lever_a = n.cross(motion.omega_a);
-    const Vec3 lever_b = n.cross(motion.omega_b);
-    const Vec3 lever_rel = n.cross(motion.frame_omega);
-    const double in_o = -n.dot(motion.velocity);
-    const double in_a = -n.dot(motion.frame_velocity);
-    const double times[4] = {
-        time_to_close(room, in_o + lever_a.norm() * radius_a_m + lever_b.norm() * radius_b_m, 0.0),
-        time_to_close(room,
-                      in_o + spin_share(ta, Vec3::Zero(), lever_a) + spin_share(tb, motion.centre_b, lever_b),
-                      lever_a.norm() * spin_a * radius_a_m + lever_b.norm() * spin_b * radius_b_m),
-        time_to_close(room, in_a + spin_rel * radius_b_m, motion.frame_drift_m_s2),
-        time_to_close(room, in_a + spin_share(tb, motion.centre_b, lever_rel),
-                      motion.frame_drift_m_s2 + radius_b_m * spin_rel * (spin_rel + spin_a)),
-    };
-    best = std::max({best, times[0], times[1], times[2], times[3]});
-  };
-  if (closest.distance_m > 0.0) try_direction((closest.on_b - closest.on_a) / closest.distance_m);
-  try_direction(normal_a);
-  try_direction(normal_b);
-  return best;
+double safe_time_along(const Triangle& ta, const Triangle& tb, const Vec3& direction, double radius_a_m,
+                       double radius_b_m, const RelativeMotion& motion, double target_m) {
+  if (direction.squaredNorm() == 0.0) return 0.0;
+  double min_a = std::numeric_limits<double>::infinity();
+  double max_a = -min_a;
+  double min_b = min_a;
+  double max_b = -min_a;
+  for (int k = 0; k < 3; ++k) {
+    const double pa = direction.dot(ta[static_cast<std::size_t>(k)]);
+    const double pb = direction.dot(tb[static_cast<std::size_t>(k)]);
+    min_a = std::min(min_a, pa);
+    max_a = std::max(max_a, pa);
+    min_b = std::min(min_b, pb);
+    max_b = std::max(max_b, pb);
+  }
+  const double gap_forward = min_b - max_a;  // b ahead of a along +direction
+  const double gap_backward = min_a - max_b;
+  const double sign = gap_forward >= gap_backward ? 1.0 : -1.0;
+  const double gap = std::max(gap_forward, gap_backward);
+  if (gap <= target_m) return 0.0;
+  const Vec3 n = sign * direction;
+  const double room = gap - target_m;
+  const Vec3 lever_a = n.cross(motion.omega_a);
+  const Vec3 lever_b = n.cross(motion.omega_b);
+  const Vec3 lever_rel = n.cross(motion.frame_omega);
+  const double in_o = -n.dot(motion.velocity);
+  const double in_a = -n.dot(motion.frame_velocity);
+  return std::max({
+      0.0,
+      time_to_close(room, in_o + lever_a.norm() * radius_a_m + lever_b.norm() * radius_b_m, 0.0),
+      time_to_close(
+          room, in_o + spin_share(ta, Vec3::Zero(), lever_a) + spin_share(tb, motion.centre_b, lever_b),
+          lever_a.norm() * motion.spin_a * radius_a_m + lever_b.norm() * motion.spin_b * radius_b_m),
+      time_to_close(room, in_a + motion.frame_spin * radius_b_m, motion.frame_drift_m_s2),
+      time_to_close(
+          room, in_a + spin_share(tb, motion.centre_b, lever_rel),
+          motion.frame_drift_m_s2 + radius_b_m * motion.frame_spin * (motion.frame_spin + motion.spin_a)),
+  });
 }
 
 /// Lower bound on the distance of triangles ta and tb from their planes: the gap between one triangle's
@@ -357,13 +354,20 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               const Vec3& normal_b = *posed_normal_b;
               // The face-normal directions alone bound the safe time from below: when that already covers
               // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
-              if (safe_time(ta, tb, sa.normals[si], normal_b, collision_detail::TriangleDistance{},
-                            sa.max_radius_m[si], sb.max_radius_m[sj], motion, target_m) >= horizon_s - t)
-                return;
+              const double radius_a_m = sa.max_radius_m[si];
+              const double radius_b_m = sb.max_radius_m[sj];
+              const double along_normals =
+                  std::max(safe_time_along(ta, tb, sa.normals[si], radius_a_m, radius_b_m, motion, target_m),
+                           safe_time_along(ta, tb, normal_b, radius_a_m, radius_b_m, motion, target_m));
+              if (along_normals >= horizon_s - t) return;
               ++result.triangle_tests;
               const auto closest = collision_detail::triangle_distance(ta, tb);
-              const double safe = safe_time(ta, tb, sa.normals[si], normal_b, closest, sa.max_radius_m[si],
-                                            sb.max_radius_m[sj], motion, target_m);
+              const double safe =
+                  closest.distance_m > 0.0
+                      ? std::max(along_normals,
+                                 safe_time_along(ta, tb, (closest.on_b - closest.on_a) / closest.distance_m,
+                                                 radius_a_m, radius_b_m, motion, target_m))
+                      : along_normals;
               if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
                 hit = true;
                 hit_distance = closest.distance_m;

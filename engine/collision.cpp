@@ -176,8 +176,9 @@ double spin_share(const Triangle& t, const Vec3& centre, const Vec3& lever) {
 ///  - n fixed in A (A at rest): n.frame_velocity + |frame_omega| r_b, growing by the frame drift; or the
 ///    spin share of b's vertices for frame_omega, whose growth also counts frame_omega turning in A at
 ///    |omega_a|: r_b |frame_omega| (|frame_omega| + |omega_a|).
+/// Stops at the first bound that reaches `enough_s` (the caller's horizon): beyond it the value is not used.
 double safe_time_along(const Triangle& ta, const Triangle& tb, const Vec3& direction, double radius_a_m,
-                       double radius_b_m, const RelativeMotion& motion, double target_m) {
+                       double radius_b_m, const RelativeMotion& motion, double target_m, double enough_s) {
   if (direction.squaredNorm() == 0.0) return 0.0;
   double min_a = std::numeric_limits<double>::infinity();
   double max_a = -min_a;
@@ -203,17 +204,19 @@ double safe_time_along(const Triangle& ta, const Triangle& tb, const Vec3& direc
   const Vec3 lever_rel = n.cross(motion.frame_omega);
   const double in_o = -n.dot(motion.velocity);
   const double in_a = -n.dot(motion.frame_velocity);
-  return std::max({
-      0.0,
-      time_to_close(room, in_o + lever_a.norm() * radius_a_m + lever_b.norm() * radius_b_m, 0.0),
-      time_to_close(
-          room, in_o + spin_share(ta, Vec3::Zero(), lever_a) + spin_share(tb, motion.centre_b, lever_b),
-          lever_a.norm() * motion.spin_a * radius_a_m + lever_b.norm() * motion.spin_b * radius_b_m),
-      time_to_close(room, in_a + motion.frame_spin * radius_b_m, motion.frame_drift_m_s2),
-      time_to_close(
-          room, in_a + spin_share(tb, motion.centre_b, lever_rel),
-          motion.frame_drift_m_s2 + radius_b_m * motion.frame_spin * (motion.frame_spin + motion.spin_a)),
-  });
+  // The two bounds without spin shares first: they are the cheap ones.
+  double best = std::max(
+      {0.0, time_to_close(room, in_o + lever_a.norm() * radius_a_m + lever_b.norm() * radius_b_m, 0.0),
+       time_to_close(room, in_a + motion.frame_spin * radius_b_m, motion.frame_drift_m_s2)});
+  if (best >= enough_s) return best;
+  best = std::max(
+      best, time_to_close(
+                room, in_o + spin_share(ta, Vec3::Zero(), lever_a) + spin_share(tb, motion.centre_b, lever_b),
+                lever_a.norm() * motion.spin_a * radius_a_m + lever_b.norm() * motion.spin_b * radius_b_m));
+  if (best >= enough_s) return best;
+  return std::max(best, time_to_close(room, in_a + spin_share(tb, motion.centre_b, lever_rel),
+                                      motion.frame_drift_m_s2 + radius_b_m * motion.frame_spin *
+                                                                    (motion.frame_spin + motion.spin_a)));
 }
 
 /// Lower bound on the distance of triangles ta and tb from their planes: the gap between one triangle's
@@ -356,17 +359,21 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
               const double radius_a_m = sa.max_radius_m[si];
               const double radius_b_m = sb.max_radius_m[sj];
-              const double along_normals =
-                  std::max(safe_time_along(ta, tb, sa.normals[si], radius_a_m, radius_b_m, motion, target_m),
-                           safe_time_along(ta, tb, normal_b, radius_a_m, radius_b_m, motion, target_m));
-              if (along_normals >= horizon_s - t) return;
+              const double enough_s = horizon_s - t;
+              double along_normals =
+                  safe_time_along(ta, tb, sa.normals[si], radius_a_m, radius_b_m, motion, target_m, enough_s);
+              if (along_normals >= enough_s) return;
+              along_normals = std::max(
+                  along_normals,
+                  safe_time_along(ta, tb, normal_b, radius_a_m, radius_b_m, motion, target_m, enough_s));
+              if (along_normals >= enough_s) return;
               ++result.triangle_tests;
               const auto closest = collision_detail::triangle_distance(ta, tb);
               const double safe =
                   closest.distance_m > 0.0
                       ? std::max(along_normals,
                                  safe_time_along(ta, tb, (closest.on_b - closest.on_a) / closest.distance_m,
-                                                 radius_a_m, radius_b_m, motion, target_m))
+                                                 radius_a_m, radius_b_m, motion, target_m, enough_s))
                       : along_normals;
               if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
                 hit = true;

@@ -50,6 +50,12 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
       static_cast<unsigned long long>(record.counters.steps_rejected),
       static_cast<unsigned long long>(record.counters.aero_evaluations),
       static_cast<unsigned long long>(record.counters.shadow_rays), record.wall_time_s);
+  std::printf(
+      "time      aero %.3f s, shadowing %.3f s, collisions %.3f s, the rest (integration, events, "
+      "output) %.3f s\n",
+      record.phase_times.aero_s, record.phase_times.shadow_s, record.phase_times.collision_s,
+      record.wall_time_s - record.phase_times.aero_s - record.phase_times.shadow_s -
+          record.phase_times.collision_s);
   std::printf("events\n");
   for (const engine::Event& event : record.events) {
     std::printf("  t = %9.3f s  h = %8.3f km  %-12s %-12s %s\n", event.t_s, event.altitude_m / 1000.0,

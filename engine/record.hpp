@@ -145,6 +145,13 @@ inline constexpr std::array<MeasureField, 2> kRunMeasureFields{{
      "[m] deepest penetration met before a contact solve"},
 }};
 
+/// [s] Wall-clock time spent in the engine's phases (provenance, not a result: it varies run to run).
+struct PhaseTimes {
+  double aero_s = 0.0;       ///< [s] panel loads and heating (every stage and sample of every body)
+  double shadow_s = 0.0;     ///< [s] flow shadowing (ray casting), once per step
+  double collision_s = 0.0;  ///< [s] contact search and solve, time-of-impact step limit
+};
+
 /// Everything a run produces.
 struct RunRecord {
   std::vector<BodyTrack> bodies;
@@ -153,6 +160,7 @@ struct RunRecord {
   std::string message;  ///< human-readable reason for the status
   RunCounters counters;
   double wall_time_s = 0.0;  ///< [s] wall-clock time of the run (provenance, not a result)
+  PhaseTimes phase_times;    ///< [s] where engine::run spent it (the rest: integration, events, output)
 };
 
 }  // namespace breakup::engine

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -52,8 +53,24 @@ double point_mass_cd(const PointMassAero& aero, double mach, double knudsen) {
   return interpolate_clamped(aero.cd_table, x);
 }
 
+/// Adds the wall-clock time of its scope to `total_s` [s].
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(double& total_s) : total_s_(total_s), start_(std::chrono::steady_clock::now()) {}
+  ~PhaseTimer() {
+    total_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  PhaseTimer(const PhaseTimer&) = delete;
+  PhaseTimer& operator=(const PhaseTimer&) = delete;
+
+ private:
+  double& total_s_;
+  std::chrono::steady_clock::time_point start_;
+};
+
 BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyState& body,
                     Workspace& workspace) {
+  const PhaseTimer timer(workspace.phase_times.aero_s);
   BodyLoads loads;
   loads.geodetic = ecef_to_geodetic(body.r_BF_F_m);
   loads.gas = model.atmosphere.at(loads.geodetic.height_m, model.environment.density_factor);
@@ -766,10 +783,17 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     }
   }
   // Contacts first (they change velocities), then shadows, then the step.
-  resolve_contacts(model, state, workspace,
-                   std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
+  {
+    const PhaseTimer timer(workspace.phase_times.collision_s);
+    resolve_contacts(model, state, workspace,
+                     std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
+  }
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
-  const bool flags_changed = update_shadowing(model, state, workspace);
+  bool flags_changed = false;
+  {
+    const PhaseTimer timer(workspace.phase_times.shadow_s);
+    flags_changed = update_shadowing(model, state, workspace);
+  }
   // FSAL: the last stage of the previous step is f(y0) when nothing but the integration changed the state.
   const bool reuse = adaptive && b.last_stage_is_first && !flags_changed;
   if (reuse) ++workspace.first_stages_reused;
@@ -799,7 +823,10 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   if (adaptive) proposal = std::min(proposal, settings.dt_max_s);
   // Land on the first contact: never integrate through an impact (a shortened rk4 step is finished by
   // the next step, which goes to the grid time).
-  proposal = std::min(proposal, collision_step_limit(model, state, workspace, proposal));
+  {
+    const PhaseTimer timer(workspace.phase_times.collision_s);
+    proposal = std::min(proposal, collision_step_limit(model, state, workspace, proposal));
+  }
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
 
   for (;;) {
@@ -990,6 +1017,7 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record.counters.toi_limited_steps = collisions.toi_limited_steps;
   record.counters.pgs_max_residual_m_s = collisions.pgs_max_residual_m_s;
   record.counters.max_penetration_m = collisions.max_penetration_m;
+  record.phase_times = workspace.phase_times;
   return record;
 }
 

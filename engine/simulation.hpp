@@ -46,6 +46,7 @@ class Workspace {
   std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations so far
   std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
   CollisionCounters collisions;
+  PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far
 
   /// Body pairs {a, b} (a < b) split apart by a failed [[joint]] that still touch at the former interface.
   /// They collide from the split on; while in here, their flush faces push apart only across the interface

@@ -69,6 +69,9 @@ void write_content(const H5File& file, const engine::RunRecord& record, const Ru
   root.write_attribute("status_code", static_cast<std::int32_t>(record.status));
   root.write_attribute("message", record.message);
   root.write_attribute("wall_time_s", record.wall_time_s);
+  root.write_attribute("aero_time_s", record.phase_times.aero_s);
+  root.write_attribute("shadow_time_s", record.phase_times.shadow_s);
+  root.write_attribute("collision_time_s", record.phase_times.collision_s);
   root.write_attribute("campaign_seed", meta.campaign_seed);
   root.write_attribute("run_id", meta.run_id);
   for (const auto& field : engine::kRunCountFields)
@@ -162,6 +165,13 @@ engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadat
                   "status code " + std::to_string(status_code) + " does not match status \"" + status + "\"");
   record.message = root.read_attribute<std::string>("message");
   record.wall_time_s = root.read_attribute<double>("wall_time_s");
+  // Phase times were added within schema 2: a file written before them reads as zeros.
+  const auto phase_time = [&](std::string_view name) {
+    return root.has_attribute(name) ? root.read_attribute<double>(name) : 0.0;
+  };
+  record.phase_times.aero_s = phase_time("aero_time_s");
+  record.phase_times.shadow_s = phase_time("shadow_time_s");
+  record.phase_times.collision_s = phase_time("collision_time_s");
   for (const auto& field : engine::kRunCountFields)
     record.counters.*field.member = root.read_attribute<std::uint64_t>(field.name);
   for (const auto& field : engine::kRunMeasureFields)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -107,6 +108,24 @@ TEST(MultibodyCollision, TheCollisionSurfaceCollidesNotTheFlownOne) {
   }
   EXPECT_GT(deepest_m, kCollisionCavityHalf_m - model.collision.contact.margin_m);
   EXPECT_GT(workspace.collisions.contact_steps, 0u);
+}
+
+TEST(MultibodyCollision, PhaseTimesArePartsOfTheRunsWallTime) {
+  // The phase timers (RunRecord::phase_times) time disjoint scopes: each is positive in a run that has
+  // aerodynamics, shadowing and contacts, and together they do not exceed the run's wall time measured
+  // around engine::run (a nested or doubly counted timer would).
+  const Model model = build_model(capsule_in_closed_box());
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const auto start = std::chrono::steady_clock::now();
+  const RunRecord record = run(model, state, workspace);
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  ASSERT_GT(record.counters.contact_steps, 0u);
+  EXPECT_GT(record.phase_times.aero_s, 0.0);
+  EXPECT_GT(record.phase_times.shadow_s, 0.0);
+  EXPECT_GT(record.phase_times.collision_s, 0.0);
+  EXPECT_LE(record.phase_times.aero_s + record.phase_times.shadow_s + record.phase_times.collision_s, wall_s);
 }
 
 TEST(MultibodyCollision, ContactCapacityOverflowEndsTheRunNamingTheSetting) {

@@ -59,6 +59,7 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   record.counters = {123456, 789,       4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678,
                      9,      1.0 / 3.0, 2.5e-4};
   record.wall_time_s = 0.1 + 0.2;
+  record.phase_times = {0.01, 1.0 / 7.0, 0.25};
   return record;
 }
 
@@ -135,6 +136,9 @@ TEST_P(RunFileRoundTrip, IsBitExact) {
         << field.name;
   EXPECT_EQ(std::bit_cast<std::uint64_t>(read.wall_time_s),
             std::bit_cast<std::uint64_t>(written.wall_time_s));
+  EXPECT_EQ(read.phase_times.aero_s, written.phase_times.aero_s);
+  EXPECT_EQ(read.phase_times.shadow_s, written.phase_times.shadow_s);
+  EXPECT_EQ(read.phase_times.collision_s, written.phase_times.collision_s);
   EXPECT_EQ(meta.case_name, meta_written.case_name);
   EXPECT_EQ(meta.case_path, meta_written.case_path);
   EXPECT_EQ(meta.case_text, meta_written.case_text);
@@ -162,6 +166,7 @@ TEST(RunFile, StoresAttributesAndFieldLayout) {
   EXPECT_EQ(root.read_attribute<std::int64_t>("run_id"), 57);
   EXPECT_EQ(root.read_attribute<std::uint64_t>("shadow_rays"), 18446744073709551615ULL);
   EXPECT_EQ(root.read_attribute<double>("wall_time_s"), 0.1 + 0.2);
+  EXPECT_EQ(root.read_attribute<double>("shadow_time_s"), 1.0 / 7.0);
   EXPECT_EQ(root.child_names(), (std::vector<std::string>{"bodies", "events"}));
 
   const H5Group bodies = root.open_group("bodies");

@@ -167,7 +167,7 @@ TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
   }
 }
 
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other three cases, as of e1dc534.
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the other three (2026-12-18).
 // (1) g on, e = 0, mu = 0 (step 1059) and mu = 0.5 (step 1427): E rises in a step without new contacts.
 // The velocity solve never gains (at most +4e-15 J per solve); the gain is the split-impulse position
 // projection. Diagnosed in an earlier version on e = 0, mu = 0 (then step 1442): an icosahedron (0.5 kg) on

@@ -35,6 +35,20 @@ CaseSpec capsule_in_closed_box() {
   return spec;
 }
 
+// Largest |coordinate| of the capsule's vertices (body 1) in the box's frame (body 0) [m]:
+// x_box = R_FB_box^T (r_capsule + R_FB_capsule v - r_box), about the box's component origin.
+double capsule_extent_in_box(const State& state) {
+  const BodyState& box = state.bodies[0];
+  const BodyState& capsule = state.bodies[1];
+  double extent_m = 0.0;
+  for (const Vec3& vertex : capsule.model->mesh_B.vertices_m) {
+    const Vec3 in_box = box.q_FB.conjugate() * (capsule.r_BF_F_m - box.r_BF_F_m + capsule.q_FB * vertex) +
+                        box.model->com_in_vehicle_m;
+    extent_m = std::max(extent_m, in_box.cwiseAbs().maxCoeff());
+  }
+  return extent_m;
+}
+
 TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
   const CaseSpec spec = capsule_in_closed_box();
   const Model model = build_model(spec);
@@ -50,15 +64,9 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
   while (!state.finished) {
     ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
     ++steps;
-    const BodyState& box = state.bodies[0];
-    const BodyState& capsule = state.bodies[1];
-    // Capsule vertices in the box frame: x_box = R_FB_box^T (r_capsule + R_FB_capsule v - r_box).
-    for (const Vec3& vertex : capsule.model->mesh_B.vertices_m) {
-      const Vec3 in_box = box.q_FB.conjugate() * (capsule.r_BF_F_m - box.r_BF_F_m + capsule.q_FB * vertex) +
-                          box.model->com_in_vehicle_m;
-      deepest_m = std::max(deepest_m, in_box.cwiseAbs().maxCoeff());
-      ASSERT_LE(in_box.cwiseAbs().maxCoeff(), kCavityHalf_m + slop_m) << "escaped at t = " << state.t_s;
-    }
+    const double extent_m = capsule_extent_in_box(state);
+    deepest_m = std::max(deepest_m, extent_m);
+    ASSERT_LE(extent_m, kCavityHalf_m + slop_m) << "escaped at t = " << state.t_s;
     // Sealed in the box: exactly no load and no heat at every step (issue 3 §2; the oracle of
     // shadow_test ClosedBoxBlocksEveryRayFromInside: a closed surface blocks every ray from inside).
     const BodyLoads capsule_loads = body_loads(model, state, 1, workspace);
@@ -97,14 +105,9 @@ TEST(MultibodyCollision, TheCollisionSurfaceCollidesNotTheFlownOne) {
   double deepest_m = -1.0;
   while (!state.finished) {
     ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
-    const BodyState& box = state.bodies[0];
-    const BodyState& capsule = state.bodies[1];
-    for (const Vec3& vertex : capsule.model->mesh_B.vertices_m) {
-      const Vec3 in_box = box.q_FB.conjugate() * (capsule.r_BF_F_m - box.r_BF_F_m + capsule.q_FB * vertex) +
-                          box.model->com_in_vehicle_m;
-      deepest_m = std::max(deepest_m, in_box.cwiseAbs().maxCoeff());
-      ASSERT_LE(in_box.cwiseAbs().maxCoeff(), kCollisionCavityHalf_m + slop_m) << "t = " << state.t_s;
-    }
+    const double extent_m = capsule_extent_in_box(state);
+    deepest_m = std::max(deepest_m, extent_m);
+    ASSERT_LE(extent_m, kCollisionCavityHalf_m + slop_m) << "t = " << state.t_s;
   }
   EXPECT_GT(deepest_m, kCollisionCavityHalf_m - model.collision.contact.margin_m);
   EXPECT_GT(workspace.collisions.contact_steps, 0u);

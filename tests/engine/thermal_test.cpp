@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <string>
 
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
@@ -74,25 +75,34 @@ TEST(Thermal, AtTheMeltTemperatureNetHeatMeltsMassAtTheLatentHeat) {
   EXPECT_NEAR(held.temperature_K_s, held.net_heat_W / (2.0 * 1131.6), 1e-12);
 }
 
+// An aluminium sphere of radius `radius_m` at 600 km and 7.5 km/s with the density scaled by 1e-6 (the
+// aerodynamic heat is negligible), starting at `temperature_K`, heated or cooled by a radiative sink at
+// `sink_K`.
+CaseSpec radiating_ball(const std::string& name, double radius_m, double temperature_K, double sink_K) {
+  CaseSpec spec;
+  spec.name = name;
+  ComponentSpec ball;
+  ball.name = "ball";
+  ball.mesh = make_sphere(radius_m, 2);
+  ball.density_kg_m3 = 2700.0;
+  ball.material = aluminium();
+  spec.components.push_back(ball);
+  spec.initial.altitude_m = 600e3;
+  spec.initial.speed_m_s = 7500.0;
+  spec.initial.temperature_K = temperature_K;
+  spec.environment.density_factor = 1e-6;
+  spec.engine.radiation_sink_temperature_K = sink_K;
+  return spec;
+}
+
 TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
   // An aluminium sphere starting at its melt temperature, re-radiating towards a 2000 K sink: the net heat
   // is the constant Q = eps sigma (T_sink^4 - T_melt^4) A (eps clamped at 0.16 above 800 K), T holds and
   // the mass falls linearly, dm/dt = -Q / L, so it melts away at t* = m0 L / Q (physics.md §3.5). The
   // aerodynamic heat at 600 km with the density scaled by 1e-6 is below 1e-12 of Q; dopri5 integrates the
   // linear mass exactly and the demise is located to 1e-9 of m0, so t* holds to 1e-7.
-  CaseSpec spec;
-  spec.name = "melting";
-  ComponentSpec ball;
-  ball.name = "ball";
-  ball.mesh = make_sphere(0.1, 2);
-  ball.density_kg_m3 = 2700.0;
-  ball.material = aluminium();
-  spec.components.push_back(ball);
-  spec.initial.altitude_m = 600e3;
-  spec.initial.speed_m_s = 7500.0;
-  spec.initial.temperature_K = ball.material.melt_temperature_K;
-  spec.environment.density_factor = 1e-6;
-  spec.engine.radiation_sink_temperature_K = 2000.0;
+  CaseSpec spec = radiating_ball("melting", 0.1, aluminium().melt_temperature_K, 2000.0);
+  const ComponentSpec& ball = spec.components.front();
   spec.termination.altitude_m = 100e3;
   spec.termination.time_s = 1000.0;
   spec.output.interval_s = 10.0;
@@ -139,20 +149,9 @@ TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
   // heating), the demise to 1e-9 of m0.
   for (const double T_sink : {4000.0, 20000.0}) {
     SCOPED_TRACE("sink " + std::to_string(T_sink) + " K");
-    CaseSpec spec;
-    spec.name = "melt_onset";
-    ComponentSpec ball;
-    ball.name = "ball";
-    ball.mesh = make_sphere(0.05, 2);
-    ball.density_kg_m3 = 2700.0;
-    ball.material = aluminium();
-    spec.components.push_back(ball);
-    const double T_melt = ball.material.melt_temperature_K, T0 = T_melt - 1.0;
-    spec.initial.altitude_m = 600e3;
-    spec.initial.speed_m_s = 7500.0;
-    spec.initial.temperature_K = T0;
-    spec.environment.density_factor = 1e-6;
-    spec.engine.radiation_sink_temperature_K = T_sink;
+    const double T_melt = aluminium().melt_temperature_K, T0 = T_melt - 1.0;
+    CaseSpec spec = radiating_ball("melt_onset", 0.05, T0, T_sink);
+    const ComponentSpec& ball = spec.components.front();
     spec.engine.dt_s = 2.0;
     spec.engine.dt_max_s = 2.0;
     spec.termination.altitude_m = 100e3;

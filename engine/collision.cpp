@@ -111,6 +111,8 @@ struct RelativeMotion {
   Vec3 frame_velocity = Vec3::Zero();  ///< [m/s] d(centre_b)/dt in A: velocity - omega_a x centre_b
   Vec3 frame_omega = Vec3::Zero();     ///< [rad/s] b's rate relative to A: omega_b - omega_a
   double frame_drift_m_s2 = 0.0;       ///< [m/s^2] bound on |d(frame_velocity)/dt| over the advance
+  double speed = 0.0;                  ///< [m/s] |velocity|
+  double frame_speed = 0.0;            ///< [m/s] |frame_velocity|
   double spin_a = 0.0;                 ///< [rad/s] |omega_a|
   double spin_b = 0.0;                 ///< [rad/s] |omega_b|
   double frame_spin = 0.0;             ///< [rad/s] |frame_omega|
@@ -131,6 +133,8 @@ RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, c
   const double spin_a = motion.omega_a.norm();
   const double speed = motion.velocity.norm();
   motion.frame_drift_m_s2 = spin_a * (2.0 * speed + spin_a * (motion.centre_b.norm() + speed * horizon_s));
+  motion.speed = speed;
+  motion.frame_speed = motion.frame_velocity.norm();
   motion.spin_a = spin_a;
   motion.spin_b = motion.omega_b.norm();
   motion.frame_spin = motion.frame_omega.norm();
@@ -141,10 +145,9 @@ RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, c
 /// `radius_a_m` of a's centre over an advance of up to `advance_s`: the smaller of the bounds in O and in A.
 double approach_speed_bound(const RelativeMotion& motion, double radius_a_m, double radius_b_m,
                             double advance_s) {
-  const double in_o =
-      motion.velocity.norm() + motion.omega_a.norm() * radius_a_m + motion.omega_b.norm() * radius_b_m;
-  const double in_a = motion.frame_velocity.norm() + motion.frame_drift_m_s2 * advance_s +
-                      motion.frame_omega.norm() * radius_b_m;
+  const double in_o = motion.speed + motion.spin_a * radius_a_m + motion.spin_b * radius_b_m;
+  const double in_a =
+      motion.frame_speed + motion.frame_drift_m_s2 * advance_s + motion.frame_spin * radius_b_m;
   return std::min(in_o, in_a);
 }
 
@@ -245,11 +248,10 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
       [&](std::int32_t i, std::int32_t j) {
         const Vec3* normal_b = nullptr;
         const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
-        if (plane_gap(sa.triangles[static_cast<std::size_t>(i)], sa.normals[static_cast<std::size_t>(i)], tb,
-                      *normal_b) > band_m)
-          return;
-        const double d =
-            collision_detail::triangle_distance(sa.triangles[static_cast<std::size_t>(i)], tb).distance_m;
+        const Triangle& ta = sa.triangles[static_cast<std::size_t>(i)];
+        if (plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b) > band_m) return;
+        if (collision_detail::edge_axes_separate(ta, tb, band_m)) return;
+        const double d = collision_detail::triangle_distance(ta, tb).distance_m;
         if (d > band_m) return;
         if (touching.size() == touching.capacity()) {
           fits = false;
@@ -283,10 +285,10 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double horizon_s = result.time_s;  // only impacts earlier than the best so far matter
       // Bounding spheres about the centres of mass contain the bodies whatever their attitude: only the
       // centres' relative speed closes their gap.
-      const double bound = (b0.v_BO_O_m_s - a0.v_BO_O_m_s).norm();
+      const double centre_speed_m_s = (b0.v_BO_O_m_s - a0.v_BO_O_m_s).norm();
       const double centre_gap =
           (b0.r_BO_O_m - a0.r_BO_O_m).norm() - sa.bounding_radius_m - sb.bounding_radius_m - contact_band_m;
-      if (centre_gap > bound * horizon_s) continue;
+      if (centre_gap > centre_speed_m_s * horizon_s) continue;
       const bool interface = impl_->is_interface(ia, ib);
       ++result.pairs_tested;
       // Triangle pairs separated by more than the band now are stopped when they reach the band
@@ -340,6 +342,23 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               if (hit) return;
               const auto si = static_cast<std::size_t>(i);
               const auto sj = static_cast<std::size_t>(j);
+              const Triangle& ta = sa.triangles[si];
+              const Vec3* posed_normal_b = nullptr;
+              const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
+              const Vec3& normal_b = *posed_normal_b;
+              const double radius_a_m = sa.max_radius_m[si];
+              const double radius_b_m = sb.max_radius_m[sj];
+              const double enough_s = horizon_s - t;
+              const auto safe_along = [&](const Vec3& direction, double target_m) {
+                return safe_time_along(ta, tb, direction, radius_a_m, radius_b_m, motion, target_m, enough_s);
+              };
+              // The face normals bound the safe time from below; with the free target first, the largest
+              // (a touching pair's smaller target only lengthens the time). When that covers the horizon the
+              // pair can neither hit nor shorten the advance: no touching lookup, no exact distance.
+              double bound = safe_along(sa.normals[si], free_target_m);
+              if (bound >= enough_s) return;
+              bound = std::max(bound, safe_along(normal_b, free_target_m));
+              if (bound >= enough_s) return;
               double target_m = free_target_m;
               double tolerance_m = free_tolerance_m;
               const std::uint64_t key =
@@ -350,31 +369,24 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
                 if (found->second <= deep_m) return;
                 target_m = 0.5 * std::min(settings_.skin_m, found->second);
                 tolerance_m = 0.5 * target_m;
+                bound = std::max(safe_along(sa.normals[si], target_m), safe_along(normal_b, target_m));
+                if (bound >= enough_s) return;
               }
-              const Triangle& ta = sa.triangles[si];
-              const Vec3* posed_normal_b = nullptr;
-              const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
-              const Vec3& normal_b = *posed_normal_b;
-              // The face-normal directions alone bound the safe time from below: when that already covers
-              // the horizon, the pair can neither hit nor shorten the advance, and needs no exact distance.
-              const double radius_a_m = sa.max_radius_m[si];
-              const double radius_b_m = sb.max_radius_m[sj];
-              const double enough_s = horizon_s - t;
-              double along_normals =
-                  safe_time_along(ta, tb, sa.normals[si], radius_a_m, radius_b_m, motion, target_m, enough_s);
-              if (along_normals >= enough_s) return;
-              along_normals = std::max(
-                  along_normals,
-                  safe_time_along(ta, tb, normal_b, radius_a_m, radius_b_m, motion, target_m, enough_s));
-              if (along_normals >= enough_s) return;
+              // Triangles crossing each other's planes (no face-normal gap): an edge-edge direction may
+              // still keep them farther apart than the target plus the most the pair can close within the
+              // horizon. Where a face plane does separate them, the edge axes rarely prove more.
+              if (bound == 0.0 &&
+                  collision_detail::edge_axes_separate(
+                      ta, tb,
+                      target_m + approach_speed_bound(motion, radius_a_m, radius_b_m, enough_s) * enough_s))
+                return;
               ++result.triangle_tests;
               const auto closest = collision_detail::triangle_distance(ta, tb);
               const double safe =
                   closest.distance_m > 0.0
-                      ? std::max(along_normals,
-                                 safe_time_along(ta, tb, (closest.on_b - closest.on_a) / closest.distance_m,
-                                                 radius_a_m, radius_b_m, motion, target_m, enough_s))
-                      : along_normals;
+                      ? std::max(bound,
+                                 safe_along((closest.on_b - closest.on_a) / closest.distance_m, target_m))
+                      : bound;
               if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
                 hit = true;
                 hit_distance = closest.distance_m;
@@ -442,6 +454,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
             const Vec3& normal_b = *posed_normal_b;
             if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
+            if (collision_detail::edge_axes_separate(ta, tb, band_m)) return;
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;

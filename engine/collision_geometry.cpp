@@ -8,6 +8,29 @@
 
 namespace breakup::engine::collision_detail {
 
+bool edge_axes_separate(const Triangle& a, const Triangle& b, double gap_m) {
+  const double gap2 = gap_m * gap_m;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Vec3& a0 = a[i];
+    const Vec3& a_off = a[(i + 2) % 3];  // the vertex off edge i: a's other projection
+    const Vec3 edge_a = a[(i + 1) % 3] - a0;
+    for (std::size_t j = 0; j < 3; ++j) {
+      const Vec3& b0 = b[j];
+      const Vec3& b_off = b[(j + 2) % 3];
+      const Vec3 axis = edge_a.cross(b[(j + 1) % 3] - b0);
+      const double pa0 = axis.dot(a0);
+      const double pa1 = axis.dot(a_off);
+      const double pb0 = axis.dot(b0);
+      const double pb1 = axis.dot(b_off);
+      const double gap =
+          std::max(std::min(pb0, pb1) - std::max(pa0, pa1), std::min(pa0, pa1) - std::max(pb0, pb1));
+      // gap / |axis| > gap_m without the square root (a zero axis, from parallel edges, never passes)
+      if (gap > 0.0 && gap * gap > gap2 * axis.squaredNorm()) return true;
+    }
+  }
+  return false;
+}
+
 Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
   const Vec3& a = t[0];
   const Vec3& b = t[1];

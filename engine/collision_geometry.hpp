@@ -24,6 +24,13 @@ struct TriangleDistance {
 /// else the least of the 6 vertex-triangle and 9 edge-edge distances.
 TriangleDistance triangle_distance(const Triangle& a, const Triangle& b);
 
+/// Whether the projections of triangles a and b onto one of the nine cross products of an edge of `a`
+/// with an edge of `b` are more than `gap_m` apart, which proves their distance exceeds gap_m (the gap along
+/// any unit direction bounds it from below). 4 dot products per direction (each triangle projects to two
+/// values, its edge being perpendicular), stopping at the first that separates: a cheap reject for the
+/// pairs the face planes cannot separate (triangles crossing each other's planes).
+bool edge_axes_separate(const Triangle& a, const Triangle& b, double gap_m);
+
 /// Closest point to p on triangle t (Voronoi regions of vertices, edges, face).
 Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t);
 

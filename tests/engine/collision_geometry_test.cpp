@@ -83,6 +83,36 @@ TEST(CollisionGeometry, TriangleDistanceOfKnownConfigurations) {
   EXPECT_EQ(triangle_distance(a, pierce).distance_m, 0.0);
 }
 
+// edge_axes_separate proves a distance: it never claims more than the exact distance (the projections onto
+// a unit direction are never closer than the triangles), is exact when the closest features are two
+// edges, and never separates triangles that cross.
+TEST(CollisionGeometry, EdgeAxesSeparateOnlyTrianglesFartherApartThanTheGap) {
+  using engine::collision_detail::edge_axes_separate;
+  Lcg random{23};
+  int separated = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3 offset = (k % 3 == 0 ? 0.3 : 1.5) * random.vec();
+    const Triangle a{random.vec(), random.vec(), random.vec()};
+    const Triangle b{random.vec() + offset, random.vec() + offset, random.vec() + offset};
+    const double exact = triangle_distance(a, b).distance_m;
+    // The claim at the exact distance (less rounding) must fail, and at a quarter of it often holds.
+    EXPECT_FALSE(edge_axes_separate(a, b, exact * (1 + 1e-12) + 1e-15)) << k;
+    if (edge_axes_separate(a, b, 0.25 * exact)) ++separated;
+    if (exact == 0.0) {
+      EXPECT_FALSE(edge_axes_separate(a, b, 0.0)) << k;
+    }
+  }
+  EXPECT_GT(separated, 500);  // the set exercises the bound, not only its failure
+  // Crossed edges 0.3 apart, the closest features: a's edge along x at z = 0 and b's edge along y at
+  // z = 0.3. Each triangle straddles the other's plane (a's is y = z, b's is x = 0), so the face normals
+  // prove nothing; the edge axis x cross y = z proves the whole distance.
+  const Triangle a{Vec3(-1, 0, 0), Vec3(1, 0, 0), Vec3(0, -1, -1)};
+  const Triangle b{Vec3(0, -1, 0.3), Vec3(0, 1, 0.3), Vec3(0, 0, 2)};
+  EXPECT_NEAR(triangle_distance(a, b).distance_m, 0.3, 1e-15);
+  EXPECT_TRUE(edge_axes_separate(a, b, 0.999 * 0.3));
+  EXPECT_FALSE(edge_axes_separate(a, b, 1.001 * 0.3));
+}
+
 // The contact search with its bounding-volume trees finds exactly the triangle pairs a brute-force loop
 // over all pairs finds within skin + margin.
 TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {

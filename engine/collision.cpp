@@ -22,6 +22,25 @@ void advance_pose(CollisionBody& body, double t_s) {
   }
 }
 
+namespace {
+/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
+struct RelativePose {
+  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
+  Mat3 rotation = Mat3::Identity();
+  Vec3 translation = Vec3::Zero();
+};
+
+/// A body pair of the last contact search, in time_of_impact's convention (frame body a = the larger;
+/// entries keyed i_a * triangles_b + j_b, sorted), with the relative pose its distances were measured at.
+struct SearchedPair {
+  std::size_t a = 0;
+  std::size_t b = 0;
+  RelativePose pose;
+  std::size_t begin = 0;  ///< first entry in the world's searched_touching
+  std::size_t end = 0;
+};
+}  // namespace
+
 struct CollisionWorld::Impl {
   std::vector<Shape> shapes;
   mutable collision_detail::PosedShape posed_b;
@@ -30,6 +49,10 @@ struct CollisionWorld::Impl {
   mutable std::vector<int> cluster_of;
   mutable std::vector<int> cluster_seed;
   mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
+  /// The last find_contacts' triangle pairs within the contact band: time_of_impact's touching list while
+  /// the relative pose has hardly moved.
+  mutable std::vector<SearchedPair> searched_pairs;
+  mutable std::vector<std::pair<std::uint64_t, double>> searched_touching;
   mutable collision_detail::ContactSolver solver;
   std::vector<std::array<int, 2>> interface_pairs;
   bool is_interface(std::size_t a, std::size_t b) const {
@@ -44,6 +67,8 @@ CollisionWorld::CollisionWorld(const ContactSettings& settings)
   impl_->cluster_of.reserve(settings.max_candidates);
   impl_->cluster_seed.reserve(settings.max_candidates);
   impl_->touching.reserve(settings.max_candidates);
+  impl_->searched_touching.reserve(settings.max_candidates);
+  impl_->searched_pairs.reserve(64);
   impl_->solver.reserve(settings.max_contacts, 0);
 }
 CollisionWorld::~CollisionWorld() = default;
@@ -69,13 +94,6 @@ int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
 }
 
 namespace {
-
-/// Pose of body b relative to body a: x_A = rotation * x_B + translation.
-struct RelativePose {
-  Mat3 rotation_a = Mat3::Identity();  ///< A components -> O components
-  Mat3 rotation = Mat3::Identity();
-  Vec3 translation = Vec3::Zero();
-};
 
 /// [m] triangle distance at or below which two triangles of a body pair of shape `sa` meet: rounding of
 /// coordinates of that size, not a gap (the closest points then give no direction).
@@ -264,6 +282,40 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
   return fits;
 }
 
+/// The touching list of body pair (a, b) from the last find_contacts, if their relative pose has moved by
+/// at most `max_drift_m` since (split-impulse projection, rounding): every point of b then lies within the
+/// drift of where it was, and so does each triangle distance. A pair keeps its searched distance where the
+/// drift cannot change what time_of_impact makes of it: deep by more than the drift, or farther than the
+/// skin by more (its target is then skin/2 either way); any other is measured again. Pairs within the
+/// band at the search but just beyond it now count as touching (they have their contacts), pairs beyond
+/// it at the search but up to the drift inside it now as free (stopped at the band).
+bool reuse_searched_pairs(std::span<const SearchedPair> pairs,
+                          const std::vector<std::pair<std::uint64_t, double>>& entries, std::size_t a,
+                          std::size_t b, const Shape& sa, const Shape& sb, const RelativePose& pose_now,
+                          double deep_m, double skin_m, double max_drift_m,
+                          std::vector<std::pair<std::uint64_t, double>>& touching) {
+  const auto searched =
+      std::find_if(pairs.begin(), pairs.end(), [&](const SearchedPair& p) { return p.a == a && p.b == b; });
+  if (searched == pairs.end()) return false;
+  const double drift_m = (pose_now.translation - searched->pose.translation).norm() +
+                         (pose_now.rotation - searched->pose.rotation).norm() * sb.bounding_radius_m +
+                         meeting_distance_m(sa);
+  if (drift_m > max_drift_m) return false;
+  touching.assign(entries.begin() + static_cast<std::ptrdiff_t>(searched->begin),
+                  entries.begin() + static_cast<std::ptrdiff_t>(searched->end));
+  for (auto& [key, distance_m] : touching) {
+    if (distance_m + drift_m <= deep_m) continue;
+    if (distance_m - drift_m > deep_m && distance_m - drift_m >= skin_m) continue;
+    const Triangle& tb = sb.triangles[key % sb.triangles.size()];
+    const Triangle posed{pose_now.rotation * tb[0] + pose_now.translation,
+                         pose_now.rotation * tb[1] + pose_now.translation,
+                         pose_now.rotation * tb[2] + pose_now.translation};
+    distance_m =
+        collision_detail::triangle_distance(sa.triangles[key / sb.triangles.size()], posed).distance_m;
+  }
+  return true;
+}
+
 }  // namespace
 
 ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, double dt_s) const {
@@ -294,17 +346,21 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       // Triangle pairs separated by more than the band now are stopped when they reach the band
       // [skin + m/2, skin + 3m/4]. Pairs within the band now (touching features, kept apart by their
       // contacts) are stopped only before they come closer than 3/4 of min(skin, their distance now).
-      auto& touching = impl_->touching;
-      const RelativePose pose_now = relative_pose(a0, b0);
-      if (!touching_pairs(sa, sb, pose_now, contact_band_m, impl_->stack, impl_->posed_b, touching)) {
-        result.overflow = true;
-      }
       const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
       const double free_tolerance_m = 0.25 * settings_.margin_m;
       // Triangles that meet have no distance to advance on. At a broken joint's flush interface no pair
       // within the contact band is advanced on: the faces there are in contact, which keeps them apart,
       // and they jitter about the skin as the contacts push (stopping each approach would cut the steps).
       const double deep_m = interface ? contact_band_m : meeting_distance_m(sa);
+      auto& touching = impl_->touching;
+      const RelativePose pose_now = relative_pose(a0, b0);
+      if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
+                               swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
+                               0.25 * settings_.margin_m, touching)) {
+        ++result.touching_reused;
+      } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, impl_->stack, impl_->posed_b, touching)) {
+        result.overflow = true;
+      }
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
         ++result.deep_pairs;  // some triangles already meet: those pairs have no distance to advance on
       }
@@ -427,6 +483,9 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   auto& candidates = impl_->candidates;
   auto& cluster_of = impl_->cluster_of;
   auto& seeds = impl_->cluster_seed;
+  auto& searched = impl_->searched_touching;
+  impl_->searched_pairs.clear();
+  searched.clear();
   for (std::size_t ia = 0; ia < n; ++ia) {
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a = bodies[ia];
@@ -443,6 +502,10 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
       candidates.clear();
+      // The pairs within the band, keyed as time_of_impact keys them (its frame body is the larger).
+      const bool swap = sb.bounding_radius_m > sa.bounding_radius_m;
+      const std::size_t searched_begin = searched.size();
+      bool searched_fits = true;
       collision_detail::traverse(
           sa, sb, pose.rotation, pose.translation, impl_->stack, impl_->posed_b,
           [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
@@ -459,6 +522,13 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;
             ++report.candidates;
+            if (searched.size() == searched.capacity()) {
+              searched_fits = false;
+            } else {
+              searched.emplace_back(swap ? static_cast<std::uint64_t>(sj) * sa.triangles.size() + si
+                                         : static_cast<std::uint64_t>(si) * sb.triangles.size() + sj,
+                                    closest.distance_m);
+            }
             const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
               Vec3 normal_a;
               if (distance_m > meet_m) {
@@ -519,6 +589,13 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               if (d_a <= band_m && ta[k] != closest.on_a && on_patch(on_b, tb, d_a)) add(ta[k], on_b, d_a);
             }
           });
+      if (searched_fits) {
+        std::sort(searched.begin() + static_cast<std::ptrdiff_t>(searched_begin), searched.end());
+        impl_->searched_pairs.push_back({swap ? ib : ia, swap ? ia : ib, swap ? relative_pose(b, a) : pose,
+                                         searched_begin, searched.size()});
+      } else {
+        searched.resize(searched_begin);
+      }
       // Clusters by normal (greedy, in traversal order, against each cluster's first contact).
       cluster_of.clear();
       seeds.clear();

@@ -84,8 +84,9 @@ struct ToiResult {
   int pairs_tested = 0;            ///< [-] body pairs that passed the bounding-sphere test
   std::size_t triangle_tests = 0;  ///< [-] exact triangle-triangle distance evaluations
   bool iteration_cap_hit = false;  ///< a pair used max_toi_iterations; time_s is then still safe but early
-  int deep_pairs = 0;     ///< [-] body pairs with triangles that already meet (penetration beyond the skin)
-  bool overflow = false;  ///< max_candidates too small for the touching triangle pairs of a body pair
+  int deep_pairs = 0;       ///< [-] body pairs with triangles that already meet (penetration beyond the skin)
+  int touching_reused = 0;  ///< [-] body pairs whose touching triangle pairs came from the last find_contacts
+  bool overflow = false;    ///< max_candidates too small for the touching triangle pairs of a body pair
 };
 
 /// One contact point. The normal points from body_a to body_b.
@@ -136,6 +137,10 @@ class CollisionWorld {
   /// is stopped when its separation reaches between margin/2 and 3 margin/4; one already within the
   /// margin (a touching feature, kept apart by its contacts) only if its distance falls below
   /// min(skin, distance now)/2..3/4. Conservative: never skips an impact. Returns dt when none.
+  /// The triangle pairs within the band now are those the last find_contacts found for the body pair when
+  /// their relative pose has since moved by at most margin/4 (a resolve's position projection, rounding),
+  /// each re-measured where that drift could change its stopping distance; otherwise they are searched
+  /// again.
   ToiResult time_of_impact(std::span<const CollisionBody> bodies, double dt_s) const;
 
   /// Contacts among enabled bodies at the current poses (separation <= margin), clustered by normal and

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "collision_harness.hpp"
@@ -17,6 +18,7 @@ namespace {
 
 using engine::advance_pose;
 using engine::CollisionWorld;
+using engine::Contact;
 using engine::ToiResult;
 
 /// [m] smallest distance between any triangle of mesh a and any triangle of mesh b at the bodies' poses.
@@ -182,6 +184,65 @@ TEST(CollisionToi, SpinAlongAWallDoesNotStopTheAdvance) {
   const ToiResult toi = world.time_of_impact(bodies, 0.02);
   EXPECT_EQ(toi.time_s, 0.02);
   EXPECT_LE(toi.iterations, 8);
+}
+
+// The touching list from the last contact search (engine/collision.hpp time_of_impact): a capsule 0.8 mm
+// from a wall of the bay (within the band: skin 0.5 + margin 1 mm), closing at 0.1 m/s and spinning. Right
+// after find_contacts, at the same poses up to the engine's renormalisation of the attitude, the query
+// reuses the search and ends where a fresh world's query ends (the drift is rounding, 1e-12 m, and the
+// pairs it could matter for are measured again); 1 mm further from the wall (drift > margin/4) it searches
+// again and gives the fresh world's time exactly. Either way the triangles do not meet before the returned
+// time.
+TEST(CollisionToi, ReusesTheLastContactSearchOnlyWhileThePoseHasHardlyMoved) {
+  const TriangleMesh bay = make_bay(1.0, 4);
+  const TriangleMesh capsule = make_capsule(0.1, 0.1, 12, 6);
+  ContactSettings settings;
+  CollisionBody rebr = dynamic_body(Vec3::Zero(), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+  rebr.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
+  double lowest_z_m = 0.0;
+  for (const Vec3& vertex : world_vertices(capsule, rebr)) lowest_z_m = std::min(lowest_z_m, vertex.z());
+  rebr.r_BO_O_m.z() = -0.5 + settings.skin_m + 0.0008 - lowest_z_m;  // the bay's floor is z = -0.5 m
+  rebr.v_BO_O_m_s = Vec3(0.05, 0.0, -0.1);
+  rebr.omega_B_rad_s = Vec3(0.5, -0.3, 1.0);
+  const double dt_s = 0.02;
+  // Both body orders: the time of impact's frame body is the larger one, the contact search's the first.
+  for (const bool bay_first : {true, false}) {
+    const TriangleMesh& first = bay_first ? bay : capsule;
+    const TriangleMesh& second = bay_first ? capsule : bay;
+    const auto fresh_world = [&] {
+      CollisionWorld world(settings);
+      world.add_body(first);
+      world.add_body(second);
+      return world;
+    };
+    std::vector<CollisionBody> bodies(2);
+    bodies[bay_first ? 1 : 0] = rebr;
+    ASSERT_NEAR(brute_force_distance(first, bodies[0], second, bodies[1]), settings.skin_m + 0.0008, 1e-9);
+    for (const double moved_m : {0.0, 0.001}) {
+      SCOPED_TRACE(std::string(bay_first ? "bay first" : "capsule first") + ", moved " +
+                   std::to_string(moved_m) + " m");
+      CollisionWorld searched = fresh_world();
+      std::vector<Contact> contacts;
+      contacts.reserve(settings.max_contacts);
+      searched.find_contacts(bodies, contacts);
+      ASSERT_FALSE(contacts.empty());
+      std::vector<CollisionBody> now = bodies;
+      CollisionBody& moved = now[bay_first ? 1 : 0];
+      moved.q_OB.normalize();
+      moved.r_BO_O_m.z() += moved_m;
+      const ToiResult reused = searched.time_of_impact(now, dt_s);
+      const ToiResult fresh = fresh_world().time_of_impact(now, dt_s);
+      EXPECT_EQ(fresh.touching_reused, 0);
+      ASSERT_LT(fresh.time_s, dt_s);  // the approach is stopped inside the step
+      EXPECT_EQ(reused.touching_reused, moved_m == 0.0 ? 1 : 0);
+      if (moved_m == 0.0) {
+        EXPECT_NEAR(reused.time_s, fresh.time_s, 1e-9);
+      } else {
+        EXPECT_EQ(reused.time_s, fresh.time_s);
+      }
+      EXPECT_TRUE(stays_apart(first, second, now, reused.time_s, 50, 1e-6));
+    }
+  }
 }
 
 }  // namespace

@@ -30,6 +30,22 @@ struct RelativePose {
   Vec3 translation = Vec3::Zero();
 };
 
+/// The triangle pairs of a body pair that were within `band_m` at one relative pose of b in a
+/// (x_A = rotation x_B + translation), with the leaf pair of the trees above each, in traversal order.
+/// While b has moved by less than band_m minus some needed band, they include every triangle pair within
+/// that needed band.
+struct NearPairs {
+  std::uint64_t key = 0;  ///< the owner's name for the body pair and query
+  bool built = false;
+  Mat3 rotation = Mat3::Identity();
+  Vec3 translation = Vec3::Zero();
+  double band_m = 0.0;
+  struct Entry {
+    std::int32_t node_a, node_b, triangle_a, triangle_b;
+  };
+  std::vector<Entry> entries;
+};
+
 /// A body pair of the last contact search, in time_of_impact's convention (frame body a = the larger;
 /// entries keyed i_a * triangles_b + j_b, sorted), with the relative pose its distances were measured at.
 struct SearchedPair {
@@ -54,6 +70,18 @@ struct CollisionWorld::Impl {
   mutable std::vector<SearchedPair> searched_pairs;
   mutable std::vector<std::pair<std::uint64_t, double>> searched_touching;
   mutable collision_detail::ContactSolver solver;
+  /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
+  mutable std::vector<NearPairs> near_pairs;
+  NearPairs& near(std::size_t a, std::size_t b, bool for_contacts, std::size_t capacity) const {
+    const std::uint64_t key = ((static_cast<std::uint64_t>(a) << 32) + b) * 2 + (for_contacts ? 1 : 0);
+    for (auto& entry : near_pairs) {
+      if (entry.key == key) return entry;
+    }
+    NearPairs& added = near_pairs.emplace_back();
+    added.key = key;
+    added.entries.reserve(capacity);
+    return added;
+  }
   std::vector<std::array<int, 2>> interface_pairs;
   bool is_interface(std::size_t a, std::size_t b) const {
     const std::array<int, 2> pair{static_cast<int>(a), static_cast<int>(b)};
@@ -69,6 +97,7 @@ CollisionWorld::CollisionWorld(const ContactSettings& settings)
   impl_->touching.reserve(settings.max_candidates);
   impl_->searched_touching.reserve(settings.max_candidates);
   impl_->searched_pairs.reserve(64);
+  impl_->near_pairs.reserve(64);
   impl_->solver.reserve(settings.max_contacts, 0);
 }
 CollisionWorld::~CollisionWorld() = default;
@@ -253,15 +282,105 @@ double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, c
   return std::max(side_gap(ta, normal_a, tb), side_gap(tb, normal_b, ta));
 }
 
+/// [m] how much farther than needed the near triangle pairs of a body pair reach when rebuilt: room for
+/// the relative pose to move over the next steps before the next rebuild.
+double near_fat_m(double contact_band_m) {
+  return 3.0 * contact_band_m;
+}
+
+/// [m] bound on how far any point of b (within its bounding radius of its centre) moves in A when b's pose
+/// in A changes from (rotation_0, translation_0) to (rotation, translation): |dt| + |dR|_2 r_b, where for
+/// a difference of two rotations |dR|_2 = |dR|_F / sqrt(2); plus rounding.
+double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& translation_0, const Mat3& rotation,
+                     const Vec3& translation) {
+  return (translation - translation_0).norm() +
+         0.7072 * (rotation - rotation_0).norm() * sb.bounding_radius_m +
+         1e-12 * (1.0 + sb.bounding_radius_m + translation.norm());
+}
+
+/// Visits the triangle pairs that traverse(sa, sb, ...) visits and that are within `needed_band_m`, in the
+/// same order, with the same pruning by `visit` at their leaf pairs: from `near` while it still holds every
+/// triangle pair within needed_band_m at this pose; otherwise first rebuilt for `build_band_m` (>= needed)
+/// plus `fat_m`, kept for the next calls. A rebuild that would hold more than `capacity` pairs (bodies
+/// sweeping far within the horizon, not resting on each other) is dropped for a plain traversal. Equivalent
+/// to traverse when `visit` accepts no pair farther than needed_band_m and no child of a pair it rejected
+/// earlier in the traversal (a test lower_bound < threshold whose threshold shrinks with the nodes' radii and
+/// as the traversal goes on), and `leaf` does nothing for pairs farther than needed_band_m (up to rounding).
+/// `reuse` false rebuilds every time. Returns whether the near pairs held.
+template <class Visit, class Leaf>
+bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const RelativePose& pose,
+                   double needed_band_m, double build_band_m, double fat_m, std::size_t capacity, bool reuse,
+                   std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
+                   Visit&& visit, Leaf&& leaf) {
+  const bool holds =
+      reuse && near.built &&
+      needed_band_m + point_drift_m(sb, near.rotation, near.translation, pose.rotation, pose.translation) <=
+          near.band_m;
+  if (holds) {
+    posed_b.begin(sb, pose.rotation, pose.translation);
+  } else {
+    near.built = true;
+    near.rotation = pose.rotation;
+    near.translation = pose.translation;
+    const double band_m = std::max(needed_band_m, build_band_m) + fat_m;
+    near.band_m = band_m;
+    near.entries.clear();
+    bool full = false;
+    collision_detail::traverse_nodes(
+        sa, sb, pose.rotation, pose.translation, stack, posed_b,
+        [&](const auto&, const auto&, double lower_bound) { return !full && lower_bound <= band_m; },
+        [&](std::int32_t ia, std::int32_t ib) {
+          const auto& na = sa.nodes[static_cast<std::size_t>(ia)];
+          const auto& nb = sb.nodes[static_cast<std::size_t>(ib)];
+          for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
+            for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) {
+              const Vec3* normal_b = nullptr;
+              const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
+              const Triangle& ta = sa.triangles[static_cast<std::size_t>(i)];
+              if (plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b) > band_m) continue;
+              if (collision_detail::edge_axes_separate(ta, tb, band_m)) continue;
+              if (near.entries.size() == capacity) {
+                full = true;
+                return;
+              }
+              near.entries.push_back({ia, ib, i, j});
+            }
+          }
+        });
+    if (full) {
+      near.built = false;
+      near.entries.clear();
+      collision_detail::traverse(sa, sb, pose.rotation, pose.translation, stack, posed_b, visit, leaf);
+      return false;
+    }
+  }
+  std::int32_t node_a = -1;
+  std::int32_t node_b = -1;
+  bool accepted = false;
+  for (const NearPairs::Entry& entry : near.entries) {
+    if (entry.node_a != node_a || entry.node_b != node_b) {
+      node_a = entry.node_a;
+      node_b = entry.node_b;
+      accepted = visit(
+          sa.nodes[static_cast<std::size_t>(node_a)], sb.nodes[static_cast<std::size_t>(node_b)],
+          posed_b.box_distance(sa.nodes[static_cast<std::size_t>(node_a)], static_cast<std::size_t>(node_b)));
+    }
+    if (accepted) leaf(entry.triangle_a, entry.triangle_b);
+  }
+  return holds;
+}
+
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance.
 /// Returns false when the capacity is exceeded.
+/// The triangle pairs come from traverse_near (`near` rebuilt, when needed, for `build_band_m`).
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
+                    NearPairs& near, double build_band_m, std::size_t capacity, bool reuse, int& near_reused,
                     std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
                     std::vector<std::pair<std::uint64_t, double>>& touching) {
   touching.clear();
   bool fits = true;
-  collision_detail::traverse(
-      sa, sb, pose.rotation, pose.translation, stack, posed_b,
+  near_reused += traverse_near(
+      near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, stack, posed_b,
       [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Vec3* normal_b = nullptr;
@@ -354,11 +473,23 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double deep_m = interface ? contact_band_m : meeting_distance_m(sa);
       auto& touching = impl_->touching;
       const RelativePose pose_now = relative_pose(a0, b0);
+      NearPairs& near = impl_->near(swap ? ib : ia, swap ? ia : ib, false, settings_.max_candidates);
+      // [m] farthest apart a leaf pair can be and still close to its target before the horizon (from the
+      // pose at t, over what remains of the horizon): the near pairs must reach that far.
+      const auto reach_m = [&](const RelativeMotion& motion, double remaining_s, double target_m) {
+        return target_m +
+               approach_speed_bound(motion, sa.nodes[0].max_radius_m, sb.nodes[0].max_radius_m, remaining_s) *
+                   remaining_s;
+      };
       if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
                                swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
                                0.25 * settings_.margin_m, touching)) {
         ++result.touching_reused;
-      } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, impl_->stack, impl_->posed_b, touching)) {
+      } else if (!touching_pairs(
+                     sa, sb, pose_now, contact_band_m, near,
+                     reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s, free_target_m),
+                     settings_.max_candidates, settings_.reuse_near_pairs, result.near_reused, impl_->stack,
+                     impl_->posed_b, touching)) {
         result.overflow = true;
       }
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
@@ -386,8 +517,10 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;
-        collision_detail::traverse(
-            sa, sb, pose.rotation, pose.translation, impl_->stack, impl_->posed_b,
+        const double needed_m = reach_m(motion, horizon_s - t, least_target_m);
+        result.near_reused += traverse_near(
+            near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
+            settings_.reuse_near_pairs, impl_->stack, impl_->posed_b,
             [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
                 double lower_bound) {
               if (hit) return false;
@@ -506,9 +639,10 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       const bool swap = sb.bounding_radius_m > sa.bounding_radius_m;
       const std::size_t searched_begin = searched.size();
       bool searched_fits = true;
-      collision_detail::traverse(
-          sa, sb, pose.rotation, pose.translation, impl_->stack, impl_->posed_b,
-          [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+      report.near_reused += traverse_near(
+          impl_->near(ia, ib, true, settings_.max_candidates), sa, sb, pose, band_m, band_m,
+          near_fat_m(band_m), settings_.max_candidates, settings_.reuse_near_pairs, impl_->stack,
+          impl_->posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);

@@ -57,6 +57,10 @@ struct ContactSettings {
   std::size_t max_contacts = 256;                 ///< [-] capacity of the contact list; overflow is reported
   std::size_t max_candidates = 16384;  ///< [-] capacity for triangle pairs within the margin, per call
   int max_toi_iterations = 200;        ///< [-] conservative-advancement iterations per body pair
+  /// Queries take the triangle pairs of a body pair from the last walk of their trees while the relative
+  /// pose has moved less than the room that walk left (same answers, bit for bit); false walks the trees
+  /// every time (for checks and comparisons; not a case-file key).
+  bool reuse_near_pairs = true;
 };
 
 /// State of one body in the local frame O. Body frame B: origin at the centre of mass.
@@ -86,6 +90,7 @@ struct ToiResult {
   bool iteration_cap_hit = false;  ///< a pair used max_toi_iterations; time_s is then still safe but early
   int deep_pairs = 0;       ///< [-] body pairs with triangles that already meet (penetration beyond the skin)
   int touching_reused = 0;  ///< [-] body pairs whose touching triangle pairs came from the last find_contacts
+  int near_reused = 0;      ///< [-] tree walks (touching list, advancement iterations) served by near pairs
   bool overflow = false;    ///< max_candidates too small for the touching triangle pairs of a body pair
 };
 
@@ -106,6 +111,8 @@ struct ContactReport {
   std::size_t candidates = 0;      ///< triangle pairs found within the margin (before reduction)
   std::size_t triangle_tests = 0;  ///< exact triangle-triangle distance evaluations
   std::size_t manifolds = 0;       ///< normal clusters over all pairs
+  std::size_t near_reused =
+      0;  ///< body pairs whose triangle pairs came from the near pairs of an earlier call
   double max_penetration_m = 0.0;  ///< [m] largest -separation over the contacts (0 if none penetrate)
   bool overflow = false;           ///< max_contacts or max_candidates was too small: some contacts dropped
 };

@@ -136,13 +136,14 @@ class PosedShape {
 };
 
 /// Depth-first traversal of the node pairs of two trees. `visit(node_a, node_b, lower_bound_distance)`
-/// returns false to prune the pair; `leaf(triangle_a, triangle_b)` is called for the triangle pairs
-/// below unpruned leaf pairs, and may read b's posed triangles from `posed_b`. `stack` is scratch of at
-/// least 2 (depth_a + depth_b) + 2 entries; `posed_b` is reserved for b.
-template <class Visit, class Leaf>
-void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
-              std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
-              Leaf&& leaf) {
+/// returns false to prune the pair; `leaf_nodes(index_a, index_b)` is called for the unpruned pairs of
+/// leaves, and may read b's posed boxes and triangles from `posed_b`. The order is independent of the pose
+/// (the larger box in body axes is split). `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries;
+/// `posed_b` is reserved for b.
+template <class Visit, class LeafNodes>
+void traverse_nodes(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
+                    std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+                    LeafNodes&& leaf_nodes) {
   posed_b.begin(b, rotation_AB, translation_AB);
   std::size_t top = 0;
   stack[top++] = {0, 0};
@@ -152,9 +153,7 @@ void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec
     const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
     if (!visit(na, nb, posed_b.box_distance(na, static_cast<std::size_t>(ib)))) continue;
     if (na.count > 0 && nb.count > 0) {
-      for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
-        for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
-      }
+      leaf_nodes(ia, ib);
       continue;
     }
     const bool split_a =
@@ -167,6 +166,22 @@ void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec
       stack[top++] = {ia, nb.first};
     }
   }
+}
+
+/// traverse_nodes down to the triangles: `leaf(triangle_a, triangle_b)` for the triangle pairs below
+/// unpruned leaf pairs.
+template <class Visit, class Leaf>
+void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
+              std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+              Leaf&& leaf) {
+  traverse_nodes(a, b, rotation_AB, translation_AB, stack, posed_b, visit,
+                 [&](std::int32_t ia, std::int32_t ib) {
+                   const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
+                   const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
+                   for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
+                     for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
+                   }
+                 });
 }
 
 }  // namespace breakup::engine::collision_detail

@@ -158,6 +158,7 @@ struct Stepper {
   bool all_converged = true;
   bool overflow = false;
   double max_penetration_m = 0.0;
+  std::size_t near_reused = 0;  ///< tree walks of the queries served by near pairs (ToiResult, ContactReport)
   /// Called after every resolve with the velocities before it (for per-impact checks).
   std::function<void(const std::vector<CollisionBody>& before, const std::vector<CollisionBody>& after)>
       on_resolve;
@@ -186,6 +187,7 @@ struct Stepper {
       t += toi.time_s;
       if (toi.body_a >= 0) ++impacts;
       const auto found = world.find_contacts(bodies, contacts);
+      near_reused += static_cast<std::size_t>(toi.near_reused) + found.near_reused;
       overflow = overflow || found.overflow;
       if (!contacts.empty()) {
         std::vector<CollisionBody> before;

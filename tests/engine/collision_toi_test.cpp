@@ -245,5 +245,58 @@ TEST(CollisionToi, ReusesTheLastContactSearchOnlyWhileThePoseHasHardlyMoved) {
   }
 }
 
+// The queries' near pairs (triangle pairs kept from an earlier walk of the trees while the relative pose
+// has moved less than the room left) change no answer: a capsule (e = 0.5, mu = 0.3, gravity) thrown into a
+// bay, bouncing, sliding and coming to rest on its floor, stepped by a world that reuses them and by one
+// that walks the trees at every query, ends every step in the same state bit for bit, with the same
+// contacts; both body orders (the contact search's frame body is the first, the time of impact's the
+// larger), with the bay at rest and tumbling (kinematic, 0.3 rad/s).
+TEST(CollisionToi, NearPairsGiveTheSameAnswersAsWalkingTheTreesEveryTime) {
+  const TriangleMesh bay = make_bay(1.0, 4);
+  const TriangleMesh capsule = make_capsule(0.08, 0.2, 12, 6);
+  for (const bool bay_first : {true, false}) {
+    for (const double bay_rate_rad_s : {0.0, 0.3}) {
+      SCOPED_TRACE(std::string(bay_first ? "bay first" : "capsule first") + ", bay rate " +
+                   std::to_string(bay_rate_rad_s) + " rad/s");
+      ContactSettings settings;
+      settings.restitution = 0.5;
+      settings.friction = 0.3;
+      ContactSettings walking = settings;
+      walking.reuse_near_pairs = false;
+      Stepper reusing(settings);
+      Stepper walks(walking);
+      CollisionBody host;
+      host.omega_B_rad_s = Vec3(0.0, 0.0, bay_rate_rad_s);
+      CollisionBody thrown =
+          dynamic_body(Vec3(0.1, -0.2, 0.1), 4.0, box_inertia(4.0, Vec3(0.16, 0.16, 0.36)));
+      thrown.v_BO_O_m_s = Vec3(1.5, 0.8, -0.5);
+      thrown.omega_B_rad_s = Vec3(2.0, -1.0, 3.0);
+      for (Stepper* stepper : {&reusing, &walks}) {
+        stepper->gravity_m_s2 = Vec3(0, 0, -9.81);
+        if (bay_first) stepper->add(bay, host);
+        stepper->add(capsule, thrown);
+        if (!bay_first) stepper->add(bay, host);
+      }
+      for (int step = 0; step < 1500; ++step) {
+        reusing.step(2e-3);
+        walks.step(2e-3);
+        ASSERT_EQ(state_hash(reusing.bodies), state_hash(walks.bodies)) << "step " << step;
+        ASSERT_EQ(reusing.contacts.size(), walks.contacts.size()) << "step " << step;
+        for (std::size_t k = 0; k < reusing.contacts.size(); ++k) {
+          const Contact& x = reusing.contacts[k];
+          const Contact& y = walks.contacts[k];
+          ASSERT_TRUE(x.point_O_m == y.point_O_m && x.normal_O == y.normal_O &&
+                      x.separation_m == y.separation_m && x.triangle_a == y.triangle_a &&
+                      x.triangle_b == y.triangle_b)
+              << "step " << step << " contact " << k;
+        }
+      }
+      EXPECT_GT(reusing.resolves, 500);  // in contact for most of the run
+      EXPECT_EQ(walks.near_reused, 0u);
+      EXPECT_GT(reusing.near_reused, static_cast<std::size_t>(reusing.resolves));  // the path under test ran
+    }
+  }
+}
+
 }  // namespace
 }  // namespace breakup::test

@@ -72,15 +72,13 @@ struct CollisionWorld::Impl {
   mutable collision_detail::ContactSolver solver;
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
-  NearPairs& near(std::size_t a, std::size_t b, bool for_contacts, std::size_t capacity) const {
+  NearPairs& near(std::size_t a, std::size_t b, bool for_contacts) const {
     const std::uint64_t key = ((static_cast<std::uint64_t>(a) << 32) + b) * 2 + (for_contacts ? 1 : 0);
     for (auto& entry : near_pairs) {
       if (entry.key == key) return entry;
     }
-    NearPairs& added = near_pairs.emplace_back();
-    added.key = key;
-    added.entries.reserve(capacity);
-    return added;
+    near_pairs.emplace_back().key = key;  // its entries grow to what the pair needs, then stay
+    return near_pairs.back();
   }
   std::vector<std::array<int, 2>> interface_pairs;
   bool is_interface(std::size_t a, std::size_t b) const {
@@ -305,7 +303,8 @@ double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& transl
 /// sweeping far within the horizon, not resting on each other) is dropped for a plain traversal. Equivalent
 /// to traverse when `visit` accepts no pair farther than needed_band_m and no child of a pair it rejected
 /// earlier in the traversal (a test lower_bound < threshold whose threshold shrinks with the nodes' radii and
-/// as the traversal goes on), and `leaf` does nothing for pairs farther than needed_band_m (up to rounding).
+/// as the traversal goes on), and `leaf` changes no answer for pairs farther than needed_band_m (up to
+/// rounding; counters may differ).
 /// `reuse` false rebuilds every time. Returns whether the near pairs held.
 template <class Visit, class Leaf>
 bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const RelativePose& pose,
@@ -473,11 +472,13 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double deep_m = interface ? contact_band_m : meeting_distance_m(sa);
       auto& touching = impl_->touching;
       const RelativePose pose_now = relative_pose(a0, b0);
-      NearPairs& near = impl_->near(swap ? ib : ia, swap ? ia : ib, false, settings_.max_candidates);
-      // [m] farthest apart a leaf pair can be and still close to its target before the horizon (from the
-      // pose at t, over what remains of the horizon): the near pairs must reach that far.
-      const auto reach_m = [&](const RelativeMotion& motion, double remaining_s, double target_m) {
-        return target_m +
+      NearPairs& near = impl_->near(swap ? ib : ia, swap ? ia : ib, false);
+      // [m] farthest apart a triangle pair can be and still matter from the pose at t over what remains of
+      // the horizon: the free target (the largest; touching pairs have smaller ones) plus the most any pair
+      // can close. A pair farther apart has a safe time covering the horizon, so it can neither stop nor
+      // shorten the advance: the near pairs must reach that far.
+      const auto reach_m = [&](const RelativeMotion& motion, double remaining_s) {
+        return free_target_m +
                approach_speed_bound(motion, sa.nodes[0].max_radius_m, sb.nodes[0].max_radius_m, remaining_s) *
                    remaining_s;
       };
@@ -485,11 +486,10 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
                                swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
                                0.25 * settings_.margin_m, touching)) {
         ++result.touching_reused;
-      } else if (!touching_pairs(
-                     sa, sb, pose_now, contact_band_m, near,
-                     reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s, free_target_m),
-                     settings_.max_candidates, settings_.reuse_near_pairs, result.near_reused, impl_->stack,
-                     impl_->posed_b, touching)) {
+      } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
+                                 reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
+                                 settings_.max_candidates, settings_.reuse_near_pairs, result.near_reused,
+                                 impl_->stack, impl_->posed_b, touching)) {
         result.overflow = true;
       }
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
@@ -517,7 +517,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;
-        const double needed_m = reach_m(motion, horizon_s - t, least_target_m);
+        const double needed_m = reach_m(motion, horizon_s - t);
         result.near_reused += traverse_near(
             near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
             settings_.reuse_near_pairs, impl_->stack, impl_->posed_b,
@@ -640,9 +640,9 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       const std::size_t searched_begin = searched.size();
       bool searched_fits = true;
       report.near_reused += traverse_near(
-          impl_->near(ia, ib, true, settings_.max_candidates), sa, sb, pose, band_m, band_m,
-          near_fat_m(band_m), settings_.max_candidates, settings_.reuse_near_pairs, impl_->stack,
-          impl_->posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+          impl_->near(ia, ib, true), sa, sb, pose, band_m, band_m, near_fat_m(band_m),
+          settings_.max_candidates, settings_.reuse_near_pairs, impl_->stack, impl_->posed_b,
+          [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);

@@ -1,7 +1,9 @@
 // Collision cost for the study's case: a capsule (1,024 triangles) bouncing inside a payload bay
 // (4,800 triangles, 2 m, zero-thickness walls). Per contact step: find_contacts + resolve; and the
 // time-of-impact query for a step in free flight, a step that ends in a wall impact, and a step
-// while touching the wall.
+// while touching the wall. The contact step and the touching step repeat at one pose: with
+// reuse_near_pairs:1 (the default) they take the body pair's near triangle pairs from the previous call, as a
+// body resting on another does; reuse_near_pairs:0 walks the trees every time.
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -19,12 +21,19 @@ using breakup::engine::Vec3;
 
 constexpr double kStep_s = 1e-3;
 
+ContactSettings settings_with_reuse(bool reuse) {
+  ContactSettings settings;
+  settings.reuse_near_pairs = reuse;
+  return settings;
+}
+
 struct Scene {
+  explicit Scene(bool reuse_near_pairs = true) : settings(settings_with_reuse(reuse_near_pairs)) { setup(); }
   ContactSettings settings;
   CollisionWorld world{settings};
   std::vector<CollisionBody> bodies;
   std::vector<Contact> contacts;
-  Scene() {
+  void setup() {
     world.add_body(breakup::test::make_bay(2.0, 20));                // 4,800 triangles
     world.add_body(breakup::test::make_capsule(0.15, 0.5, 32, 16));  // 1,024 triangles
     contacts.reserve(settings.max_contacts);
@@ -45,7 +54,7 @@ struct Scene {
 };
 
 void BM_ContactStep(benchmark::State& state) {
-  Scene scene;
+  Scene scene(state.range(0) != 0);
   scene.move_to_wall();
   std::size_t contacts = 0;
   for (auto _ : state) {
@@ -57,7 +66,7 @@ void BM_ContactStep(benchmark::State& state) {
   }
   state.counters["contacts"] = static_cast<double>(contacts);
 }
-BENCHMARK(BM_ContactStep)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ContactStep)->ArgName("reuse_near_pairs")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_FindContactsFreeFlight(benchmark::State& state) {
   Scene scene;
@@ -85,7 +94,7 @@ void BM_ToiStepEndingInImpact(benchmark::State& state) {
 BENCHMARK(BM_ToiStepEndingInImpact)->Unit(benchmark::kMicrosecond);
 
 void BM_ToiWhileTouching(benchmark::State& state) {
-  Scene scene;
+  Scene scene(state.range(0) != 0);
   scene.move_to_wall();
   scene.world.find_contacts(scene.bodies, scene.contacts);
   scene.world.resolve(scene.bodies, scene.contacts, kStep_s);  // now leaving the wall
@@ -93,6 +102,6 @@ void BM_ToiWhileTouching(benchmark::State& state) {
   for (auto _ : state) iterations = scene.world.time_of_impact(scene.bodies, kStep_s).iterations;
   state.counters["ca_iterations"] = iterations;
 }
-BENCHMARK(BM_ToiWhileTouching)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ToiWhileTouching)->ArgName("reuse_near_pairs")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -305,16 +305,19 @@ double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& transl
 /// earlier in the traversal (a test lower_bound < threshold whose threshold shrinks with the nodes' radii and
 /// as the traversal goes on), and `leaf` changes no answer for pairs farther than needed_band_m (up to
 /// rounding; counters may differ).
-/// `reuse` false rebuilds every time. Returns whether the near pairs held.
+/// `reuse` false is the plain traversal (the reference). Returns whether the near pairs held.
 template <class Visit, class Leaf>
 bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const RelativePose& pose,
                    double needed_band_m, double build_band_m, double fat_m, std::size_t capacity, bool reuse,
                    std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
                    Visit&& visit, Leaf&& leaf) {
-  const bool holds =
-      reuse && near.built &&
-      needed_band_m + point_drift_m(sb, near.rotation, near.translation, pose.rotation, pose.translation) <=
-          near.band_m;
+  if (!reuse) {
+    collision_detail::traverse(sa, sb, pose.rotation, pose.translation, stack, posed_b, visit, leaf);
+    return false;
+  }
+  const bool holds = near.built && needed_band_m + point_drift_m(sb, near.rotation, near.translation,
+                                                                 pose.rotation, pose.translation) <=
+                                       near.band_m;
   if (holds) {
     posed_b.begin(sb, pose.rotation, pose.translation);
   } else {

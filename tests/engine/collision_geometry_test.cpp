@@ -28,6 +28,15 @@ struct Lcg {
   Vec3 vec() { return {(*this)(), (*this)(), (*this)()}; }
 };
 
+/// Pair k of a random set: vertices in the unit cube, b offset by up to 0.3 (every third pair, many of them
+/// crossing a) or 1.5 (mostly apart).
+std::array<Triangle, 2> random_triangle_pair(Lcg& random, int k) {
+  const Vec3 offset = (k % 3 == 0 ? 0.3 : 1.5) * random.vec();
+  const Triangle a{random.vec(), random.vec(), random.vec()};
+  const Triangle b{random.vec() + offset, random.vec() + offset, random.vec() + offset};
+  return {a, b};
+}
+
 /// Oracle: least distance between barycentric grids of n steps on both triangles. It is never below the
 /// true distance and exceeds it by at most the grid's covering radius on each triangle.
 double sampled_distance(const Triangle& a, const Triangle& b, int n, double& covering_m) {
@@ -56,9 +65,7 @@ TEST(CollisionGeometry, TriangleDistanceMatchesSamplingOracle) {
   Lcg random{11};
   int intersecting = 0;
   for (int k = 0; k < 300; ++k) {
-    const Vec3 offset = (k % 3 == 0 ? 0.3 : 1.5) * random.vec();
-    const Triangle a{random.vec(), random.vec(), random.vec()};
-    const Triangle b{random.vec() + offset, random.vec() + offset, random.vec() + offset};
+    const auto [a, b] = random_triangle_pair(random, k);
     const auto exact = triangle_distance(a, b);
     double covering = 0.0;
     const double sampled = sampled_distance(a, b, 40, covering);
@@ -91,9 +98,7 @@ TEST(CollisionGeometry, EdgeAxesSeparateOnlyTrianglesFartherApartThanTheGap) {
   Lcg random{23};
   int separated = 0;
   for (int k = 0; k < 2000; ++k) {
-    const Vec3 offset = (k % 3 == 0 ? 0.3 : 1.5) * random.vec();
-    const Triangle a{random.vec(), random.vec(), random.vec()};
-    const Triangle b{random.vec() + offset, random.vec() + offset, random.vec() + offset};
+    const auto [a, b] = random_triangle_pair(random, k);
     const double exact = triangle_distance(a, b).distance_m;
     // The claim at the exact distance (less rounding) must fail, and at a quarter of it often holds.
     EXPECT_FALSE(edge_axes_separate(a, b, exact * (1 + 1e-12) + 1e-15)) << k;

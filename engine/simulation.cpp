@@ -534,8 +534,8 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
   return splits;
 }
 
-/// Body `index` has melted away: its last row, a "demise" event, and the end of the run when no body is
-/// left.
+/// Body `index` has melted away (to kDemiseMassFraction: the rest counts as gone, its mass is set to 0): its
+/// last row, a "demise" event, and the end of the run when no body is left.
 StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRecord& record,
                    std::size_t index) {
   BodyState& body = state.bodies[index];
@@ -543,7 +543,8 @@ StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRe
   body.demised = true;
   record_body(model, state, index, workspace, record);
   const double altitude_m = ecef_to_geodetic(body.r_BF_F_m).height_m;
-  record.events.push_back({state.t_s, altitude_m, "demise", body.model->name, "mass melted to zero"});
+  record.events.push_back(
+      {state.t_s, altitude_m, "demise", body.model->name, "mass melted to 0.1 % of its initial mass"});
   workspace.stages().last_stage_is_first = false;
   if (std::any_of(state.bodies.begin(), state.bodies.end(),
                   [](const BodyState& other) { return other.alive && !other.demised; })) {
@@ -778,7 +779,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
 
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     const BodyState& body = state.bodies[i];
-    if (body.alive && !body.demised && body.mass_kg <= kVanishingMassFraction * body.model->mass_kg) {
+    if (body.alive && !body.demised && body.mass_kg <= kDemiseMassFraction * body.model->mass_kg) {
       return demise(model, state, workspace, record, i);
     }
   }
@@ -900,13 +901,16 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
         first_event = static_cast<int>(t);
       }
     }
-    // Demise: a body's mass melts to zero (located to kDemiseMassFraction of its initial mass).
+    // Demise: a body's mass melts to kDemiseMassFraction of its initial mass (located to
+    // kDemiseLocationFraction of it).
     std::size_t demising = state.bodies.size();
     for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-      if (!state.bodies[i].alive || state.bodies[i].demised || !(b.y_new[i](14) <= 0.0)) continue;
-      const auto mass_margin = [&] { return b.y_new[i](14); };
-      const double tau = locate(model, state, workspace, b, dt, b.y0[i](14), mass_margin(),
-                                kDemiseMassFraction * state.bodies[i].model->mass_kg, mass_margin);
+      const double initial_mass_kg = state.bodies[i].model->mass_kg;
+      const auto mass_margin = [&] { return b.y_new[i](14) - kDemiseMassFraction * initial_mass_kg; };
+      if (!state.bodies[i].alive || state.bodies[i].demised || !(mass_margin() <= 0.0)) continue;
+      const double tau =
+          locate(model, state, workspace, b, dt, b.y0[i](14) - kDemiseMassFraction * initial_mass_kg,
+                 mass_margin(), kDemiseLocationFraction * initial_mass_kg, mass_margin);
       trial_step(model, state, workspace, b, dt);
       if (tau < earliest || first_event == -2) {
         earliest = tau;

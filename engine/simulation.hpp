@@ -108,13 +108,18 @@ void record_sample(const Model& model, const State& state, Workspace& workspace,
 /// trigger at or before state.t_s) and splits the bodies concerned; returns whether any fired.
 bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, RunRecord& record);
 
-/// [-] A demise (mass melted to zero) is located to within this fraction of the body's initial mass.
-inline constexpr double kDemiseMassFraction = 1e-9;
+/// [-] A body demises when its mass has melted to this fraction of its initial mass. The shape does not
+/// shrink as the body melts (density reduced, as TITAN does), so the last of the mass carries the full area:
+/// drag, torque and heat over a vanishing mass give accelerations and heating rates ~1/m that no step size
+/// resolves. An 8 kg ATV wing panel failed the step size at 7e-7 of its mass, and a 13 kg panel-and-hinge at
+/// 3.7e-6 (tumbling at 3e4 deg/s, its temperature swinging 906 -> 428 K between steps) when the threshold
+/// was 1e-6. At 1e-3 that panel's pitch frequency (~ f^-1/2) is about 400 rad/s and its thermal time
+/// constant m cp / (4 eps sigma T^3 A) about 13 ms: resolvable. Melting the last 0.1 % takes 0.1 % of the
+/// melt time.
+inline constexpr double kDemiseMassFraction = 1e-3;
 
-/// [-] A body whose remaining mass is at or below this fraction of its initial mass at the start of a step
-/// has demised there: its shape does not shrink as it melts, so drag and torque over a vanishing mass give
-/// accelerations ~1/m that no step size resolves (an 8 kg ATV wing panel failed the step size at 7e-7).
-inline constexpr double kVanishingMassFraction = 1e-6;
+/// [-] The demise is located to within this fraction of the body's initial mass.
+inline constexpr double kDemiseLocationFraction = 1e-9;
 
 /// [K] The onset of melting (a body heating through its melt temperature, where the lumped model switches
 /// from warming to melting, a kink in the rates) is located to within this and the body set to its melt

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <numbers>
 #include <string>
 
 #include "engine/model.hpp"
@@ -98,9 +99,10 @@ CaseSpec radiating_ball(const std::string& name, double radius_m, double tempera
 TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
   // An aluminium sphere starting at its melt temperature, re-radiating towards a 2000 K sink: the net heat
   // is the constant Q = eps sigma (T_sink^4 - T_melt^4) A (eps clamped at 0.16 above 800 K), T holds and
-  // the mass falls linearly, dm/dt = -Q / L, so it melts away at t* = m0 L / Q (physics.md §3.5). The
-  // aerodynamic heat at 600 km with the density scaled by 1e-6 is below 1e-12 of Q; dopri5 integrates the
-  // linear mass exactly and the demise is located to 1e-9 of m0, so t* holds to 1e-7.
+  // the mass falls linearly, dm/dt = -Q / L, so it demises (mass down to kDemiseMassFraction f of m0) at
+  // t* = (1 - f) m0 L / Q (physics.md §3.5). The aerodynamic heat at 600 km with the density scaled by 1e-6
+  // is below 1e-12 of Q; dopri5 integrates the linear mass exactly and the demise is located to 1e-9 of m0,
+  // so t* holds to 1e-7.
   CaseSpec spec = radiating_ball("melting", 0.1, aluminium().melt_temperature_K, 2000.0);
   const ComponentSpec& ball = spec.components.front();
   spec.termination.altitude_m = 100e3;
@@ -112,7 +114,8 @@ TEST(ThermalFlight, BodyMeltedAwayDemisesAtTheClosedFormTime) {
   const double net_heat_W = 0.16 * kStefanBoltzmann_W_m2K4 *
                             (T_sink * T_sink * T_sink * T_sink - T_melt * T_melt * T_melt * T_melt) *
                             body.surface_area_m2;
-  const double melt_time_s = body.mass_kg * ball.material.latent_heat_J_kg / net_heat_W;
+  const double melt_time_s =
+      (1.0 - kDemiseMassFraction) * body.mass_kg * ball.material.latent_heat_J_kg / net_heat_W;
 
   State state = initial_state(model);
   Workspace workspace(model);
@@ -142,11 +145,11 @@ TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
   // late), and the onset must be located so that no step integrates across the switch (the 4000 K case
   // was 3.9e-6 late without it). Oracle: heating from T0 to T_melt takes t_h = integral m0 cp(T) / Q(T) dT
   // (Simpson, 2000 intervals), Q(T) = eps sigma (T_sink^4 - T^4) A with eps clamped at 0.16, then melting
-  // takes t_m = m0 L / Q(T_melt) (physics.md §3.5). The radiative sink is the heat source: on a 5 cm
-  // sphere Q = 73 kW at 4000 K (t_h = 22 ms, t_m = 6.9 s) and 46 MW at 20,000 K (t_m = 11 ms), so the 2 s
-  // first step (engine.dt_s) straddles the onset; the aerodynamic heat at 600 km with the density scaled
-  // by 1e-6 is below 1e-9 of Q. Tolerance 1e-8: the onset is located to 1e-6 K (at most 2e-8 s of
-  // heating), the demise to 1e-9 of m0.
+  // takes t_m = (1 - kDemiseMassFraction) m0 L / Q(T_melt) (physics.md §3.5). The radiative sink is the heat
+  // source: on a 5 cm sphere Q = 73 kW at 4000 K (t_h = 22 ms, t_m = 6.9 s) and 46 MW at 20,000 K (t_m = 11
+  // ms), so the 2 s first step (engine.dt_s) straddles the onset; the aerodynamic heat at 600 km with the
+  // density scaled by 1e-6 is below 1e-9 of Q. Tolerance 1e-8: the onset is located to 1e-6 K (at most 2e-8 s
+  // of heating), the demise to 1e-9 of m0.
   for (const double T_sink : {4000.0, 20000.0}) {
     SCOPED_TRACE("sink " + std::to_string(T_sink) + " K");
     const double T_melt = aluminium().melt_temperature_K, T0 = T_melt - 1.0;
@@ -172,7 +175,8 @@ TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
     double simpson = dt_dT(T0) + dt_dT(T_melt);
     for (int i = 1; i < kIntervals; ++i) simpson += (i % 2 == 1 ? 4.0 : 2.0) * dt_dT(T0 + i * h);
     const double heating_s = simpson * h / 3.0;
-    const double demise_s = heating_s + body.mass_kg * m.latent_heat_J_kg / net_heat_W(T_melt);
+    const double demise_s =
+        heating_s + (1.0 - kDemiseMassFraction) * body.mass_kg * m.latent_heat_J_kg / net_heat_W(T_melt);
 
     State state = initial_state(model);
     Workspace workspace(model);
@@ -183,6 +187,49 @@ TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
     EXPECT_NEAR(record.events[0].t_s, demise_s, 1e-8 * demise_s);
     EXPECT_GT(record.counters.steps_rejected, 0u);  // the 2 s first trial
   }
+}
+
+TEST(ThermalFlight, TumblingPanelMeltsDownToItsDemiseWithoutTheStepSizeCollapsing) {
+  // Regression (ATV-3 nominal with collision.skin_m = 2 mm: a 13 kg panel-and-hinge ended the run
+  // "failed_step_size" at 3.7e-6 of its mass). A body keeps its shape as it melts, so near the end its area
+  // and torque act on almost no mass and inertia, and with the demise at 1e-6 of m0 the tumbling outran
+  // any step: this panel (an ATV solar-array panel's 1.715 m x 1.158 m x 8 cm box at 0.8 kg, TITAN's
+  // aluminium table) entering at 90 km and 7.5 km/s, tumbling, at its melt temperature, failed the step
+  // size at t = 0.267 s that way. It must melt down to kDemiseMassFraction and demise at a time that
+  // converges with the error control: rtol = atol = 1e-8 and 1e-11 agree to 1e-5 (measured 6.0e-6; 1e-6 to
+  // 1e-10 give 7.9e-5, 3.7e-5, 6.0e-6, 6.2e-7, 5.7e-8).
+  const auto demise_time_s = [](double rtol, double atol) {
+    CaseSpec spec;
+    spec.name = "melting_panel";
+    ComponentSpec panel;
+    panel.name = "panel";
+    panel.mesh = make_box(Vec3(0.08, 1.715, 1.158));
+    panel.density_kg_m3 = 0.8 / (0.08 * 1.715 * 1.158);
+    panel.material = aluminium();
+    spec.components.push_back(panel);
+    spec.initial.altitude_m = 90e3;
+    spec.initial.speed_m_s = 7500.0;
+    spec.initial.flight_path_angle_rad = -1.5 * std::numbers::pi / 180.0;
+    spec.initial.omega_BI_B_rad_s = Vec3(0.3, 1.0, 0.2);
+    spec.initial.temperature_K = aluminium().melt_temperature_K;
+    spec.engine.rtol = rtol;
+    spec.engine.atol = atol;
+    spec.termination.altitude_m = 60e3;
+    spec.termination.time_s = 10.0;
+    spec.output.interval_s = 0.5;
+    const Model model = build_model(spec);
+    State state = initial_state(model);
+    Workspace workspace(model);
+    const RunRecord record = run(model, state, workspace);
+    EXPECT_EQ(record.status, RunStatus::completed) << record.message;
+    EXPECT_FALSE(record.events.empty());
+    if (record.events.empty()) return 0.0;
+    EXPECT_EQ(record.events[0].kind, "demise");
+    return record.events[0].t_s;
+  };
+  const double coarse_s = demise_time_s(1e-8, 1e-8);
+  const double fine_s = demise_time_s(1e-11, 1e-11);
+  EXPECT_NEAR(coarse_s, fine_s, 1e-5 * fine_s);
 }
 
 }  // namespace

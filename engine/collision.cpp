@@ -1,6 +1,7 @@
 #include "engine/collision.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -70,6 +71,10 @@ struct CollisionWorld::Impl {
   mutable std::vector<SearchedPair> searched_pairs;
   mutable std::vector<std::pair<std::uint64_t, double>> searched_touching;
   mutable collision_detail::ContactSolver solver;
+  mutable std::vector<Contact> resting;  ///< resting_forces: the resting contacts
+  mutable std::vector<CollisionBody>
+      accelerating;  ///< resting_forces: bodies with accelerations as velocities
+  mutable std::vector<double> least_acceleration;  ///< resting_forces: per resting contact [m/s^2]
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
   NearPairs& near(std::size_t a, std::size_t b, bool for_contacts) const {
@@ -817,6 +822,66 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
 SolveReport CollisionWorld::resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts,
                                     double dt_s) const {
   return impl_->solver.solve(settings_, bodies, contacts, dt_s);
+}
+
+RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodies,
+                                             std::span<const Contact> contacts,
+                                             std::span<const BodyAcceleration> accelerations, double dt_s,
+                                             std::span<BodyWrench> out) const {
+  assert(accelerations.size() == bodies.size() && out.size() == bodies.size());
+  RestingReport report;
+  std::fill(out.begin(), out.end(), BodyWrench{});
+  const auto point_velocity = [](const CollisionBody& body, const Vec3& point_O) -> Vec3 {
+    return body.v_BO_O_m_s + (body.q_OB * body.omega_B_rad_s).cross(point_O - body.r_BO_O_m);
+  };
+  const double opening_limit_m_s = settings_.slop_m / dt_s;
+  impl_->resting.clear();
+  impl_->least_acceleration.clear();
+  for (const Contact& contact : contacts) {
+    if (contact.separation_m > settings_.slop_m) continue;
+    const CollisionBody& a = bodies[static_cast<std::size_t>(contact.body_a)];
+    const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
+    const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);
+    if (contact.normal_O.dot(v_rel) > opening_limit_m_s) continue;
+    // The relative normal acceleration of the contact points is n.(a_b + alpha_b x r_b - a_a - alpha_a x
+    // r_a) + c, with the velocity terms c = n.(w_b x (w_b x r_b) - w_a x (w_a x r_a)) + (w_a x n).v_rel
+    // (centripetal, and the normal turning with body a; Baraff 1994): the forces keep it >= 0, so the
+    // solve's least "velocity" is -c (a pair spinning apart needs no force).
+    const Vec3 w_a = a.q_OB * a.omega_B_rad_s;
+    const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
+    const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
+    const Vec3 r_b = contact.point_O_m - b.r_BO_O_m;
+    const double velocity_terms_m_s2 =
+        contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) +
+        w_a.cross(contact.normal_O).dot(v_rel);
+    impl_->resting.push_back(contact);
+    impl_->least_acceleration.push_back(-velocity_terms_m_s2);
+  }
+  report.contacts = impl_->resting.size();
+  if (impl_->resting.empty()) return report;
+  std::vector<CollisionBody>& accelerating = impl_->accelerating;
+  accelerating.assign(bodies.begin(), bodies.end());
+  for (std::size_t i = 0; i < accelerating.size(); ++i) {
+    accelerating[i].v_BO_O_m_s = accelerations[i].a_O_m_s2;
+    accelerating[i].omega_B_rad_s = accelerations[i].alpha_B_rad_s2;
+  }
+  ContactSettings force_settings = settings_;
+  force_settings.restitution = 0.0;
+  force_settings.stabilisation = ContactSettings::Stabilisation::baumgarte;  // no position projection
+  const SolveReport solved =
+      impl_->solver.solve(force_settings, accelerating, impl_->resting, 1.0, impl_->least_acceleration);
+  report.iterations = solved.iterations;
+  report.converged = solved.converged;
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const CollisionBody& body = bodies[i];
+    if (!body.enabled || body.inverse_mass_1_kg == 0.0) continue;
+    out[i].force_O_N = (accelerating[i].v_BO_O_m_s - accelerations[i].a_O_m_s2) / body.inverse_mass_1_kg;
+    if (!body.inverse_inertia_B.isZero(0.0)) {
+      out[i].moment_B_Nm = body.inverse_inertia_B.inverse() *
+                           (accelerating[i].omega_B_rad_s - accelerations[i].alpha_B_rad_s2);
+    }
+  }
+  return report;
 }
 
 }  // namespace breakup::engine

@@ -61,6 +61,10 @@ struct ContactSettings {
   /// pose has moved less than the room that walk left (same answers, bit for bit); false walks the trees
   /// every time (for checks and comparisons; not a case-file key).
   bool reuse_near_pairs = true;
+  /// The engine holds resting_forces on touching bodies over each step (false: impulses alone, the bodies
+  /// closing by a dt^2/2 per step under a steady pressing acceleration; for comparisons, not a case-file
+  /// key).
+  bool hold_resting_contacts = true;
 };
 
 /// State of one body in the local frame O. Body frame B: origin at the centre of mass.
@@ -126,6 +130,25 @@ struct SolveReport {
   bool converged = false;          ///< tolerance reached within max_iterations
 };
 
+/// What moves a body apart from its contacts: its acceleration from aerodynamics, gravity and the frame.
+struct BodyAcceleration {
+  Vec3 a_O_m_s2 = Vec3::Zero();        ///< [m/s^2] of the centre of mass, O axes
+  Vec3 alpha_B_rad_s2 = Vec3::Zero();  ///< [rad/s^2] angular acceleration, body axes
+};
+
+/// A force and moment held on a body over a step.
+struct BodyWrench {
+  Vec3 force_O_N = Vec3::Zero();    ///< [N] O axes
+  Vec3 moment_B_Nm = Vec3::Zero();  ///< [N m] about the centre of mass, body axes
+};
+
+/// Counters of one resting_forces call.
+struct RestingReport {
+  std::size_t contacts = 0;  ///< [-] contacts found resting (touching, not opening past the slop this step)
+  int iterations = 0;        ///< [-] PGS sweeps of the force solve
+  bool converged = false;    ///< tolerance reached within max_iterations
+};
+
 /// The collision shapes of all bodies and the queries on them. Indices returned by add_body match the
 /// index of the body's state in the spans passed to the queries.
 class CollisionWorld {
@@ -165,6 +188,20 @@ class CollisionWorld {
   /// to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate pseudo-velocity LCP
   /// and moves the poses by it. Modifies velocities (and poses for split impulse).
   SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
+
+  /// Contact forces that hold resting contacts over the next step dt_s, called after resolve. A contact is
+  /// resting when it touches (separation <= 0) and its normal velocity, `bodies` as resolve left them, would
+  /// not open it past the slop within the step (<= slop/dt). Over those contacts: the least normal forces
+  /// >= 0 (Coulomb friction as in resolve) under which no contact point accelerates into the other body,
+  /// given `accelerations` (one per body). That is resolve's LCP with accelerations for velocities, target
+  /// 0, no restitution and no stabilisation (Baraff's resting-contact problem, less the terms in the
+  /// velocities: centripetal and normal-turning accelerations are left to the next step's impulses).
+  /// Without it, a body pressed against another by a steady acceleration a (a capsule held against its
+  /// decelerating host's wall) closes by a dt^2/2 in every step, and the time of impact cuts the steps to
+  /// what the skin allows. Writes one wrench per body to `out` (zero for bodies without resting contacts).
+  RestingReport resting_forces(std::span<const CollisionBody> bodies, std::span<const Contact> contacts,
+                               std::span<const BodyAcceleration> accelerations, double dt_s,
+                               std::span<BodyWrench> out) const;
 
   /// Body pairs {a, b} (a < b) that still touch over the former interface of a failed joint. Such a pair
   /// collides like any other, except for triangles closer than the skin (every face of the interface at

@@ -1,6 +1,7 @@
 #include "engine/collision_solver.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 
@@ -187,7 +188,9 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
 }
 
 SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<CollisionBody> bodies,
-                                 std::span<const Contact> contacts, double dt_s) {
+                                 std::span<const Contact> contacts, double dt_s,
+                                 std::span<const double> least_normal_velocity_m_s) {
+  assert(least_normal_velocity_m_s.empty() || least_normal_velocity_m_s.size() == contacts.size());
   SolveReport report;
   motion_.clear();
   for (const CollisionBody& body : bodies) {
@@ -202,7 +205,8 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
   }
   const bool baumgarte = settings.stabilisation == ContactSettings::Stabilisation::baumgarte;
   rows_.clear();
-  for (const Contact& contact : contacts) {
+  for (std::size_t index = 0; index < contacts.size(); ++index) {
+    const Contact& contact = contacts[index];
     Row row;
     row.a = contact.body_a;
     row.b = contact.body_b;
@@ -230,7 +234,10 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     row.target_m_s = bounces ? 0.0 : -std::max(contact.separation_m, 0.0) / dt_s;
     row.bounces = bounces;
     const double excess = std::max(0.0, penetration - settings.slop_m) / dt_s;
-    if (baumgarte) {
+    if (!least_normal_velocity_m_s.empty()) {
+      row.target_m_s = least_normal_velocity_m_s[index];
+      row.bounces = false;
+    } else if (baumgarte) {
       row.target_m_s = std::max(row.target_m_s, settings.baumgarte_beta * excess);
     } else {
       row.push_target_m_s = settings.split_impulse_beta * excess;

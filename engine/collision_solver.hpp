@@ -14,8 +14,11 @@ class ContactSolver {
   /// Sizes the scratch for up to `contacts` contacts among `bodies` bodies.
   void reserve(std::size_t contacts, std::size_t bodies);
 
+  /// `least_normal_velocity_m_s`, when given (one per contact), replaces every row's target: no bounce, no
+  /// stabilisation (resting_forces, where the "velocities" are accelerations).
   SolveReport solve(const ContactSettings& settings, std::span<CollisionBody> bodies,
-                    std::span<const Contact> contacts, double dt_s);
+                    std::span<const Contact> contacts, double dt_s,
+                    std::span<const double> least_normal_velocity_m_s = {});
 
  private:
   struct Row {

@@ -82,6 +82,8 @@ struct BodyState {
   bool demised = false;                    ///< mass reached zero
   bool alive = true;                       ///< false once the body has split into others
   std::vector<std::uint8_t> shadowed;      ///< per panel: 1 = shadowed during the current step
+  Vec3 contact_force_F_N = Vec3::Zero();  ///< [N] resting-contact force held over the current step, ECEF axes
+  Vec3 contact_moment_B_Nm = Vec3::Zero();  ///< [N m] its moment about the centre of mass, body axes
 };
 
 struct State {

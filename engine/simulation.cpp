@@ -128,8 +128,8 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
   const double mass = std::max(scratch.mass_kg, 1e-12 * body_model.mass_kg);
 
   dy.segment<3>(0) = v;
-  dy.segment<3>(3) = loads.force_F_N / mass + gravity_F(r, model.environment) - 2.0 * omega_E_F.cross(v) -
-                     omega_E_F.cross(omega_E_F.cross(r));
+  dy.segment<3>(3) = (loads.force_F_N + scratch.contact_force_F_N) / mass + gravity_F(r, model.environment) -
+                     2.0 * omega_E_F.cross(v) - omega_E_F.cross(omega_E_F.cross(r));
 
   // Attitude relative to ECEF: the body turns at omega_BI minus the Earth's rate, both in body axes.
   const Vec3& omega_BI_B = scratch.omega_BI_B_rad_s;
@@ -140,7 +140,8 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
 
   // Euler's equations; melting scales the inertia with the mass (shape kept, density reduced, as TITAN does).
   const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
-  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm - omega_BI_B.cross(inertia * omega_BI_B));
+  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm + scratch.contact_moment_B_Nm -
+                                           omega_BI_B.cross(inertia * omega_BI_B));
 
   if (!body_model.point_mass) {
     const ThermalRates rates = lumped_thermal_rates(
@@ -159,6 +160,7 @@ struct StageBuffers {
   std::vector<BodyVector> y0, y_new, y_err;
   std::vector<BodyState> scratch;
   std::vector<std::uint8_t> previous_flags;  // shadow flags before the update, one body at a time
+  std::vector<std::uint8_t> touching_body;   // per body: in a touching contact (resting forces)
   std::vector<std::size_t> group;            // partition of the components
   std::vector<std::size_t> body_of;          // living body holding each component
   std::vector<std::size_t> due;              // triggers to fire
@@ -172,6 +174,7 @@ struct StageBuffers {
         group(components),
         body_of(components) {
     due.reserve(triggers);
+    touching_body.reserve(bodies);
   }
 };
 
@@ -179,8 +182,11 @@ struct StageBuffers {
 struct CollisionBuffers {
   std::vector<CollisionBody> bodies;
   std::vector<Contact> contacts;
-  Vec3 origin_F_m = Vec3::Zero();  ///< [m] the floating origin O of the last fill, ECEF
-  CollisionBuffers(std::size_t capacity, std::size_t max_contacts) : bodies(capacity) {
+  std::vector<BodyAcceleration> accelerations;  // resting_forces input, per body
+  std::vector<BodyWrench> wrenches;             // resting_forces output, per body
+  Vec3 origin_F_m = Vec3::Zero();               ///< [m] the floating origin O of the last fill, ECEF
+  CollisionBuffers(std::size_t capacity, std::size_t max_contacts)
+      : bodies(capacity), accelerations(capacity), wrenches(capacity) {
     contacts.reserve(max_contacts);
   }
 };
@@ -696,6 +702,61 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
   return changed;
 }
 
+// The forces held over the last step end with it: each step's contacts are found and resolved afresh.
+void release_held_contacts(State& state, Workspace& workspace) {
+  for (BodyState& body : state.bodies) {
+    if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_B_Nm.isZero(0.0)) continue;
+    body.contact_force_F_N.setZero();
+    body.contact_moment_B_Nm.setZero();
+    workspace.stages().last_stage_is_first = false;  // the derivative changes
+  }
+}
+
+// Resting-contact forces for the coming step (CollisionWorld::resting_forces) on the contacts
+// resolve_contacts just resolved: each body's acceleration from everything else is its derivative now (with
+// the shadow flags of the last step, as the resolve's impulses were), evaluated for the bodies in touching
+// contacts only.
+void hold_resting_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
+  CollisionBuffers& buffers = workspace.collision_buffers();
+  StageBuffers& b = workspace.stages();
+  const std::size_t n = state.bodies.size();
+  bool any_touching = false;
+  for (std::size_t i = 0; i < n; ++i) buffers.accelerations[i] = BodyAcceleration{};
+  std::vector<std::uint8_t>& touching = b.touching_body;
+  touching.assign(n, 0);
+  for (const Contact& contact : buffers.contacts) {
+    if (contact.separation_m > model.collision.contact.slop_m) continue;
+    touching[static_cast<std::size_t>(contact.body_a)] = 1;
+    touching[static_cast<std::size_t>(contact.body_b)] = 1;
+    any_touching = true;
+  }
+  if (!any_touching) return;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!touching[i] || !buffers.bodies[i].enabled) continue;
+    const BodyState& body = state.bodies[i];
+    b.scratch[i] = body;
+    const BodyVector y = pack(body);
+    const BodyVector dy =
+        derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i], workspace);
+    buffers.accelerations[i].a_O_m_s2 = dy.segment<3>(3);
+    // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
+    buffers.accelerations[i].alpha_B_rad_s2 = dy.segment<3>(10);
+  }
+  const PhaseTimer timer(workspace.phase_times.collision_s);
+  const std::span<const CollisionBody> bodies(buffers.bodies.data(), n);
+  const RestingReport held = workspace.collision_world().resting_forces(
+      bodies, buffers.contacts, std::span<const BodyAcceleration>(buffers.accelerations.data(), n), dt_s,
+      std::span<BodyWrench>(buffers.wrenches.data(), n));
+  CollisionCounters& counters = workspace.collisions;
+  if (held.contacts > 0) ++counters.resting_steps;
+  counters.resting_contacts += held.contacts;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!buffers.bodies[i].enabled) continue;
+    state.bodies[i].contact_force_F_N = buffers.wrenches[i].force_O_N;
+    state.bodies[i].contact_moment_B_Nm = buffers.wrenches[i].moment_B_Nm;
+  }
+}
+
 bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
   if (colliding_bodies(model, state) < 2) {
     drop_parted_interfaces(workspace, {}, false);
@@ -784,11 +845,16 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     }
   }
   // Contacts first (they change velocities), then shadows, then the step.
+  release_held_contacts(state, workspace);
+  const double contact_dt_s =
+      std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s);
+  bool resolved = false;
   {
     const PhaseTimer timer(workspace.phase_times.collision_s);
-    resolve_contacts(model, state, workspace,
-                     std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s));
+    resolved = resolve_contacts(model, state, workspace, contact_dt_s);
   }
+  if (resolved && model.collision.contact.hold_resting_contacts)
+    hold_resting_contacts(model, state, workspace, contact_dt_s);
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
   bool flags_changed = false;
   {

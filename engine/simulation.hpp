@@ -22,6 +22,8 @@ struct CollisionCounters {
   std::uint64_t pgs_iterations = 0;     ///< PGS sweeps (velocity solve), summed
   std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of time_of_impact, summed
   std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
+  std::uint64_t resting_steps = 0;      ///< steps that held resting-contact forces
+  std::uint64_t resting_contacts = 0;   ///< resting contacts, summed over those steps
   double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a solve
   double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a solve
   bool overflow = false;                ///< a contact or candidate capacity was exceeded

@@ -1,0 +1,162 @@
+// CollisionWorld::resting_forces: the contact forces that hold touching bodies over a step, against
+// statics (a body at rest carries its own weight; a stack passes the weight down; an incline with Coulomb
+// friction) and against the velocity terms of Baraff's resting-contact problem (a pair spinning apart).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "engine/collision.hpp"
+#include "engine/primitives.hpp"
+#include "tests/engine/collision_harness.hpp"
+
+namespace breakup::test {
+namespace {
+
+using engine::BodyAcceleration;
+using engine::BodyWrench;
+using engine::CollisionWorld;
+using engine::make_box;
+using engine::RestingReport;
+
+struct Held {
+  std::vector<BodyWrench> wrenches;
+  RestingReport report;
+};
+
+/// The contacts of `bodies` (at rest unless their velocities say otherwise), then their resting forces for
+/// a step of `dt_s` under `accelerations`.
+Held hold(CollisionWorld& world, const std::vector<CollisionBody>& bodies,
+          const std::vector<BodyAcceleration>& accelerations, double dt_s = 1e-2) {
+  std::vector<Contact> contacts;
+  contacts.reserve(world.settings().max_contacts);
+  world.find_contacts(bodies, contacts);
+  EXPECT_FALSE(contacts.empty());
+  Held held;
+  held.wrenches.resize(bodies.size());
+  held.report = world.resting_forces(bodies, contacts, accelerations, dt_s, held.wrenches);
+  return held;
+}
+
+TEST(CollisionResting, BoxOnAFloorCarriesItsWeightWithNoMoment) {
+  // Statics: the floor pushes up m g at the centre of pressure under the centre of mass, so no moment.
+  // A 2 kg, 0.2 m box 0.1 m + skin above a static plate (separation 0), gravity 9.81 m/s^2 down.
+  const double g = 9.81, mass = 2.0;
+  CollisionWorld world{ContactSettings{}};
+  const Vec3 size(0.2, 0.2, 0.2);
+  world.add_body(make_plate(4.0, 4));
+  world.add_body(make_box(size));
+  const std::vector<CollisionBody> bodies{
+      CollisionBody{},
+      dynamic_body(Vec3(0, 0, 0.1 + world.settings().skin_m), mass, box_inertia(mass, size))};
+  const Held held = hold(world, bodies, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}});
+  EXPECT_TRUE(held.report.converged);
+  EXPECT_EQ(held.report.contacts, 4u);  // the face's manifold
+  EXPECT_NEAR((held.wrenches[1].force_O_N - Vec3(0, 0, mass * g)).norm(), 0.0, 1e-9 * mass * g);
+  EXPECT_LT(held.wrenches[1].moment_B_Nm.norm(), 1e-9 * mass * g * 0.1);
+  EXPECT_EQ(held.wrenches[0].force_O_N, Vec3::Zero());  // static body: nothing to hold
+}
+
+TEST(CollisionResting, StackPassesTheWeightDownAndEachBodyIsHeldAgainstItsOwn) {
+  // Two boxes on a floor: the lower one gets (m1 + m2) g from the floor and m2 g down from the upper one, so
+  // each body's net held force is its own weight, up (statics).
+  // PGS converges slowly on a stack (the iteration cap of 50 leaves 2e-7 here): the cap is raised so the
+  // answer of the LCP itself is checked, to 1e-8 (PGS stops when a sweep changes the impulses by 1e-10 of
+  // the largest; with a contraction near 1 per sweep that leaves ~1e-9).
+  const double g = 9.81, lower_kg = 1.0, upper_kg = 3.0;
+  ContactSettings settings;
+  settings.max_iterations = 1000;
+  CollisionWorld world{settings};
+  const double skin = world.settings().skin_m;
+  const Vec3 size(0.2, 0.2, 0.2);
+  world.add_body(make_plate(4.0, 4));
+  world.add_body(make_box(size));
+  world.add_body(make_box(size));
+  const std::vector<CollisionBody> bodies{
+      CollisionBody{}, dynamic_body(Vec3(0, 0, 0.1 + skin), lower_kg, box_inertia(lower_kg, size)),
+      dynamic_body(Vec3(0, 0, 0.3 + 2 * skin), upper_kg, box_inertia(upper_kg, size))};
+  const BodyAcceleration falling{Vec3(0, 0, -g), Vec3::Zero()};
+  const Held held = hold(world, bodies, {BodyAcceleration{}, falling, falling});
+  EXPECT_TRUE(held.report.converged);
+  EXPECT_NEAR((held.wrenches[1].force_O_N - Vec3(0, 0, lower_kg * g)).norm(), 0.0, 1e-8 * upper_kg * g);
+  EXPECT_NEAR((held.wrenches[2].force_O_N - Vec3(0, 0, upper_kg * g)).norm(), 0.0, 1e-8 * upper_kg * g);
+}
+
+TEST(CollisionResting, InclineHoldsWithinTheFrictionConeAndLetsSlipBeyondIt) {
+  // A box on a 20 deg incline (gravity tilted in the plate's frame). mu = 0.5 >= tan 20 deg = 0.364: the
+  // contact holds the whole weight (normal m g cos, friction m g sin). mu = 0.2: the normal force is m g cos
+  // and friction mu m g cos up the slope, leaving g (sin - mu cos) down it (reference/collision.md §3 #11).
+  const double g = 9.81, theta = 20.0 * std::numbers::pi / 180.0, mass = 1.0;
+  const Vec3 gravity = g * Vec3(std::sin(theta), 0, -std::cos(theta));
+  for (const double mu : {0.5, 0.2}) {
+    ContactSettings settings;
+    settings.friction = mu;
+    settings.max_iterations = 1000;  // the LCP's answer to 1e-8 (as in the stack), not the 50-sweep cap's
+    CollisionWorld world{settings};
+    const Vec3 size(0.2, 0.2, 0.2);
+    world.add_body(make_plate(4.0, 4));
+    world.add_body(make_box(size));
+    const std::vector<CollisionBody> bodies{
+        CollisionBody{}, dynamic_body(Vec3(0, 0, 0.1 + settings.skin_m), mass, box_inertia(mass, size))};
+    const Held held = hold(world, bodies, {BodyAcceleration{}, {gravity, Vec3::Zero()}});
+    const Vec3 net_m_s2 = gravity + held.wrenches[1].force_O_N / mass;
+    EXPECT_NEAR(held.wrenches[1].force_O_N.z(), mass * g * std::cos(theta), 1e-8 * mass * g) << "mu " << mu;
+    const double expected_m_s2 = mu >= std::tan(theta) ? 0.0 : g * (std::sin(theta) - mu * std::cos(theta));
+    EXPECT_NEAR(net_m_s2.x(), expected_m_s2, 1e-8 * g) << "mu " << mu;
+    EXPECT_NEAR(net_m_s2.y(), 0.0, 1e-8 * g) << "mu " << mu;
+    EXPECT_NEAR(net_m_s2.z(), 0.0, 1e-8 * g) << "mu " << mu;
+  }
+}
+
+TEST(CollisionResting, PairSpinningApartNeedsForceOnlyBeyondItsCentripetalTerm) {
+  // Two 1 m cubes face to face (normal +x at the origin), co-rotating at w about z: the contact points
+  // move alike, but the face of b accelerates away from a's by w^2 d, d = 1 m + skin the distance of the
+  // centres (the velocity terms, Baraff 1994: the centripetal accelerations of the contact point as a
+  // point of each body, w^2 d / 2 each). A push of b towards a by p w^2:
+  // - p = 0.5: the faces still part, no force;
+  // - p = 2: the force makes the relative normal acceleration 0, F (1/m_a + 1/m_b) = (p - d) w^2, along
+  //   the line of centres (no moment).
+  const double w = 0.8, mass = 5.0;
+  CollisionWorld world{ContactSettings{}};
+  const double skin = world.settings().skin_m;
+  const Vec3 size(1.0, 1.0, 1.0);
+  world.add_body(make_box(size));
+  world.add_body(make_box(size));
+  const auto spinning = [&](double x) {
+    CollisionBody body = dynamic_body(Vec3(x, 0, 0), mass, box_inertia(mass, size));
+    body.omega_B_rad_s = Vec3(0, 0, w);
+    body.v_BO_O_m_s = Vec3(0, 0, w).cross(body.r_BO_O_m);
+    return body;
+  };
+  const std::vector<CollisionBody> bodies{spinning(-0.5 - 0.5 * skin), spinning(0.5 + 0.5 * skin)};
+  for (const double push : {0.5, 2.0}) {
+    const Held held = hold(world, bodies, {BodyAcceleration{}, {Vec3(-push * w * w, 0, 0), Vec3::Zero()}});
+    const double expected_N = std::max(0.0, (push - (1.0 + skin)) * w * w) / (2.0 / mass);
+    EXPECT_NEAR(held.wrenches[1].force_O_N.x(), expected_N, 1e-9 * mass * w * w) << "push " << push;
+    EXPECT_NEAR(held.wrenches[0].force_O_N.x(), -expected_N, 1e-9 * mass * w * w) << "push " << push;
+    EXPECT_LT(held.wrenches[1].moment_B_Nm.norm(), 1e-9 * mass * w * w) << "push " << push;
+  }
+}
+
+TEST(CollisionResting, OpeningAndDistantContactsAreNotHeld) {
+  // Resting means touching (separation <= slop) and not opening past the slop within the step: a box
+  // lifting off at 1 m/s, or hovering at 0.6 mm (within the 1 mm margin, beyond the slop), gets no force.
+  const double g = 9.81, mass = 2.0, dt = 1e-2;
+  CollisionWorld world{ContactSettings{}};
+  const Vec3 size(0.2, 0.2, 0.2);
+  world.add_body(make_plate(4.0, 4));
+  world.add_body(make_box(size));
+  const double skin = world.settings().skin_m;
+  for (const auto& [height_m, speed_m_s] : {std::pair{0.1 + skin, 1.0}, std::pair{0.1 + skin + 6e-4, 0.0}}) {
+    CollisionBody box = dynamic_body(Vec3(0, 0, height_m), mass, box_inertia(mass, size));
+    box.v_BO_O_m_s = Vec3(0, 0, speed_m_s);
+    const Held held =
+        hold(world, {CollisionBody{}, box}, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}}, dt);
+    EXPECT_EQ(held.report.contacts, 0u);
+    EXPECT_EQ(held.wrenches[1].force_O_N, Vec3::Zero());
+  }
+}
+
+}  // namespace
+}  // namespace breakup::test

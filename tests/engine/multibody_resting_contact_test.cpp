@@ -1,0 +1,123 @@
+// Resting contact in flight (CollisionWorld::resting_forces held over each step): a body pressed against
+// another by a steady acceleration rides with it, instead of closing by a dt^2/2 in every step and having
+// its steps cut to what the skin allows.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "engine/model.hpp"
+#include "engine/primitives.hpp"
+#include "engine/simulation.hpp"
+#include "tests/engine/test_components.hpp"
+
+namespace breakup::engine {
+namespace {
+
+// A 2 m x 2 m x 0.5 m shield (+x, leading: the flow comes along -x) bolted to a 1 m x 1.5 m x 1.5 m box
+// behind it; the bolts fail at t = 0.05 s. 75 km, 7 km/s, level, no rotation: the shield is slowed by
+// ~q S Cd / m = 1.5 m/s^2, and the box, in its wake (its face against the shield's back is shadowed, its
+// sides edge-on), by far less, so the box presses against the shield.
+CaseSpec shield_and_box(bool hold_resting_contacts) {
+  CaseSpec spec;
+  spec.name = "shield_and_box";
+  spec.components.push_back(test_component("shield", make_box(Vec3(0.5, 2.0, 2.0)), Vec3(0.25, 0.0, 0.0)));
+  spec.components.push_back(test_component("box", make_box(Vec3(1.0, 1.5, 1.5)), Vec3(-0.5, 0.0, 0.0)));
+  spec.joints.push_back({"bolts", {0, 1}, {TriggerSpec::Quantity::time, 0.05, 0}});
+  spec.initial.altitude_m = 75e3;
+  spec.initial.speed_m_s = 7000.0;
+  spec.initial.flight_path_angle_rad = 0.0;
+  spec.collision.contact.restitution_threshold_m_s = 2.0 * 9.80665 * spec.engine.dt_s;  // case-file default
+  spec.collision.contact.hold_resting_contacts = hold_resting_contacts;
+  spec.termination.altitude_m = 10e3;
+  spec.termination.time_s = 5.0;
+  spec.output.interval_s = 1.0;
+  return spec;
+}
+
+struct PressedRun {
+  double largest_gap_change_m = 0.0;        // |face gap - its value just after the split's first resolve|
+  double largest_relative_speed_m_s = 0.0;  // |v_box - v_shield| over the run
+  Vec3 centre_of_mass_velocity_m_s = Vec3::Zero();  // of shield and box together, at the end
+  std::uint64_t steps = 0;
+  std::uint64_t toi_limited_steps = 0;
+  std::uint64_t resting_steps = 0;
+};
+
+PressedRun fly(const CaseSpec& spec) {
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  PressedRun run;
+  const auto advance = [&] {
+    const StepOutcome outcome = step(model, state, workspace, record);
+    EXPECT_NE(outcome, StepOutcome::failed) << record.message;
+    ++run.steps;
+  };
+  while (state.bodies.size() == 1 && !state.finished) advance();
+  const bool split = state.bodies.size() == 3;
+  const std::size_t shield = split ? 1 : 0, box = split ? 2 : 0;
+  const auto gap_m = [&] {
+    const Vec3 x_shield_F = state.bodies[shield].q_FB * Vec3::UnitX();
+    return (state.bodies[shield].r_BF_F_m - state.bodies[box].r_BF_F_m).dot(x_shield_F);
+  };
+  if (split) advance();  // the first resolve pushes the flush faces out to the skin less the slop
+  const double gap_after_split_m = gap_m();
+  while (!state.finished) {
+    advance();
+    run.largest_gap_change_m = std::max(run.largest_gap_change_m, std::abs(gap_m() - gap_after_split_m));
+    run.largest_relative_speed_m_s =
+        std::max(run.largest_relative_speed_m_s,
+                 (state.bodies[box].v_BF_F_m_s - state.bodies[shield].v_BF_F_m_s).norm());
+  }
+  double mass_kg = 0.0;
+  for (const BodyState& body : state.bodies) {
+    if (!body.alive) continue;
+    run.centre_of_mass_velocity_m_s += body.mass_kg * body.v_BF_F_m_s;
+    mass_kg += body.mass_kg;
+  }
+  run.centre_of_mass_velocity_m_s /= mass_kg;
+  run.toi_limited_steps = workspace.collisions.toi_limited_steps;
+  run.resting_steps = workspace.collisions.resting_steps;
+  return run;
+}
+
+TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps) {
+  // The box, pressed against the shield's back by the shield's drag, must stay there: the faces neither
+  // part nor close by more than the skin from where the first resolve put them (measured 1.6e-4 m), and no
+  // step is cut short to land on a contact (measured: 15 steps in 5 s; with impulses alone 3,662 steps,
+  // 1,133 of them cut, and the box works 9 cm into the shield through the flush interface, where the time
+  // of impact leaves the faces to their contacts). Oracle for the motion: the same shield and box never
+  // unbolted (trigger at 1e9 s), one rigid body with the same panels and shadow flags. The pair's centre of
+  // mass moves as that body, to 1e-4 of its speed change over the 5 s (3.1 m/s; measured 6.5e-5, the same
+  // at rtol 1e-12, so not integration error: each body takes its own Knudsen reference length).
+  const PressedRun held = fly(shield_and_box(true));
+  CaseSpec bolted = shield_and_box(true);
+  bolted.joints.front().trigger.value = 1e9;
+  const PressedRun rigid = fly(bolted);
+  const PressedRun impulses = fly(shield_and_box(false));
+  const auto print = [](const char* what, const PressedRun& run) {
+    std::printf(
+        "  %s: %llu steps (%llu landed on a contact, %llu held resting forces), gap change %.3e m, "
+        "relative speed %.3e m/s, centre-of-mass speed %.9f m/s\n",
+        what, static_cast<unsigned long long>(run.steps),
+        static_cast<unsigned long long>(run.toi_limited_steps),
+        static_cast<unsigned long long>(run.resting_steps), run.largest_gap_change_m,
+        run.largest_relative_speed_m_s, run.centre_of_mass_velocity_m_s.norm());
+  };
+  print("held", held);
+  print("rigid", rigid);
+  print("impulses only", impulses);
+  EXPECT_LE(held.largest_gap_change_m, ContactSettings{}.skin_m);
+  EXPECT_EQ(held.toi_limited_steps, 0u);
+  EXPECT_GT(held.resting_steps, 0u);
+  const double speed_change_m_s = 7000.0 - rigid.centre_of_mass_velocity_m_s.norm();
+  EXPECT_GT(speed_change_m_s, 2.0);
+  EXPECT_LT((held.centre_of_mass_velocity_m_s - rigid.centre_of_mass_velocity_m_s).norm(),
+            1e-4 * speed_change_m_s);
+}
+
+}  // namespace
+}  // namespace breakup::engine

@@ -838,7 +838,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
   impl_->resting.clear();
   impl_->least_acceleration.clear();
   for (const Contact& contact : contacts) {
-    if (contact.separation_m > settings_.slop_m) continue;
+    if (contact.separation_m > 0.0) continue;
     const CollisionBody& a = bodies[static_cast<std::size_t>(contact.body_a)];
     const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
     const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);

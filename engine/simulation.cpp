@@ -725,7 +725,7 @@ void hold_resting_contacts(const Model& model, State& state, Workspace& workspac
   std::vector<std::uint8_t>& touching = b.touching_body;
   touching.assign(n, 0);
   for (const Contact& contact : buffers.contacts) {
-    if (contact.separation_m > model.collision.contact.slop_m) continue;
+    if (contact.separation_m > 0.0) continue;
     touching[static_cast<std::size_t>(contact.body_a)] = 1;
     touching[static_cast<std::size_t>(contact.body_b)] = 1;
     any_touching = true;

@@ -56,6 +56,13 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
       record.phase_times.aero_s, record.phase_times.shadow_s, record.phase_times.collision_s,
       record.wall_time_s - record.phase_times.aero_s - record.phase_times.shadow_s -
           record.phase_times.collision_s);
+  const engine::RunCounters& c = record.counters;
+  std::printf(
+      "contacts  %llu steps with contacts (%llu points), %llu cut to land on a first contact, %llu holding "
+      "resting forces; deepest penetration %.3g m, largest PGS residual %.3g m/s\n",
+      static_cast<unsigned long long>(c.contact_steps), static_cast<unsigned long long>(c.contacts),
+      static_cast<unsigned long long>(c.toi_limited_steps), static_cast<unsigned long long>(c.resting_steps),
+      c.max_penetration_m, c.pgs_max_residual_m_s);
   std::printf("events\n");
   for (const engine::Event& event : record.events) {
     std::printf("  t = %9.3f s  h = %8.3f km  %-12s %-12s %s\n", event.t_s, event.altitude_m / 1000.0,

@@ -105,6 +105,8 @@ struct RunCounters {
   std::uint64_t pgs_iterations = 0;     ///< PGS sweeps of the velocity solve, summed
   std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of the time of impact, summed
   std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
+  std::uint64_t resting_steps = 0;      ///< steps that held resting-contact forces
+  std::uint64_t resting_contacts = 0;   ///< resting contacts held, summed over those steps
   double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a contact solve
   double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a contact solve
 };
@@ -114,6 +116,7 @@ struct CountField {
   std::string_view name;
   std::uint64_t RunCounters::*member;
   std::string_view description;
+  bool added_within_schema = false;  ///< added within the schema version: a file without it reads as 0
 };
 
 /// One measured value of RunCounters as a root attribute of the run file (float64, name with its unit).
@@ -124,7 +127,7 @@ struct MeasureField {
 };
 
 /// The integer counters, in attribute order.
-inline constexpr std::array<CountField, 9> kRunCountFields{{
+inline constexpr std::array<CountField, 11> kRunCountFields{{
     {"steps_accepted", &RunCounters::steps_accepted, "integrator steps accepted"},
     {"steps_rejected", &RunCounters::steps_rejected, "integrator steps rejected by the error control"},
     {"aero_evaluations", &RunCounters::aero_evaluations, "aerothermal evaluations (all bodies)"},
@@ -135,6 +138,9 @@ inline constexpr std::array<CountField, 9> kRunCountFields{{
     {"toi_iterations", &RunCounters::toi_iterations,
      "conservative-advancement iterations of the time-of-impact search, summed"},
     {"toi_limited_steps", &RunCounters::toi_limited_steps, "steps shortened to land on a first contact"},
+    {"resting_steps", &RunCounters::resting_steps, "steps that held resting-contact forces", true},
+    {"resting_contacts", &RunCounters::resting_contacts,
+     "resting contacts held, summed over the resting steps", true},
 }};
 
 /// The measured values, in attribute order after the counters.

@@ -1085,6 +1085,8 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record.counters.pgs_iterations = collisions.pgs_iterations;
   record.counters.toi_iterations = collisions.toi_iterations;
   record.counters.toi_limited_steps = collisions.toi_limited_steps;
+  record.counters.resting_steps = collisions.resting_steps;
+  record.counters.resting_contacts = collisions.resting_contacts;
   record.counters.pgs_max_residual_m_s = collisions.pgs_max_residual_m_s;
   record.counters.max_penetration_m = collisions.max_penetration_m;
   record.phase_times = workspace.phase_times;

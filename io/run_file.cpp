@@ -172,8 +172,11 @@ engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadat
   record.phase_times.aero_s = phase_time("aero_time_s");
   record.phase_times.shadow_s = phase_time("shadow_time_s");
   record.phase_times.collision_s = phase_time("collision_time_s");
-  for (const auto& field : engine::kRunCountFields)
-    record.counters.*field.member = root.read_attribute<std::uint64_t>(field.name);
+  for (const auto& field : engine::kRunCountFields) {
+    record.counters.*field.member = field.added_within_schema && !root.has_attribute(field.name)
+                                        ? 0
+                                        : root.read_attribute<std::uint64_t>(field.name);
+  }
   for (const auto& field : engine::kRunMeasureFields)
     record.counters.*field.member = root.read_attribute<double>(field.name);
   if (meta != nullptr) {

@@ -86,6 +86,7 @@ struct CollisionWorld::Impl {
     return near_pairs.back();
   }
   std::vector<std::array<int, 2>> interface_pairs;
+  mutable std::vector<std::array<int, 2>> interfaces_within_band;  ///< of the last find_contacts
   bool is_interface(std::size_t a, std::size_t b) const {
     const std::array<int, 2> pair{static_cast<int>(a), static_cast<int>(b)};
     return std::find(interface_pairs.begin(), interface_pairs.end(), pair) != interface_pairs.end();
@@ -106,6 +107,10 @@ CollisionWorld::CollisionWorld(const ContactSettings& settings)
 CollisionWorld::~CollisionWorld() = default;
 CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
 CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
+
+std::span<const std::array<int, 2>> CollisionWorld::interface_pairs_within_band() const {
+  return impl_->interfaces_within_band;
+}
 
 std::size_t CollisionWorld::body_count() const {
   return impl_->shapes.size();
@@ -631,12 +636,14 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   auto& searched = impl_->searched_touching;
   impl_->searched_pairs.clear();
   searched.clear();
+  impl_->interfaces_within_band.clear();
   for (std::size_t ia = 0; ia < n; ++ia) {
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a = bodies[ia];
       const CollisionBody& b = bodies[ib];
       if (!can_interact(a, b)) continue;
       const bool interface = impl_->is_interface(ia, ib);
+      const std::size_t candidates_before = report.candidates;
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
       // [m] below this triangle distance the closest points give no direction (the triangles meet; or, at a
@@ -734,6 +741,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               if (d_a <= band_m && ta[k] != closest.on_a && on_patch(on_b, tb, d_a)) add(ta[k], on_b, d_a);
             }
           });
+      if (interface && report.candidates > candidates_before)
+        impl_->interfaces_within_band.push_back({static_cast<int>(ia), static_cast<int>(ib)});
       if (searched_fits) {
         std::sort(searched.begin() + static_cast<std::ptrdiff_t>(searched_begin), searched.end());
         impl_->searched_pairs.push_back({swap ? ib : ia, swap ? ia : ib, swap ? relative_pose(b, a) : pose,

@@ -210,6 +210,11 @@ class CollisionWorld {
   /// `pairs`; replaces the set.
   void set_interface_pairs(std::span<const std::array<int, 2>> pairs);
 
+  /// The interface pairs with triangle pairs within the contact band (skin + margin) at the last
+  /// find_contacts, contacts or not: a hinged interface whose only close faces are continuing ones makes no
+  /// contact, yet its two bodies have not parted. A pair not listed is apart by more than the band.
+  std::span<const std::array<int, 2>> interface_pairs_within_band() const;
+
   const ContactSettings& settings() const { return settings_; }
   std::size_t body_count() const;
 

@@ -425,20 +425,19 @@ void mark_interface_pairs(const Model& model, const State& state, Workspace& wor
   workspace.collision_world().set_interface_pairs(workspace.interface_pairs);
 }
 
-/// Keeps the interface pairs that have a contact in `contacts` (this step's, within the contact margin) and
-/// drops the rest: apart by more than the margin, or a body gone, a later meeting of the two is an impact
-/// like any other. After an overflow (contacts dropped) every pair stays.
-void drop_parted_interfaces(Workspace& workspace, std::span<const Contact> contacts, bool overflow) {
+/// Keeps the interface pairs that still have triangle pairs within the contact band (`within_band`, this
+/// step's contact search: contacts or not, as a hinged interface whose close faces are continuing ones has
+/// none) and drops the rest: apart by more than the band, or a body gone, a later meeting of the two is an
+/// impact like any other. After an overflow (contacts dropped) every pair stays. (Dropping a pair as soon as
+/// a step found no contact turned hinging interfaces into ordinary pairs with coincident faces, whose
+/// meeting triangles then held the steps at 0.2 ms: ATV-3 campaign seed 20121003, run 4.)
+void drop_parted_interfaces(Workspace& workspace, std::span<const std::array<int, 2>> within_band,
+                            bool overflow) {
   std::vector<std::array<int, 2>>& pairs = workspace.interface_pairs;
   if (pairs.empty() || overflow) return;
-  const auto touching = [&](const std::array<int, 2>& pair) {
-    return std::any_of(contacts.begin(), contacts.end(), [&](const Contact& contact) {
-      return std::min(contact.body_a, contact.body_b) == pair[0] &&
-             std::max(contact.body_a, contact.body_b) == pair[1];
-    });
-  };
-  const auto parted =
-      std::remove_if(pairs.begin(), pairs.end(), [&](const auto& pair) { return !touching(pair); });
+  const auto parted = std::remove_if(pairs.begin(), pairs.end(), [&](const auto& pair) {
+    return std::find(within_band.begin(), within_band.end(), pair) == within_band.end();
+  });
   if (parted == pairs.end()) return;
   pairs.erase(parted, pairs.end());
   workspace.collision_world().set_interface_pairs(pairs);
@@ -784,7 +783,8 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   const ContactReport found = workspace.collision_world().find_contacts(bodies, buffers.contacts);
   CollisionCounters& counters = workspace.collisions;
   counters.overflow = counters.overflow || found.overflow;
-  drop_parted_interfaces(workspace, buffers.contacts, found.overflow);
+  drop_parted_interfaces(workspace, workspace.collision_world().interface_pairs_within_band(),
+                         found.overflow);
   if (buffers.contacts.empty()) return false;
   const SolveReport solved = workspace.collision_world().resolve(bodies, buffers.contacts, dt_s);
   ++counters.contact_steps;

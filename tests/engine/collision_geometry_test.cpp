@@ -192,5 +192,35 @@ TEST(CollisionGeometry, FlushInterfaceContactsPushOnlyAcrossTheInterface) {
   EXPECT_TRUE(std::any_of(contacts.begin(), contacts.end(), along_the_interface));
 }
 
+// Two coplanar 1 m plates edge to edge (a cut through a wall: continuing faces only, no end faces), as an
+// interface pair. Within the skin they make no contact (continuing faces push nothing), yet they have not
+// parted: interface_pairs_within_band lists the pair while some triangle pair lies within skin + margin
+// (0.1 mm apart, and 1.4 mm), and drops it beyond (1.6 mm).
+TEST(CollisionGeometry, InterfaceWithoutContactsStaysWithinTheBandUntilApartByMore) {
+  ContactSettings settings;
+  engine::CollisionWorld world(settings);
+  world.add_body(make_plate(1.0, 2));
+  world.add_body(make_plate(1.0, 2));
+  const std::vector<std::array<int, 2>> interface {
+    { 0, 1 }
+  };
+  world.set_interface_pairs(interface);
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+  const double band_m = settings.skin_m + settings.margin_m;
+  for (const double gap_m : {1e-4, band_m - 1e-4, band_m + 1e-4}) {
+    std::vector<CollisionBody> bodies(2);
+    for (CollisionBody& body : bodies) body.inverse_mass_1_kg = 1.0;
+    bodies[0].r_BO_O_m = Vec3(-0.5, 0.0, 0.0);
+    bodies[1].r_BO_O_m = Vec3(0.5 + gap_m, 0.0, 0.0);
+    world.find_contacts(bodies, contacts);
+    const auto listed = world.interface_pairs_within_band();
+    if (gap_m < settings.skin_m) {
+      EXPECT_TRUE(contacts.empty()) << "gap " << gap_m;
+    }
+    EXPECT_EQ(listed.size(), gap_m <= band_m ? 1u : 0u) << "gap " << gap_m;
+  }
+}
+
 }  // namespace
 }  // namespace breakup::test

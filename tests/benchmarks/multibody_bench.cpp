@@ -1,7 +1,7 @@
 // Multi-body step cost (issue 3 §6): one accepted step of the whole pipeline (shadowing across bodies,
 // panel loads, thermal, integration, time of impact, contacts) for
 // - the capsule-in-box example once the capsule is free in the closed box, with collisions on and off
-//   (target: collisions add at most 20 % to the step);
+//   (target: collisions add at most 20 % to the step; flight_s_per_step gives the cost per flight second);
 // - a 10-body scene: ten 0.5 m boxes flying in a column along the flow, 0.55 m apart, each in the wake
 //   of the one ahead and close enough for the time-of-impact search to run on every neighbouring pair.
 #include <benchmark/benchmark.h>
@@ -20,12 +20,19 @@ void time_steps(benchmark::State& bench, const Model& model, const State& start)
   State state = start;
   Workspace workspace(model);
   RunRecord record;
+  double flight_s =
+      0.0;  // [s] flown by the timed steps: the cost per flight second is Time / flight_s_per_step
   for (auto _ : bench) {
+    const double t0_s = state.t_s;
     if (state.finished || step(model, state, workspace, record) != StepOutcome::advanced) {
       state = start;
       record = RunRecord{};
+    } else {
+      flight_s += state.t_s - t0_s;
     }
   }
+  bench.counters["flight_s_per_step"] = benchmark::Counter(flight_s, benchmark::Counter::kAvgIterations);
+  bench.counters["resting_steps"] = static_cast<double>(workspace.collisions.resting_steps);
   bench.counters["contact_steps"] = static_cast<double>(workspace.collisions.contact_steps);
   bench.counters["toi_iterations_per_step"] = benchmark::Counter(
       static_cast<double>(workspace.collisions.toi_iterations), benchmark::Counter::kAvgIterations);

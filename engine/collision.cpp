@@ -63,6 +63,7 @@ struct CollisionWorld::Impl {
   mutable collision_detail::PosedShape posed_b;
   mutable std::vector<std::array<std::int32_t, 2>> stack;
   mutable std::vector<Contact> candidates;
+  mutable std::vector<Contact> ghosts;  ///< find_contacts: a pair's ghost contacts, used when it has no other
   mutable std::vector<int> cluster_of;
   mutable std::vector<int> cluster_seed;
   mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
@@ -96,6 +97,7 @@ struct CollisionWorld::Impl {
 CollisionWorld::CollisionWorld(const ContactSettings& settings)
     : settings_(settings), impl_(std::make_unique<Impl>()) {
   impl_->candidates.reserve(settings.max_candidates);
+  impl_->ghosts.reserve(settings.max_candidates);
   impl_->cluster_of.reserve(settings.max_candidates);
   impl_->cluster_seed.reserve(settings.max_candidates);
   impl_->touching.reserve(settings.max_candidates);
@@ -631,6 +633,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   const double cos_internal = std::cos(settings_.internal_edge_angle_rad);
   const std::size_t n = std::min(bodies.size(), impl_->shapes.size());
   auto& candidates = impl_->candidates;
+  auto& ghosts = impl_->ghosts;
   auto& cluster_of = impl_->cluster_of;
   auto& seeds = impl_->cluster_seed;
   auto& searched = impl_->searched_touching;
@@ -683,21 +686,21 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             }
             const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
               Vec3 normal_a;
+              bool is_ghost = false;
               if (distance_m > meet_m) {
                 normal_a = (on_b - on_a) / distance_m;
                 // Ghost contact (reference/collision.md §1.1, internal edges): the closest point lies on an
                 // internal edge or vertex of a nearly flat region and the direction leans out of the face's
                 // normal cone, towards a neighbouring face that is at least as close and gives the true
-                // contact.
+                // contact. Set aside, not dropped: see below.
                 const auto ghost = [&](const Vec3& on, const Triangle& t, std::uint8_t features,
                                        const Vec3& face_normal) {
                   const std::uint8_t at = collision_detail::feature_of(on, t);
                   return at != 0 && (at & features) == 0 &&
                          std::abs(normal_a.dot(face_normal)) < cos_internal;
                 };
-                if (ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
-                    ghost(on_b, tb, sb.features[sj], normal_b))
-                  return;
+                is_ghost = ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
+                           ghost(on_b, tb, sb.features[sj], normal_b);
               } else if (interface) {
                 // A flush interface: opposed faces push apart along a's outward normal. Continuing faces
                 // and edge-on faces meet only along the cut's seams; their face normals (one per
@@ -708,8 +711,9 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
                 normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
               }
-              if (candidates.size() == settings_.max_candidates) {
-                report.overflow = true;
+              std::vector<Contact>& list = is_ghost ? ghosts : candidates;
+              if (list.size() == settings_.max_candidates) {
+                report.overflow = report.overflow || !is_ghost;
                 return;
               }
               Contact contact;
@@ -720,7 +724,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               contact.separation_m = distance_m - settings_.skin_m;
               contact.triangle_a = sa.original[si];
               contact.triangle_b = sb.original[sj];
-              candidates.push_back(contact);
+              list.push_back(contact);
             };
             add(closest.on_a, closest.on_b, closest.distance_m);
             // Faces nearly parallel within the band touch along a patch, and their closest points are not
@@ -741,6 +745,12 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               if (d_a <= band_m && ta[k] != closest.on_a && on_patch(on_b, tb, d_a)) add(ta[k], on_b, d_a);
             }
           });
+      // A pair whose every contact is a ghost has no neighbouring face giving the true one: a smooth tip
+      // (the fan of a sphere-cone's nose, each face 6.8 deg off its axis, every edge and the apex internal)
+      // meeting a wall head-on. Dropping them all let the ATV's REBR run its nose into a rack; its ghosts,
+      // along the closest points' direction, are its contacts.
+      if (candidates.empty()) candidates.swap(ghosts);
+      ghosts.clear();
       if (interface && report.candidates > candidates_before)
         impl_->interfaces_within_band.push_back({static_cast<int>(ia), static_cast<int>(ib)});
       if (searched_fits) {
@@ -854,8 +864,14 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     if (contact.normal_O.dot(v_rel) > opening_limit_m_s) continue;
     // The relative normal acceleration of the contact points is n.(a_b + alpha_b x r_b - a_a - alpha_a x
     // r_a) + c, with the velocity terms c = n.(w_b x (w_b x r_b) - w_a x (w_a x r_a)) + (w_a x n).v_rel
-    // (centripetal, and the normal turning with body a; Baraff 1994): the forces keep it >= 0, so the
-    // solve's least "velocity" is -c (a pair spinning apart needs no force).
+    // (centripetal, and the normal turning with body a; Baraff 1994). Where c > 0 the motion itself parts
+    // the points, so the forces need only keep n.(...) >= -c: a pair spinning apart needs no force. Where
+    // c < 0 (a body carried round by a spinning host, pressed outwards) the least is 0, not -c: the force
+    // that turns the body is left to the next step's impulses. Held fixed over a step, a force that
+    // supplies the centripetal acceleration keeps accelerating the body along its step-start direction and
+    // does positive work (m a^2 dt^2 / 2 per step): with it, a capsule tumbled at 100 deg/s in a closed box
+    // gained 3.6 times its energy in 200 s at e = 0. Balancing only what presses from outside, the force
+    // leaves the normal acceleration at 0 and does no work.
     const Vec3 w_a = a.q_OB * a.omega_B_rad_s;
     const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
     const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
@@ -864,7 +880,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
         contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) +
         w_a.cross(contact.normal_O).dot(v_rel);
     impl_->resting.push_back(contact);
-    impl_->least_acceleration.push_back(-velocity_terms_m_s2);
+    impl_->least_acceleration.push_back(-std::max(velocity_terms_m_s2, 0.0));
   }
   report.contacts = impl_->resting.size();
   if (impl_->resting.empty()) return report;

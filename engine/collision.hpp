@@ -193,9 +193,10 @@ class CollisionWorld {
   /// resting when it touches (separation <= 0) and its normal velocity, `bodies` as resolve left them, would
   /// not open it past the slop within the step (<= slop/dt). Over those contacts: the least normal forces
   /// >= 0 (Coulomb friction as in resolve) under which no contact point accelerates into the other body,
-  /// given `accelerations` (one per body). That is resolve's LCP with accelerations for velocities, target
-  /// 0, no restitution and no stabilisation (Baraff's resting-contact problem, less the terms in the
-  /// velocities: centripetal and normal-turning accelerations are left to the next step's impulses).
+  /// given `accelerations` (one per body). That is resolve's LCP with accelerations for velocities, no
+  /// restitution and no stabilisation: Baraff's resting-contact problem, whose terms in the velocities
+  /// (centripetal, normal turning) relieve a contact the motion parts but never add force (a centripetal
+  /// force held fixed over a step does work; the next step's impulses turn the body instead).
   /// Without it, a body pressed against another by a steady acceleration a (a capsule held against its
   /// decelerating host's wall) closes by a dt^2/2 in every step, and the time of impact cuts the steps to
   /// what the skin allows. Writes one wrench per body to `out` (zero for bodies without resting contacts).

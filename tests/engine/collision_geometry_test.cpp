@@ -222,5 +222,36 @@ TEST(CollisionGeometry, InterfaceWithoutContactsStaysWithinTheBandUntilApartByMo
   }
 }
 
+// The ATV's REBR (a sphere-cone: 7.5 cm nose, 15 cm base, 25.08 deg, 24 segments) nose first onto a wall.
+// Its nose is a fan of 24 faces, each 6.8 deg off the axis, every edge and the apex internal (neighbours
+// within 5 deg): a contact at the apex along the axis leans out of every fan face's normal cone, so each
+// one alone looks like the ghost of a neighbour. With all of them dropped the pair had no contact at all
+// and the nose ran into a rack (tests/io/atv3_run_test). A pair whose contacts are all ghosts keeps them.
+TEST(CollisionGeometry, SmoothTipMeetingAWallHeadOnHasContacts) {
+  ContactSettings settings;
+  engine::CollisionWorld world(settings);
+  world.add_body(make_plate(1.0, 2));
+  TriangleMesh rebr = engine::make_sphere_cone(0.075, 0.15, 25.0798 * M_PI / 180.0, 24);
+  // Nose down: make_sphere_cone puts the nose tip at the origin and the base towards +x, so -x turns to -z.
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(-0.5 * M_PI, Vec3::UnitY()));
+  world.add_body(rebr);
+  double lowest_m = 1e9;
+  for (const Vec3& v : rebr.vertices_m) lowest_m = std::min(lowest_m, (turn * v).z());
+  std::vector<CollisionBody> bodies(2);
+  bodies[1].inverse_mass_1_kg = 1.0 / 4.0;
+  bodies[1].q_OB = turn;
+  bodies[1].r_BO_O_m = Vec3(0.01, -0.02, 0.5 * settings.skin_m - lowest_m);  // tip half a skin above
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+  world.find_contacts(bodies, contacts);
+  ASSERT_FALSE(contacts.empty());
+  double deepest_m = 1e9;
+  for (const Contact& contact : contacts) {
+    EXPECT_GT(contact.normal_O.z(), std::cos(10.0 * M_PI / 180.0));  // out of the wall, near the axis
+    deepest_m = std::min(deepest_m, contact.separation_m);
+  }
+  EXPECT_NEAR(deepest_m, -0.5 * settings.skin_m, 1e-9);  // the tip, half a skin from the wall
+}
+
 }  // namespace
 }  // namespace breakup::test

@@ -119,5 +119,73 @@ TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps)
             1e-4 * speed_change_m_s);
 }
 
+// Total kinetic energy of the living bodies about their centre of mass: translation plus rotation [J].
+double kinetic_energy_about_centre_J(const State& state) {
+  double mass_kg = 0.0;
+  Vec3 momentum = Vec3::Zero();
+  for (const BodyState& body : state.bodies) {
+    if (!body.alive) continue;
+    mass_kg += body.mass_kg;
+    momentum += body.mass_kg * body.v_BF_F_m_s;
+  }
+  const Vec3 v_centre = momentum / mass_kg;
+  double energy_J = 0.0;
+  for (const BodyState& body : state.bodies) {
+    if (!body.alive) continue;
+    const Mat3 inertia = body.model->inertia_B_kg_m2 * (body.mass_kg / body.model->mass_kg);
+    energy_J += 0.5 * body.mass_kg * (body.v_BF_F_m_s - v_centre).squaredNorm() +
+                0.5 * body.omega_BI_B_rad_s.dot(inertia * body.omega_BI_B_rad_s);
+  }
+  return energy_J;
+}
+
+TEST(MultibodyRestingContact, HeldForcesAddNoEnergyToACapsuleTumbledInAClosedBox) {
+  // A 0.3 m ball released off-centre in a closed 2 m box tumbling at (25, 100, 40) deg/s, at 600 km with
+  // the density scaled by 1e-9 (no load): contacts are the only forces between the two, so their kinetic
+  // energy about the common centre of mass can only fall (e < 1) or stay (e = 1; 4e-6 measured, the
+  // speculative and split-impulse rounding). The ball rides on the walls, pressed outwards, and most steps
+  // hold resting contacts. A held force that supplied the centripetal acceleration did work: at e = 0 the
+  // energy rose 3.6-fold in 200 s (by 10 % in these 40 s) before the velocity terms were kept from
+  // adding force.
+  constexpr double deg = 3.14159265358979323846 / 180.0;
+  for (const double restitution : {1.0, 0.0}) {
+    CaseSpec spec;
+    spec.name = "tumbling_box";
+    spec.components.push_back(
+        test_component("box", make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt)));
+    TriangleMesh ball = make_sphere(0.3, 2);
+    transform_mesh(ball, Mat3::Identity(), Vec3(0.213, -0.121, 0.117));
+    spec.components.push_back(test_component("ball", std::move(ball)));
+    spec.releases.push_back({1, {0}, {TriggerSpec::Quantity::time, 0.01, 0}});
+    spec.initial.altitude_m = 600e3;
+    spec.initial.speed_m_s = 7500.0;
+    spec.environment.density_factor = 1e-9;
+    spec.initial.omega_BI_B_rad_s = Vec3(25.0, 100.0, 40.0) * deg;
+    spec.collision.contact.restitution = restitution;
+    spec.collision.contact.restitution_threshold_m_s = 0.0;
+    spec.termination.altitude_m = 100e3;
+    spec.termination.time_s = 40.0;
+    const Model model = build_model(spec);
+    State state = initial_state(model);
+    Workspace workspace(model);
+    RunRecord record;
+    while (state.bodies.size() < 3) ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed);
+    const double initial_J = kinetic_energy_about_centre_J(state);
+    double largest_J = initial_J;
+    while (!state.finished) {
+      ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
+      largest_J = std::max(largest_J, kinetic_energy_about_centre_J(state));
+    }
+    std::printf("  e %.1f: largest energy %.7f of the initial, final %.7f; %llu steps, %llu holding forces\n",
+                restitution, largest_J / initial_J, kinetic_energy_about_centre_J(state) / initial_J,
+                static_cast<unsigned long long>(record.counters.steps_accepted),
+                static_cast<unsigned long long>(workspace.collisions.resting_steps));
+    EXPECT_LE(largest_J, initial_J * (1.0 + 1e-5)) << "e " << restitution;
+    if (restitution == 0.0) {
+      EXPECT_GT(workspace.collisions.resting_steps, 1000u);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace breakup::engine

@@ -890,11 +890,9 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     accelerating[i].v_BO_O_m_s = accelerations[i].a_O_m_s2;
     accelerating[i].omega_B_rad_s = accelerations[i].alpha_B_rad_s2;
   }
-  ContactSettings force_settings = settings_;
-  force_settings.restitution = 0.0;
-  force_settings.stabilisation = ContactSettings::Stabilisation::baumgarte;  // no position projection
+  // With least values given, the solve has no bounce, no stabilisation and no position projection.
   const SolveReport solved =
-      impl_->solver.solve(force_settings, accelerating, impl_->resting, 1.0, impl_->least_acceleration);
+      impl_->solver.solve(settings_, accelerating, impl_->resting, 1.0, impl_->least_acceleration);
   report.iterations = solved.iterations;
   report.converged = solved.converged;
   for (std::size_t i = 0; i < bodies.size(); ++i) {

@@ -31,6 +31,19 @@ double touching_distance_m(const CollisionWorld& world) {
   return world.settings().skin_m - 1e-5;
 }
 
+/// A 0.2 m box of `mass_kg` touching (or `lift_m` above that) a static 4 m plate at z = 0.
+struct BoxOnPlate {
+  CollisionWorld world;
+  std::vector<CollisionBody> bodies;
+  BoxOnPlate(const ContactSettings& settings, double mass_kg, double lift_m = 0.0) : world(settings) {
+    const Vec3 size(0.2, 0.2, 0.2);
+    world.add_body(make_plate(4.0, 4));
+    world.add_body(make_box(size));
+    bodies = {CollisionBody{}, dynamic_body(Vec3(0, 0, 0.1 + touching_distance_m(world) + lift_m), mass_kg,
+                                            box_inertia(mass_kg, size))};
+  }
+};
+
 /// The contacts of `bodies` (at rest unless their velocities say otherwise), then their resting forces for
 /// a step of `dt_s` under `accelerations`.
 Held hold(CollisionWorld& world, const std::vector<CollisionBody>& bodies,
@@ -49,14 +62,8 @@ TEST(CollisionResting, BoxOnAFloorCarriesItsWeightWithNoMoment) {
   // Statics: the floor pushes up m g at the centre of pressure under the centre of mass, so no moment.
   // A 2 kg, 0.2 m box touching a static plate, gravity 9.81 m/s^2 down.
   const double g = 9.81, mass = 2.0;
-  CollisionWorld world{ContactSettings{}};
-  const Vec3 size(0.2, 0.2, 0.2);
-  world.add_body(make_plate(4.0, 4));
-  world.add_body(make_box(size));
-  const std::vector<CollisionBody> bodies{
-      CollisionBody{},
-      dynamic_body(Vec3(0, 0, 0.1 + touching_distance_m(world)), mass, box_inertia(mass, size))};
-  const Held held = hold(world, bodies, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}});
+  BoxOnPlate scene(ContactSettings{}, mass);
+  const Held held = hold(scene.world, scene.bodies, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}});
   EXPECT_TRUE(held.report.converged);
   EXPECT_EQ(held.report.contacts, 4u);  // the face's manifold
   EXPECT_NEAR((held.wrenches[1].force_O_N - Vec3(0, 0, mass * g)).norm(), 0.0, 1e-9 * mass * g);
@@ -99,14 +106,8 @@ TEST(CollisionResting, InclineHoldsWithinTheFrictionConeAndLetsSlipBeyondIt) {
     ContactSettings settings;
     settings.friction = mu;
     settings.max_iterations = 1000;  // the LCP's answer to 1e-8 (as in the stack), not the 50-sweep cap's
-    CollisionWorld world{settings};
-    const Vec3 size(0.2, 0.2, 0.2);
-    world.add_body(make_plate(4.0, 4));
-    world.add_body(make_box(size));
-    const std::vector<CollisionBody> bodies{
-        CollisionBody{},
-        dynamic_body(Vec3(0, 0, 0.1 + touching_distance_m(world)), mass, box_inertia(mass, size))};
-    const Held held = hold(world, bodies, {BodyAcceleration{}, {gravity, Vec3::Zero()}});
+    BoxOnPlate scene(settings, mass);
+    const Held held = hold(scene.world, scene.bodies, {BodyAcceleration{}, {gravity, Vec3::Zero()}});
     const Vec3 net_m_s2 = gravity + held.wrenches[1].force_O_N / mass;
     EXPECT_NEAR(held.wrenches[1].force_O_N.z(), mass * g * std::cos(theta), 1e-8 * mass * g) << "mu " << mu;
     const double expected_m_s2 = mu >= std::tan(theta) ? 0.0 : g * (std::sin(theta) - mu * std::cos(theta));
@@ -152,17 +153,12 @@ TEST(CollisionResting, OpeningAndDistantContactsAreNotHeld) {
   // off at 1 m/s, or hovering 0.05 mm above the skin (a contact within the 1 mm margin), gets no force: a
   // force on bodies that do not touch would push them apart.
   const double g = 9.81, mass = 2.0, dt = 1e-2;
-  CollisionWorld world{ContactSettings{}};
-  const Vec3 size(0.2, 0.2, 0.2);
-  world.add_body(make_plate(4.0, 4));
-  world.add_body(make_box(size));
-  const double skin = world.settings().skin_m;
-  for (const auto& [height_m, speed_m_s] :
-       {std::pair{0.1 + touching_distance_m(world), 1.0}, std::pair{0.1 + skin + 5e-5, 0.0}}) {
-    CollisionBody box = dynamic_body(Vec3(0, 0, height_m), mass, box_inertia(mass, size));
-    box.v_BO_O_m_s = Vec3(0, 0, speed_m_s);
+  // Lifts above touching (10 um inside the skin): 0, and 60 um, i.e. 50 um above the skin.
+  for (const auto& [lift_m, speed_m_s] : {std::pair{0.0, 1.0}, std::pair{6e-5, 0.0}}) {
+    BoxOnPlate scene(ContactSettings{}, mass, lift_m);
+    scene.bodies[1].v_BO_O_m_s = Vec3(0, 0, speed_m_s);
     const Held held =
-        hold(world, {CollisionBody{}, box}, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}}, dt);
+        hold(scene.world, scene.bodies, {BodyAcceleration{}, {Vec3(0, 0, -g), Vec3::Zero()}}, dt);
     EXPECT_EQ(held.report.contacts, 0u);
     EXPECT_EQ(held.wrenches[1].force_O_N, Vec3::Zero());
   }

@@ -76,6 +76,7 @@ struct CollisionWorld::Impl {
   mutable std::vector<CollisionBody>
       accelerating;  ///< resting_forces: bodies with accelerations as velocities
   mutable std::vector<double> least_acceleration;  ///< resting_forces: per resting contact [m/s^2]
+  mutable std::vector<int> host;  ///< resting_forces: per body, the body its wrench turns with
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
   NearPairs& near(std::size_t a, std::size_t b, bool for_contacts) const {
@@ -862,23 +863,22 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
     const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);
     if (contact.normal_O.dot(v_rel) > opening_limit_m_s) continue;
-    // The relative normal acceleration of the contact points is n.(a_b + alpha_b x r_b - a_a - alpha_a x
-    // r_a) + c, with the velocity terms c = n.(w_b x (w_b x r_b) - w_a x (w_a x r_a)) + (w_a x n).v_rel
-    // (centripetal, and the normal turning with body a; Baraff 1994). Where c > 0 the motion itself parts
-    // the points, so the forces need only keep n.(...) >= -c: a pair spinning apart needs no force. Where
-    // c < 0 (a body carried round by a spinning host, pressed outwards) the least is 0, not -c: the force
-    // that turns the body is left to the next step's impulses. Held fixed over a step, a force that
-    // supplies the centripetal acceleration keeps accelerating the body along its step-start direction and
-    // does positive work (m a^2 dt^2 / 2 per step): with it, a capsule tumbled at 100 deg/s in a closed box
-    // gained 3.6 times its energy in 200 s at e = 0. Balancing only what presses from outside, the force
-    // leaves the normal acceleration at 0 and does no work.
+    // The separation d = n.(p_b - p_a) of the contact points, n turning with body a, has d'' = n.(a_b +
+    // alpha_b x r_b - a_a - alpha_a x r_a) + c at contact, with the velocity terms c = n.(w_b x (w_b x r_b)
+    // - w_a x (w_a x r_a)) + 2 (w_a x n).v_rel (centripetal, and the normal turning, which enters twice:
+    // d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first 0 at contact; Baraff 1994).
+    // Where c > 0 the motion itself parts the points, so the forces need only keep n.(...) >= -c: a pair
+    // spinning apart needs no force. Where c < 0 (a body carried round by a spinning host, pressed
+    // outwards) the least is 0, not -c: the force that turns the body is left to the next step's impulses.
+    // (Supplying it, with the wrench turning with the host, let the capsule of the capsule-in-box example
+    // sink through the skin of its host's wall and a vertex 0.24 mm past it: not understood, left out.)
     const Vec3 w_a = a.q_OB * a.omega_B_rad_s;
     const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
     const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
     const Vec3 r_b = contact.point_O_m - b.r_BO_O_m;
     const double velocity_terms_m_s2 =
         contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) +
-        w_a.cross(contact.normal_O).dot(v_rel);
+        2.0 * w_a.cross(contact.normal_O).dot(v_rel);
     impl_->resting.push_back(contact);
     impl_->least_acceleration.push_back(-std::max(velocity_terms_m_s2, 0.0));
   }
@@ -895,14 +895,31 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
       impl_->solver.solve(settings_, accelerating, impl_->resting, 1.0, impl_->least_acceleration);
   report.iterations = solved.iterations;
   report.converged = solved.converged;
+  // Each body's host: the largest body among it and those it rests on (the lower index among equals).
+  std::vector<int>& host = impl_->host;
+  host.resize(bodies.size());
+  for (std::size_t i = 0; i < bodies.size(); ++i) host[i] = static_cast<int>(i);
+  const auto larger = [&](int candidate, int current) {
+    const double r_candidate = impl_->shapes[static_cast<std::size_t>(candidate)].bounding_radius_m;
+    const double r_current = impl_->shapes[static_cast<std::size_t>(current)].bounding_radius_m;
+    return r_candidate > r_current || (r_candidate == r_current && candidate < current);
+  };
+  for (const Contact& contact : impl_->resting) {
+    int& host_a = host[static_cast<std::size_t>(contact.body_a)];
+    int& host_b = host[static_cast<std::size_t>(contact.body_b)];
+    if (larger(contact.body_b, host_a)) host_a = contact.body_b;
+    if (larger(contact.body_a, host_b)) host_b = contact.body_a;
+  }
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     const CollisionBody& body = bodies[i];
     if (!body.enabled || body.inverse_mass_1_kg == 0.0) continue;
     out[i].force_O_N = (accelerating[i].v_BO_O_m_s - accelerations[i].a_O_m_s2) / body.inverse_mass_1_kg;
     if (!body.inverse_inertia_B.isZero(0.0)) {
-      out[i].moment_B_Nm = body.inverse_inertia_B.inverse() *
-                           (accelerating[i].omega_B_rad_s - accelerations[i].alpha_B_rad_s2);
+      out[i].moment_O_Nm = body.q_OB * (body.inverse_inertia_B.inverse() *
+                                        (accelerating[i].omega_B_rad_s - accelerations[i].alpha_B_rad_s2));
     }
+    const CollisionBody& carrier = bodies[static_cast<std::size_t>(host[i])];
+    out[i].turn_rate_O_rad_s = carrier.q_OB * carrier.omega_B_rad_s;
   }
   return report;
 }

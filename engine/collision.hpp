@@ -136,10 +136,14 @@ struct BodyAcceleration {
   Vec3 alpha_B_rad_s2 = Vec3::Zero();  ///< [rad/s^2] angular acceleration, body axes
 };
 
-/// A force and moment held on a body over a step.
+/// A force and moment held on a body over a step. Both turn over the step at `turn_rate_O_rad_s`, the rate of
+/// the body's host in its resting contacts (the largest body among it and the bodies it rests on): contact
+/// normals belong to the host's faces, so a capsule riding on the wall of a tumbling bay is pushed along
+/// the wall's normal all through the step. Action and reaction of a pair turn alike and stay opposite.
 struct BodyWrench {
-  Vec3 force_O_N = Vec3::Zero();    ///< [N] O axes
-  Vec3 moment_B_Nm = Vec3::Zero();  ///< [N m] about the centre of mass, body axes
+  Vec3 force_O_N = Vec3::Zero();          ///< [N] at the step's start, O axes
+  Vec3 moment_O_Nm = Vec3::Zero();        ///< [N m] about the centre of mass, at the step's start, O axes
+  Vec3 turn_rate_O_rad_s = Vec3::Zero();  ///< [rad/s] O axes
 };
 
 /// Counters of one resting_forces call.
@@ -195,8 +199,9 @@ class CollisionWorld {
   /// >= 0 (Coulomb friction as in resolve) under which no contact point accelerates into the other body,
   /// given `accelerations` (one per body). That is resolve's LCP with accelerations for velocities, no
   /// restitution and no stabilisation: Baraff's resting-contact problem, whose terms in the velocities
-  /// (centripetal, normal turning) relieve a contact the motion parts but never add force (a centripetal
-  /// force held fixed over a step does work; the next step's impulses turn the body instead).
+  /// (centripetal, normal turning) relieve a contact the motion parts but never add force (the next step's
+  /// impulses turn a body carried round by its host). The wrench turns with the host over the step
+  /// (BodyWrench).
   /// Without it, a body pressed against another by a steady acceleration a (a capsule held against its
   /// decelerating host's wall) closes by a dt^2/2 in every step, and the time of impact cuts the steps to
   /// what the skin allows. Writes one wrench per body to `out` (zero for bodies without resting contacts).

@@ -82,8 +82,11 @@ struct BodyState {
   bool demised = false;                    ///< mass reached zero
   bool alive = true;                       ///< false once the body has split into others
   std::vector<std::uint8_t> shadowed;      ///< per panel: 1 = shadowed during the current step
-  Vec3 contact_force_F_N = Vec3::Zero();  ///< [N] resting-contact force held over the current step, ECEF axes
-  Vec3 contact_moment_B_Nm = Vec3::Zero();  ///< [N m] its moment about the centre of mass, body axes
+  /// Resting-contact wrench held over the current step (CollisionWorld::resting_forces): force and moment
+  /// about the centre of mass at the step's start, ECEF axes, turning over the step at the turn rate.
+  Vec3 contact_force_F_N = Vec3::Zero();          ///< [N]
+  Vec3 contact_moment_F_Nm = Vec3::Zero();        ///< [N m]
+  Vec3 contact_turn_rate_F_rad_s = Vec3::Zero();  ///< [rad/s] ECEF axes
 };
 
 struct State {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include "engine/collision.hpp"
 #include "engine/shadow.hpp"
@@ -115,20 +116,36 @@ bool step_may_melt(const BodyModel& body_model, const BodyVector& y0) {
   return y0(13) >= body_model.material.melt_temperature_K;
 }
 
-// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5).
+// The held resting-contact wrench `held_s` into the step: force (ECEF axes) and moment (body axes at the
+// attitude in `body`), both turned by the turn rate.
+std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) {
+  Vec3 force_F = body.contact_force_F_N;
+  Vec3 moment_F = body.contact_moment_F_Nm;
+  const double angle_rad = body.contact_turn_rate_F_rad_s.norm() * held_s;
+  if (angle_rad > 0.0) {
+    const Mat3 turn =
+        Eigen::AngleAxisd(angle_rad, body.contact_turn_rate_F_rad_s.normalized()).toRotationMatrix();
+    force_F = turn * force_F;
+    moment_F = turn * moment_F;
+  }
+  return {force_F, body.q_FB.conjugate() * moment_F};
+}
+
+// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step (for the held contacts).
 BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
-                      bool melting_allowed, BodyState& scratch, Workspace& workspace) {
+                      bool melting_allowed, BodyState& scratch, Workspace& workspace, double held_s) {
   BodyVector dy = BodyVector::Zero();
   unpack(y, scratch);
   if (scratch.demised) return dy;
   const BodyLoads loads = loads_for(model, body_model, scratch, workspace);
+  const auto [contact_force_F_N, contact_moment_B_Nm] = held_contact_wrench(scratch, held_s);
   const Vec3 omega_E_F = earth_rate_F(model);
   const Vec3& r = scratch.r_BF_F_m;
   const Vec3& v = scratch.v_BF_F_m_s;
   const double mass = std::max(scratch.mass_kg, 1e-12 * body_model.mass_kg);
 
   dy.segment<3>(0) = v;
-  dy.segment<3>(3) = (loads.force_F_N + scratch.contact_force_F_N) / mass + gravity_F(r, model.environment) -
+  dy.segment<3>(3) = (loads.force_F_N + contact_force_F_N) / mass + gravity_F(r, model.environment) -
                      2.0 * omega_E_F.cross(v) - omega_E_F.cross(omega_E_F.cross(r));
 
   // Attitude relative to ECEF: the body turns at omega_BI minus the Earth's rate, both in body axes.
@@ -140,7 +157,7 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
 
   // Euler's equations; melting scales the inertia with the mass (shape kept, density reduced, as TITAN does).
   const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
-  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm + scratch.contact_moment_B_Nm -
+  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
                                            omega_BI_B.cross(inertia * omega_BI_B));
 
   if (!body_model.point_mass) {
@@ -241,6 +258,7 @@ constexpr std::array<std::array<double, 6>, 7> kDopriA{{
     {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0},
     {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
 }};
+constexpr std::array<double, 7> kDopriC{0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0};
 constexpr std::array<double, 7> kDopriError{71.0 / 57600,      0,          -71.0 / 16695, 71.0 / 1920,
                                             -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 
@@ -253,9 +271,11 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
     auto& k = b.k[i];
     const bool melting_allowed = step_may_melt(bm, b.y0[i]);
     if (model.engine.integrator == Integrator::rk4) {
-      k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], melting_allowed, b.scratch[i], workspace);
-      k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], melting_allowed, b.scratch[i], workspace);
-      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace);
+      k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], melting_allowed, b.scratch[i], workspace,
+                        0.5 * dt);
+      k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], melting_allowed, b.scratch[i], workspace,
+                        0.5 * dt);
+      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace, dt);
       b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
       b.y_err[i].setZero();
       continue;
@@ -266,7 +286,7 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
         if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
       }
       if (stage == 6) b.y_new[i] = y;
-      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace);
+      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, dt * kDopriC[stage]);
     }
     b.y_err[i].setZero();
     for (int j = 0; j < 7; ++j) b.y_err[i] += (dt * kDopriError[j]) * k[j];
@@ -617,6 +637,7 @@ double collision_step_limit(const Model& model, const State& state, Workspace& w
   }
   const ToiResult toi = workspace.collision_world().time_of_impact(
       std::span<const CollisionBody>(buffers.bodies.data(), n), limit);
+
   workspace.collisions.toi_iterations += static_cast<std::uint64_t>(toi.iterations);
   workspace.collisions.overflow = workspace.collisions.overflow || toi.overflow;
   if (toi.time_s < limit) ++workspace.collisions.toi_limited_steps;
@@ -704,9 +725,10 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
 // The forces held over the last step end with it: each step's contacts are found and resolved afresh.
 void release_held_contacts(State& state, Workspace& workspace) {
   for (BodyState& body : state.bodies) {
-    if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_B_Nm.isZero(0.0)) continue;
+    if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_F_Nm.isZero(0.0)) continue;
     body.contact_force_F_N.setZero();
-    body.contact_moment_B_Nm.setZero();
+    body.contact_moment_F_Nm.setZero();
+    body.contact_turn_rate_F_rad_s.setZero();
     workspace.stages().last_stage_is_first = false;  // the derivative changes
   }
 }
@@ -736,7 +758,7 @@ void hold_resting_contacts(const Model& model, State& state, Workspace& workspac
     b.scratch[i] = body;
     const BodyVector y = pack(body);
     const BodyVector dy =
-        derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i], workspace);
+        derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i], workspace, 0.0);
     buffers.accelerations[i].a_O_m_s2 = dy.segment<3>(3);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
     buffers.accelerations[i].alpha_B_rad_s2 = dy.segment<3>(10);
@@ -752,7 +774,8 @@ void hold_resting_contacts(const Model& model, State& state, Workspace& workspac
   for (std::size_t i = 0; i < n; ++i) {
     if (!buffers.bodies[i].enabled) continue;
     state.bodies[i].contact_force_F_N = buffers.wrenches[i].force_O_N;
-    state.bodies[i].contact_moment_B_Nm = buffers.wrenches[i].moment_B_Nm;
+    state.bodies[i].contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
+    state.bodies[i].contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
   }
 }
 
@@ -855,6 +878,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   }
   if (resolved && model.collision.contact.hold_resting_contacts)
     hold_resting_contacts(model, state, workspace, contact_dt_s);
+
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
   bool flags_changed = false;
   {
@@ -868,9 +892,10 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     if (!state.bodies[i].alive) continue;
     b.y0[i] = pack(state.bodies[i]);
     b.scratch[i] = state.bodies[i];
-    b.k[i][0] = reuse ? b.k[i][6]
-                      : derivative(model, *state.bodies[i].model, b.y0[i],
-                                   step_may_melt(*state.bodies[i].model, b.y0[i]), b.scratch[i], workspace);
+    b.k[i][0] =
+        reuse ? b.k[i][6]
+              : derivative(model, *state.bodies[i].model, b.y0[i],
+                           step_may_melt(*state.bodies[i].model, b.y0[i]), b.scratch[i], workspace, 0.0);
   }
   map_components(state, b);
 

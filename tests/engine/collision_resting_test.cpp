@@ -1,6 +1,7 @@
 // CollisionWorld::resting_forces: the contact forces that hold touching bodies over a step, against
 // statics (a body at rest carries its own weight; a stack passes the weight down; an incline with Coulomb
-// friction) and against the velocity terms of Baraff's resting-contact problem (a pair spinning apart).
+// friction) and against the velocity terms of Baraff's resting-contact problem (a pair spinning apart, a
+// body sliding on a tilting plate).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -67,7 +68,7 @@ TEST(CollisionResting, BoxOnAFloorCarriesItsWeightWithNoMoment) {
   EXPECT_TRUE(held.report.converged);
   EXPECT_EQ(held.report.contacts, 4u);  // the face's manifold
   EXPECT_NEAR((held.wrenches[1].force_O_N - Vec3(0, 0, mass * g)).norm(), 0.0, 1e-9 * mass * g);
-  EXPECT_LT(held.wrenches[1].moment_B_Nm.norm(), 1e-9 * mass * g * 0.1);
+  EXPECT_LT(held.wrenches[1].moment_O_Nm.norm(), 1e-9 * mass * g * 0.1);
   EXPECT_EQ(held.wrenches[0].force_O_N, Vec3::Zero());  // static body: nothing to hold
 }
 
@@ -144,7 +145,44 @@ TEST(CollisionResting, PairSpinningApartNeedsForceOnlyBeyondItsCentripetalTerm) 
     const double expected_N = std::max(0.0, (push - (1.0 + gap)) * w * w) / (2.0 / mass);
     EXPECT_NEAR(held.wrenches[1].force_O_N.x(), expected_N, 1e-9 * mass * w * w) << "push " << push;
     EXPECT_NEAR(held.wrenches[0].force_O_N.x(), -expected_N, 1e-9 * mass * w * w) << "push " << push;
-    EXPECT_LT(held.wrenches[1].moment_B_Nm.norm(), 1e-9 * mass * w * w) << "push " << push;
+    EXPECT_LT(held.wrenches[1].moment_O_Nm.norm(), 1e-9 * mass * w * w) << "push " << push;
+  }
+}
+
+TEST(CollisionResting, BodySlidingOnATiltingPlateFeelsTheTurningNormalTwice) {
+  // A square pyramid stands on its apex on a plate that tilts about the x axis through the apex at w
+  // (kinematic: no mass), and slides along y at u. With the normal n(t) = z - w t y and p_b - p_a = u t y,
+  // the separation d = n.(p_b - p_a) = -w u t^2 has d'' = 2 (w x n).v_rel = -2 w u: the normal's turning
+  // enters twice (Baraff's d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first term 0 at
+  // contact). Pushed onto the plate at p, the pyramid then needs m max(0, p - 2 w |u|) for u < 0 (the tilt
+  // parts it) and, for u > 0, m p: the velocity terms only ever relieve a contact. The apex lies within
+  // the skin of the axis, so the plate's centripetal terms shift c by at most 3 w^2 skin.
+  const double w = 0.5, mass = 3.0;
+  CollisionWorld world{ContactSettings{}};
+  world.add_body(make_plate(4.0, 4));
+  engine::TriangleMesh pyramid = engine::make_frustum(0.0, 0.2, 0.3, 4);  // apex at x = 0, axis +x
+  engine::transform_mesh(pyramid, Eigen::AngleAxisd(-std::numbers::pi / 2, Vec3::UnitY()).toRotationMatrix(),
+                         Vec3::Zero());  // axis +z, apex at the origin
+  const Vec3 centroid_m = engine::compute_mass_properties(pyramid).centroid_m;
+  engine::transform_mesh(pyramid, Mat3::Identity(), -centroid_m);
+  world.add_body(pyramid);
+  CollisionBody plate;
+  plate.omega_B_rad_s = Vec3(w, 0, 0);
+  const double tolerance_m_s2 = 3.0 * w * w * world.settings().skin_m;
+  for (const double u : {-1.0, 1.0}) {
+    for (const double push : {0.5, 2.0, 3.0}) {
+      CollisionBody body = dynamic_body(centroid_m + Vec3(0, 0, touching_distance_m(world)), mass,
+                                        box_inertia(mass, Vec3(0.2, 0.2, 0.3)));
+      body.v_BO_O_m_s = Vec3(0, u, 0);
+      const Held held = hold(world, {plate, body}, {BodyAcceleration{}, {Vec3(0, 0, -push), Vec3::Zero()}});
+      ASSERT_EQ(held.report.contacts, 1u) << "u " << u << " push " << push;
+      const double expected_m_s2 = u < 0.0 ? std::max(0.0, push - 2.0 * w * std::abs(u)) : push;
+      EXPECT_NEAR(held.wrenches[1].force_O_N.z() / mass, expected_m_s2, tolerance_m_s2)
+          << "u " << u << " push " << push;
+      EXPECT_NEAR(held.wrenches[1].force_O_N.head<2>().norm(), 0.0, 1e-12 * mass) << "u " << u;
+      // Both turn with the plate, the larger body.
+      EXPECT_EQ(held.wrenches[1].turn_rate_O_rad_s, Vec3(w, 0, 0));
+    }
   }
 }
 

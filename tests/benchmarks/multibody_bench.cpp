@@ -2,11 +2,16 @@
 // panel loads, thermal, integration, time of impact, contacts) for
 // - the capsule-in-box example once the capsule is free in the closed box, with collisions on and off
 //   (target: collisions add at most 20 % to the step; flight_s_per_step gives the cost per flight second);
+// - the same case at the sizes of issue 3 §6, a capsule of about 1,000 triangles in a bay of about 5,000
+//   (sphere subdivided 3 times: 1,280; box walls and lid split into 14 x 14 and 6 x 6 per triangle: 4,704
+//   and 432), with the fine meshes colliding too;
 // - a 10-body scene: ten 0.5 m boxes flying in a column along the flow, 0.55 m apart, each in the wake
 //   of the one ahead and close enough for the time-of-impact search to run on every neighbouring pair.
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <string>
+#include <utility>
 
 #include "engine/engine.hpp"
 #include "io/io.hpp"
@@ -40,6 +45,64 @@ void time_steps(benchmark::State& bench, const Model& model, const State& start)
       benchmark::Counter(static_cast<double>(workspace.shadow_rays), benchmark::Counter::kAvgIterations);
 }
 
+/// `mesh` with each triangle split into k x k similar ones (same surface, same winding). A point on an edge
+/// is computed from the edge's lower vertex index, so both triangles sharing the edge get the same bits and
+/// the mesh stays closed.
+TriangleMesh subdivided(const TriangleMesh& mesh, int k) {
+  TriangleMesh out;
+  out.vertices_m = mesh.vertices_m;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::uint32_t> edge_start;  // first of its k - 1 points
+  const auto edge_point = [&](std::uint32_t from, std::uint32_t to, int step) {
+    const bool flipped = from > to;
+    const std::pair<std::uint32_t, std::uint32_t> edge{std::min(from, to), std::max(from, to)};
+    auto [it, added] = edge_start.try_emplace(edge, static_cast<std::uint32_t>(out.vertices_m.size()));
+    if (added) {
+      const Vec3& p = mesh.vertices_m[edge.first];
+      const Vec3& q = mesh.vertices_m[edge.second];
+      for (int s = 1; s < k; ++s) out.vertices_m.push_back(p + (q - p) * (static_cast<double>(s) / k));
+    }
+    return it->second + static_cast<std::uint32_t>((flipped ? k - step : step) - 1);
+  };
+  for (const auto& [a, b, c] : mesh.triangles) {
+    // grid[i][j]: a + (b - a) i / k + (c - a) j / k, i + j <= k
+    std::vector<std::vector<std::uint32_t>> grid(static_cast<std::size_t>(k + 1));
+    for (int i = 0; i <= k; ++i) {
+      for (int j = 0; i + j <= k; ++j) {
+        std::uint32_t index = 0;
+        if (i == 0 && j == 0) {
+          index = a;
+        } else if (i == k) {
+          index = b;
+        } else if (j == k) {
+          index = c;
+        } else if (j == 0) {
+          index = edge_point(a, b, i);
+        } else if (i == 0) {
+          index = edge_point(a, c, j);
+        } else if (i + j == k) {
+          index = edge_point(b, c, j);
+        } else {
+          index = static_cast<std::uint32_t>(out.vertices_m.size());
+          const Vec3& pa = mesh.vertices_m[a];
+          out.vertices_m.push_back(pa + (mesh.vertices_m[b] - pa) * (static_cast<double>(i) / k) +
+                                   (mesh.vertices_m[c] - pa) * (static_cast<double>(j) / k));
+        }
+        grid[static_cast<std::size_t>(i)].push_back(index);
+      }
+    }
+    const auto at = [&](int i, int j) {
+      return grid[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    };
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; i + j < k; ++j) {
+        out.triangles.push_back({at(i, j), at(i + 1, j), at(i, j + 1)});
+        if (i + j + 1 < k) out.triangles.push_back({at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)});
+      }
+    }
+  }
+  return out;
+}
+
 bool capsule_free(const State& state) {
   for (const BodyState& body : state.bodies) {
     if (body.alive && body.model->name == "capsule") return true;
@@ -47,19 +110,69 @@ bool capsule_free(const State& state) {
   return false;
 }
 
-void BM_CapsuleInBoxStep(benchmark::State& bench) {
-  CaseSpec spec = breakup::io::load_case(BREAKUP_SOURCE_DIR "/configs/examples/capsule_in_box.toml");
+/// The capsule-in-box example from the capsule's release to the end of the run, with collisions on or off:
+/// one iteration flies that whole stretch, so both settings cover the same flight (a window of some steps
+/// would cover less of it with the shorter contact steps). Time per step and per flight second.
+void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   spec.collision.enabled = bench.range(0) != 0;
   const Model model = build_model(spec);
-  State state = initial_state(model);
-  Workspace workspace(model);
-  RunRecord record;
-  fire_due_triggers(model, state, workspace, record);
-  while (!capsule_free(state) && step(model, state, workspace, record) == StepOutcome::advanced) {
+  State start = initial_state(model);
+  {
+    Workspace workspace(model);
+    RunRecord record;
+    fire_due_triggers(model, start, workspace, record);
+    while (!capsule_free(start) && step(model, start, workspace, record) == StepOutcome::advanced) {
+    }
   }
-  time_steps(bench, model, state);
+  double steps = 0.0;
+  double contact_steps = 0.0;
+  double resting_steps = 0.0;
+  double flight_s = 0.0;
+  for (auto _ : bench) {
+    bench.PauseTiming();
+    State state = start;
+    Workspace workspace(model);  // its collision caches start empty, as in a run
+    RunRecord record;
+    bench.ResumeTiming();
+    while (step(model, state, workspace, record) == StepOutcome::advanced) steps += 1.0;
+    flight_s += state.t_s - start.t_s;
+    contact_steps += static_cast<double>(workspace.collisions.contact_steps);
+    resting_steps += static_cast<double>(workspace.collisions.resting_steps);
+  }
+  using benchmark::Counter;
+  bench.counters["s_per_step"] = Counter(steps, Counter::kIsRate | Counter::kInvert);
+  bench.counters["s_per_flight_s"] = Counter(flight_s, Counter::kIsRate | Counter::kInvert);
+  bench.counters["steps"] = Counter(steps, Counter::kAvgIterations);
+  bench.counters["contact_steps"] = Counter(contact_steps, Counter::kAvgIterations);
+  bench.counters["resting_steps"] = Counter(resting_steps, Counter::kAvgIterations);
+  std::size_t triangles = 0;
+  for (const ComponentSpec& component : spec.components) triangles += component.mesh.triangles.size();
+  bench.counters["triangles"] = static_cast<double>(triangles);
 }
-BENCHMARK(BM_CapsuleInBoxStep)->ArgName("collisions")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+CaseSpec capsule_in_box() {
+  return breakup::io::load_case(BREAKUP_SOURCE_DIR "/configs/examples/capsule_in_box.toml");
+}
+
+void BM_CapsuleInBoxStep(benchmark::State& bench) {
+  time_capsule_in_box(bench, capsule_in_box());
+}
+BENCHMARK(BM_CapsuleInBoxStep)->ArgName("collisions")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_CapsuleInBayStep(benchmark::State& bench) {
+  CaseSpec spec = capsule_in_box();
+  for (ComponentSpec& component : spec.components) {
+    if (component.name == "capsule") {
+      const Vec3 centre_m = 0.5 * (bounding_box(component.mesh).min_m + bounding_box(component.mesh).max_m);
+      component.mesh = make_sphere(0.3, 3);
+      transform_mesh(component.mesh, Mat3::Identity(), centre_m);
+    } else {
+      component.mesh = subdivided(component.mesh, component.name == "box" ? 14 : 6);
+    }
+  }
+  time_capsule_in_box(bench, std::move(spec));
+}
+BENCHMARK(BM_CapsuleInBayStep)->ArgName("collisions")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_TenBodyColumnStep(benchmark::State& bench) {
   CaseSpec spec;

@@ -175,13 +175,31 @@ TriangleDistance triangle_distance(const Triangle& a, const Triangle& b) {
       best.on_b = b[i];
     }
   }
+  // Edge pairs: only closest points inside both edges can beat the vertex-face distances above (a closest
+  // point at an edge's end is a vertex, whose distance to the other triangle is already in), so parallel
+  // edges and pairs whose infinite lines meet closest outside either edge are skipped unclamped.
   for (std::size_t i = 0; i < 3; ++i) {
+    const Vec3& p0 = a[i];
+    const Vec3 d1 = a[(i + 1) % 3] - p0;
+    const double length2_a = d1.squaredNorm();
     for (std::size_t j = 0; j < 3; ++j) {
-      Vec3 on_a;
-      Vec3 on_b;
-      const double d2 = closest_points_of_segments(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3], on_a, on_b);
-      if (d2 < best_d2) {
-        best_d2 = d2;
+      const Vec3& q0 = b[j];
+      const Vec3 d2 = b[(j + 1) % 3] - q0;
+      const Vec3 r = p0 - q0;
+      const double length2_b = d2.squaredNorm();
+      const double along = d1.dot(d2);
+      const double denominator = length2_a * length2_b - along * along;
+      if (!(denominator > 0.0)) continue;
+      const double f = d2.dot(r);
+      const double s = (along * f - d1.dot(r) * length2_b) / denominator;
+      if (!(s > 0.0 && s < 1.0)) continue;
+      const double t = (along * s + f) / length2_b;
+      if (!(t > 0.0 && t < 1.0)) continue;
+      const Vec3 on_a = p0 + d1 * s;
+      const Vec3 on_b = q0 + d2 * t;
+      const double distance2 = (on_a - on_b).squaredNorm();
+      if (distance2 < best_d2) {
+        best_d2 = distance2;
         best.on_a = on_a;
         best.on_b = on_b;
       }

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "engine/collision.hpp"
@@ -75,6 +76,47 @@ TEST(CollisionGeometry, TriangleDistanceMatchesSamplingOracle) {
     if (exact.distance_m == 0.0) ++intersecting;
   }
   EXPECT_GT(intersecting, 10);  // the set exercises the crossing test too
+}
+
+TEST(CollisionGeometry, TriangleDistanceOfSeparatedTrianglesIsTheLeastOverAllFeaturePairs) {
+  // Reference: the least of the 6 vertex-triangle and all 9 clamped edge-edge distances (the distance of
+  // two separated triangles is attained by one of these feature pairs). triangle_distance skips the edge
+  // pairs whose closest points fall outside an edge; it must agree to rounding, on random pairs and on the
+  // near-parallel ones of meshes (neighbours sharing an edge, a face over a slightly tilted face).
+  using engine::collision_detail::closest_point_on_triangle;
+  using engine::collision_detail::closest_points_of_segments;
+  const auto reference = [](const Triangle& a, const Triangle& b) {
+    double least2 = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < 3; ++i) {
+      least2 = std::min(least2, (closest_point_on_triangle(a[i], b) - a[i]).squaredNorm());
+      least2 = std::min(least2, (closest_point_on_triangle(b[i], a) - b[i]).squaredNorm());
+      for (std::size_t j = 0; j < 3; ++j) {
+        Vec3 on_a, on_b;
+        least2 = std::min(least2,
+                          closest_points_of_segments(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3], on_a, on_b));
+      }
+    }
+    return std::sqrt(least2);
+  };
+  Lcg random{29};
+  int compared = 0;
+  for (int k = 0; k < 3000; ++k) {
+    auto [a, b] = random_triangle_pair(random, k);
+    if (k % 3 == 1) {  // b: a copy of a lifted by up to 1 mm and tilted by up to 1e-3 rad
+      const Vec3 normal = (a[1] - a[0]).cross(a[2] - a[0]).normalized();
+      const Eigen::AngleAxisd tilt(1e-3 * random(), random.vec().normalized());
+      for (std::size_t i = 0; i < 3; ++i)
+        b[i] = tilt * (a[i] - a[0]) + a[0] + 1e-3 * std::abs(random()) * normal;
+    } else if (k % 3 == 2) {  // b shares a's edge 0-1 shifted off it by up to 1 mm
+      const Vec3 shift = 1e-3 * random.vec();
+      b = {a[1] + shift, a[0] + shift, a[0] + a[1] - a[2] + 0.3 * random.vec()};
+    }
+    const double exact = triangle_distance(a, b).distance_m;
+    if (exact == 0.0) continue;  // crossing: the crossing test's answer, not a feature pair's
+    ++compared;
+    EXPECT_NEAR(exact, reference(a, b), 1e-15 * (1.0 + exact)) << k;
+  }
+  EXPECT_GT(compared, 2000);
 }
 
 TEST(CollisionGeometry, TriangleDistanceOfKnownConfigurations) {

@@ -112,7 +112,8 @@ bool capsule_free(const State& state) {
 
 /// The capsule-in-box example from the capsule's release to the end of the run, with collisions on or off:
 /// one iteration flies that whole stretch, so both settings cover the same flight (a window of some steps
-/// would cover less of it with the shorter contact steps). Time per step and per flight second.
+/// would cover less of it with the shorter contact steps). Time per step and per flight second, and the
+/// phase timers' collision time over the aerodynamics' (loads, heating, shadowing) within the run.
 void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   spec.collision.enabled = bench.range(0) != 0;
   const Model model = build_model(spec);
@@ -128,6 +129,7 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   double contact_steps = 0.0;
   double resting_steps = 0.0;
   double flight_s = 0.0;
+  PhaseTimes phases;  // [s] summed over the iterations
   for (auto _ : bench) {
     bench.PauseTiming();
     State state = start;
@@ -137,6 +139,9 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
     while (step(model, state, workspace, record) == StepOutcome::advanced) steps += 1.0;
     flight_s += state.t_s - start.t_s;
     contact_steps += static_cast<double>(workspace.collisions.contact_steps);
+    phases.aero_s += workspace.phase_times.aero_s;
+    phases.shadow_s += workspace.phase_times.shadow_s;
+    phases.collision_s += workspace.phase_times.collision_s;
     resting_steps += static_cast<double>(workspace.collisions.resting_steps);
   }
   using benchmark::Counter;
@@ -145,6 +150,9 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   bench.counters["steps"] = Counter(steps, Counter::kAvgIterations);
   bench.counters["contact_steps"] = Counter(contact_steps, Counter::kAvgIterations);
   bench.counters["resting_steps"] = Counter(resting_steps, Counter::kAvgIterations);
+  // Within the same run: what collision handling adds to the aerodynamics (panel loads, heating, shadowing).
+  // The on/off ratio of s_per_step also compares different flights (off, the capsule leaves through a wall).
+  bench.counters["collision_to_aero"] = phases.collision_s / (phases.aero_s + phases.shadow_s);
   std::size_t triangles = 0;
   for (const ComponentSpec& component : spec.components) triangles += component.mesh.triangles.size();
   bench.counters["triangles"] = static_cast<double>(triangles);

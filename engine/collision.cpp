@@ -867,11 +867,11 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     // alpha_b x r_b - a_a - alpha_a x r_a) + c at contact, with the velocity terms c = n.(w_b x (w_b x r_b)
     // - w_a x (w_a x r_a)) + 2 (w_a x n).v_rel (centripetal, and the normal turning, which enters twice:
     // d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first 0 at contact; Baraff 1994).
-    // Where c > 0 the motion itself parts the points, so the forces need only keep n.(...) >= -c: a pair
-    // spinning apart needs no force. Where c < 0 (a body carried round by a spinning host, pressed
-    // outwards) the least is 0, not -c: the force that turns the body is left to the next step's impulses.
-    // (Supplying it, with the wrench turning with the host, let the capsule of the capsule-in-box example
-    // sink through the skin of its host's wall and a vertex 0.24 mm past it: not understood, left out.)
+    // The forces keep n.(...) >= -c: where c > 0 the motion itself parts the points (a pair spinning apart
+    // needs no force), where c < 0 (a body carried round by a spinning host, pressed outwards) they supply
+    // the centripetal force. That force must turn with the host over the step (BodyWrench): held fixed in
+    // O it keeps pushing along its step-start direction and does work (a capsule tumbled at 100 deg/s in a
+    // closed box gained 3.6 times its energy in 200 s at e = 0 that way).
     const Vec3 w_a = a.q_OB * a.omega_B_rad_s;
     const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
     const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
@@ -880,7 +880,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
         contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) +
         2.0 * w_a.cross(contact.normal_O).dot(v_rel);
     impl_->resting.push_back(contact);
-    impl_->least_acceleration.push_back(-std::max(velocity_terms_m_s2, 0.0));
+    impl_->least_acceleration.push_back(-velocity_terms_m_s2);
   }
   report.contacts = impl_->resting.size();
   if (impl_->resting.empty()) return report;

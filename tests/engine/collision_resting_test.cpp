@@ -1,7 +1,7 @@
 // CollisionWorld::resting_forces: the contact forces that hold touching bodies over a step, against
 // statics (a body at rest carries its own weight; a stack passes the weight down; an incline with Coulomb
 // friction) and against the velocity terms of Baraff's resting-contact problem (a pair spinning apart, a
-// body sliding on a tilting plate).
+// body carried round by a spinning host, a body sliding on a tilting plate).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -149,14 +149,38 @@ TEST(CollisionResting, PairSpinningApartNeedsForceOnlyBeyondItsCentripetalTerm) 
   }
 }
 
+TEST(CollisionResting, BodyCarriedRoundBySpinningHostGetsItsCentripetalForce) {
+  // A 0.2 m cube rides on the inner +x wall of a 2 m bay spinning at w about z through its centre (both
+  // rigidly co-rotating, no other load). Its contact points move alike, but the wall's accelerate towards
+  // the axis by w^2 (R_b + 0.1) against the cube's w^2 R_b + w^2 0.1 about its own centre: c = -w^2 R_b,
+  // and the wall must push the cube inwards with m w^2 R_b, R_b the distance of its centre from the axis.
+  const double w = 1.5, mass = 2.0;
+  CollisionWorld world{ContactSettings{}};
+  const Vec3 size(0.2, 0.2, 0.2);
+  world.add_body(make_bay(2.0, 4));
+  world.add_body(make_box(size));
+  CollisionBody bay;
+  bay.omega_B_rad_s = Vec3(0, 0, w);
+  const double radius_m = 1.0 - 0.1 - touching_distance_m(world);
+  CollisionBody cube = dynamic_body(Vec3(radius_m, 0, 0), mass, box_inertia(mass, size));
+  cube.omega_B_rad_s = Vec3(0, 0, w);
+  cube.v_BO_O_m_s = Vec3(0, 0, w).cross(cube.r_BO_O_m);
+  const Held held = hold(world, {bay, cube}, {BodyAcceleration{}, BodyAcceleration{}});
+  EXPECT_GT(held.report.contacts, 0u);
+  EXPECT_NEAR(held.wrenches[1].force_O_N.x(), -mass * w * w * radius_m, 1e-9 * mass * w * w);
+  EXPECT_NEAR(held.wrenches[1].force_O_N.tail<2>().norm(), 0.0, 1e-9 * mass * w * w);
+  EXPECT_LT(held.wrenches[1].moment_O_Nm.norm(), 1e-9 * mass * w * w);
+  EXPECT_EQ(held.wrenches[1].turn_rate_O_rad_s, Vec3(0, 0, w));  // turns with the bay
+}
+
 TEST(CollisionResting, BodySlidingOnATiltingPlateFeelsTheTurningNormalTwice) {
   // A square pyramid stands on its apex on a plate that tilts about the x axis through the apex at w
   // (kinematic: no mass), and slides along y at u. With the normal n(t) = z - w t y and p_b - p_a = u t y,
   // the separation d = n.(p_b - p_a) = -w u t^2 has d'' = 2 (w x n).v_rel = -2 w u: the normal's turning
   // enters twice (Baraff's d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first term 0 at
-  // contact). Pushed onto the plate at p, the pyramid then needs m max(0, p - 2 w |u|) for u < 0 (the tilt
-  // parts it) and, for u > 0, m p: the velocity terms only ever relieve a contact. The apex lies within
-  // the skin of the axis, so the plate's centripetal terms shift c by at most 3 w^2 skin.
+  // contact). Pushed onto the plate at p, the pyramid then needs m max(0, p + 2 w u): less for u < 0 (the
+  // tilt parts it), more for u > 0 (the plate tilts into it). The apex lies within the skin of the axis, so
+  // the plate's centripetal terms shift c by at most 3 w^2 skin.
   const double w = 0.5, mass = 3.0;
   CollisionWorld world{ContactSettings{}};
   world.add_body(make_plate(4.0, 4));
@@ -176,7 +200,7 @@ TEST(CollisionResting, BodySlidingOnATiltingPlateFeelsTheTurningNormalTwice) {
       body.v_BO_O_m_s = Vec3(0, u, 0);
       const Held held = hold(world, {plate, body}, {BodyAcceleration{}, {Vec3(0, 0, -push), Vec3::Zero()}});
       ASSERT_EQ(held.report.contacts, 1u) << "u " << u << " push " << push;
-      const double expected_m_s2 = u < 0.0 ? std::max(0.0, push - 2.0 * w * std::abs(u)) : push;
+      const double expected_m_s2 = std::max(0.0, push + 2.0 * w * u);
       EXPECT_NEAR(held.wrenches[1].force_O_N.z() / mass, expected_m_s2, tolerance_m_s2)
           << "u " << u << " push " << push;
       EXPECT_NEAR(held.wrenches[1].force_O_N.head<2>().norm(), 0.0, 1e-12 * mass) << "u " << u;

@@ -139,7 +139,8 @@ struct BodyAcceleration {
 /// A force and moment held on a body over a step. Both turn over the step at `turn_rate_O_rad_s`, the rate of
 /// the body's host in its resting contacts (the largest body among it and the bodies it rests on): contact
 /// normals belong to the host's faces, so a capsule riding on the wall of a tumbling bay is pushed along
-/// the wall's normal all through the step. Action and reaction of a pair turn alike and stay opposite.
+/// the wall's normal all through the step. Action and reaction of a pair turn alike and stay opposite when
+/// the pair's larger body rests on nothing larger (otherwise the two turn at different rates).
 struct BodyWrench {
   Vec3 force_O_N = Vec3::Zero();          ///< [N] at the step's start, O axes
   Vec3 moment_O_Nm = Vec3::Zero();        ///< [N m] about the centre of mass, at the step's start, O axes

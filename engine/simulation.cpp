@@ -119,6 +119,8 @@ bool step_may_melt(const BodyModel& body_model, const BodyVector& y0) {
 // The held resting-contact wrench `held_s` into the step: force (ECEF axes) and moment (body axes at the
 // attitude in `body`), both turned by the turn rate.
 std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) {
+  if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_F_Nm.isZero(0.0))
+    return {Vec3::Zero(), Vec3::Zero()};
   Vec3 force_F = body.contact_force_F_N;
   Vec3 moment_F = body.contact_moment_F_Nm;
   const double angle_rad = body.contact_turn_rate_F_rad_s.norm() * held_s;

@@ -1,7 +1,8 @@
 // Multi-body step cost (issue 3 §6): one accepted step of the whole pipeline (shadowing across bodies,
 // panel loads, thermal, integration, time of impact, contacts) for
-// - the capsule-in-box example once the capsule is free in the closed box, with collisions on and off
-//   (target: collisions add at most 20 % to the step; flight_s_per_step gives the cost per flight second);
+// - the capsule-in-box example from the capsule's release to the end of the run, with collisions on and off:
+//   time per step and per flight second, and collision_to_aero, collision time over aerodynamics time in
+//   the run with collisions (issue 3 §6's target: at most 0.2);
 // - the same case at the sizes of issue 3 §6, a capsule of about 1,000 triangles in a bay of about 5,000
 //   (sphere subdivided 3 times: 1,280; box walls and lid split into 14 x 14 and 6 x 6 per triangle: 4,704
 //   and 432), with the fine meshes colliding too;
@@ -171,11 +172,17 @@ void BM_CapsuleInBayStep(benchmark::State& bench) {
   CaseSpec spec = capsule_in_box();
   for (ComponentSpec& component : spec.components) {
     if (component.name == "capsule") {
-      const Vec3 centre_m = 0.5 * (bounding_box(component.mesh).min_m + bounding_box(component.mesh).max_m);
+      const Aabb box = bounding_box(component.mesh);
+      const Vec3 centre_m = 0.5 * (box.min_m + box.max_m);
       component.mesh = make_sphere(0.3, 3);
       transform_mesh(component.mesh, Mat3::Identity(), centre_m);
     } else {
       component.mesh = subdivided(component.mesh, component.name == "box" ? 14 : 6);
+      const MeshDiagnosis diagnosis = diagnose_and_repair(component.mesh, 0.0);
+      if (!diagnosis.problems.empty() || !diagnosis.repairs.empty()) {
+        bench.SkipWithError(("subdivided " + component.name + " is not a clean closed mesh").c_str());
+        return;
+      }
     }
   }
   time_capsule_in_box(bench, std::move(spec));

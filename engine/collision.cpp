@@ -41,6 +41,12 @@ struct NearPairs {
   Mat3 rotation = Mat3::Identity();
   Vec3 translation = Vec3::Zero();
   double band_m = 0.0;
+  /// Time of impact only: the entries its walks of the list went through since the last rebuild, how many
+  /// of them reached the leaf test (the others were pruned with their node pair), and how many calls in a
+  /// row walked the trees instead.
+  std::size_t walked = 0;
+  std::size_t tested = 0;
+  int calls_walking_trees = 0;
   struct Entry {
     std::int32_t node_a, node_b, triangle_a, triangle_b;
   };
@@ -313,7 +319,9 @@ double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& transl
 /// same order, with the same pruning by `visit` at their leaf pairs: from `near` while it still holds every
 /// triangle pair within needed_band_m at this pose; otherwise first rebuilt for `build_band_m` (>= needed)
 /// plus `fat_m`, kept for the next calls. A rebuild that would hold more than `capacity` pairs (bodies
-/// sweeping far within the horizon, not resting on each other) is dropped for a plain traversal. Equivalent
+/// sweeping far within the horizon, not resting on each other), and every call with `use_near` false, is a
+/// plain traversal. With `count_tests`, a walk of the list adds its entries and those that reached `leaf`
+/// to near.walked and near.tested. Equivalent
 /// to traverse when `visit` accepts no pair farther than needed_band_m and no child of a pair it rejected
 /// earlier in the traversal (a test lower_bound < threshold whose threshold shrinks with the nodes' radii and
 /// as the traversal goes on), and `leaf` changes no answer for pairs farther than needed_band_m (up to
@@ -322,9 +330,9 @@ double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& transl
 template <class Visit, class Leaf>
 bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const RelativePose& pose,
                    double needed_band_m, double build_band_m, double fat_m, std::size_t capacity, bool reuse,
-                   std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
-                   Visit&& visit, Leaf&& leaf) {
-  if (!reuse) {
+                   bool use_near, bool count_tests, std::vector<std::array<std::int32_t, 2>>& stack,
+                   collision_detail::PosedShape& posed_b, Visit&& visit, Leaf&& leaf) {
+  if (!reuse || !use_near) {
     collision_detail::traverse(sa, sb, pose.rotation, pose.translation, stack, posed_b, visit, leaf);
     return false;
   }
@@ -335,6 +343,8 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
     posed_b.begin(sb, pose.rotation, pose.translation);
   } else {
     near.built = true;
+    near.walked = 0;
+    near.tested = 0;
     near.rotation = pose.rotation;
     near.translation = pose.translation;
     const double band_m = std::max(needed_band_m, build_band_m) + fat_m;
@@ -375,6 +385,7 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
   std::int32_t node_a = -1;
   std::int32_t node_b = -1;
   bool accepted = false;
+  std::size_t tested = 0;  // counted here, not in `leaf`: a counter captured there slowed the nominal run 8 %
   for (const NearPairs::Entry& entry : near.entries) {
     if (entry.node_a != node_a || entry.node_b != node_b) {
       node_a = entry.node_a;
@@ -383,23 +394,31 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
           sa.nodes[static_cast<std::size_t>(node_a)], sb.nodes[static_cast<std::size_t>(node_b)],
           posed_b.box_distance(sa.nodes[static_cast<std::size_t>(node_a)], static_cast<std::size_t>(node_b)));
     }
-    if (accepted) leaf(entry.triangle_a, entry.triangle_b);
+    if (accepted) {
+      ++tested;
+      leaf(entry.triangle_a, entry.triangle_b);
+    }
+  }
+  if (count_tests) {
+    near.walked += near.entries.size();
+    near.tested += tested;
   }
   return holds;
 }
 
 /// The triangle pairs within `band_m` now, sorted by key i * (triangles of b) + j, with their distance, found
-/// by traverse_near (`near` rebuilt, when needed, for `build_band_m`). Returns false when the capacity is
-/// exceeded.
+/// by traverse_near (`near` rebuilt, when needed, for `build_band_m`; a plain traversal unless `use_near`).
+/// Returns false when the capacity is exceeded.
 bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, double band_m,
-                    NearPairs& near, double build_band_m, std::size_t capacity, bool reuse, int& near_reused,
-                    std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
+                    NearPairs& near, double build_band_m, std::size_t capacity, bool reuse, bool use_near,
+                    int& near_reused, std::vector<std::array<std::int32_t, 2>>& stack,
+                    collision_detail::PosedShape& posed_b,
                     std::vector<std::pair<std::uint64_t, double>>& touching) {
   touching.clear();
   bool fits = true;
   near_reused += traverse_near(
-      near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, stack, posed_b,
-      [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+      near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, use_near, false, stack,
+      posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Vec3* normal_b = nullptr;
         const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
@@ -502,14 +521,27 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
                approach_speed_bound(motion, sa.nodes[0].max_radius_m, sb.nodes[0].max_radius_m, remaining_s) *
                    remaining_s;
       };
+      // Near pairs pay where the walks test most of their entries: bodies resting on each other. Where a
+      // walk prunes most of them with their node pairs (a body moving within reach of a wall: the list
+      // reaches as far as it could move within the step), walking the trees costs less (capsule in bay:
+      // 1 entry in 8 tested). The list is tried again after kRetryCalls calls without it.
+      constexpr int kRetryCalls = 8;
+      const bool use_near =
+          !near.built || near.calls_walking_trees >= kRetryCalls || 4 * near.tested >= near.walked;
+      if (!use_near) {
+        ++near.calls_walking_trees;
+      } else {
+        if (near.calls_walking_trees >= kRetryCalls) near.walked = near.tested = 0;
+        near.calls_walking_trees = 0;
+      }
       if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
                                swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
                                0.25 * settings_.margin_m, touching)) {
         ++result.touching_reused;
       } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
                                  reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
-                                 settings_.max_candidates, settings_.reuse_near_pairs, result.near_reused,
-                                 impl_->stack, impl_->posed_b, touching)) {
+                                 settings_.max_candidates, settings_.reuse_near_pairs, use_near,
+                                 result.near_reused, impl_->stack, impl_->posed_b, touching)) {
         result.overflow = true;
       }
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
@@ -540,7 +572,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         const double needed_m = reach_m(motion, horizon_s - t);
         result.near_reused += traverse_near(
             near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
-            settings_.reuse_near_pairs, impl_->stack, impl_->posed_b,
+            settings_.reuse_near_pairs, use_near, true, impl_->stack, impl_->posed_b,
             [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
                 double lower_bound) {
               if (hit) return false;
@@ -664,7 +696,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       bool searched_fits = true;
       report.near_reused += traverse_near(
           impl_->near(ia, ib, true), sa, sb, pose, band_m, band_m, near_fat_m(band_m),
-          settings_.max_candidates, settings_.reuse_near_pairs, impl_->stack, impl_->posed_b,
+          settings_.max_candidates, settings_.reuse_near_pairs, true, false, impl_->stack, impl_->posed_b,
           [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);

@@ -2,7 +2,8 @@
 // panel loads, thermal, integration, time of impact, contacts) for
 // - the capsule-in-box example from the capsule's release to the end of the run, with collisions on and off:
 //   time per step and per flight second, and collision_to_aero, collision time over aerodynamics time in
-//   the run with collisions (issue 3 §6's target: at most 0.2);
+//   the run with collisions (issue 3 §6's target: at most 0.2), with collision_s and aero_s, the two times
+//   (aero_s: panel loads, heating and shadowing) per run;
 // - the same case at the sizes of issue 3 §6, a capsule of about 1,000 triangles in a bay of about 5,000
 //   (sphere subdivided 3 times: 1,280; box walls and lid split into 14 x 14 and 6 x 6 per triangle: 4,704
 //   and 432), with the fine meshes colliding too;
@@ -154,6 +155,8 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   // Within the same run: what collision handling adds to the aerodynamics (panel loads, heating, shadowing).
   // The on/off ratio of s_per_step also compares different flights (off, the capsule leaves through a wall).
   bench.counters["collision_to_aero"] = phases.collision_s / (phases.aero_s + phases.shadow_s);
+  bench.counters["collision_s"] = Counter(phases.collision_s, Counter::kAvgIterations);
+  bench.counters["aero_s"] = Counter(phases.aero_s + phases.shadow_s, Counter::kAvgIterations);
   std::size_t triangles = 0;
   for (const ComponentSpec& component : spec.components) triangles += component.mesh.triangles.size();
   bench.counters["triangles"] = static_cast<double>(triangles);

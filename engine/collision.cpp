@@ -68,6 +68,7 @@ struct CollisionWorld::Impl {
   std::vector<Shape> shapes;
   mutable collision_detail::PosedShape posed_b;
   mutable std::vector<std::array<std::int32_t, 2>> stack;
+  mutable std::vector<std::int32_t> node_stack;  ///< point_distance_m's scratch
   mutable std::vector<Contact> candidates;
   mutable std::vector<Contact> ghosts;  ///< find_contacts: a pair's ghost contacts, used when it has no other
   mutable std::vector<int> cluster_of;
@@ -299,6 +300,10 @@ double plane_gap(const Triangle& ta, const Vec3& normal_a, const Triangle& tb, c
   return std::max(side_gap(ta, normal_a, tb), side_gap(tb, normal_b, ta));
 }
 
+/// Body-level advances of time_of_impact per body pair (bounding sphere against the other's triangles) before
+/// the triangle pairs take over: each closes the gap by a fraction, so that a few cover what they can.
+constexpr int kSphereAdvances = 4;
+
 /// [m] how much farther than needed the near triangle pairs of a body pair reach when rebuilt: room for
 /// the relative pose to move over the next steps before the next rebuild.
 double near_fat_m(double contact_band_m) {
@@ -521,6 +526,42 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
                approach_speed_bound(motion, sa.nodes[0].max_radius_m, sb.nodes[0].max_radius_m, remaining_s) *
                    remaining_s;
       };
+      // Body-level advance first. b lies within its bounding sphere about its centre of mass, which turns
+      // into itself; in A's frame (A at rest) the centre moves at frame_velocity, which changes by at most
+      // the frame drift. While that sphere stays farther than the free target from every triangle of A, no
+      // triangle pair comes within its target (touching pairs have smaller ones, and there are none while
+      // the sphere is clear by the contact band). A capsule flying clear of a bay's walls so costs a few
+      // point-to-mesh queries instead of a walk of every triangle pair within reach.
+      double t = 0.0;  // [s] where the triangle-level advance starts
+      const auto sphere_clearance_m = [&](const RelativePose& pose, double beyond_m) {
+        return collision_detail::point_distance_m(sa, pose.translation, sb.bounding_radius_m + beyond_m,
+                                                  impl_->node_stack) -
+               sb.bounding_radius_m;
+      };
+      const bool sphere_clear = sphere_clearance_m(pose_now, contact_band_m) > contact_band_m;
+      if (sphere_clear) {
+        for (int k = 0; k < kSphereAdvances && t < horizon_s; ++k) {
+          ++result.iterations;
+          CollisionBody a = a0;
+          CollisionBody b = b0;
+          advance_pose(a, t);
+          advance_pose(b, t);
+          const RelativePose pose = relative_pose(a, b);
+          const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
+          const double remaining_s = horizon_s - t;
+          // Beyond this clearance the sphere cannot reach the free target within the horizon.
+          const double enough_m = free_target_m + motion.frame_speed * remaining_s +
+                                  0.5 * motion.frame_drift_m_s2 * remaining_s * remaining_s;
+          const double room_m = sphere_clearance_m(pose, enough_m) - free_target_m;
+          if (room_m <= 0.0) break;
+          t += time_to_close(room_m, motion.frame_speed, motion.frame_drift_m_s2);
+        }
+        if (t >= horizon_s) {  // no triangle pair of the two comes within its target
+          ++result.sphere_cleared;
+          continue;
+        }
+        touching.clear();
+      }
       // Near pairs pay where the walks test most of their entries: bodies resting on each other. Where a
       // walk prunes most of them with their node pairs (a body moving within reach of a wall: the list
       // reaches as far as it could move within the step), walking the trees costs less (capsule in bay:
@@ -534,9 +575,11 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         if (near.calls_walking_trees >= kRetryCalls) near.walked = near.tested = 0;
         near.calls_walking_trees = 0;
       }
-      if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
-                               swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
-                               0.25 * settings_.margin_m, touching)) {
+      if (sphere_clear) {
+        // nothing within the contact band at the start
+      } else if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
+                                      swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
+                                      0.25 * settings_.margin_m, touching)) {
         ++result.touching_reused;
       } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
                                  reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
@@ -552,7 +595,6 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         if (entry.second > deep_m)
           least_target_m = std::min(least_target_m, 0.5 * std::min(settings_.skin_m, entry.second));
       }
-      double t = 0.0;
       bool capped = false;
       for (int iteration = 0;; ++iteration) {
         if (iteration == settings_.max_toi_iterations) {

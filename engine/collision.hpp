@@ -95,6 +95,7 @@ struct ToiResult {
   int deep_pairs = 0;       ///< [-] body pairs with triangles that already meet (penetration beyond the skin)
   int touching_reused = 0;  ///< [-] body pairs whose touching triangle pairs came from the last find_contacts
   int near_reused = 0;      ///< [-] tree walks (touching list, advancement iterations) served by near pairs
+  int sphere_cleared = 0;   ///< [-] body pairs kept apart over the whole horizon by the bounding-sphere bound
   bool overflow = false;    ///< max_candidates too small for the touching triangle pairs of a body pair
 };
 
@@ -128,6 +129,8 @@ struct SolveReport {
   double residual_m_s = 0.0;       ///< [m/s] largest |min(w_i, k_i lambda_i)| of the normal LCP at the end
   double max_penetration_m = 0.0;  ///< [m] largest penetration among the contacts before the solve
   bool converged = false;          ///< tolerance reached within max_iterations
+  int restitution_capped = 0;      ///< [-] impact islands whose restitution was lowered from e so that
+                                   ///< the impact adds no kinetic energy (unconverged impulses)
 };
 
 /// What moves a body apart from its contacts: its acceleration from aerodynamics, gravity and the frame.

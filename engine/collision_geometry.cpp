@@ -31,6 +31,33 @@ bool edge_axes_separate(const Triangle& a, const Triangle& b, double gap_m) {
   return false;
 }
 
+double point_distance_m(const Shape& shape, const Vec3& p, double beyond_m,
+                        std::vector<std::int32_t>& stack) {
+  double best = beyond_m;
+  if (shape.nodes.empty()) return best;
+  stack.resize(static_cast<std::size_t>(shape.depth) + 2);
+  std::size_t top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const BvhNode& node = shape.nodes[static_cast<std::size_t>(stack[--top])];
+    if (((p - node.center_m).cwiseAbs() - node.half_m).cwiseMax(0.0).norm() >= best) continue;
+    if (node.count > 0) {
+      for (std::int32_t i = node.first; i < node.first + node.count; ++i) {
+        const Triangle& t = shape.triangles[static_cast<std::size_t>(i)];
+        best = std::min(best, (closest_point_on_triangle(p, t) - p).norm());
+      }
+      continue;
+    }
+    // The nearer child last, so that it is walked first and tightens `best` for the other.
+    const BvhNode& first = shape.nodes[static_cast<std::size_t>(node.first)];
+    const BvhNode& second = shape.nodes[static_cast<std::size_t>(node.first + 1)];
+    const bool first_nearer = (p - first.center_m).squaredNorm() <= (p - second.center_m).squaredNorm();
+    stack[top++] = first_nearer ? node.first + 1 : node.first;
+    stack[top++] = first_nearer ? node.first : node.first + 1;
+  }
+  return best;
+}
+
 Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
   const Vec3& a = t[0];
   const Vec3& b = t[1];

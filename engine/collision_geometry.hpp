@@ -63,6 +63,11 @@ struct Shape {
   double bounding_radius_m = 0.0;  ///< [m] largest vertex distance from the origin
 };
 
+/// [m] distance from point p (shape axes) to the nearest triangle of `shape` when that is below `beyond_m`,
+/// else beyond_m: a walk of the tree that skips every node farther than the nearest triangle found so far.
+/// `stack` is scratch (resized to the tree's depth).
+double point_distance_m(const Shape& shape, const Vec3& p, double beyond_m, std::vector<std::int32_t>& stack);
+
 /// Builds the tree; edges between faces whose normals differ by at most `internal_edge_angle_rad` are
 /// internal. Vertices are matched by position, so a mesh given as a triangle soup is handled too.
 Shape build_shape(const TriangleMesh& mesh, double internal_edge_angle_rad);

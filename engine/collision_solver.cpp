@@ -15,6 +15,8 @@ void ContactSolver::reserve(std::size_t contacts, std::size_t bodies) {
   sweep_start_.reserve(bodies);
   island_parent_.reserve(bodies);
   island_bounces_.reserve(bodies);
+  unit_response_.reserve(bodies);
+  island_energy_.reserve(bodies);
 }
 
 int ContactSolver::island_of(int body) {
@@ -33,6 +35,12 @@ double ContactSolver::relative_velocity(const Row& row, const std::vector<Motion
   return direction.dot(b.v + b.omega.cross(row.r_b) - a.v - a.omega.cross(row.r_a));
 }
 
+Vec3 ContactSolver::contact_velocity(const Row& row, const std::vector<Motion>& motion) {
+  const Motion& a = motion[static_cast<std::size_t>(row.a)];
+  const Motion& b = motion[static_cast<std::size_t>(row.b)];
+  return b.v + b.omega.cross(row.r_b) - a.v - a.omega.cross(row.r_a);
+}
+
 void ContactSolver::apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse) {
   Motion& a = motion[static_cast<std::size_t>(row.a)];
   Motion& b = motion[static_cast<std::size_t>(row.b)];
@@ -46,6 +54,22 @@ namespace {
 constexpr double kRegularisation = 1e-8;  ///< [-] relative proximal diagonal of blocks of several rows
 constexpr double kLeastPivot = 1e-13;     ///< [-] relative pivot below which a set counts as singular
 }  // namespace
+
+double restitution_energy_cap(double e, double compression_J, double linear_J, double quadratic_J,
+                              double rounding_J) {
+  const auto energy_change = [&](double s) {
+    return compression_J + s * linear_J + 0.5 * s * s * quadratic_J;
+  };
+  if (energy_change(e) <= rounding_J || !(quadratic_J > 0.0)) return e;
+  // dE(s) is a parabola opening upwards: the largest s in [0, e] with dE(s) <= 0 when there is one, else the
+  // s of least dE (the compression itself gained, which restitution cannot undo).
+  const double discriminant = linear_J * linear_J - 2.0 * quadratic_J * compression_J;
+  if (discriminant >= 0.0) {
+    const double root = (-linear_J + std::sqrt(discriminant)) / quadratic_J;
+    if (root >= 0.0) return std::min(e, root);
+  }
+  return std::clamp(-linear_J / quadratic_J, 0.0, e);
+}
 
 void ContactSolver::solve_block(const Block& block, std::vector<Motion>& motion, bool push) {
   constexpr int kMax = Block::kMaxRows;
@@ -225,7 +249,8 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     if (!(row.k_normal > 0.0)) continue;  // two bodies of infinite mass: nothing can change
     const double penetration = -contact.separation_m;
     report.max_penetration_m = std::max(report.max_penetration_m, penetration);
-    const double v_n = relative_velocity(row, motion_, row.normal);
+    row.velocity_before_m_s = contact_velocity(row, motion_);
+    const double v_n = row.velocity_before_m_s.dot(row.normal);
     const bool closes_this_step = v_n * dt_s + contact.separation_m < 0.0;
     const bool bounces =
         settings.restitution > 0.0 && v_n < -settings.restitution_threshold_m_s && closes_this_step;
@@ -324,12 +349,51 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
   // off-centre contact couples the normal and tangential rows, and e = 1, mu = 0.5 fragments gained up to
   // 4e-2 of their energy in one impact. For a sticking contact the contact velocity leaves at -e times its
   // approach (tangential restitution e); for one slipping throughout, friction stays mu times the normal.
+  //
+  // That holds for the impulses the sweeps converge to. Short of convergence (the iteration cap, or a
+  // Gauss-Seidel cycle between the normal and friction rows of nearly parallel contacts) a contact can end
+  // the compression separating while it still pushes (lambda_n w_n > 0), and e times that push adds energy:
+  // two e = 1, mu = 0.5 fragments touching at two points 1.8 deg apart gained 3.6e-3 J (1.3e-4 of the box's
+  // energy) after 1,000 sweeps. So each island's restitution is scaled down, from e, to what keeps its
+  // kinetic energy (in the frame of any static or kinematic body it touches) from rising over the impact.
+  // With Lambda_r the compression impulse of row r and u_r its contact velocity, Kelvin's theorem gives the
+  // energy change of impulses as Lambda.(u_before + u_after) / 2; restituting s Lambda after compression
+  // changes it by dE(s) = compression + s Lambda.u_c + s^2 Lambda.A.Lambda / 2 (coefficients below). Where
+  // the impulses converged, dE(e) <= 0 and e stays (to a rounding margin).
+  const auto impulse_of = [](const Row& row) {
+    return Vec3(row.lambda * row.normal + row.lambda_tangent_1 * row.tangent_1 +
+                row.lambda_tangent_2 * row.tangent_2);
+  };
+  const auto restitutes = [&](const Row& row) {
+    return row.lambda > 0.0 && island_bounces_[static_cast<std::size_t>(island(row))];
+  };
+  island_energy_.assign(bodies.size(), IslandEnergy{});
+  unit_response_ = motion_;
+  for (Motion& m : unit_response_) m.v = m.omega = Vec3::Zero();
   for (const Row& row : rows_) {
-    if (row.lambda > 0.0 && island_bounces_[static_cast<std::size_t>(island(row))]) {
+    if (!restitutes(row)) continue;
+    const Vec3 impulse = impulse_of(row);
+    const Vec3 after = contact_velocity(row, motion_);
+    IslandEnergy& energy = island_energy_[static_cast<std::size_t>(island(row))];
+    energy.compression_J += 0.5 * impulse.dot(row.velocity_before_m_s + after);
+    energy.linear_J += impulse.dot(after);
+    energy.magnitude_J += std::abs(impulse.dot(row.velocity_before_m_s));
+    apply(row, unit_response_, impulse);
+  }
+  for (const Row& row : rows_) {
+    if (!restitutes(row)) continue;
+    island_energy_[static_cast<std::size_t>(island(row))].quadratic_J +=
+        impulse_of(row).dot(contact_velocity(row, unit_response_));
+  }
+  for (IslandEnergy& energy : island_energy_) {
+    energy.restitution = restitution_energy_cap(settings.restitution, energy.compression_J, energy.linear_J,
+                                                energy.quadratic_J, 1e-12 * energy.magnitude_J);
+    if (energy.restitution < settings.restitution) ++report.restitution_capped;
+  }
+  for (const Row& row : rows_) {
+    if (restitutes(row))
       apply(row, motion_,
-            settings.restitution * (row.lambda * row.normal + row.lambda_tangent_1 * row.tangent_1 +
-                                    row.lambda_tangent_2 * row.tangent_2));
-    }
+            island_energy_[static_cast<std::size_t>(island(row))].restitution * impulse_of(row));
   }
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (motion_[i].inverse_mass == 0.0 && motion_[i].inverse_inertia.isZero(0.0)) continue;

@@ -9,6 +9,13 @@
 
 namespace breakup::engine::collision_detail {
 
+/// The restitution coefficient that an impact island gets, e or less: with the island's kinetic energy
+/// changing by dE(s) = compression_J + s linear_J + s^2 quadratic_J / 2 when its compression impulses are
+/// returned s times, e when dE(e) <= rounding_J, else the largest s in [0, e] with dE(s) <= 0, else the s of
+/// least dE.
+double restitution_energy_cap(double e, double compression_J, double linear_J, double quadratic_J,
+                              double rounding_J);
+
 class ContactSolver {
  public:
   /// Sizes the scratch for up to `contacts` contacts among `bodies` bodies.
@@ -39,6 +46,7 @@ class ContactSolver {
     double lambda = 0.0;           ///< [N s] accumulated normal impulse
     double lambda_tangent_1 = 0.0;
     double lambda_tangent_2 = 0.0;
+    Vec3 velocity_before_m_s = Vec3::Zero();  ///< [m/s] contact velocity of b relative to a before the solve
   };
   struct Motion {
     Vec3 v = Vec3::Zero();      ///< [m/s] O axes
@@ -57,6 +65,7 @@ class ContactSolver {
   };
 
   static double relative_velocity(const Row& row, const std::vector<Motion>& motion, const Vec3& direction);
+  static Vec3 contact_velocity(const Row& row, const std::vector<Motion>& motion);
   static void apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse);
   /// Sweeps until converged (see the measure in the .cpp); `push` solves the pseudo-velocity LCP (normal
   /// only) instead of the real one.
@@ -74,7 +83,18 @@ class ContactSolver {
   std::vector<char> island_bounces_;  ///< per island root: some contact of the island bounces
   std::vector<Motion> motion_;
   std::vector<Motion> pseudo_;
-  std::vector<Motion> sweep_start_;  ///< motion at the start of the current sweep (convergence measure)
+  std::vector<Motion> sweep_start_;    ///< motion at the start of the current sweep (convergence measure)
+  std::vector<Motion> unit_response_;  ///< restitution: the motion the compression impulses alone give
+  /// Per island root: the coefficients of restitution_energy_cap, the size of the terms they sum (for the
+  /// rounding margin), and the restitution it gives.
+  struct IslandEnergy {
+    double compression_J = 0.0;
+    double linear_J = 0.0;
+    double quadratic_J = 0.0;
+    double magnitude_J = 0.0;
+    double restitution = 0.0;
+  };
+  std::vector<IslandEnergy> island_energy_;
 };
 
 }  // namespace breakup::engine::collision_detail

@@ -160,6 +160,32 @@ TEST(CollisionGeometry, EdgeAxesSeparateOnlyTrianglesFartherApartThanTheGap) {
   EXPECT_FALSE(edge_axes_separate(a, b, 1.001 * 0.3));
 }
 
+// The tree walk for the distance from a point to a shape (time_of_impact's body-level advance) gives what a
+// loop over all triangles gives, to the last bit (the same closest-point routine on the same triangles),
+// for points inside and outside a bay and near its walls; and beyond_m when everything is farther.
+TEST(CollisionGeometry, PointDistanceByTreeIsTheLeastOverAllTriangles) {
+  using engine::collision_detail::closest_point_on_triangle;
+  using engine::collision_detail::point_distance_m;
+  const engine::collision_detail::Shape bay = engine::collision_detail::build_shape(make_bay(1.0, 6), 0.087);
+  ASSERT_GT(bay.triangles.size(), 200u);
+  std::vector<std::int32_t> stack;
+  Lcg random{41};
+  int near_walls = 0;
+  for (int k = 0; k < 2000; ++k) {
+    // inside (|x| < 0.5), straddling the walls and outside; every fourth point within 1 cm of a wall
+    Vec3 p = (k % 2 == 0 ? 0.5 : 0.8) * random.vec();
+    if (k % 4 == 1) p.x() = 0.5 + 0.01 * random();
+    double least = std::numeric_limits<double>::infinity();
+    for (const Triangle& t : bay.triangles)
+      least = std::min(least, (closest_point_on_triangle(p, t) - p).norm());
+    near_walls += least < 0.01 ? 1 : 0;
+    EXPECT_EQ(point_distance_m(bay, p, 10.0, stack), least) << k;
+    // a bound below the distance: the walk reports the bound (nothing nearer)
+    EXPECT_EQ(point_distance_m(bay, p, 0.5 * least, stack), 0.5 * least) << k;
+  }
+  EXPECT_GT(near_walls, 200);  // the near-wall case is exercised (259 of the 500 points aimed there)
+}
+
 // The contact search with its bounding-volume trees finds exactly the triangle pairs a brute-force loop
 // over all pairs finds within skin + margin.
 TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {

@@ -156,6 +156,7 @@ struct Stepper {
   int resolves = 0;
   int max_pgs_iterations = 0;
   bool all_converged = true;
+  int unconverged = 0;  ///< velocity solves that ended at the iteration cap
   bool overflow = false;
   double max_penetration_m = 0.0;
   std::size_t near_reused = 0;  ///< tree walks of the queries served by near pairs (ToiResult, ContactReport)
@@ -196,6 +197,7 @@ struct Stepper {
         ++resolves;
         max_pgs_iterations = std::max(max_pgs_iterations, solved.iterations);
         all_converged = all_converged && solved.converged;
+        unconverged += solved.converged ? 0 : 1;
         max_penetration_m = std::max(max_penetration_m, solved.max_penetration_m);
         if (on_resolve) on_resolve(before, bodies);
       }

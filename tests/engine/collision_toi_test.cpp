@@ -111,6 +111,7 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   const double guaranteed_m = settings.skin_m + 0.5 * settings.margin_m;
   RandomVectors unit(1214);
   int impacts = 0;
+  int cleared_by_sphere = 0;
   for (int trial = 0; trial < 30; ++trial) {
     const bool box_first = trial % 2 == 0;
     CollisionWorld world(settings);
@@ -134,9 +135,16 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
       continue;
     const ToiResult toi = world.time_of_impact(bodies, 0.2);
     if (toi.time_s < 0.2) ++impacts;
+    cleared_by_sphere += toi.sphere_cleared;
     ASSERT_TRUE(stays_apart(first, second, bodies, toi.time_s, 60, guaranteed_m)) << "trial " << trial;
+    // Also over a horizon short enough for the capsule's bounding sphere alone to keep it off the walls
+    // in some trials (the body-level advance, engine/collision.cpp).
+    const ToiResult short_toi = world.time_of_impact(bodies, 0.01);
+    cleared_by_sphere += short_toi.sphere_cleared;
+    ASSERT_TRUE(stays_apart(first, second, bodies, short_toi.time_s, 20, guaranteed_m)) << "trial " << trial;
   }
   EXPECT_GT(impacts, 10);
+  EXPECT_GT(cleared_by_sphere, 10);  // the body-level path ran (33 of the calls)
 }
 
 // A wall sweeping into a resting capsule: a 3 m plate turning at 5 rad/s about its in-plane x axis, the

@@ -206,6 +206,18 @@ RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, c
   return motion;
 }
 
+/// b's pose and motion relative to a once both have moved on by t_s from a0 and b0 (advance_pose), with
+/// bounds for advances up to horizon_s from the start.
+std::pair<RelativePose, RelativeMotion> relative_state_at(const CollisionBody& a0, const CollisionBody& b0,
+                                                          double t_s, double horizon_s) {
+  CollisionBody a = a0;
+  CollisionBody b = b0;
+  advance_pose(a, t_s);
+  advance_pose(b, t_s);
+  const RelativePose pose = relative_pose(a, b);
+  return {pose, relative_motion(a, b, pose, horizon_s - t_s)};
+}
+
 /// [m/s] bound on how fast a point of b within `radius_b_m` of its centre can approach a point of a within
 /// `radius_a_m` of a's centre over an advance of up to `advance_s`: the smaller of the bounds in O and in A.
 double approach_speed_bound(const RelativeMotion& motion, double radius_a_m, double radius_b_m,
@@ -542,12 +554,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       if (sphere_clear) {
         for (int k = 0; k < kSphereAdvances && t < horizon_s; ++k) {
           ++result.iterations;
-          CollisionBody a = a0;
-          CollisionBody b = b0;
-          advance_pose(a, t);
-          advance_pose(b, t);
-          const RelativePose pose = relative_pose(a, b);
-          const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
+          const auto [pose, motion] = relative_state_at(a0, b0, t, horizon_s);
           const double remaining_s = horizon_s - t;
           // Beyond this clearance the sphere cannot reach the free target within the horizon.
           const double enough_m = free_target_m + motion.frame_speed * remaining_s +
@@ -602,12 +609,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           break;
         }
         ++result.iterations;
-        CollisionBody a = a0;
-        CollisionBody b = b0;
-        advance_pose(a, t);
-        advance_pose(b, t);
-        const RelativePose pose = relative_pose(a, b);
-        const RelativeMotion motion = relative_motion(a, b, pose, horizon_s - t);
+        const auto [pose, motion] = relative_state_at(a0, b0, t, horizon_s);
         double advance_s = horizon_s - t;
         bool hit = false;
         double hit_distance = 0.0;

@@ -275,6 +275,20 @@ TEST(CollisionSolver, FlatAndNearDuplicateManifoldsMatchTheDenseLcpAtDefaultSett
   }
 }
 
+/// A world of a static 1 m plate box (body 0) and a 0.4 x 0.2 x 0.1 m box (body 1) of a random mass in
+/// 0.5-3 kg at the origin: the impact tests below give the contacts themselves (resolve uses no meshes).
+struct BoxOnPlate {
+  BoxOnPlate(const ContactSettings& settings, Uniform& uniform) : world(settings), bodies(2) {
+    const Vec3 size(0.4, 0.2, 0.1);
+    world.add_body(make_box(Vec3(1.0, 1.0, 1.0)));
+    world.add_body(make_box(size));
+    const double mass = uniform(0.5, 3.0);
+    bodies[1] = dynamic_body(Vec3::Zero(), mass, box_inertia(mass, size));
+  }
+  engine::CollisionWorld world;
+  std::vector<CollisionBody> bodies;
+};
+
 // §3 #5 at one impact: with friction, restitution that returned only the normal impulse could gain energy
 // (an off-centre contact couples the normal and tangential rows). Returning e times the whole compression
 // impulse changes the kinetic energy by (1 + e) lambda.w - (1 - e^2) lambda.A.lambda / 2 with lambda.w <= 0
@@ -290,13 +304,9 @@ TEST(CollisionSolver, FrictionalRestitutionNeverGainsEnergy) {
       settings.friction = problem % 2 ? 0.5 : 2.0;  // 2.0: most impacts stick
       settings.max_iterations = 100000;
       settings.tolerance = 1e-15;  // the bound is for the converged impulses
-      engine::CollisionWorld world(settings);
-      world.add_body(make_box(Vec3(1.0, 1.0, 1.0)));
-      const Vec3 size(0.4, 0.2, 0.1);
-      world.add_body(make_box(size));
-      std::vector<CollisionBody> bodies(2);
-      const double mass = uniform(0.5, 3.0);
-      bodies[1] = dynamic_body(Vec3::Zero(), mass, box_inertia(mass, size));
+      BoxOnPlate scene(settings, uniform);
+      auto& world = scene.world;
+      auto& bodies = scene.bodies;
       bodies[1].q_OB =
           Eigen::Quaterniond(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)).normalized();
       bodies[1].v_BO_O_m_s = Vec3(uniform(-2.0, 2.0), uniform(-2.0, 2.0), -uniform(0.5, 2.0));
@@ -365,13 +375,9 @@ TEST(CollisionSolver, UnconvergedFrictionalImpactsNeverGainEnergy) {
     settings.restitution = 1.0;
     settings.friction = 0.5;
     settings.max_iterations = 1 + problem % 4;
-    engine::CollisionWorld world(settings);
-    world.add_body(make_box(Vec3(1.0, 1.0, 1.0)));
-    const Vec3 size(0.4, 0.2, 0.1);
-    world.add_body(make_box(size));
-    std::vector<CollisionBody> bodies(2);
-    const double mass = uniform(0.5, 3.0);
-    bodies[1] = dynamic_body(Vec3::Zero(), mass, box_inertia(mass, size));
+    BoxOnPlate scene(settings, uniform);
+    auto& world = scene.world;
+    auto& bodies = scene.bodies;
     // The long edge at y = -0.1, z = -0.05 lowest, tilted about x by 5-30 deg and about y by up to 2 deg.
     bodies[1].q_OB = Eigen::AngleAxisd(uniform(-0.035, 0.035), Vec3::UnitY()) *
                      Eigen::AngleAxisd(uniform(0.09, 0.52), Vec3::UnitX());

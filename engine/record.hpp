@@ -107,8 +107,9 @@ struct RunCounters {
   std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
   std::uint64_t resting_steps = 0;      ///< steps that held resting-contact forces
   std::uint64_t resting_contacts = 0;   ///< resting contacts held, summed over those steps
-  double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a contact solve
-  double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a contact solve
+  std::uint64_t restitution_capped = 0;  ///< impact islands whose restitution was lowered (SolveReport)
+  double pgs_max_residual_m_s = 0.0;     ///< [m/s] largest PGS residual at the end of a contact solve
+  double max_penetration_m = 0.0;        ///< [m] deepest penetration met before a contact solve
 };
 
 /// One integer counter of RunCounters as a root attribute of the run file (uint64).
@@ -127,7 +128,7 @@ struct MeasureField {
 };
 
 /// The integer counters, in attribute order.
-inline constexpr std::array<CountField, 11> kRunCountFields{{
+inline constexpr std::array<CountField, 12> kRunCountFields{{
     {"steps_accepted", &RunCounters::steps_accepted, "integrator steps accepted"},
     {"steps_rejected", &RunCounters::steps_rejected, "integrator steps rejected by the error control"},
     {"aero_evaluations", &RunCounters::aero_evaluations, "aerothermal evaluations (all bodies)"},
@@ -141,6 +142,10 @@ inline constexpr std::array<CountField, 11> kRunCountFields{{
     {"resting_steps", &RunCounters::resting_steps, "steps that held resting-contact forces", true},
     {"resting_contacts", &RunCounters::resting_contacts,
      "resting contacts held, summed over the resting steps", true},
+    {"restitution_capped", &RunCounters::restitution_capped,
+     "impact islands whose restitution was lowered from e so that they gained no kinetic energy (solves "
+     "short of convergence)",
+     true},
 }};
 
 /// The measured values, in attribute order after the counters.

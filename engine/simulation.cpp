@@ -815,6 +815,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   ++counters.contact_steps;
   counters.contacts += buffers.contacts.size();
   counters.pgs_iterations += static_cast<std::uint64_t>(solved.iterations);
+  counters.restitution_capped += static_cast<std::uint64_t>(solved.restitution_capped);
   counters.max_penetration_m = std::max(counters.max_penetration_m, solved.max_penetration_m);
   counters.pgs_max_residual_m_s = std::max(counters.pgs_max_residual_m_s, solved.residual_m_s);
   const Vec3 omega_E_F = earth_rate_F(model);
@@ -1114,6 +1115,7 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record.counters.toi_limited_steps = collisions.toi_limited_steps;
   record.counters.resting_steps = collisions.resting_steps;
   record.counters.resting_contacts = collisions.resting_contacts;
+  record.counters.restitution_capped = collisions.restitution_capped;
   record.counters.pgs_max_residual_m_s = collisions.pgs_max_residual_m_s;
   record.counters.max_penetration_m = collisions.max_penetration_m;
   record.phase_times = workspace.phase_times;

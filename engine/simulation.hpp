@@ -17,16 +17,17 @@ struct CollisionBuffers;
 
 /// Collision work of a run so far (copied into RunCounters at the end of a run).
 struct CollisionCounters {
-  std::uint64_t contact_steps = 0;      ///< steps that started with contacts to resolve
-  std::uint64_t contacts = 0;           ///< contact points resolved, summed over those steps
-  std::uint64_t pgs_iterations = 0;     ///< PGS sweeps (velocity solve), summed
-  std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of time_of_impact, summed
-  std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
-  std::uint64_t resting_steps = 0;      ///< steps that held resting-contact forces
-  std::uint64_t resting_contacts = 0;   ///< resting contacts, summed over those steps
-  double max_penetration_m = 0.0;       ///< [m] deepest penetration met before a solve
-  double pgs_max_residual_m_s = 0.0;    ///< [m/s] largest PGS residual at the end of a solve
-  bool overflow = false;                ///< a contact or candidate capacity was exceeded
+  std::uint64_t contact_steps = 0;       ///< steps that started with contacts to resolve
+  std::uint64_t contacts = 0;            ///< contact points resolved, summed over those steps
+  std::uint64_t pgs_iterations = 0;      ///< PGS sweeps (velocity solve), summed
+  std::uint64_t toi_iterations = 0;      ///< conservative-advancement iterations of time_of_impact, summed
+  std::uint64_t toi_limited_steps = 0;   ///< steps shortened to land on a first contact
+  std::uint64_t resting_steps = 0;       ///< steps that held resting-contact forces
+  std::uint64_t resting_contacts = 0;    ///< resting contacts, summed over those steps
+  std::uint64_t restitution_capped = 0;  ///< impact islands whose restitution was lowered, summed
+  double max_penetration_m = 0.0;        ///< [m] deepest penetration met before a solve
+  double pgs_max_residual_m_s = 0.0;     ///< [m/s] largest PGS residual at the end of a solve
+  bool overflow = false;                 ///< a contact or candidate capacity was exceeded
 };
 
 /// Per-run scratch space: the Embree scene (one geometry per body, instanced) and the integrator buffers,

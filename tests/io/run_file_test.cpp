@@ -56,8 +56,8 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   }
   record.status = engine::RunStatus::failed_step_size;
   record.message = "step size 1e-9 s below dt_min_s";
-  record.counters = {123456, 789,       4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678, 9, 10,
-                     11,     1.0 / 3.0, 2.5e-4};
+  record.counters = {123456, 789,       4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678, 9, 10, 11,
+                     12,     1.0 / 3.0, 2.5e-4};
   record.wall_time_s = 0.1 + 0.2;
   record.phase_times = {0.01, 1.0 / 7.0, 0.25};
   return record;

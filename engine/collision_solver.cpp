@@ -28,17 +28,15 @@ int ContactSolver::island_of(int body) {
   return static_cast<int>(index);
 }
 
-double ContactSolver::relative_velocity(const Row& row, const std::vector<Motion>& motion,
-                                        const Vec3& direction) {
-  const Motion& a = motion[static_cast<std::size_t>(row.a)];
-  const Motion& b = motion[static_cast<std::size_t>(row.b)];
-  return direction.dot(b.v + b.omega.cross(row.r_b) - a.v - a.omega.cross(row.r_a));
-}
-
 Vec3 ContactSolver::contact_velocity(const Row& row, const std::vector<Motion>& motion) {
   const Motion& a = motion[static_cast<std::size_t>(row.a)];
   const Motion& b = motion[static_cast<std::size_t>(row.b)];
   return b.v + b.omega.cross(row.r_b) - a.v - a.omega.cross(row.r_a);
+}
+
+double ContactSolver::relative_velocity(const Row& row, const std::vector<Motion>& motion,
+                                        const Vec3& direction) {
+  return direction.dot(contact_velocity(row, motion));
 }
 
 void ContactSolver::apply(const Row& row, std::vector<Motion>& motion, const Vec3& impulse) {

@@ -365,33 +365,36 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
   const auto restitutes = [&](const Row& row) {
     return row.lambda > 0.0 && island_bounces_[static_cast<std::size_t>(island(row))];
   };
-  island_energy_.assign(bodies.size(), IslandEnergy{});
-  unit_response_ = motion_;
-  for (Motion& m : unit_response_) m.v = m.omega = Vec3::Zero();
-  for (const Row& row : rows_) {
-    if (!restitutes(row)) continue;
-    const Vec3 impulse = impulse_of(row);
-    const Vec3 after = contact_velocity(row, motion_);
-    IslandEnergy& energy = island_energy_[static_cast<std::size_t>(island(row))];
-    energy.compression_J += 0.5 * impulse.dot(row.velocity_before_m_s + after);
-    energy.linear_J += impulse.dot(after);
-    energy.magnitude_J += std::abs(impulse.dot(row.velocity_before_m_s));
-    apply(row, unit_response_, impulse);
-  }
-  for (const Row& row : rows_) {
-    if (!restitutes(row)) continue;
-    island_energy_[static_cast<std::size_t>(island(row))].quadratic_J +=
-        impulse_of(row).dot(contact_velocity(row, unit_response_));
-  }
-  for (IslandEnergy& energy : island_energy_) {
-    energy.restitution = restitution_energy_cap(settings.restitution, energy.compression_J, energy.linear_J,
-                                                energy.quadratic_J, 1e-12 * energy.magnitude_J);
-    if (energy.restitution < settings.restitution) ++report.restitution_capped;
-  }
-  for (const Row& row : rows_) {
-    if (restitutes(row))
-      apply(row, motion_,
-            island_energy_[static_cast<std::size_t>(island(row))].restitution * impulse_of(row));
+  // Only impacts pay for it: resting contacts, and resting_forces' solves, have no bouncing island.
+  if (std::any_of(rows_.begin(), rows_.end(), restitutes)) {
+    island_energy_.assign(bodies.size(), IslandEnergy{});
+    unit_response_ = motion_;
+    for (Motion& m : unit_response_) m.v = m.omega = Vec3::Zero();
+    for (const Row& row : rows_) {
+      if (!restitutes(row)) continue;
+      const Vec3 impulse = impulse_of(row);
+      const Vec3 after = contact_velocity(row, motion_);
+      IslandEnergy& energy = island_energy_[static_cast<std::size_t>(island(row))];
+      energy.compression_J += 0.5 * impulse.dot(row.velocity_before_m_s + after);
+      energy.linear_J += impulse.dot(after);
+      energy.magnitude_J += std::abs(impulse.dot(row.velocity_before_m_s));
+      apply(row, unit_response_, impulse);
+    }
+    for (const Row& row : rows_) {
+      if (!restitutes(row)) continue;
+      island_energy_[static_cast<std::size_t>(island(row))].quadratic_J +=
+          impulse_of(row).dot(contact_velocity(row, unit_response_));
+    }
+    for (IslandEnergy& energy : island_energy_) {
+      energy.restitution = restitution_energy_cap(settings.restitution, energy.compression_J, energy.linear_J,
+                                                  energy.quadratic_J, 1e-12 * energy.magnitude_J);
+      if (energy.restitution < settings.restitution) ++report.restitution_capped;
+    }
+    for (const Row& row : rows_) {
+      if (restitutes(row))
+        apply(row, motion_,
+              island_energy_[static_cast<std::size_t>(island(row))].restitution * impulse_of(row));
+    }
   }
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (motion_[i].inverse_mass == 0.0 && motion_[i].inverse_inertia.isZero(0.0)) continue;

@@ -11,6 +11,7 @@
 //   of the one ahead and close enough for the time-of-impact search to run on every neighbouring pair.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <map>
 #include <string>
 #include <utility>
@@ -131,12 +132,18 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   double contact_steps = 0.0;
   double resting_steps = 0.0;
   double flight_s = 0.0;
-  PhaseTimes phases;  // [s] summed over the iterations
+  PhaseTimes phases;           // [s] summed over the iterations
+  double shape_build_s = 0.0;  // [s] summed over the iterations
   for (auto _ : bench) {
     bench.PauseTiming();
     State state = start;
     Workspace workspace(model);  // its collision caches start empty, as in a run
     RunRecord record;
+    // The split bodies' shapes (trees, Embree geometries) are built at the split, as in a run (an event's
+    // one-off cost, outside the phase timers there too): timed apart, not charged to the steps.
+    const auto build_start = std::chrono::steady_clock::now();
+    workspace.sync(state);
+    shape_build_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
     bench.ResumeTiming();
     while (step(model, state, workspace, record) == StepOutcome::advanced) steps += 1.0;
     flight_s += state.t_s - start.t_s;
@@ -157,6 +164,7 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
   bench.counters["collision_to_aero"] = phases.collision_s / (phases.aero_s + phases.shadow_s);
   bench.counters["collision_s"] = Counter(phases.collision_s, Counter::kAvgIterations);
   bench.counters["aero_s"] = Counter(phases.aero_s + phases.shadow_s, Counter::kAvgIterations);
+  bench.counters["shape_build_s"] = Counter(shape_build_s, Counter::kAvgIterations);
   std::size_t triangles = 0;
   for (const ComponentSpec& component : spec.components) triangles += component.mesh.triangles.size();
   bench.counters["triangles"] = static_cast<double>(triangles);

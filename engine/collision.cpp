@@ -74,6 +74,10 @@ struct CollisionWorld::Impl {
   mutable std::vector<int> cluster_of;
   mutable std::vector<int> cluster_seed;
   mutable std::vector<std::pair<std::uint64_t, double>> touching;  ///< (triangle pair key, distance at t = 0)
+  /// time_of_impact's advancement: triangle pairs (a, b) not yet clear to the horizon, and node pairs
+  /// pruned only for the advance found so far (this iteration's and the next's).
+  mutable std::vector<std::array<std::int32_t, 2>> active_pairs, next_active_pairs;
+  mutable std::vector<std::array<std::int32_t, 2>> deferred_nodes, next_deferred_nodes;
   /// The last find_contacts' triangle pairs within the contact band: time_of_impact's touching list while
   /// the relative pose has hardly moved.
   mutable std::vector<SearchedPair> searched_pairs;
@@ -602,6 +606,17 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         if (entry.second > deep_m)
           least_target_m = std::min(least_target_m, 0.5 * std::min(settings_.skin_m, entry.second));
       }
+      // Conservative advancement. A triangle pair whose safe time from some pose covers the horizon stays
+      // clear to the horizon from any later pose, and so does a node pair whose bound covers it: only the
+      // rest is tested again. The first iteration walks the trees (or the near pairs); the later ones test
+      // the triangle pairs not yet clear (`active`) and walk below the node pairs that were pruned only
+      // for the advance found so far, not for the horizon (`deferred`).
+      auto& active = impl_->active_pairs;
+      auto& next_active = impl_->next_active_pairs;
+      auto& deferred = impl_->deferred_nodes;
+      auto& next_deferred = impl_->next_deferred_nodes;
+      active.clear();
+      deferred.clear();
       bool capped = false;
       for (int iteration = 0;; ++iteration) {
         if (iteration == settings_.max_toi_iterations) {
@@ -610,74 +625,108 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         }
         ++result.iterations;
         const auto [pose, motion] = relative_state_at(a0, b0, t, horizon_s);
-        double advance_s = horizon_s - t;
+        const double enough_s = horizon_s - t;
+        double advance_s = enough_s;
         bool hit = false;
         double hit_distance = 0.0;
-        const double needed_m = reach_m(motion, horizon_s - t);
-        result.near_reused += traverse_near(
-            near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
-            settings_.reuse_near_pairs, use_near, true, impl_->stack, impl_->posed_b,
-            [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
-                double lower_bound) {
-              if (hit) return false;
-              return lower_bound - least_target_m <
-                     approach_speed_bound(motion, na.max_radius_m, nb.max_radius_m, advance_s) * advance_s;
-            },
-            [&](std::int32_t i, std::int32_t j) {
-              if (hit) return;
-              const auto si = static_cast<std::size_t>(i);
-              const auto sj = static_cast<std::size_t>(j);
-              const Triangle& ta = sa.triangles[si];
-              const Vec3* posed_normal_b = nullptr;
-              const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
-              const Vec3& normal_b = *posed_normal_b;
-              const double radius_a_m = sa.max_radius_m[si];
-              const double radius_b_m = sb.max_radius_m[sj];
-              const double enough_s = horizon_s - t;
-              const auto safe_along = [&](const Vec3& direction, double target_m) {
-                return safe_time_along(ta, tb, direction, radius_a_m, radius_b_m, motion, target_m, enough_s);
-              };
-              // The face normals bound the safe time from below; with the free target first, the largest
-              // (a touching pair's smaller target only lengthens the time). When that covers the horizon the
-              // pair can neither hit nor shorten the advance: no touching lookup, no exact distance.
-              double bound = safe_along(sa.normals[si], free_target_m);
-              if (bound >= enough_s) return;
-              bound = std::max(bound, safe_along(normal_b, free_target_m));
-              if (bound >= enough_s) return;
-              double target_m = free_target_m;
-              double tolerance_m = free_tolerance_m;
-              const std::uint64_t key =
-                  static_cast<std::uint64_t>(i) * sb.triangles.size() + static_cast<std::uint64_t>(j);
-              const auto found =
-                  std::lower_bound(touching.begin(), touching.end(), std::make_pair(key, -1.0));
-              if (found != touching.end() && found->first == key) {
-                if (found->second <= deep_m) return;
-                target_m = 0.5 * std::min(settings_.skin_m, found->second);
-                tolerance_m = 0.5 * target_m;
-                bound = std::max(safe_along(sa.normals[si], target_m), safe_along(normal_b, target_m));
-                if (bound >= enough_s) return;
-              }
-              // Triangles crossing each other's planes (no face-normal gap): an edge-edge direction may
-              // still keep them farther apart than the target plus the most the pair can close within the
-              // horizon. Where a face plane does separate them, the edge axes rarely prove more.
-              if (bound == 0.0 &&
-                  collision_detail::edge_axes_separate(
-                      ta, tb,
-                      target_m + approach_speed_bound(motion, radius_a_m, radius_b_m, enough_s) * enough_s))
-                return;
-              ++result.triangle_tests;
-              const auto closest = collision_detail::triangle_distance(ta, tb);
-              const double safe =
-                  closest.distance_m > 0.0
-                      ? std::max(bound,
-                                 safe_along((closest.on_b - closest.on_a) / closest.distance_m, target_m))
-                      : bound;
-              if (closest.distance_m <= target_m + tolerance_m && safe < horizon_s - t) {
-                hit = true;
-                hit_distance = closest.distance_m;
-              }
-              advance_s = std::min(advance_s, safe);
-            });
+        // [s] how long triangles i of A and j of B stay clear of their target from `pose` (>= enough_s:
+        // to the horizon); flags a hit when they are at it now.
+        const auto safe_time_of_pair = [&](std::int32_t i, std::int32_t j) {
+          const auto si = static_cast<std::size_t>(i);
+          const auto sj = static_cast<std::size_t>(j);
+          const Triangle& ta = sa.triangles[si];
+          const Vec3* posed_normal_b = nullptr;
+          const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
+          const Vec3& normal_b = *posed_normal_b;
+          const double radius_a_m = sa.max_radius_m[si];
+          const double radius_b_m = sb.max_radius_m[sj];
+          const auto safe_along = [&](const Vec3& direction, double target_m) {
+            return safe_time_along(ta, tb, direction, radius_a_m, radius_b_m, motion, target_m, enough_s);
+          };
+          // The face normals bound the safe time from below; with the free target first, the largest (a
+          // touching pair's smaller target only lengthens the time). When that covers the horizon the pair
+          // can neither hit nor shorten the advance: no touching lookup, no exact distance.
+          double bound = safe_along(sa.normals[si], free_target_m);
+          if (bound >= enough_s) return bound;
+          bound = std::max(bound, safe_along(normal_b, free_target_m));
+          if (bound >= enough_s) return bound;
+          double target_m = free_target_m;
+          double tolerance_m = free_tolerance_m;
+          const std::uint64_t key =
+              static_cast<std::uint64_t>(i) * sb.triangles.size() + static_cast<std::uint64_t>(j);
+          const auto found = std::lower_bound(touching.begin(), touching.end(), std::make_pair(key, -1.0));
+          if (found != touching.end() && found->first == key) {
+            if (found->second <= deep_m) return std::numeric_limits<double>::infinity();
+            target_m = 0.5 * std::min(settings_.skin_m, found->second);
+            tolerance_m = 0.5 * target_m;
+            bound = std::max(safe_along(sa.normals[si], target_m), safe_along(normal_b, target_m));
+            if (bound >= enough_s) return bound;
+          }
+          // Triangles crossing each other's planes (no face-normal gap): an edge-edge direction may still
+          // keep them farther apart than the target plus the most the pair can close within the horizon.
+          // Where a face plane does separate them, the edge axes rarely prove more.
+          if (bound == 0.0 &&
+              collision_detail::edge_axes_separate(
+                  ta, tb,
+                  target_m + approach_speed_bound(motion, radius_a_m, radius_b_m, enough_s) * enough_s))
+            return std::numeric_limits<double>::infinity();
+          ++result.triangle_tests;
+          const auto closest = collision_detail::triangle_distance(ta, tb);
+          const double safe =
+              closest.distance_m > 0.0
+                  ? std::max(bound, safe_along((closest.on_b - closest.on_a) / closest.distance_m, target_m))
+                  : bound;
+          if (closest.distance_m <= target_m + tolerance_m && safe < enough_s) {
+            hit = true;
+            hit_distance = closest.distance_m;
+          }
+          return safe;
+        };
+        next_active.clear();
+        next_deferred.clear();
+        const auto visit = [&](const collision_detail::BvhNode& na, const collision_detail::BvhNode& nb,
+                               double lower_bound) {
+          if (hit) return false;
+          const double gap_m = lower_bound - least_target_m;
+          const auto closing_m = [&](double over_s) {
+            return approach_speed_bound(motion, na.max_radius_m, nb.max_radius_m, over_s) * over_s;
+          };
+          if (gap_m < closing_m(advance_s)) return true;
+          if (advance_s < enough_s && gap_m < closing_m(enough_s)) {
+            next_deferred.push_back({static_cast<std::int32_t>(&na - sa.nodes.data()),
+                                     static_cast<std::int32_t>(&nb - sb.nodes.data())});
+          }
+          return false;
+        };
+        const auto leaf = [&](std::int32_t i, std::int32_t j) {
+          if (hit) return;
+          const double safe = safe_time_of_pair(i, j);
+          if (safe >= enough_s) return;
+          next_active.push_back({i, j});
+          advance_s = std::min(advance_s, safe);
+        };
+        if (iteration == 0) {
+          const double needed_m = reach_m(motion, enough_s);
+          result.near_reused += traverse_near(
+              near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
+              settings_.reuse_near_pairs, use_near, true, impl_->stack, impl_->posed_b, visit, leaf);
+        } else {
+          impl_->posed_b.begin(sb, pose.rotation, pose.translation);
+          for (const auto& [i, j] : active) leaf(i, j);
+          for (const auto& start : deferred) {
+            if (hit) break;
+            collision_detail::traverse_nodes_from(
+                sa, sb, start, impl_->stack, impl_->posed_b, visit, [&](std::int32_t na, std::int32_t nb) {
+                  const auto& node_a = sa.nodes[static_cast<std::size_t>(na)];
+                  const auto& node_b = sb.nodes[static_cast<std::size_t>(nb)];
+                  for (std::int32_t i = node_a.first; i < node_a.first + node_a.count; ++i) {
+                    for (std::int32_t j = node_b.first; j < node_b.first + node_b.count; ++j) leaf(i, j);
+                  }
+                });
+          }
+        }
+        std::swap(active, next_active);
+        std::swap(deferred, next_deferred);
         if (hit) {
           if (t < result.time_s) {
             result.time_s = t;

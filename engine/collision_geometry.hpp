@@ -146,12 +146,26 @@ class PosedShape {
 /// (the larger box in body axes is split). `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries;
 /// `posed_b` is reserved for b.
 template <class Visit, class LeafNodes>
+void traverse_nodes_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
+                         std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+                         LeafNodes&& leaf_nodes);
+
+template <class Visit, class LeafNodes>
 void traverse_nodes(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
                     std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
                     LeafNodes&& leaf_nodes) {
   posed_b.begin(b, rotation_AB, translation_AB);
+  traverse_nodes_from(a, b, {0, 0}, stack, posed_b, visit, leaf_nodes);
+}
+
+/// traverse_nodes below the node pair `start` (node indices of a and b), with `posed_b` already begun at
+/// the pose.
+template <class Visit, class LeafNodes>
+void traverse_nodes_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
+                         std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+                         LeafNodes&& leaf_nodes) {
   std::size_t top = 0;
-  stack[top++] = {0, 0};
+  stack[top++] = start;
   while (top > 0) {
     const auto [ia, ib] = stack[--top];
     const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];

@@ -347,12 +347,14 @@ double point_drift_m(const Shape& sb, const Mat3& rotation_0, const Vec3& transl
 /// earlier in the traversal (a test lower_bound < threshold whose threshold shrinks with the nodes' radii and
 /// as the traversal goes on), and `leaf` changes no answer for pairs farther than needed_band_m (up to
 /// rounding; counters may differ).
+/// `edge_axes_everywhere` false tests a rebuild's edge axes only on pairs that no face plane separates.
 /// `reuse` false is the plain traversal (the reference). Returns whether the near pairs held.
 template <class Visit, class Leaf>
 bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const RelativePose& pose,
                    double needed_band_m, double build_band_m, double fat_m, std::size_t capacity, bool reuse,
-                   bool use_near, bool count_tests, std::vector<std::array<std::int32_t, 2>>& stack,
-                   collision_detail::PosedShape& posed_b, Visit&& visit, Leaf&& leaf) {
+                   bool use_near, bool count_tests, bool edge_axes_everywhere,
+                   std::vector<std::array<std::int32_t, 2>>& stack, collision_detail::PosedShape& posed_b,
+                   Visit&& visit, Leaf&& leaf) {
   if (!reuse || !use_near) {
     collision_detail::traverse(sa, sb, pose.rotation, pose.translation, stack, posed_b, visit, leaf);
     return false;
@@ -383,11 +385,16 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
               const Vec3* normal_b = nullptr;
               const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
               const Triangle& ta = sa.triangles[static_cast<std::size_t>(i)];
-              // The edge axes reject far pairs here, once per rebuild; the contact search and the touching
-              // list then go from the plane gap straight to the exact distance (nominal ATV-3 run 4 %
-              // faster).
-              if (plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b) > band_m) continue;
-              if (collision_detail::edge_axes_separate(ta, tb, band_m)) continue;
+              // The edge axes reject far pairs here, once per rebuild; the contact search then goes from
+              // the plane gap straight to the exact distance (nominal ATV-3 run 4 % faster). The time of
+              // impact's lists, rebuilt at nearly every call while a body moves about (capsule in bay),
+              // test them only where the face planes do not separate the pair (flush faces): elsewhere
+              // they cost more than they save (bay case: collision time 0.063 -> 0.051 s per run).
+              const double gap_m = plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b);
+              if (gap_m > band_m) continue;
+              if ((edge_axes_everywhere || gap_m == 0.0) &&
+                  collision_detail::edge_axes_separate(ta, tb, band_m))
+                continue;
               if (near.entries.size() == capacity) {
                 full = true;
                 return;
@@ -438,8 +445,8 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
   touching.clear();
   bool fits = true;
   near_reused += traverse_near(
-      near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, use_near, false, stack,
-      posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+      near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, use_near, false, false,
+      stack, posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
         const Vec3* normal_b = nullptr;
         const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
@@ -709,7 +716,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           const double needed_m = reach_m(motion, enough_s);
           result.near_reused += traverse_near(
               near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
-              settings_.reuse_near_pairs, use_near, true, impl_->stack, impl_->posed_b, visit, leaf);
+              settings_.reuse_near_pairs, use_near, true, false, impl_->stack, impl_->posed_b, visit, leaf);
         } else {
           impl_->posed_b.begin(sb, pose.rotation, pose.translation);
           for (const auto& [i, j] : active) leaf(i, j);
@@ -789,8 +796,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       bool searched_fits = true;
       report.near_reused += traverse_near(
           impl_->near(ia, ib, true), sa, sb, pose, band_m, band_m, near_fat_m(band_m),
-          settings_.max_candidates, settings_.reuse_near_pairs, true, false, impl_->stack, impl_->posed_b,
-          [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+          settings_.max_candidates, settings_.reuse_near_pairs, true, false, true, impl_->stack,
+          impl_->posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);

@@ -719,6 +719,8 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
               settings_.reuse_near_pairs, use_near, true, false, impl_->stack, impl_->posed_b, visit, leaf);
         } else {
           impl_->posed_b.begin(sb, pose.rotation, pose.translation);
+          result.pairs_retested += active.size();
+          result.node_pairs_rewalked += deferred.size();
           for (const auto& [i, j] : active) leaf(i, j);
           for (const auto& start : deferred) {
             if (hit) break;

@@ -96,7 +96,11 @@ struct ToiResult {
   int touching_reused = 0;  ///< [-] body pairs whose touching triangle pairs came from the last find_contacts
   int near_reused = 0;      ///< [-] tree walks (touching list, advancement iterations) served by near pairs
   int sphere_cleared = 0;   ///< [-] body pairs kept apart over the whole horizon by the bounding-sphere bound
-  bool overflow = false;    ///< max_candidates too small for the touching triangle pairs of a body pair
+  /// [-] after an advancement's first iteration: triangle pairs tested again (not yet clear to the horizon)
+  /// and node pairs walked again (pruned only for the advance found so far), summed over the iterations
+  std::size_t pairs_retested = 0;
+  std::size_t node_pairs_rewalked = 0;
+  bool overflow = false;  ///< max_candidates too small for the touching triangle pairs of a body pair
 };
 
 /// One contact point. The normal points from body_a to body_b.

@@ -112,6 +112,8 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   RandomVectors unit(1214);
   int impacts = 0;
   int cleared_by_sphere = 0;
+  std::size_t retested = 0;
+  std::size_t rewalked = 0;
   for (int trial = 0; trial < 30; ++trial) {
     const bool box_first = trial % 2 == 0;
     CollisionWorld world(settings);
@@ -136,6 +138,8 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
     const ToiResult toi = world.time_of_impact(bodies, 0.2);
     if (toi.time_s < 0.2) ++impacts;
     cleared_by_sphere += toi.sphere_cleared;
+    retested += toi.pairs_retested;
+    rewalked += toi.node_pairs_rewalked;
     ASSERT_TRUE(stays_apart(first, second, bodies, toi.time_s, 60, guaranteed_m)) << "trial " << trial;
     // Also over a horizon short enough for the capsule's bounding sphere alone to keep it off the walls
     // in some trials (the body-level advance, engine/collision.cpp).
@@ -145,6 +149,12 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   }
   EXPECT_GT(impacts, 10);
   EXPECT_GT(cleared_by_sphere, 10);  // the body-level path ran (33 of the calls)
+  // The later advancement iterations ran on what the first left open: the triangle pairs not yet clear to
+  // the horizon and the node pairs pruned only for the advance found so far (engine/collision.cpp).
+  ::testing::Test::RecordProperty("pairs_retested", static_cast<int>(retested));
+  ::testing::Test::RecordProperty("node_pairs_rewalked", static_cast<int>(rewalked));
+  EXPECT_GT(retested, 0u);
+  EXPECT_GT(rewalked, 0u);
 }
 
 // A wall sweeping into a resting capsule: a 3 m plate turning at 5 rad/s about its in-plane x axis, the

@@ -303,6 +303,20 @@ double safe_time_along(const Triangle& ta, const Triangle& tb, const Vec3& direc
                                                                     (motion.frame_spin + motion.spin_a)));
 }
 
+/// Triangle i of shape a and triangle j of b posed in a's frame, with their face normals there.
+struct PosedPair {
+  const Triangle& a;
+  const Vec3& normal_a;
+  const Triangle& b;
+  const Vec3& normal_b;
+};
+PosedPair posed_pair(const Shape& sa, collision_detail::PosedShape& posed_b, std::int32_t i, std::int32_t j) {
+  const Vec3* normal_b = nullptr;
+  const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
+  const auto si = static_cast<std::size_t>(i);
+  return {sa.triangles[si], sa.normals[si], tb, *normal_b};
+}
+
 /// Lower bound on the distance of triangles ta and tb from their planes: the gap between one triangle's
 /// plane and the other's vertices when all lie on one side (0 otherwise). Three dot products per side,
 /// against the exact distance's 6 point-triangle and 9 segment-segment tests.
@@ -382,15 +396,13 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
           const auto& nb = sb.nodes[static_cast<std::size_t>(ib)];
           for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
             for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) {
-              const Vec3* normal_b = nullptr;
-              const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
-              const Triangle& ta = sa.triangles[static_cast<std::size_t>(i)];
+              const auto [ta, normal_a, tb, normal_b] = posed_pair(sa, posed_b, i, j);
               // The edge axes reject far pairs here, once per rebuild; the contact search then goes from
               // the plane gap straight to the exact distance (nominal ATV-3 run 4 % faster). The time of
               // impact's lists, rebuilt at nearly every call while a body moves about (capsule in bay),
               // test them only where the face planes do not separate the pair (flush faces): elsewhere
               // they cost more than they save (bay case: collision time 0.063 -> 0.051 s per run).
-              const double gap_m = plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b);
+              const double gap_m = plane_gap(ta, normal_a, tb, normal_b);
               if (gap_m > band_m) continue;
               if ((edge_axes_everywhere || gap_m == 0.0) &&
                   collision_detail::edge_axes_separate(ta, tb, band_m))
@@ -448,10 +460,8 @@ bool touching_pairs(const Shape& sa, const Shape& sb, const RelativePose& pose, 
       near, sa, sb, pose, band_m, build_band_m, near_fat_m(band_m), capacity, reuse, use_near, false, false,
       stack, posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
       [&](std::int32_t i, std::int32_t j) {
-        const Vec3* normal_b = nullptr;
-        const Triangle& tb = posed_b.triangle(static_cast<std::size_t>(j), normal_b);
-        const Triangle& ta = sa.triangles[static_cast<std::size_t>(i)];
-        if (plane_gap(ta, sa.normals[static_cast<std::size_t>(i)], tb, *normal_b) > band_m) return;
+        const auto [ta, normal_a, tb, normal_b] = posed_pair(sa, posed_b, i, j);
+        if (plane_gap(ta, normal_a, tb, normal_b) > band_m) return;
         const double d = collision_detail::triangle_distance(ta, tb).distance_m;
         if (d > band_m) return;
         if (touching.size() == touching.capacity()) {
@@ -641,10 +651,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         const auto safe_time_of_pair = [&](std::int32_t i, std::int32_t j) {
           const auto si = static_cast<std::size_t>(i);
           const auto sj = static_cast<std::size_t>(j);
-          const Triangle& ta = sa.triangles[si];
-          const Vec3* posed_normal_b = nullptr;
-          const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
-          const Vec3& normal_b = *posed_normal_b;
+          const auto [ta, normal_a, tb, normal_b] = posed_pair(sa, impl_->posed_b, i, j);
           const double radius_a_m = sa.max_radius_m[si];
           const double radius_b_m = sb.max_radius_m[sj];
           const auto safe_along = [&](const Vec3& direction, double target_m) {
@@ -653,7 +660,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           // The face normals bound the safe time from below; with the free target first, the largest (a
           // touching pair's smaller target only lengthens the time). When that covers the horizon the pair
           // can neither hit nor shorten the advance: no touching lookup, no exact distance.
-          double bound = safe_along(sa.normals[si], free_target_m);
+          double bound = safe_along(normal_a, free_target_m);
           if (bound >= enough_s) return bound;
           bound = std::max(bound, safe_along(normal_b, free_target_m));
           if (bound >= enough_s) return bound;
@@ -666,7 +673,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
             if (found->second <= deep_m) return std::numeric_limits<double>::infinity();
             target_m = 0.5 * std::min(settings_.skin_m, found->second);
             tolerance_m = 0.5 * target_m;
-            bound = std::max(safe_along(sa.normals[si], target_m), safe_along(normal_b, target_m));
+            bound = std::max(safe_along(normal_a, target_m), safe_along(normal_b, target_m));
             if (bound >= enough_s) return bound;
           }
           // Triangles crossing each other's planes (no face-normal gap): an edge-edge direction may still
@@ -803,11 +810,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);
-            const Triangle& ta = sa.triangles[si];
-            const Vec3* posed_normal_b = nullptr;
-            const Triangle& tb = impl_->posed_b.triangle(sj, posed_normal_b);
-            const Vec3& normal_b = *posed_normal_b;
-            if (plane_gap(ta, sa.normals[si], tb, normal_b) > band_m) return;
+            const auto [ta, face_normal_a, tb, normal_b] = posed_pair(sa, impl_->posed_b, i, j);
+            if (plane_gap(ta, face_normal_a, tb, normal_b) > band_m) return;
             ++report.triangle_tests;
             const auto closest = collision_detail::triangle_distance(ta, tb);
             if (closest.distance_m > band_m) return;
@@ -834,17 +838,17 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                   return at != 0 && (at & features) == 0 &&
                          std::abs(normal_a.dot(face_normal)) < cos_internal;
                 };
-                is_ghost = ghost(on_a, ta, sa.features[si], sa.normals[si]) ||
+                is_ghost = ghost(on_a, ta, sa.features[si], face_normal_a) ||
                            ghost(on_b, tb, sb.features[sj], normal_b);
               } else if (interface) {
                 // A flush interface: opposed faces push apart along a's outward normal. Continuing faces
                 // and edge-on faces meet only along the cut's seams; their face normals (one per
                 // segment of a round cut) point along the interface, not across it.
-                if (sa.normals[si].dot(normal_b) > -cos_angle) return;
-                normal_a = sa.normals[si];
+                if (face_normal_a.dot(normal_b) > -cos_angle) return;
+                normal_a = face_normal_a;
               } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
                 const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
-                normal_a = sa.normals[si].dot(towards_b) >= 0.0 ? sa.normals[si] : Vec3(-sa.normals[si]);
+                normal_a = face_normal_a.dot(towards_b) >= 0.0 ? face_normal_a : Vec3(-face_normal_a);
               }
               std::vector<Contact>& list = is_ghost ? ghosts : candidates;
               if (list.size() == settings_.max_candidates) {

@@ -603,17 +603,18 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         if (near.calls_walking_trees >= kRetryCalls) near.walked = near.tested = 0;
         near.calls_walking_trees = 0;
       }
-      if (sphere_clear) {
-        // nothing within the contact band at the start
-      } else if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
-                                      swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
-                                      0.25 * settings_.margin_m, touching)) {
-        ++result.touching_reused;
-      } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
-                                 reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
-                                 settings_.max_candidates, settings_.reuse_near_pairs, use_near,
-                                 result.near_reused, impl_->stack, impl_->posed_b, touching)) {
-        result.overflow = true;
+      // A sphere clear by the contact band has nothing touching at the start (`touching` cleared above).
+      if (!sphere_clear) {
+        if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
+                                 swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
+                                 0.25 * settings_.margin_m, touching)) {
+          ++result.touching_reused;
+        } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
+                                   reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
+                                   settings_.max_candidates, settings_.reuse_near_pairs, use_near,
+                                   result.near_reused, impl_->stack, impl_->posed_b, touching)) {
+          result.overflow = true;
+        }
       }
       if (std::any_of(touching.begin(), touching.end(), [&](const auto& e) { return e.second <= deep_m; })) {
         ++result.deep_pairs;  // some triangles already meet: those pairs have no distance to advance on

@@ -179,8 +179,9 @@ TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
   }
 }
 
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): g on, e = 0, mu = 0 (step 868) and
-// mu = 0.5 (step 1330). E rises in a step without new contacts. The velocity solve never gains (at most
+// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): g on, e = 0, mu = 0 (step 1158) and
+// mu = 0.5 (step 1201; 868 and 1330 before the time of impact's active pairs moved the paths, 2026-12-21).
+// E rises in a step without new contacts. The velocity solve never gains (at most
 // +4e-15 J per solve); the gain is the split-impulse position projection. Diagnosed in an earlier version
 // on e = 0, mu = 0 (then step 1442): an icosahedron (0.5 kg) on an edge on the floor, leaning on a wall and
 // slumping at 3.7 cm/s. The floor carries sum(lambda)/dt = 4.15 N of its weight m g = 4.905 N (it is
@@ -203,7 +204,12 @@ TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxWit
 // (the projection, above); e = 0, mu = 0.5 at seeds 4 and 7; e = 0.5, mu = 0.5 at seed 8; e = 0.5, mu = 0
 // held energy but 6 draws had a solve end at the sweep cap. The session-start code (no restitution cap) run
 // on the nine cases then enabled from draws 1 to 15 passed only at 7: energy failed 5 times, convergence
-// (friction then asserted too) at 11 draws.
+// (friction then asserted too) at 11 draws. Measured 2026-12-21, after the time of impact's later
+// iterations began testing only the pairs still open (which moves every path): the same, except that e = 0,
+// mu = 0.5 now gains only at seed 7, and e = 0.5, mu = 0 gains at seeds 1, 4, 5, 6 and 8 (a solve ends at
+// the cap at 2, 3, 9 and 10). Every one of those gains is the projection's: in the failing steps of seeds
+// 1, 4 and 5 the velocity solve took 3.6e-5 to 4.1e-5 J and the projection added 3.7e-5 to 5.5e-5 J of
+// potential energy, with no new contact.
 TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxFromOtherDraws) {
   for (std::uint64_t seed = 1; seed <= 10; ++seed) {
     for (const double e : {0.0, 0.5, 1.0}) {

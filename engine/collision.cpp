@@ -732,14 +732,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           for (const auto& [i, j] : active) leaf(i, j);
           for (const auto& start : deferred) {
             if (hit) break;
-            collision_detail::traverse_nodes_from(
-                sa, sb, start, impl_->stack, impl_->posed_b, visit, [&](std::int32_t na, std::int32_t nb) {
-                  const auto& node_a = sa.nodes[static_cast<std::size_t>(na)];
-                  const auto& node_b = sb.nodes[static_cast<std::size_t>(nb)];
-                  for (std::int32_t i = node_a.first; i < node_a.first + node_a.count; ++i) {
-                    for (std::int32_t j = node_b.first; j < node_b.first + node_b.count; ++j) leaf(i, j);
-                  }
-                });
+            collision_detail::traverse_from(sa, sb, start, impl_->stack, impl_->posed_b, visit, leaf);
           }
         }
         std::swap(active, next_active);

@@ -140,26 +140,8 @@ class PosedShape {
   Vec3 translation_ = Vec3::Zero();
 };
 
-/// Depth-first traversal of the node pairs of two trees. `visit(node_a, node_b, lower_bound_distance)`
-/// returns false to prune the pair; `leaf_nodes(index_a, index_b)` is called for the unpruned pairs of
-/// leaves, and may read b's posed boxes and triangles from `posed_b`. The order is independent of the pose
-/// (the larger box in body axes is split). `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries;
-/// `posed_b` is reserved for b.
-template <class Visit, class LeafNodes>
-void traverse_nodes_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
-                         std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
-                         LeafNodes&& leaf_nodes);
-
-template <class Visit, class LeafNodes>
-void traverse_nodes(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
-                    std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
-                    LeafNodes&& leaf_nodes) {
-  posed_b.begin(b, rotation_AB, translation_AB);
-  traverse_nodes_from(a, b, {0, 0}, stack, posed_b, visit, leaf_nodes);
-}
-
-/// traverse_nodes below the node pair `start` (node indices of a and b), with `posed_b` already begun at
-/// the pose.
+/// traverse_nodes (below) from the node pair `start` (node indices of a and b) down, with `posed_b` already
+/// begun at the pose.
 template <class Visit, class LeafNodes>
 void traverse_nodes_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
                          std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
@@ -187,20 +169,42 @@ void traverse_nodes_from(const Shape& a, const Shape& b, std::array<std::int32_t
   }
 }
 
+/// Depth-first traversal of the node pairs of two trees. `visit(node_a, node_b, lower_bound_distance)`
+/// returns false to prune the pair; `leaf_nodes(index_a, index_b)` is called for the unpruned pairs of
+/// leaves, and may read b's posed boxes and triangles from `posed_b`. The order is independent of the pose
+/// (the larger box in body axes is split). `stack` is scratch of at least 2 (depth_a + depth_b) + 2 entries;
+/// `posed_b` is reserved for b.
+template <class Visit, class LeafNodes>
+void traverse_nodes(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
+                    std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+                    LeafNodes&& leaf_nodes) {
+  posed_b.begin(b, rotation_AB, translation_AB);
+  traverse_nodes_from(a, b, {0, 0}, stack, posed_b, visit, leaf_nodes);
+}
+
+/// traverse_nodes_from down to the triangles: `leaf(triangle_a, triangle_b)` for the triangle pairs below
+/// unpruned leaf pairs.
+template <class Visit, class Leaf>
+void traverse_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
+                   std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
+                   Leaf&& leaf) {
+  traverse_nodes_from(a, b, start, stack, posed_b, visit, [&](std::int32_t ia, std::int32_t ib) {
+    const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
+    const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
+    for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
+      for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
+    }
+  });
+}
+
 /// traverse_nodes down to the triangles: `leaf(triangle_a, triangle_b)` for the triangle pairs below
 /// unpruned leaf pairs.
 template <class Visit, class Leaf>
 void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
               std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
               Leaf&& leaf) {
-  traverse_nodes(a, b, rotation_AB, translation_AB, stack, posed_b, visit,
-                 [&](std::int32_t ia, std::int32_t ib) {
-                   const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
-                   const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
-                   for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
-                     for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
-                   }
-                 });
+  posed_b.begin(b, rotation_AB, translation_AB);
+  traverse_from(a, b, {0, 0}, stack, posed_b, visit, leaf);
 }
 
 }  // namespace breakup::engine::collision_detail

@@ -588,7 +588,6 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           ++result.sphere_cleared;
           continue;
         }
-        touching.clear();
       }
       // Near pairs pay where the walks test most of their entries: bodies resting on each other. Where a
       // walk prunes most of them with their node pairs (a body moving within reach of a wall: the list
@@ -603,8 +602,10 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
         if (near.calls_walking_trees >= kRetryCalls) near.walked = near.tested = 0;
         near.calls_walking_trees = 0;
       }
-      // A sphere clear by the contact band has nothing touching at the start (`touching` cleared above).
-      if (!sphere_clear) {
+      // A sphere clear by the contact band has nothing touching at the start.
+      if (sphere_clear) {
+        touching.clear();
+      } else {
         if (reuse_searched_pairs(impl_->searched_pairs, impl_->searched_touching, swap ? ib : ia,
                                  swap ? ia : ib, sa, sb, pose_now, deep_m, settings_.skin_m,
                                  0.25 * settings_.margin_m, touching)) {
@@ -732,7 +733,8 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           for (const auto& [i, j] : active) leaf(i, j);
           for (const auto& start : deferred) {
             if (hit) break;
-            collision_detail::traverse_from(sa, sb, start, impl_->stack, impl_->posed_b, visit, leaf);
+            collision_detail::traverse_nodes_from(sa, sb, start, impl_->stack, impl_->posed_b, visit,
+                                                  collision_detail::each_triangle_pair(sa, sb, leaf));
           }
         }
         std::swap(active, next_active);

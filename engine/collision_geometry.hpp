@@ -182,19 +182,17 @@ void traverse_nodes(const Shape& a, const Shape& b, const Mat3& rotation_AB, con
   traverse_nodes_from(a, b, {0, 0}, stack, posed_b, visit, leaf_nodes);
 }
 
-/// traverse_nodes_from down to the triangles: `leaf(triangle_a, triangle_b)` for the triangle pairs below
-/// unpruned leaf pairs.
-template <class Visit, class Leaf>
-void traverse_from(const Shape& a, const Shape& b, std::array<std::int32_t, 2> start,
-                   std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
-                   Leaf&& leaf) {
-  traverse_nodes_from(a, b, start, stack, posed_b, visit, [&](std::int32_t ia, std::int32_t ib) {
+/// traverse_nodes' `leaf_nodes` for a `leaf(triangle_a, triangle_b)` called on every triangle pair below an
+/// unpruned pair of leaves.
+template <class Leaf>
+auto each_triangle_pair(const Shape& a, const Shape& b, Leaf& leaf) {
+  return [&a, &b, &leaf](std::int32_t ia, std::int32_t ib) {
     const BvhNode& na = a.nodes[static_cast<std::size_t>(ia)];
     const BvhNode& nb = b.nodes[static_cast<std::size_t>(ib)];
     for (std::int32_t i = na.first; i < na.first + na.count; ++i) {
       for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) leaf(i, j);
     }
-  });
+  };
 }
 
 /// traverse_nodes down to the triangles: `leaf(triangle_a, triangle_b)` for the triangle pairs below
@@ -203,8 +201,7 @@ template <class Visit, class Leaf>
 void traverse(const Shape& a, const Shape& b, const Mat3& rotation_AB, const Vec3& translation_AB,
               std::vector<std::array<std::int32_t, 2>>& stack, PosedShape& posed_b, Visit&& visit,
               Leaf&& leaf) {
-  posed_b.begin(b, rotation_AB, translation_AB);
-  traverse_from(a, b, {0, 0}, stack, posed_b, visit, leaf);
+  traverse_nodes(a, b, rotation_AB, translation_AB, stack, posed_b, visit, each_triangle_pair(a, b, leaf));
 }
 
 }  // namespace breakup::engine::collision_detail

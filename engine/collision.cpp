@@ -87,6 +87,8 @@ struct CollisionWorld::Impl {
   mutable std::vector<CollisionBody>
       accelerating;  ///< resting_forces: bodies with accelerations as velocities
   mutable std::vector<double> least_acceleration;  ///< resting_forces: per resting contact [m/s^2]
+  mutable std::vector<collision_detail::ContactSolver::FrictionTarget>
+      friction_targets;           ///< resting_forces: per resting contact (accelerations: m/s^2, O axes)
   mutable std::vector<int> host;  ///< resting_forces: per body, the body its wrench turns with
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
@@ -822,8 +824,12 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             const auto add = [&](const Vec3& on_a, const Vec3& on_b, double distance_m) {
               Vec3 normal_a;
               bool is_ghost = false;
+              Contact::NormalSource source = Contact::NormalSource::face_a;
               if (distance_m > meet_m) {
                 normal_a = (on_b - on_a) / distance_m;
+                if (collision_detail::feature_of(on_a, ta) != 0)
+                  source = collision_detail::feature_of(on_b, tb) == 0 ? Contact::NormalSource::face_b
+                                                                       : Contact::NormalSource::edges;
                 // Ghost contact (reference/collision.md §1.1, internal edges): the closest point lies on an
                 // internal edge or vertex of a nearly flat region and the direction leans out of the face's
                 // normal cone, towards a neighbouring face that is at least as close and gives the true
@@ -859,6 +865,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               contact.separation_m = distance_m - settings_.skin_m;
               contact.triangle_a = sa.original[si];
               contact.triangle_b = sb.original[sj];
+              contact.normal_source = source;
               list.push_back(contact);
             };
             add(closest.on_a, closest.on_b, closest.distance_m);
@@ -974,9 +981,17 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
 }
 
 SolveReport CollisionWorld::resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts,
-                                    double dt_s) const {
-  return impl_->solver.solve(settings_, bodies, contacts, dt_s);
+                                    double dt_s, std::span<const BodyAcceleration> accelerations) const {
+  return impl_->solver.solve(settings_, bodies, contacts, dt_s, {}, {}, accelerations);
 }
+
+namespace {
+/// [m/s] slips up to this are the drift of a sticking contact (rounding and unconverged sweeps leave
+/// 1e-11 to 1e-8 m/s, and a box's four points slip in different directions): friction may push either way
+/// while stopping them, doing at most mu F 1e-6 m/s dt / 2 of work, 1.3e-9 J at 5 N, mu 0.5 and 1 ms.
+/// Above it friction never pushes along the slip.
+constexpr double kRealSlip_m_s = 1e-6;
+}  // namespace
 
 RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodies,
                                              std::span<const Contact> contacts,
@@ -991,30 +1006,48 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
   const double opening_limit_m_s = settings_.slop_m / dt_s;
   impl_->resting.clear();
   impl_->least_acceleration.clear();
+  impl_->friction_targets.clear();
   for (const Contact& contact : contacts) {
     if (contact.separation_m > 0.0) continue;
     const CollisionBody& a = bodies[static_cast<std::size_t>(contact.body_a)];
     const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
     const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);
-    if (contact.normal_O.dot(v_rel) > opening_limit_m_s) continue;
-    // The separation d = n.(p_b - p_a) of the contact points, n turning with body a, has d'' = n.(a_b +
-    // alpha_b x r_b - a_a - alpha_a x r_a) + c at contact, with the velocity terms c = n.(w_b x (w_b x r_b)
-    // - w_a x (w_a x r_a)) + 2 (w_a x n).v_rel (centripetal, and the normal turning, which enters twice:
-    // d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first 0 at contact; Baraff 1994).
-    // The forces keep n.(...) >= -c: where c > 0 the motion itself parts the points (a pair spinning apart
-    // needs no force), where c < 0 (a body carried round by a spinning host, pressed outwards) they supply
-    // the centripetal force. That force must turn with the host over the step (BodyWrench): held fixed in
-    // O it keeps pushing along its step-start direction and does work (a capsule tumbled at 100 deg/s in a
-    // closed box gained 3.6 times its energy in 200 s at e = 0 that way).
+    const double opening_m_s = contact.normal_O.dot(v_rel);
+    if (opening_m_s > opening_limit_m_s) continue;
+    // The separation d = n.(p_b - p_a) of the contact points has d'' = n.(a_b + alpha_b x r_b - a_a -
+    // alpha_a x r_a) + c at contact, with the velocity terms c = n.(w_b x (w_b x r_b) - w_a x (w_a x r_a))
+    // + 2 n'.v_rel: centripetal, and the normal turning with the body whose face it is (n' = w x n), which
+    // enters twice (d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first 0 at contact;
+    // Baraff 1994). Where c > 0 the motion itself parts the points (a pair spinning apart needs less
+    // force). Where c < 0 the forces would supply it, which is right for a pair moving together at the
+    // contact (a body carried round by a spinning host, pressed outwards). But a held force acts at fixed
+    // points of each body and turns with the host, while a sliding contact's point moves: it then does
+    // work -F n'.v_rel dt^2 / 2 besides F (d(dt) - d(0)), positive where the turning presses the pair
+    // together (e = 0 fragments in a closed box without gravity gained up to 3.5e-3 J in a step). So on a
+    // slipping contact c only lowers the force; what it presses is left to the next step's impulses.
+    // The held work is F (d(dt) - d(0)) = F (d' dt + d'' dt^2 / 2) otherwise: a pair opening at d' = v_n > 0
+    // is held only as far as it would close again by the step's end, d'' >= -2 v_n / dt, and then exactly
+    // to its starting separation (held to d'' >= 0 instead, the force pushed opening pairs apart: +1.2e-4 J
+    // in a step). Friction aims to stop the slip within the step and, on a real slip, never pushes along
+    // it (FrictionTarget); holding the tangential acceleration at 0 instead, it pushed sliding fragments
+    // along their slip and gained up to 1e-4 J per step. The wrench turns with the host over the step
+    // (BodyWrench): held fixed in O a centripetal force keeps its step-start direction and does work (a
+    // capsule tumbled at 100 deg/s in a closed box gained 3.6 times its energy in 200 s at e = 0 that way).
     const Vec3 w_a = a.q_OB * a.omega_B_rad_s;
     const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
     const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
     const Vec3 r_b = contact.point_O_m - b.r_BO_O_m;
+    const Vec3& w_n = contact.normal_source == Contact::NormalSource::face_b ? w_b : w_a;
+    const Vec3 n_dot = w_n.cross(contact.normal_O);
     const double velocity_terms_m_s2 =
-        contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) +
-        2.0 * w_a.cross(contact.normal_O).dot(v_rel);
+        contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) + 2.0 * n_dot.dot(v_rel);
+    const Vec3 slip_m_s = v_rel - opening_m_s * contact.normal_O;
+    const bool slipping = slip_m_s.norm() > kRealSlip_m_s;
     impl_->resting.push_back(contact);
-    impl_->least_acceleration.push_back(-velocity_terms_m_s2);
+    impl_->least_acceleration.push_back(
+        -(slipping ? std::max(velocity_terms_m_s2, 0.0) : velocity_terms_m_s2) -
+        2.0 * std::max(opening_m_s, 0.0) / dt_s);
+    impl_->friction_targets.push_back({-slip_m_s / dt_s, slipping});
   }
   report.contacts = impl_->resting.size();
   if (impl_->resting.empty()) return report;
@@ -1025,8 +1058,8 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     accelerating[i].omega_B_rad_s = accelerations[i].alpha_B_rad_s2;
   }
   // With least values given, the solve has no bounce, no stabilisation and no position projection.
-  const SolveReport solved =
-      impl_->solver.solve(settings_, accelerating, impl_->resting, 1.0, impl_->least_acceleration);
+  const SolveReport solved = impl_->solver.solve(settings_, accelerating, impl_->resting, 1.0,
+                                                 impl_->least_acceleration, impl_->friction_targets);
   report.iterations = solved.iterations;
   report.converged = solved.converged;
   // Each body's host: the largest body among it and those it rests on (the lower index among equals).

@@ -112,6 +112,11 @@ struct Contact {
   double separation_m = 0.0;      ///< [m] triangle distance minus skin; negative = penetration
   std::uint32_t triangle_a = 0;   ///< triangle of body_a's mesh (index in the mesh given to add_body)
   std::uint32_t triangle_b = 0;   ///< triangle of body_b's mesh
+  /// Where the normal comes from, so whose rotation turns it: the face of triangle_a (a point of b over
+  /// it; meeting triangles; interfaces), the face of triangle_b (a point of a over it), or neither (edge
+  /// against edge, or a vertex off both faces: the normal joins the closest points and turns with both).
+  enum class NormalSource : std::uint8_t { face_a, face_b, edges };
+  NormalSource normal_source = NormalSource::face_a;
 };
 
 /// Counters of one find_contacts call.
@@ -135,6 +140,8 @@ struct SolveReport {
   bool converged = false;          ///< tolerance reached within max_iterations
   int restitution_capped = 0;      ///< [-] impact islands whose restitution was lowered from e so that
                                    ///< the impact adds no kinetic energy (unconverged impulses)
+  int projection_work_paid = 0;    ///< [-] islands that paid the projection's work from their motion
+  double projection_work_J = 0.0;  ///< [J] kinetic energy those islands gave up for it
 };
 
 /// What moves a body apart from its contacts: its acceleration from aerodynamics, gravity and the frame.
@@ -199,7 +206,11 @@ class CollisionWorld {
   /// 1, which Newton's per-contact law -e v_n inside the LCP does not guarantee). Baumgarte raises the target
   /// to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate pseudo-velocity LCP
   /// and moves the poses by it. Modifies velocities (and poses for split impulse).
-  SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s) const;
+  /// `accelerations`, one per body (or empty), is what accelerates the bodies besides their contacts
+  /// (gravity, loads, frame): the split-impulse projection's work against it is taken from the island's
+  /// kinetic energy where the island has it (ContactSolver::pay_projection_work).
+  SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s,
+                      std::span<const BodyAcceleration> accelerations = {}) const;
 
   /// Contact forces that hold resting contacts over the next step dt_s, called after resolve. A contact is
   /// resting when it touches (separation <= 0) and its normal velocity, `bodies` as resolve left them, would

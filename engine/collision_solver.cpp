@@ -169,13 +169,29 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
         if (!friction) continue;
         // Coulomb friction: both tangential impulses from the same velocities, then clamped to the disc
         // mu lambda_n.
-        double t1 = row.lambda_tangent_1 - relative_velocity(row, motion, row.tangent_1) / row.k_tangent_1;
-        double t2 = row.lambda_tangent_2 - relative_velocity(row, motion, row.tangent_2) / row.k_tangent_2;
+        double t1 =
+            row.lambda_tangent_1 -
+            (relative_velocity(row, motion, row.tangent_1) - row.tangent_target_1_m_s) / row.k_tangent_1;
+        double t2 =
+            row.lambda_tangent_2 -
+            (relative_velocity(row, motion, row.tangent_2) - row.tangent_target_2_m_s) / row.k_tangent_2;
         const double limit = settings.friction * row.lambda;
         const double length = std::hypot(t1, t2);
         if (length > limit) {
           t1 *= limit / length;
           t2 *= limit / length;
+        }
+        // One-sided (resting_forces, a real slip to stop within the step): friction never pushes along
+        // the slip, which would do work; it keeps to the half of the disc on the target's side.
+        const double target_length = std::hypot(row.tangent_target_1_m_s, row.tangent_target_2_m_s);
+        if (row.one_sided_friction && target_length > 0.0) {
+          const double d1 = row.tangent_target_1_m_s / target_length;
+          const double d2 = row.tangent_target_2_m_s / target_length;
+          const double along = t1 * d1 + t2 * d2;
+          if (along < 0.0) {
+            t1 -= along * d1;
+            t2 -= along * d2;
+          }
         }
         const double c1 = t1 - row.lambda_tangent_1;
         const double c2 = t2 - row.lambda_tangent_2;
@@ -209,12 +225,84 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
   return iteration;
 }
 
+// The projection moves the poses by pseudo-velocities and leaves the velocities alone, but it moves bodies
+// against what accelerates them, and that work -sum m a.dr is potential energy. For a body sliding or
+// resting on a face it returns what the step's sag took (the velocity solve removes the approach the sag
+// left, the projection lifts the body back): the island's E = KE + PE is unchanged. A fragment slumping
+// against a wall, its floor carrying only part of its weight, is lifted against all of it: E rose by up to
+// 4e-8 E0 per step for e = 0 fragments in a closed box with gravity (reference/collision.md §3 #5). So
+// each island pays what its resolve would add, projection work plus the velocity solve's change of kinetic
+// energy, from its kinetic energy relative to its reference velocity, scaling the relative velocities and
+// rates by sqrt(1 - excess / kinetic): momentum and the direction of the motion kept. A body at rest that
+// is pushed out (placed deep, or newly penetrating) has nothing to pay with: that push adds at most
+// m a (depth - slop), as collision.md §3 #5 allows per new contact.
+double ContactSolver::kinetic_energy(const Motion& m, const Vec3& v_m_s) {
+  if (m.inverse_mass == 0.0) return 0.0;
+  const Mat3 inertia = m.inverse_inertia.isZero(0.0) ? Mat3::Zero() : Mat3(m.inverse_inertia.inverse());
+  return 0.5 * v_m_s.squaredNorm() / m.inverse_mass + 0.5 * m.omega.dot(inertia * m.omega);
+}
+
+void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
+                                        std::span<const BodyAcceleration> accelerations, double dt_s,
+                                        SolveReport& report) {
+  island_motion_.assign(bodies.size(), IslandMotion{});
+  const auto moves = [&](std::size_t i) { return pseudo_[i].inverse_mass > 0.0; };
+  for (const Row& row : rows_) {
+    // an island touching a body of infinite mass moves relative to it (at rest in O)
+    for (const auto& [self, other] : {std::pair{row.a, row.b}, std::pair{row.b, row.a}}) {
+      if (moves(static_cast<std::size_t>(self)) && !moves(static_cast<std::size_t>(other)))
+        island_motion_[static_cast<std::size_t>(island_of(self))].anchored = true;
+    }
+  }
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (!moves(i)) continue;
+    const double mass_kg = 1.0 / pseudo_[i].inverse_mass;
+    IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
+    island.projection_work_J -= mass_kg * accelerations[i].a_O_m_s2.dot(pseudo_[i].v) * dt_s;
+    island.velocity_solve_J += kinetic_energy(motion_[i], motion_[i].v) - entry_kinetic_J_[i];
+    island.momentum_kg_m_s += mass_kg * motion_[i].v;
+    island.mass_kg += mass_kg;
+  }
+  const auto reference = [](const IslandMotion& island) -> Vec3 {
+    return island.anchored ? Vec3::Zero() : Vec3(island.momentum_kg_m_s / island.mass_kg);
+  };
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (!moves(i)) continue;
+    IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
+    island.kinetic_J += kinetic_energy(motion_[i], motion_[i].v - reference(island));
+  }
+  const auto excess = [](const IslandMotion& island) {
+    return island.projection_work_J + island.velocity_solve_J;
+  };
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (!moves(i)) continue;
+    const IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
+    if (!(excess(island) > 0.0) || !(island.kinetic_J > 0.0)) continue;
+    const double scale = std::sqrt(std::max(0.0, 1.0 - excess(island) / island.kinetic_J));
+    const Vec3 v_ref = reference(island);
+    bodies[i].v_BO_O_m_s = v_ref + scale * (motion_[i].v - v_ref);
+    bodies[i].omega_B_rad_s *= scale;
+  }
+  for (std::size_t root = 0; root < bodies.size(); ++root) {
+    const IslandMotion& island = island_motion_[root];
+    if (excess(island) > 0.0 && island.kinetic_J > 0.0) {
+      ++report.projection_work_paid;
+      report.projection_work_J += std::min(excess(island), island.kinetic_J);
+    }
+  }
+}
+
 SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<CollisionBody> bodies,
                                  std::span<const Contact> contacts, double dt_s,
-                                 std::span<const double> least_normal_velocity_m_s) {
+                                 std::span<const double> least_normal_velocity_m_s,
+                                 std::span<const FrictionTarget> friction_targets,
+                                 std::span<const BodyAcceleration> accelerations) {
+  assert(accelerations.empty() || accelerations.size() == bodies.size());
   assert(least_normal_velocity_m_s.empty() || least_normal_velocity_m_s.size() == contacts.size());
+  assert(friction_targets.empty() || friction_targets.size() == contacts.size());
   SolveReport report;
   motion_.clear();
+  entry_kinetic_J_.clear();
   for (const CollisionBody& body : bodies) {
     const Mat3 rotation = body.q_OB.toRotationMatrix();
     Motion m;
@@ -224,6 +312,7 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     m.inverse_inertia =
         body.enabled ? Mat3(rotation * body.inverse_inertia_B * rotation.transpose()) : Mat3::Zero();
     motion_.push_back(m);
+    if (!accelerations.empty()) entry_kinetic_J_.push_back(kinetic_energy(m, m.v));
   }
   const bool baumgarte = settings.stabilisation == ContactSettings::Stabilisation::baumgarte;
   rows_.clear();
@@ -271,6 +360,11 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
       row.tangent_2 = row.normal.cross(row.tangent_1);
       row.k_tangent_1 = effective(row.tangent_1);
       row.k_tangent_2 = effective(row.tangent_2);
+      if (!friction_targets.empty()) {
+        row.tangent_target_1_m_s = friction_targets[index].tangential_m_s.dot(row.tangent_1);
+        row.tangent_target_2_m_s = friction_targets[index].tangential_m_s.dot(row.tangent_2);
+        row.one_sided_friction = friction_targets[index].one_sided;
+      }
     }
     rows_.push_back(row);
   }
@@ -425,6 +519,7 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     bodies[i].r_BO_O_m = moved.r_BO_O_m;
     bodies[i].q_OB = moved.q_OB;
   }
+  if (!accelerations.empty()) pay_projection_work(bodies, accelerations, dt_s, report);
   return report;
 }
 

@@ -21,11 +21,24 @@ class ContactSolver {
   /// Sizes the scratch for up to `contacts` contacts among `bodies` bodies.
   void reserve(std::size_t contacts, std::size_t bodies);
 
+  /// Friction's aim for one contact in resting_forces' solve (accelerations for velocities): the relative
+  /// tangential value it drives towards instead of 0 (O axes, normal part ignored) and whether it may only
+  /// push towards it (the half of its disc on the target's side: it never pushes along a real slip).
+  struct FrictionTarget {
+    Vec3 tangential_m_s = Vec3::Zero();
+    bool one_sided = false;
+  };
+
   /// `least_normal_velocity_m_s`, when given (one per contact), replaces every row's target: no bounce, no
-  /// stabilisation (resting_forces, where the "velocities" are accelerations).
+  /// stabilisation (resting_forces, where the "velocities" are accelerations); `friction_targets` (one per
+  /// contact, or empty: 0, both sides) then sets friction's aim.
+  /// `accelerations` (one per body, or empty: none): what the bodies are under, against which the
+  /// split-impulse projection does work (paid from the island's kinetic energy, see the .cpp).
   SolveReport solve(const ContactSettings& settings, std::span<CollisionBody> bodies,
                     std::span<const Contact> contacts, double dt_s,
-                    std::span<const double> least_normal_velocity_m_s = {});
+                    std::span<const double> least_normal_velocity_m_s = {},
+                    std::span<const FrictionTarget> friction_targets = {},
+                    std::span<const BodyAcceleration> accelerations = {});
 
  private:
   struct Row {
@@ -42,8 +55,11 @@ class ContactSolver {
     double target_m_s =
         0.0;  ///< [m/s] least normal velocity after the compression solve (<= 0 unless Baumgarte)
     bool bounces = false;  ///< approaching faster than the threshold and closing within the step (e > 0)
-    double push_target_m_s = 0.0;  ///< [m/s] least normal pseudo-velocity (split impulse)
-    double lambda = 0.0;           ///< [N s] accumulated normal impulse
+    double push_target_m_s = 0.0;       ///< [m/s] least normal pseudo-velocity (split impulse)
+    double tangent_target_1_m_s = 0.0;  ///< [m/s] tangential velocities friction aims at (0 but for
+    double tangent_target_2_m_s = 0.0;  ///< resting_forces)
+    bool one_sided_friction = false;    ///< friction only towards the tangential target (FrictionTarget)
+    double lambda = 0.0;                ///< [N s] accumulated normal impulse
     double lambda_tangent_1 = 0.0;
     double lambda_tangent_2 = 0.0;
     Vec3 velocity_before_m_s = Vec3::Zero();  ///< [m/s] contact velocity of b relative to a before the solve
@@ -76,6 +92,9 @@ class ContactSolver {
   void solve_block(const Block& block, std::vector<Motion>& motion, bool push);
 
   int island_of(int body);
+  /// After the projection: each island's work against `external_a` taken from its kinetic energy.
+  void pay_projection_work(std::span<CollisionBody> bodies, std::span<const BodyAcceleration> accelerations,
+                           double dt_s, SolveReport& report);
 
   std::vector<Row> rows_;
   std::vector<Block> blocks_;
@@ -95,6 +114,21 @@ class ContactSolver {
     double restitution = 0.0;
   };
   std::vector<IslandEnergy> island_energy_;
+  /// Per island root: the projection's work against the external accelerations, the island's kinetic
+  /// energy relative to its reference velocity (that of its centre of mass, or 0 where it touches a body
+  /// of infinite mass) and its momentum and mass for that velocity.
+  struct IslandMotion {
+    double projection_work_J = 0.0;
+    double velocity_solve_J = 0.0;  ///< [J] change of kinetic energy over the velocity solve
+    double kinetic_J = 0.0;
+    Vec3 momentum_kg_m_s = Vec3::Zero();
+    double mass_kg = 0.0;
+    bool anchored = false;
+  };
+  std::vector<IslandMotion> island_motion_;
+  std::vector<double> entry_kinetic_J_;  ///< [J] per body, before the solve (when paying the projection)
+  /// [J] of a body moving at v_m_s and its rate (0 for infinite mass)
+  static double kinetic_energy(const Motion& m, const Vec3& v_m_s);
 };
 
 }  // namespace breakup::engine::collision_detail

@@ -735,11 +735,12 @@ void release_held_contacts(State& state, Workspace& workspace) {
   }
 }
 
-// Resting-contact forces for the coming step (CollisionWorld::resting_forces) on the contacts
-// resolve_contacts just resolved: each body's acceleration from everything else is its derivative now (with
-// the shadow flags of the last step, as the resolve's impulses were), evaluated for the bodies in touching
-// contacts only.
-void hold_resting_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
+// What accelerates each body in a touching contact besides its contacts: its derivative now (with the shadow
+// flags of the last step, as the resolve's impulses are), into buffers.accelerations (zero for the others).
+// The resolve's projection is paid against them, and the resting forces hold against them. Their aero loads
+// count as aerodynamics, not as the collision phase the call sits in. False when nothing touches.
+bool touching_accelerations(const Model& model, const State& state, Workspace& workspace) {
+  const auto start = std::chrono::steady_clock::now();
   CollisionBuffers& buffers = workspace.collision_buffers();
   StageBuffers& b = workspace.stages();
   const std::size_t n = state.bodies.size();
@@ -753,7 +754,7 @@ void hold_resting_contacts(const Model& model, State& state, Workspace& workspac
     touching[static_cast<std::size_t>(contact.body_b)] = 1;
     any_touching = true;
   }
-  if (!any_touching) return;
+  if (!any_touching) return false;
   for (std::size_t i = 0; i < n; ++i) {
     if (!touching[i] || !buffers.bodies[i].enabled) continue;
     const BodyState& body = state.bodies[i];
@@ -765,6 +766,18 @@ void hold_resting_contacts(const Model& model, State& state, Workspace& workspac
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
     buffers.accelerations[i].alpha_B_rad_s2 = dy.segment<3>(10);
   }
+  // The caller's collision timer runs through this; the loads are in aero_s already.
+  workspace.phase_times.collision_s -=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+// Resting-contact forces for the coming step (CollisionWorld::resting_forces) on the contacts
+// resolve_contacts just resolved, against touching_accelerations (taken before that resolve: the impulses
+// change the loads by ~dv/v, 1e-4 at orbital speed).
+void hold_resting_contacts(State& state, Workspace& workspace, double dt_s) {
+  CollisionBuffers& buffers = workspace.collision_buffers();
+  const std::size_t n = state.bodies.size();
   const PhaseTimer timer(workspace.phase_times.collision_s);
   const std::span<const CollisionBody> bodies(buffers.bodies.data(), n);
   const RestingReport held = workspace.collision_world().resting_forces(
@@ -811,7 +824,11 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   drop_parted_interfaces(workspace, workspace.collision_world().interface_pairs_within_band(),
                          found.overflow);
   if (buffers.contacts.empty()) return false;
-  const SolveReport solved = workspace.collision_world().resolve(bodies, buffers.contacts, dt_s);
+  const bool touching = touching_accelerations(model, state, workspace);
+  const SolveReport solved = workspace.collision_world().resolve(
+      bodies, buffers.contacts, dt_s,
+      touching ? std::span<const BodyAcceleration>(buffers.accelerations.data(), state.bodies.size())
+               : std::span<const BodyAcceleration>{});
   ++counters.contact_steps;
   counters.contacts += buffers.contacts.size();
   counters.pgs_iterations += static_cast<std::uint64_t>(solved.iterations);
@@ -880,7 +897,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
     resolved = resolve_contacts(model, state, workspace, contact_dt_s);
   }
   if (resolved && model.collision.contact.hold_resting_contacts)
-    hold_resting_contacts(model, state, workspace, contact_dt_s);
+    hold_resting_contacts(state, workspace, contact_dt_s);
 
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
   bool flags_changed = false;

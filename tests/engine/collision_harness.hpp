@@ -1,7 +1,9 @@
 #pragma once
 // Test harness for the collision suites: meshes (capsule, plate, subdivided box) and a local-frame
 // rigid-body stepper in the order the engine uses: free flight (constant gravity, exact ballistic;
-// rotation at constant body rate, as advance_pose) clipped at the time of impact -> contacts -> resolve.
+// rotation at constant body rate, as advance_pose; under the held resting-contact wrench, integrated)
+// clipped at the time of impact -> contacts -> resolve (its projection paid against gravity) -> resting
+// forces held over the next flight.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -146,7 +148,9 @@ inline std::uint64_t state_hash(const std::vector<CollisionBody>& bodies) {
 
 /// The stepper. Counters accumulate over all steps.
 struct Stepper {
-  explicit Stepper(const ContactSettings& s) : world(s) { contacts.reserve(s.max_contacts); }
+  explicit Stepper(const ContactSettings& s) : world(s), hold_resting_contacts(s.hold_resting_contacts) {
+    contacts.reserve(s.max_contacts);
+  }
 
   engine::CollisionWorld world;
   std::vector<CollisionBody> bodies;
@@ -159,6 +163,11 @@ struct Stepper {
   int unconverged = 0;  ///< velocity solves that ended at the iteration cap
   bool overflow = false;
   double max_penetration_m = 0.0;
+  /// Hold the engine's resting-contact forces over each flight (ContactSettings::hold_resting_contacts, as
+  /// the engine's step does); false: impulses alone.
+  bool hold_resting_contacts = true;
+  std::vector<engine::BodyWrench> held;  ///< per body, over the coming flight
+  std::size_t resting_contacts = 0;      ///< resting contacts held, summed over the holds
   std::size_t near_reused = 0;  ///< tree walks of the queries served by near pairs (ToiResult, ContactReport)
   /// Called after every resolve with the velocities before it (for per-impact checks).
   std::function<void(const std::vector<CollisionBody>& before, const std::vector<CollisionBody>& after)>
@@ -170,7 +179,12 @@ struct Stepper {
   }
 
   void fly(double h) {
-    for (auto& b : bodies) {
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      CollisionBody& b = bodies[i];
+      if (i < held.size() && !(held[i].force_O_N.isZero(0.0) && held[i].moment_O_Nm.isZero(0.0))) {
+        fly_held(b, held[i], h);
+        continue;
+      }
       if (b.inverse_mass_1_kg > 0.0) {
         // r += v0 h + g h^2 / 2 and v += g h; advance_pose then adds (v0 + g h) h, hence the - g h^2 / 2.
         b.v_BO_O_m_s += gravity_m_s2 * h;
@@ -178,6 +192,67 @@ struct Stepper {
       }
       engine::advance_pose(b, h);
     }
+  }
+
+  /// Free flight under gravity and a held resting-contact wrench turning at its rate (BodyWrench), as the
+  /// engine's step holds it: r' = v, v' = g + F(t)/m, q' = q omega_B / 2, omega_B' = I^-1 M_B(t) (no
+  /// gyroscopic term, as the free flight's constant body rate, so that the kinetic energy changes by the
+  /// wrench's power alone). Sixteen classical RK4 steps of h/16.
+  void fly_held(CollisionBody& b, const engine::BodyWrench& wrench, double h) {
+    struct Rates {
+      Vec3 dr, dv;
+      Eigen::Vector4d dq;
+      Vec3 dw;
+    };
+    const double rate = wrench.turn_rate_O_rad_s.norm();
+    const auto turned = [&](const Vec3& x, double t) -> Vec3 {
+      if (rate * t == 0.0) return x;
+      return Eigen::AngleAxisd(rate * t, wrench.turn_rate_O_rad_s / rate) * x;
+    };
+    const auto rates = [&](double t, const Vec3& v, const Eigen::Vector4d& q, const Vec3& w) {
+      const Eigen::Quaterniond attitude(q(0), q(1), q(2), q(3));
+      const Eigen::Quaterniond spin = attitude * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
+      return Rates{v, gravity_m_s2 + b.inverse_mass_1_kg * turned(wrench.force_O_N, t),
+                   0.5 * Eigen::Vector4d(spin.w(), spin.x(), spin.y(), spin.z()),
+                   b.inverse_inertia_B * (attitude.normalized().conjugate() * turned(wrench.moment_O_Nm, t))};
+    };
+    constexpr int kStages = 16;
+    const double s = h / kStages;
+    Vec3 r = b.r_BO_O_m, v = b.v_BO_O_m_s, w = b.omega_B_rad_s;
+    Eigen::Vector4d q(b.q_OB.w(), b.q_OB.x(), b.q_OB.y(), b.q_OB.z());
+    for (int k = 0; k < kStages; ++k) {
+      const double t = k * s;
+      const Rates k1 = rates(t, v, q, w);
+      const Rates k2 = rates(t + s / 2, v + s / 2 * k1.dv, q + s / 2 * k1.dq, w + s / 2 * k1.dw);
+      const Rates k3 = rates(t + s / 2, v + s / 2 * k2.dv, q + s / 2 * k2.dq, w + s / 2 * k2.dw);
+      const Rates k4 = rates(t + s, v + s * k3.dv, q + s * k3.dq, w + s * k3.dw);
+      r += s / 6 * (k1.dr + 2 * k2.dr + 2 * k3.dr + k4.dr);
+      v += s / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
+      q += s / 6 * (k1.dq + 2 * k2.dq + 2 * k3.dq + k4.dq);
+      w += s / 6 * (k1.dw + 2 * k2.dw + 2 * k3.dw + k4.dw);
+    }
+    b.r_BO_O_m = r;
+    b.v_BO_O_m_s = v;
+    b.q_OB = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
+    b.omega_B_rad_s = w;
+  }
+
+  /// What accelerates the bodies besides their contacts: gravity, on the bodies of finite mass.
+  std::vector<engine::BodyAcceleration> accelerations() const {
+    std::vector<engine::BodyAcceleration> out(bodies.size());
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      if (bodies[i].inverse_mass_1_kg > 0.0) out[i].a_O_m_s2 = gravity_m_s2;
+    }
+    return out;
+  }
+
+  /// The engine's resting-contact forces for the coming step (CollisionWorld::resting_forces), under
+  /// gravity, on the contacts just resolved; none where there are none.
+  void hold(double dt) {
+    held.assign(bodies.size(), engine::BodyWrench{});
+    if (!hold_resting_contacts || contacts.empty()) return;
+    const engine::RestingReport report = world.resting_forces(bodies, contacts, accelerations(), dt, held);
+    resting_contacts += report.contacts;
   }
 
   void step(double dt) {
@@ -193,7 +268,7 @@ struct Stepper {
       if (!contacts.empty()) {
         std::vector<CollisionBody> before;
         if (on_resolve) before = bodies;
-        const auto solved = world.resolve(bodies, contacts, dt);
+        const auto solved = world.resolve(bodies, contacts, dt, accelerations());
         ++resolves;
         max_pgs_iterations = std::max(max_pgs_iterations, solved.iterations);
         all_converged = all_converged && solved.converged;
@@ -201,6 +276,7 @@ struct Stepper {
         max_penetration_m = std::max(max_penetration_m, solved.max_penetration_m);
         if (on_resolve) on_resolve(before, bodies);
       }
+      hold(dt);
       if (toi.body_a < 0) return;
     }
     ADD_FAILURE() << "step needed more than 64 impacts";

@@ -173,14 +173,16 @@ TEST(CollisionResting, BodyCarriedRoundBySpinningHostGetsItsCentripetalForce) {
   EXPECT_EQ(held.wrenches[1].turn_rate_O_rad_s, Vec3(0, 0, w));  // turns with the bay
 }
 
-TEST(CollisionResting, BodySlidingOnATiltingPlateFeelsTheTurningNormalTwice) {
+TEST(CollisionResting, BodySlidingOnATiltingPlateIsHeldLessWhereTheTurningNormalPartsIt) {
   // A square pyramid stands on its apex on a plate that tilts about the x axis through the apex at w
   // (kinematic: no mass), and slides along y at u. With the normal n(t) = z - w t y and p_b - p_a = u t y,
   // the separation d = n.(p_b - p_a) = -w u t^2 has d'' = 2 (w x n).v_rel = -2 w u: the normal's turning
   // enters twice (Baraff's d'' = n''.(p_b - p_a) + 2 n'.(v_b - v_a) + n.(a_b - a_a), the first term 0 at
-  // contact). Pushed onto the plate at p, the pyramid then needs m max(0, p + 2 w u): less for u < 0 (the
-  // tilt parts it), more for u > 0 (the plate tilts into it). The apex lies within the skin of the axis, so
-  // the plate's centripetal terms shift c by at most 3 w^2 skin.
+  // contact). Pushed onto the plate at p, the pyramid then needs m max(0, p + 2 w u) to stay on it: less
+  // for u < 0 (the tilt parts it), more for u > 0 (the plate tilts into it). A slipping contact is held
+  // only to the lower of that and m p: the held force, fixed on the apex, would do work -F n'.v_rel dt^2 / 2
+  // > 0 on the pressing side (resting_forces), so what the tilt presses is left to the impulses. The apex
+  // lies within the skin of the axis, so the plate's centripetal terms shift c by at most 3 w^2 skin.
   const double w = 0.5, mass = 3.0;
   CollisionWorld world{ContactSettings{}};
   world.add_body(make_plate(4.0, 4));
@@ -200,7 +202,7 @@ TEST(CollisionResting, BodySlidingOnATiltingPlateFeelsTheTurningNormalTwice) {
       body.v_BO_O_m_s = Vec3(0, u, 0);
       const Held held = hold(world, {plate, body}, {BodyAcceleration{}, {Vec3(0, 0, -push), Vec3::Zero()}});
       ASSERT_EQ(held.report.contacts, 1u) << "u " << u << " push " << push;
-      const double expected_m_s2 = std::max(0.0, push + 2.0 * w * u);
+      const double expected_m_s2 = std::max(0.0, push + std::min(0.0, 2.0 * w * u));
       EXPECT_NEAR(held.wrenches[1].force_O_N.z() / mass, expected_m_s2, tolerance_m_s2)
           << "u " << u << " push " << push;
       EXPECT_NEAR(held.wrenches[1].force_O_N.head<2>().norm(), 0.0, 1e-12 * mass) << "u " << u;

@@ -87,7 +87,13 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
     for (const std::size_t body : {left, right}) {
       largest_velocity_change_m_s = std::max(
           largest_velocity_change_m_s, (state.bodies[body].v_BF_F_m_s - twin.bodies[body].v_BF_F_m_s).norm());
-      EXPECT_LT((state.bodies[body].omega_BI_B_rad_s - twin.bodies[body].omega_BI_B_rad_s).norm(), 1e-12);
+      // The rates keep their direction; they may only slow, by the first push's work against the
+      // parts' differential loads, which the pair pays from its motion (ContactSolver::
+      // pay_projection_work; 3.9e-10 rad/s, 8e-10 of the 0.5 rad/s rate, measured).
+      const Vec3& w_with = state.bodies[body].omega_BI_B_rad_s;
+      const Vec3& w_without = twin.bodies[body].omega_BI_B_rad_s;
+      EXPECT_LT((w_with - w_with.norm() * w_without.normalized()).norm(), 1e-12);
+      EXPECT_LE(w_with.norm(), w_without.norm() + 1e-12);
     }
     if (workspace.interface_pairs.empty()) {
       gap_at_parting_m = gap_before_m;

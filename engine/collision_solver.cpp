@@ -225,6 +225,12 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
   return iteration;
 }
 
+double ContactSolver::kinetic_energy(const Motion& m, const Vec3& v_m_s) {
+  if (m.inverse_mass == 0.0) return 0.0;
+  const Mat3 inertia = m.inverse_inertia.isZero(0.0) ? Mat3::Zero() : Mat3(m.inverse_inertia.inverse());
+  return 0.5 * v_m_s.squaredNorm() / m.inverse_mass + 0.5 * m.omega.dot(inertia * m.omega);
+}
+
 // The projection moves the poses by pseudo-velocities and leaves the velocities alone, but it moves bodies
 // against what accelerates them, and that work -sum m a.dr is potential energy. For a body sliding or
 // resting on a face it returns what the step's sag took (the velocity solve removes the approach the sag
@@ -236,19 +242,13 @@ int ContactSolver::sweep(const ContactSettings& settings, std::vector<Motion>& m
 // rates by sqrt(1 - excess / kinetic): momentum and the direction of the motion kept. A body at rest that
 // is pushed out (placed deep, or newly penetrating) has nothing to pay with: that push adds at most
 // m a (depth - slop), as collision.md §3 #5 allows per new contact.
-double ContactSolver::kinetic_energy(const Motion& m, const Vec3& v_m_s) {
-  if (m.inverse_mass == 0.0) return 0.0;
-  const Mat3 inertia = m.inverse_inertia.isZero(0.0) ? Mat3::Zero() : Mat3(m.inverse_inertia.inverse());
-  return 0.5 * v_m_s.squaredNorm() / m.inverse_mass + 0.5 * m.omega.dot(inertia * m.omega);
-}
-
 void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
                                         std::span<const BodyAcceleration> accelerations, double dt_s,
                                         SolveReport& report) {
   island_motion_.assign(bodies.size(), IslandMotion{});
   const auto moves = [&](std::size_t i) { return pseudo_[i].inverse_mass > 0.0; };
   for (const Row& row : rows_) {
-    // an island touching a body of infinite mass moves relative to it (at rest in O)
+    // an island touching a static body moves relative to it (at rest in O)
     for (const auto& [self, other] : {std::pair{row.a, row.b}, std::pair{row.b, row.a}}) {
       if (moves(static_cast<std::size_t>(self)) && !moves(static_cast<std::size_t>(other)))
         island_motion_[static_cast<std::size_t>(island_of(self))].anchored = true;

@@ -114,9 +114,10 @@ class ContactSolver {
     double restitution = 0.0;
   };
   std::vector<IslandEnergy> island_energy_;
-  /// Per island root: the projection's work against the external accelerations, the island's kinetic
-  /// energy relative to its reference velocity (that of its centre of mass, or 0 where it touches a body
-  /// of infinite mass) and its momentum and mass for that velocity.
+  /// Per island root: the projection's work against the accelerations, the velocity solve's change of
+  /// kinetic energy, the kinetic energy relative to the reference velocity (that of the centre of mass, or
+  /// 0 where the island touches a body of infinite mass, taken to be static) and the momentum and mass
+  /// for that velocity.
   struct IslandMotion {
     double projection_work_J = 0.0;
     double velocity_solve_J = 0.0;  ///< [J] change of kinetic energy over the velocity solve

@@ -215,12 +215,14 @@ class CollisionWorld {
   /// Contact forces that hold resting contacts over the next step dt_s, called after resolve. A contact is
   /// resting when it touches (separation <= 0) and its normal velocity, `bodies` as resolve left them, would
   /// not open it past the slop within the step (<= slop/dt). Over those contacts: the least normal forces
-  /// >= 0 (Coulomb friction as in resolve) under which no contact point accelerates into the other body,
+  /// >= 0 (Coulomb friction within the disc) under which no contact point accelerates into the other body,
   /// given `accelerations` (one per body). That is resolve's LCP with accelerations for velocities, no
   /// restitution and no stabilisation: Baraff's resting-contact problem, with its terms in the velocities
   /// (centripetal, normal turning): a pair the motion parts needs less force, a body carried round by a
-  /// spinning host gets the centripetal force that keeps it on the wall. The wrench turns with the host over
-  /// the step (BodyWrench).
+  /// spinning host gets the centripetal force that keeps it on the wall. The forces are chosen to do no work
+  /// over the step (the .cpp says how): an opening pair comes back only to its starting separation, friction
+  /// stops a slip within the step and never pushes along it, and on a slipping contact the velocity terms
+  /// only lower the force. The wrench turns with the host over the step (BodyWrench).
   /// Without it, a body pressed against another by a steady acceleration a (a capsule held against its
   /// decelerating host's wall) closes by a dt^2/2 in every step, and the time of impact cuts the steps to
   /// what the skin allows. Writes one wrench per body to `out` (zero for bodies without resting contacts).

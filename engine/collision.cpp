@@ -1037,6 +1037,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const Vec3 w_b = b.q_OB * b.omega_B_rad_s;
     const Vec3 r_a = contact.point_O_m - a.r_BO_O_m;
     const Vec3 r_b = contact.point_O_m - b.r_BO_O_m;
+    // (an edge or vertex pair's normal turns with both bodies; taken as a's, as for a's faces)
     const Vec3& w_n = contact.normal_source == Contact::NormalSource::face_b ? w_b : w_a;
     const Vec3 n_dot = w_n.cross(contact.normal_O);
     const double velocity_terms_m_s2 =

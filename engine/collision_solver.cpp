@@ -259,7 +259,8 @@ void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
     const double mass_kg = 1.0 / pseudo_[i].inverse_mass;
     IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
     island.projection_work_J -= mass_kg * accelerations[i].a_O_m_s2.dot(pseudo_[i].v) * dt_s;
-    island.velocity_solve_J += kinetic_energy(motion_[i], motion_[i].v) - entry_kinetic_J_[i];
+    island.velocity_solve_J +=
+        kinetic_energy(motion_[i], motion_[i].v) - kinetic_energy(entry_motion_[i], entry_motion_[i].v);
     island.momentum_kg_m_s += mass_kg * motion_[i].v;
     island.mass_kg += mass_kg;
   }
@@ -302,7 +303,6 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
   assert(friction_targets.empty() || friction_targets.size() == contacts.size());
   SolveReport report;
   motion_.clear();
-  entry_kinetic_J_.clear();
   for (const CollisionBody& body : bodies) {
     const Mat3 rotation = body.q_OB.toRotationMatrix();
     Motion m;
@@ -312,8 +312,8 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     m.inverse_inertia =
         body.enabled ? Mat3(rotation * body.inverse_inertia_B * rotation.transpose()) : Mat3::Zero();
     motion_.push_back(m);
-    if (!accelerations.empty()) entry_kinetic_J_.push_back(kinetic_energy(m, m.v));
   }
+  if (!accelerations.empty()) entry_motion_ = motion_;  // for pay_projection_work, after the solve
   const bool baumgarte = settings.stabilisation == ContactSettings::Stabilisation::baumgarte;
   rows_.clear();
   for (std::size_t index = 0; index < contacts.size(); ++index) {

@@ -127,7 +127,7 @@ class ContactSolver {
     bool anchored = false;
   };
   std::vector<IslandMotion> island_motion_;
-  std::vector<double> entry_kinetic_J_;  ///< [J] per body, before the solve (when paying the projection)
+  std::vector<Motion> entry_motion_;  ///< per body, before the solve (when paying the projection)
   /// [J] of a body moving at v_m_s and its rate (0 for infinite mass)
   static double kinetic_energy(const Motion& m, const Vec3& v_m_s);
 };

@@ -32,9 +32,10 @@ function(breakup_module name)
   add_library(breakup::${name} ALIAS breakup_${name})
 endfunction()
 
-# breakup_test_folder(<module>): every tests/<module>/*_test.cpp becomes one GoogleTest executable.
+# breakup_test_folder(<module> [USES_CLI] [DEPS ...] [SLOW <test> ...]): every tests/<module>/*_test.cpp
+# becomes one GoogleTest executable.
 function(breakup_test_folder module)
-  cmake_parse_arguments(ARG "USES_CLI" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "USES_CLI" "" "DEPS;SLOW" ${ARGN})
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
   foreach(test_source ${tests})
     get_filename_component(test_name ${test_source} NAME_WE)
@@ -44,8 +45,11 @@ function(breakup_test_folder module)
                                             GTest::gtest_main breakup_warnings breakup_fp)
     # Only suites that drive the command line depend on (and wait for) the `breakup` executable. One variable
     # each: a ';'-separated ENVIRONMENT list would be split into separate properties by gtest_discover_tests.
+    # SLOW names suites labelled `slow` (the asan test preset leaves them out).
     if(ARG_USES_CLI)
       gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "BREAKUP_BINARY=$<TARGET_FILE:breakup>")
+    elseif(test_name IN_LIST ARG_SLOW)
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow)
     else()
       gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60)
     endif()

@@ -90,6 +90,7 @@ struct CollisionWorld::Impl {
   mutable std::vector<collision_detail::ContactSolver::FrictionTarget>
       friction_targets;           ///< resting_forces: per resting contact (accelerations: m/s^2, O axes)
   mutable std::vector<int> host;  ///< resting_forces: per body, the body its wrench turns with
+  mutable std::vector<int> held_island;  ///< resting_forces: union-find parent per body (-1: not held)
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
   NearPairs& near(std::size_t a, std::size_t b, bool for_contacts) const {
@@ -1057,6 +1058,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
   for (std::size_t i = 0; i < accelerating.size(); ++i) {
     accelerating[i].v_BO_O_m_s = accelerations[i].a_O_m_s2;
     accelerating[i].omega_B_rad_s = accelerations[i].alpha_B_rad_s2;
+    accelerating[i].held = HeldWork{};  // nothing to pay in a solve of accelerations
   }
   // With least values given, the solve has no bounce, no stabilisation and no position projection.
   const SolveReport solved = impl_->solver.solve(settings_, accelerating, impl_->resting, 1.0,
@@ -1088,6 +1090,36 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     }
     const CollisionBody& carrier = bodies[static_cast<std::size_t>(host[i])];
     out[i].turn_rate_O_rad_s = carrier.q_OB * carrier.omega_B_rad_s;
+  }
+  // The islands held together (bodies of finite mass linked by resting contacts), for HeldWork.
+  std::vector<int>& island = impl_->held_island;
+  island.assign(bodies.size(), -1);
+  const auto dynamic = [&](int i) { return bodies[static_cast<std::size_t>(i)].inverse_mass_1_kg > 0.0; };
+  const auto root = [&](int i) {
+    while (island[static_cast<std::size_t>(i)] != i) i = island[static_cast<std::size_t>(i)];
+    return i;
+  };
+  for (const Contact& contact : impl_->resting) {
+    for (const int body : {contact.body_a, contact.body_b}) {
+      if (dynamic(body) && island[static_cast<std::size_t>(body)] < 0)
+        island[static_cast<std::size_t>(body)] = body;
+    }
+    if (dynamic(contact.body_a) && dynamic(contact.body_b)) {
+      const int ra = root(contact.body_a), rb = root(contact.body_b);
+      island[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+    }
+  }
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (island[i] >= 0) out[i].island_body = root(static_cast<int>(i));
+  }
+  for (const Contact& contact : impl_->resting) {
+    if (dynamic(contact.body_a) != dynamic(contact.body_b)) {
+      const int body = dynamic(contact.body_a) ? contact.body_a : contact.body_b;
+      out[static_cast<std::size_t>(root(body))].anchored = true;
+    }
+  }
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (island[i] >= 0) out[i].anchored = out[static_cast<std::size_t>(root(static_cast<int>(i)))].anchored;
   }
   return report;
 }

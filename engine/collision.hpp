@@ -67,6 +67,16 @@ struct ContactSettings {
   bool hold_resting_contacts = true;
 };
 
+/// What a held resting-contact wrench (BodyWrench) did to a body since the last resolve. A held force is
+/// exact only to second order in the step: it acts at fixed points of each body while contact points move,
+/// and turns at one rate. Its flights add the work; resolve pays each island's sum (the islands held
+/// together joined to its own) from the island's kinetic energy and clears it (CollisionWorld::resolve).
+struct HeldWork {
+  double work_J = 0.0;    ///< [J] by the wrench over the flights since
+  int island_body = -1;   ///< [-] one body of the island it was held in, the same for all of it; -1: none
+  bool anchored = false;  ///< that island touched a body of infinite mass (paid relative to rest)
+};
+
 /// State of one body in the local frame O. Body frame B: origin at the centre of mass.
 struct CollisionBody {
   Vec3 r_BO_O_m = Vec3::Zero();                              ///< [m] centre of mass in O
@@ -76,6 +86,7 @@ struct CollisionBody {
   double inverse_mass_1_kg = 0.0;                            ///< [1/kg] 0 = kinematic or static
   Mat3 inverse_inertia_B = Mat3::Zero();  ///< [1/(kg m^2)] body axes; 0 = no rotation by contacts
   bool enabled = true;                    ///< false: ignored by every query
+  HeldWork held;                          ///< of the resting-contact wrench held since the last resolve
 };
 
 /// Moves a body for `t_s` with constant linear velocity and constant body-axis angular velocity:
@@ -140,8 +151,9 @@ struct SolveReport {
   bool converged = false;          ///< tolerance reached within max_iterations
   int restitution_capped = 0;      ///< [-] impact islands whose restitution was lowered from e so that
                                    ///< the impact adds no kinetic energy (unconverged impulses)
-  int projection_work_paid = 0;    ///< [-] islands that paid the projection's work from their motion
-  double projection_work_J = 0.0;  ///< [J] kinetic energy those islands gave up for it
+  int islands_paid = 0;            ///< [-] islands that paid the projection's and the held wrench's work from
+                                   ///< their motion
+  double work_paid_J = 0.0;        ///< [J] kinetic energy those islands gave up for it
 };
 
 /// What moves a body apart from its contacts: its acceleration from aerodynamics, gravity and the frame.
@@ -159,6 +171,8 @@ struct BodyWrench {
   Vec3 force_O_N = Vec3::Zero();          ///< [N] at the step's start, O axes
   Vec3 moment_O_Nm = Vec3::Zero();        ///< [N m] about the centre of mass, at the step's start, O axes
   Vec3 turn_rate_O_rad_s = Vec3::Zero();  ///< [rad/s] O axes
+  int island_body = -1;                   ///< [-] HeldWork::island_body of the island it is held in
+  bool anchored = false;                  ///< [-] HeldWork::anchored
 };
 
 /// Counters of one resting_forces call.
@@ -207,8 +221,9 @@ class CollisionWorld {
   /// to beta max(0, -separation - slop)/dt; split impulse solves that push as a separate pseudo-velocity LCP
   /// and moves the poses by it. Modifies velocities (and poses for split impulse).
   /// `accelerations`, one per body (or empty), is what accelerates the bodies besides their contacts
-  /// (gravity, loads, frame): the split-impulse projection's work against it is taken from the island's
-  /// kinetic energy where the island has it (ContactSolver::pay_projection_work).
+  /// (gravity, loads, frame): the split-impulse projection's work against it, and the held wrench's work
+  /// since the last resolve (CollisionBody::held, cleared here), are taken from the island's kinetic
+  /// energy where the island has it (ContactSolver::pay_contact_work).
   SolveReport resolve(std::span<CollisionBody> bodies, std::span<const Contact> contacts, double dt_s,
                       std::span<const BodyAcceleration> accelerations = {}) const;
 

@@ -242,25 +242,47 @@ double ContactSolver::kinetic_energy(const Motion& m, const Vec3& v_m_s) {
 // rates by sqrt(1 - excess / kinetic): momentum and the direction of the motion kept. A body at rest that
 // is pushed out (placed deep, or newly penetrating) has nothing to pay with: that push adds at most
 // m a (depth - slop), as collision.md §3 #5 allows per new contact.
-void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
-                                        std::span<const BodyAcceleration> accelerations, double dt_s,
-                                        SolveReport& report) {
+// The held resting forces (CollisionWorld::resting_forces) are chosen to do no work to second order in the
+// step, but a sliding, turning pair's held wrench still does work of order F omega^3 r dt^3 (it acts at
+// fixed points of each body and turns at one rate): +1e-5 J in one step for e = 0.5 fragments, and energy
+// rose in 6 of 120 closed-box runs over ten draws. That work since the last resolve (HeldWork, integrated
+// with the flight) is paid here too, by the islands it was held in joined to the resolve's: a pair's held
+// work only sums to a frame-free value over both bodies (in ECEF each one's is F.v at 7 km/s).
+void ContactSolver::pay_contact_work(std::span<CollisionBody> bodies,
+                                     std::span<const BodyAcceleration> accelerations, double dt_s,
+                                     bool projected, SolveReport& report) {
   island_motion_.assign(bodies.size(), IslandMotion{});
-  const auto moves = [&](std::size_t i) { return pseudo_[i].inverse_mass > 0.0; };
+  const auto moves = [&](std::size_t i) { return motion_[i].inverse_mass > 0.0; };
+  // The resolve's islands joined to those the held wrenches acted in: a held pair's work sums over both
+  // bodies (each one's alone depends on the frame).
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    const int held_with = bodies[i].held.island_body;
+    if (!moves(i) || held_with < 0 || !moves(static_cast<std::size_t>(held_with))) continue;
+    const int root = island_of(static_cast<int>(i)), other = island_of(held_with);
+    if (root != other) island_parent_[static_cast<std::size_t>(root)] = other;
+  }
+  const auto island_motion = [&](std::size_t body) -> IslandMotion& {
+    return island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(body)))];
+  };
   for (const Row& row : rows_) {
     // an island touching a static body moves relative to it (at rest in O)
     for (const auto& [self, other] : {std::pair{row.a, row.b}, std::pair{row.b, row.a}}) {
       if (moves(static_cast<std::size_t>(self)) && !moves(static_cast<std::size_t>(other)))
-        island_motion_[static_cast<std::size_t>(island_of(self))].anchored = true;
+        island_motion(static_cast<std::size_t>(self)).anchored = true;
     }
   }
   for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (moves(i) && bodies[i].held.anchored) island_motion(i).anchored = true;
+  }
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (!moves(i)) continue;
-    const double mass_kg = 1.0 / pseudo_[i].inverse_mass;
-    IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
-    island.projection_work_J -= mass_kg * accelerations[i].a_O_m_s2.dot(pseudo_[i].v) * dt_s;
+    const double mass_kg = 1.0 / motion_[i].inverse_mass;
+    IslandMotion& island = island_motion(i);
+    if (projected && !accelerations.empty())
+      island.projection_work_J -= mass_kg * accelerations[i].a_O_m_s2.dot(pseudo_[i].v) * dt_s;
     island.velocity_solve_J +=
         kinetic_energy(motion_[i], motion_[i].v) - kinetic_energy(entry_motion_[i], entry_motion_[i].v);
+    island.held_work_J += bodies[i].held.work_J;
     island.momentum_kg_m_s += mass_kg * motion_[i].v;
     island.mass_kg += mass_kg;
   }
@@ -269,15 +291,15 @@ void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
   };
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (!moves(i)) continue;
-    IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
+    IslandMotion& island = island_motion(i);
     island.kinetic_J += kinetic_energy(motion_[i], motion_[i].v - reference(island));
   }
   const auto excess = [](const IslandMotion& island) {
-    return island.projection_work_J + island.velocity_solve_J;
+    return island.projection_work_J + island.velocity_solve_J + island.held_work_J;
   };
   for (std::size_t i = 0; i < bodies.size(); ++i) {
     if (!moves(i)) continue;
-    const IslandMotion& island = island_motion_[static_cast<std::size_t>(island_of(static_cast<int>(i)))];
+    const IslandMotion& island = island_motion(i);
     if (!(excess(island) > 0.0) || !(island.kinetic_J > 0.0)) continue;
     const double scale = std::sqrt(std::max(0.0, 1.0 - excess(island) / island.kinetic_J));
     const Vec3 v_ref = reference(island);
@@ -287,8 +309,8 @@ void ContactSolver::pay_projection_work(std::span<CollisionBody> bodies,
   for (std::size_t root = 0; root < bodies.size(); ++root) {
     const IslandMotion& island = island_motion_[root];
     if (excess(island) > 0.0 && island.kinetic_J > 0.0) {
-      ++report.projection_work_paid;
-      report.projection_work_J += std::min(excess(island), island.kinetic_J);
+      ++report.islands_paid;
+      report.work_paid_J += std::min(excess(island), island.kinetic_J);
     }
   }
 }
@@ -313,7 +335,10 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
         body.enabled ? Mat3(rotation * body.inverse_inertia_B * rotation.transpose()) : Mat3::Zero();
     motion_.push_back(m);
   }
-  if (!accelerations.empty()) entry_motion_ = motion_;  // for pay_projection_work, after the solve
+  const bool any_held_work = std::any_of(bodies.begin(), bodies.end(),
+                                         [](const CollisionBody& body) { return body.held.work_J != 0.0; });
+  const bool pays = !accelerations.empty() || any_held_work;
+  if (pays) entry_motion_ = motion_;  // for pay_contact_work, after the solve
   const bool baumgarte = settings.stabilisation == ContactSettings::Stabilisation::baumgarte;
   rows_.clear();
   for (std::size_t index = 0; index < contacts.size(); ++index) {
@@ -495,31 +520,32 @@ SolveReport ContactSolver::solve(const ContactSettings& settings, std::span<Coll
     bodies[i].v_BO_O_m_s = motion_[i].v;
     bodies[i].omega_B_rad_s = bodies[i].q_OB.toRotationMatrix().transpose() * motion_[i].omega;
   }
-  if (baumgarte) return report;
-  const bool any_push =
-      std::any_of(rows_.begin(), rows_.end(), [](const Row& r) { return r.push_target_m_s > 0.0; });
-  if (!any_push) return report;
-  pseudo_.clear();
-  for (const Motion& m : motion_) {
-    Motion p = m;
-    p.v.setZero();
-    p.omega.setZero();
-    pseudo_.push_back(p);
+  const bool any_push = !baumgarte && std::any_of(rows_.begin(), rows_.end(),
+                                                  [](const Row& r) { return r.push_target_m_s > 0.0; });
+  if (any_push) {
+    pseudo_.clear();
+    for (const Motion& m : motion_) {
+      Motion p = m;
+      p.v.setZero();
+      p.omega.setZero();
+      pseudo_.push_back(p);
+    }
+    for (Row& row : rows_) row.lambda = 0.0;
+    bool push_converged = false;
+    report.position_iterations = sweep(settings, pseudo_, true, push_converged);
+    report.converged = report.converged && push_converged;
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      if (pseudo_[i].inverse_mass == 0.0 && pseudo_[i].inverse_inertia.isZero(0.0)) continue;
+      CollisionBody moved = bodies[i];
+      moved.v_BO_O_m_s = pseudo_[i].v;
+      moved.omega_B_rad_s = bodies[i].q_OB.toRotationMatrix().transpose() * pseudo_[i].omega;
+      advance_pose(moved, dt_s);
+      bodies[i].r_BO_O_m = moved.r_BO_O_m;
+      bodies[i].q_OB = moved.q_OB;
+    }
   }
-  for (Row& row : rows_) row.lambda = 0.0;
-  bool push_converged = false;
-  report.position_iterations = sweep(settings, pseudo_, true, push_converged);
-  report.converged = report.converged && push_converged;
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    if (pseudo_[i].inverse_mass == 0.0 && pseudo_[i].inverse_inertia.isZero(0.0)) continue;
-    CollisionBody moved = bodies[i];
-    moved.v_BO_O_m_s = pseudo_[i].v;
-    moved.omega_B_rad_s = bodies[i].q_OB.toRotationMatrix().transpose() * pseudo_[i].omega;
-    advance_pose(moved, dt_s);
-    bodies[i].r_BO_O_m = moved.r_BO_O_m;
-    bodies[i].q_OB = moved.q_OB;
-  }
-  if (!accelerations.empty()) pay_projection_work(bodies, accelerations, dt_s, report);
+  if (pays && (any_push || any_held_work)) pay_contact_work(bodies, accelerations, dt_s, any_push, report);
+  for (CollisionBody& body : bodies) body.held = HeldWork{};
   return report;
 }
 

@@ -92,9 +92,10 @@ class ContactSolver {
   void solve_block(const Block& block, std::vector<Motion>& motion, bool push);
 
   int island_of(int body);
-  /// After the projection: each island's work against `external_a` taken from its kinetic energy.
-  void pay_projection_work(std::span<CollisionBody> bodies, std::span<const BodyAcceleration> accelerations,
-                           double dt_s, SolveReport& report);
+  /// After the velocity solve and the projection (when `projected`): what each island's resolve and its
+  /// held wrench's work since the last resolve would add, taken from its kinetic energy.
+  void pay_contact_work(std::span<CollisionBody> bodies, std::span<const BodyAcceleration> accelerations,
+                        double dt_s, bool projected, SolveReport& report);
 
   std::vector<Row> rows_;
   std::vector<Block> blocks_;
@@ -121,13 +122,14 @@ class ContactSolver {
   struct IslandMotion {
     double projection_work_J = 0.0;
     double velocity_solve_J = 0.0;  ///< [J] change of kinetic energy over the velocity solve
+    double held_work_J = 0.0;       ///< [J] CollisionBody::held_work_J summed
     double kinetic_J = 0.0;
     Vec3 momentum_kg_m_s = Vec3::Zero();
     double mass_kg = 0.0;
     bool anchored = false;
   };
   std::vector<IslandMotion> island_motion_;
-  std::vector<Motion> entry_motion_;  ///< per body, before the solve (when paying the projection)
+  std::vector<Motion> entry_motion_;  ///< per body, before the solve (when paying the contact work)
   /// [J] of a body moving at v_m_s and its rate (0 for infinite mass)
   static double kinetic_energy(const Motion& m, const Vec3& v_m_s);
 };

@@ -9,6 +9,7 @@
 
 #include "engine/assembly.hpp"
 #include "engine/atmosphere.hpp"
+#include "engine/collision.hpp"
 #include "engine/frames.hpp"
 #include "engine/mesh.hpp"
 #include "engine/spec.hpp"
@@ -87,6 +88,7 @@ struct BodyState {
   Vec3 contact_force_F_N = Vec3::Zero();          ///< [N]
   Vec3 contact_moment_F_Nm = Vec3::Zero();        ///< [N m]
   Vec3 contact_turn_rate_F_rad_s = Vec3::Zero();  ///< [rad/s] ECEF axes
+  HeldWork contact_held;  ///< that wrench's work since the last resolve, which pays it (CollisionBody::held)
 };
 
 struct State {

@@ -20,8 +20,11 @@ namespace {
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
 // Flat ODE state of one body: r(3) v(3) q(4, wxyz) omega(3) T m.
-constexpr int kBodyStateSize = 15;
-using BodyVector = Eigen::Matrix<double, kBodyStateSize, 1>;
+constexpr int kBodyStateSize = 15;  // position, velocity, attitude, rate, temperature, mass
+// After the state: the held contact wrench's work since the step's start [J], integrated with it (outside
+// the error control) for the next resolve to pay (CollisionBody::held).
+constexpr int kHeldWork = kBodyStateSize;
+using BodyVector = Eigen::Matrix<double, kBodyStateSize + 1, 1>;
 
 BodyVector pack(const BodyState& body) {
   BodyVector y;
@@ -31,6 +34,7 @@ BodyVector pack(const BodyState& body) {
   y.segment<3>(10) = body.omega_BI_B_rad_s;
   y(13) = body.temperature_K;
   y(14) = body.mass_kg;
+  y(kHeldWork) = 0.0;
   return y;
 }
 
@@ -161,6 +165,8 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
   const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
   dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
                                            omega_BI_B.cross(inertia * omega_BI_B));
+  // Its power in the collision world's frame (ECEF; the Earth's rate drops out of a pair's sum).
+  dy(kHeldWork) = contact_force_F_N.dot(v) + contact_moment_B_Nm.dot(omega_BF_B);
 
   if (!body_model.point_mass) {
     const ThermalRates rates = lumped_thermal_rates(
@@ -247,6 +253,7 @@ void fill_collision_bodies(const Model& model, const State& state, CollisionBuff
     out.omega_B_rad_s = body.omega_BI_B_rad_s - body.q_FB.conjugate() * omega_E_F;
     out.inverse_mass_1_kg = 1.0 / mass;
     out.inverse_inertia_B = (body.model->inertia_B_kg_m2 * (mass / body.model->mass_kg)).inverse();
+    out.held = body.contact_held;
   }
 }
 
@@ -322,7 +329,8 @@ std::string nonfinite_trial_state(const State& state, const StageBuffers& b) {
                            : c < 10 ? "attitude"
                            : c < 13 ? "angular velocity"
                            : c < 14 ? "temperature"
-                                    : "mass";
+                           : c < 15 ? "mass"
+                                    : "held contact work";
     return "body '" + state.bodies[i].model->name + "' (" + quantity + ")";
   }
   return {};
@@ -340,7 +348,9 @@ double lowest_altitude_m(const State& state, const std::vector<BodyVector>& y) {
 
 void commit(const StageBuffers& b, State& state) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (state.bodies[i].alive) unpack(b.y_new[i], state.bodies[i]);
+    if (!state.bodies[i].alive) continue;
+    unpack(b.y_new[i], state.bodies[i]);
+    state.bodies[i].contact_held.work_J += b.y_new[i](kHeldWork);
   }
 }
 
@@ -791,6 +801,8 @@ void hold_resting_contacts(State& state, Workspace& workspace, double dt_s) {
     state.bodies[i].contact_force_F_N = buffers.wrenches[i].force_O_N;
     state.bodies[i].contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
     state.bodies[i].contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
+    state.bodies[i].contact_held =
+        HeldWork{0.0, buffers.wrenches[i].island_body, buffers.wrenches[i].anchored};
   }
 }
 
@@ -843,6 +855,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     body.q_FB = bodies[i].q_OB.normalized();
     body.v_BF_F_m_s = bodies[i].v_BO_O_m_s;
     body.omega_BI_B_rad_s = bodies[i].omega_B_rad_s + body.q_FB.conjugate() * omega_E_F;
+    body.contact_held = bodies[i].held;  // paid: cleared
   }
   workspace.stages().last_stage_is_first = false;
   return true;

@@ -1,1 +1,1 @@
-breakup_test_folder(engine)
+breakup_test_folder(engine SLOW collision_energy_sweep_test)

@@ -81,123 +81,22 @@ TEST(CollisionDynamics, BounceHeightsFollowRestitutionSquared) {
   }
 }
 
-// §3 #5: random fragments in a closed box: E = KE + PE never increases (1e-9 E0; with gravity also m g s
-// per new contact, the split impulse lifting a body by up to the slop). 20 fragments (icosahedra and
-// boxes) at 2 m/s and 5 rad/s, 2,000 steps of 1 ms instead of 10^4 (at -O1 a case with every fragment
-// resting on the floor costs ~2.5 s, mostly contact finding). The stepper holds the engine's resting forces
-// over each flight, as the engine does (ContactSettings::hold_resting_contacts).
-void expect_energy_never_increases(double e, double mu, bool gravity, std::uint64_t seed = 7) {
-  constexpr int kSteps = 2000;
-  const TriangleMesh fragment_sphere = make_sphere(0.05, 0);  // 20 triangles
-  const Vec3 box_size(0.08, 0.06, 0.04);
-  const TriangleMesh fragment_box = make_box(box_size);
-  ContactSettings settings;
-  settings.restitution = e;
-  settings.friction = mu;
-  // Simultaneous e = 1 impacts of several face contacts need ~120 sweeps to reach the tolerance; at the
-  // default cap of 50 the unconverged impulses gained up to 1.2e-6 E (reported, not hidden).
-  settings.max_iterations = 1000;
-  Stepper stepper(settings);
-  const double g = gravity ? 9.81 : 0.0;
-  stepper.gravity_m_s2 = Vec3(0, 0, -g);
-  stepper.add(make_bay(1.0, 1), CollisionBody{});
-  const auto next = [&] {
-    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(seed >> 11) * 0x1.0p-53 * 2.0 - 1.0;
-  };
-  for (int k = 0; k < 20; ++k) {
-    const Vec3 at(-0.3 + 0.2 * (k % 4), -0.3 + 0.3 * ((k / 4) % 3), -0.2 + 0.4 * (k / 12));
-    const bool sphere = k % 2 == 0;
-    CollisionBody b = sphere ? dynamic_body(at, 0.5, 0.4 * 0.5 * 0.05 * 0.05 * Mat3::Identity())
-                             : dynamic_body(at, 0.3, box_inertia(0.3, box_size));
-    b.v_BO_O_m_s = 2.0 * Vec3(next(), next(), next());
-    b.omega_B_rad_s = 5.0 * Vec3(next(), next(), next());
-    b.q_OB = Eigen::Quaterniond(next(), next(), next(), next()).normalized();
-    stepper.add(sphere ? fragment_sphere : fragment_box, b);
-  }
-  const auto energy = [&] {
-    double total = 0.0;
-    for (const auto& b : stepper.bodies) {
-      total += kinetic_energy(b);
-      if (b.inverse_mass_1_kg > 0.0) total += g * b.r_BO_O_m.z() / b.inverse_mass_1_kg;
-    }
-    return total;
-  };
-  const double e0 = energy() + 10.0;  // PE measured from 10 J below, so that E0 > 0 sets the scale
-  double previous = energy();
-  // A contact is new when its (body pair, triangle pair) was not in the previous step's list.
-  const auto key = [](const Contact& c) {
-    return std::array<std::uint32_t, 4>{static_cast<std::uint32_t>(c.body_a),
-                                        static_cast<std::uint32_t>(c.body_b), c.triangle_a, c.triangle_b};
-  };
-  std::vector<std::array<std::uint32_t, 4>> previous_keys;
-  for (int step = 0; step < kSteps; ++step) {
-    stepper.step(1e-3);
-    const double now = energy();
-    std::vector<std::array<std::uint32_t, 4>> keys;
-    for (const Contact& c : stepper.contacts) keys.push_back(key(c));
-    std::sort(keys.begin(), keys.end());
-    std::size_t new_contacts = 0;
-    for (const auto& k : keys)
-      new_contacts += std::binary_search(previous_keys.begin(), previous_keys.end(), k) ? 0 : 1;
-    const double heaviest_kg = 0.5;
-    const double allowance =
-        1e-9 * e0 + static_cast<double>(new_contacts) * heaviest_kg * g * settings.slop_m;
-    ASSERT_LE(now, previous + allowance) << "e " << e << " mu " << mu << " g " << g << " step " << step;
-    previous = now;
-    previous_keys = keys;
-  }
-  EXPECT_FALSE(stepper.overflow);
-  if (gravity && e < 1.0) {
-    EXPECT_GT(stepper.resting_contacts, 0u);  // the held forces were in play (e = 1 only bounces)
-  }
-  // Without friction and gravity the contact LCP has unique solutions (blocks regularised) and every solve
-  // reaches the tolerance within the 1,000 sweeps, asserted. With gravity the fragments come to rest in
-  // frictionless piles whose sweeps converge more slowly than that (here e = 0 has such solves; from the
-  // other draws, 11 of the 20 frictionless runs with gravity). With Coulomb friction the problem is not
-  // monotone and Gauss-Seidel can cycle between the normal and tangential rows of nearly parallel contacts.
-  // Those are counted, not asserted: their restitution is capped so that they add no energy, and the
-  // bound above holds regardless.
-  if (mu == 0.0 && !gravity) {
-    EXPECT_TRUE(stepper.all_converged);
-  } else {
-    ::testing::Test::RecordProperty(
-        "unconverged_solves_e" + std::to_string(e) + "_mu" + std::to_string(mu) + (gravity ? "_g" : ""),
-        stepper.unconverged);
-  }
-}
-
 // All twelve cases of collision.md §3 #5 (e in {0, 0.5, 1} x mu in {0, 0.5} x g off and on) at the
-// fragments' starting draw (seed 7).
+// fragments' starting draw (seed 7); ten other draws in collision_energy_sweep_test.cpp.
 TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
   for (const double e : {0.0, 0.5, 1.0}) {
     for (const double mu : {0.0, 0.5}) {
       for (const bool gravity : {false, true}) {
         SCOPED_TRACE("e " + std::to_string(e) + " mu " + std::to_string(mu) + (gravity ? " g on" : " g off"));
-        expect_energy_never_increases(e, mu, gravity);
+        ClosedBoxRun run;
+        expect_energy_never_increases(e, mu, gravity, 7, run);
         if (HasFatalFailure()) return;
-      }
-    }
-  }
-}
-
-// KNOWN FAILURE (disabled; run with --gtest_also_run_disabled_tests): the same twelve cases from ten other
-// starting draws (seeds 1 to 10), 120 runs. Measured 2026-12-21 with the resting-force and projection
-// changes of that day: energy held in 114. It rose at e = 0, mu = 0.5 with gravity at seeds 2, 5, 9 and 10
-// and without gravity at seed 9, and at e = 0.5, mu = 0, g on at seed 1. The two examined (seed 2, e = 0,
-// mu = 0.5, g: +8e-8 J in one step; seed 1, e = 0.5: +1e-5 J) were work of the held resting forces over a
-// flight: a held wrench acts at fixed points of each body and turns at one rate, while the contact point
-// of a sliding, turning pair moves. Frictionless solves ended at the 1,000-sweep cap in 11 of the 20 runs
-// with gravity and at seed 5 without. Before, with impulses alone (as this test ran until then), energy
-// rose in 17 of the 120, all with gravity.
-TEST(CollisionDynamics, DISABLED_EnergyNeverIncreasesForFragmentsInAClosedBoxFromOtherDraws) {
-  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-    for (const double e : {0.0, 0.5, 1.0}) {
-      for (const double mu : {0.0, 0.5}) {
-        for (const bool gravity : {false, true}) {
-          SCOPED_TRACE("seed " + std::to_string(seed) + " e " + std::to_string(e) + " mu " +
-                       std::to_string(mu) + (gravity ? " g on" : " g off"));
-          expect_energy_never_increases(e, mu, gravity, seed);
+        expect_closed_box_counters(run, e, mu, gravity);
+        // Without friction and gravity the contact LCP has unique solutions (blocks regularised), and at
+        // this draw every solve reaches the tolerance within the 1,000 sweeps (not at every draw: see the
+        // sweep).
+        if (mu == 0.0 && !gravity) {
+          EXPECT_TRUE(run.all_converged);
         }
       }
     }

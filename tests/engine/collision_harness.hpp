@@ -6,13 +6,17 @@
 // forces held over the next flight.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "engine/collision.hpp"
+#include "engine/primitives.hpp"
 
 namespace breakup::test {
 
@@ -203,6 +207,7 @@ struct Stepper {
       Vec3 dr, dv;
       Eigen::Vector4d dq;
       Vec3 dw;
+      double power_W;  // of the wrench
     };
     const double rate = wrench.turn_rate_O_rad_s.norm();
     const auto turned = [&](const Vec3& x, double t) -> Vec3 {
@@ -212,14 +217,17 @@ struct Stepper {
     const auto rates = [&](double t, const Vec3& v, const Eigen::Vector4d& q, const Vec3& w) {
       const Eigen::Quaterniond attitude(q(0), q(1), q(2), q(3));
       const Eigen::Quaterniond spin = attitude * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
-      return Rates{v, gravity_m_s2 + b.inverse_mass_1_kg * turned(wrench.force_O_N, t),
+      const Vec3 force_O = turned(wrench.force_O_N, t);
+      const Vec3 moment_B = attitude.normalized().conjugate() * turned(wrench.moment_O_Nm, t);
+      return Rates{v, gravity_m_s2 + b.inverse_mass_1_kg * force_O,
                    0.5 * Eigen::Vector4d(spin.w(), spin.x(), spin.y(), spin.z()),
-                   b.inverse_inertia_B * (attitude.normalized().conjugate() * turned(wrench.moment_O_Nm, t))};
+                   b.inverse_inertia_B * moment_B, force_O.dot(v) + moment_B.dot(w)};
     };
     constexpr int kStages = 16;
     const double s = h / kStages;
     Vec3 r = b.r_BO_O_m, v = b.v_BO_O_m_s, w = b.omega_B_rad_s;
     Eigen::Vector4d q(b.q_OB.w(), b.q_OB.x(), b.q_OB.y(), b.q_OB.z());
+    double work_J = 0.0;
     for (int k = 0; k < kStages; ++k) {
       const double t = k * s;
       const Rates k1 = rates(t, v, q, w);
@@ -230,11 +238,13 @@ struct Stepper {
       v += s / 6 * (k1.dv + 2 * k2.dv + 2 * k3.dv + k4.dv);
       q += s / 6 * (k1.dq + 2 * k2.dq + 2 * k3.dq + k4.dq);
       w += s / 6 * (k1.dw + 2 * k2.dw + 2 * k3.dw + k4.dw);
+      work_J += s / 6 * (k1.power_W + 2 * k2.power_W + 2 * k3.power_W + k4.power_W);
     }
     b.r_BO_O_m = r;
     b.v_BO_O_m_s = v;
     b.q_OB = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
     b.omega_B_rad_s = w;
+    b.held.work_J += work_J;
   }
 
   /// What accelerates the bodies besides their contacts: gravity, on the bodies of finite mass.
@@ -253,6 +263,8 @@ struct Stepper {
     if (!hold_resting_contacts || contacts.empty()) return;
     const engine::RestingReport report = world.resting_forces(bodies, contacts, accelerations(), dt, held);
     resting_contacts += report.contacts;
+    for (std::size_t i = 0; i < bodies.size(); ++i)
+      bodies[i].held = engine::HeldWork{0.0, held[i].island_body, held[i].anchored};
   }
 
   void step(double dt) {
@@ -282,5 +294,100 @@ struct Stepper {
     ADD_FAILURE() << "step needed more than 64 impacts";
   }
 };
+
+/// What a closed-box run counted besides the energy it asserted.
+struct ClosedBoxRun {
+  bool overflow = false;
+  std::size_t resting_contacts = 0;
+  bool all_converged = true;
+  int unconverged = 0;  ///< velocity solves that ended at the iteration cap
+};
+
+/// collision.md §3 #5: random fragments in a closed box: E = KE + PE never increases (1e-9 E0; with gravity
+/// also m g s per new contact, the split impulse lifting a body by up to the slop), asserted at every step.
+/// 20 fragments (icosahedra and boxes) at 2 m/s and 5 rad/s from the draw `seed`, 2,000 steps of 1 ms
+/// instead of 10^4 (at -O1 a case with every fragment resting on the floor costs ~2.5 s, mostly contact
+/// finding). The stepper holds the engine's resting forces over each flight, as the engine does
+/// (ContactSettings::hold_resting_contacts).
+inline void expect_energy_never_increases(double e, double mu, bool gravity, std::uint64_t seed,
+                                          ClosedBoxRun& run) {
+  constexpr int kSteps = 2000;
+  const TriangleMesh fragment_sphere = engine::make_sphere(0.05, 0);  // 20 triangles
+  const Vec3 box_size(0.08, 0.06, 0.04);
+  const TriangleMesh fragment_box = engine::make_box(box_size);
+  ContactSettings settings;
+  settings.restitution = e;
+  settings.friction = mu;
+  // Simultaneous e = 1 impacts of several face contacts need ~120 sweeps to reach the tolerance; at the
+  // default cap of 50 the unconverged impulses gained up to 1.2e-6 E (reported, not hidden).
+  settings.max_iterations = 1000;
+  Stepper stepper(settings);
+  const double g = gravity ? 9.81 : 0.0;
+  stepper.gravity_m_s2 = Vec3(0, 0, -g);
+  stepper.add(make_bay(1.0, 1), CollisionBody{});
+  const auto next = [&] {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(seed >> 11) * 0x1.0p-53 * 2.0 - 1.0;
+  };
+  for (int k = 0; k < 20; ++k) {
+    const Vec3 at(-0.3 + 0.2 * (k % 4), -0.3 + 0.3 * ((k / 4) % 3), -0.2 + 0.4 * (k / 12));
+    const bool sphere = k % 2 == 0;
+    CollisionBody b = sphere ? dynamic_body(at, 0.5, 0.4 * 0.5 * 0.05 * 0.05 * Mat3::Identity())
+                             : dynamic_body(at, 0.3, box_inertia(0.3, box_size));
+    b.v_BO_O_m_s = 2.0 * Vec3(next(), next(), next());
+    b.omega_B_rad_s = 5.0 * Vec3(next(), next(), next());
+    b.q_OB = Eigen::Quaterniond(next(), next(), next(), next()).normalized();
+    stepper.add(sphere ? fragment_sphere : fragment_box, b);
+  }
+  const auto energy = [&] {
+    double total = 0.0;
+    for (const auto& b : stepper.bodies) {
+      total += kinetic_energy(b);
+      if (b.inverse_mass_1_kg > 0.0) total += g * b.r_BO_O_m.z() / b.inverse_mass_1_kg;
+    }
+    return total;
+  };
+  const double e0 = energy() + 10.0;  // PE measured from 10 J below, so that E0 > 0 sets the scale
+  double previous = energy();
+  // A contact is new when its (body pair, triangle pair) was not in the previous step's list.
+  const auto key = [](const Contact& c) {
+    return std::array<std::uint32_t, 4>{static_cast<std::uint32_t>(c.body_a),
+                                        static_cast<std::uint32_t>(c.body_b), c.triangle_a, c.triangle_b};
+  };
+  std::vector<std::array<std::uint32_t, 4>> previous_keys;
+  for (int step = 0; step < kSteps; ++step) {
+    stepper.step(1e-3);
+    const double now = energy();
+    std::vector<std::array<std::uint32_t, 4>> keys;
+    for (const Contact& c : stepper.contacts) keys.push_back(key(c));
+    std::sort(keys.begin(), keys.end());
+    std::size_t new_contacts = 0;
+    for (const auto& k : keys)
+      new_contacts += std::binary_search(previous_keys.begin(), previous_keys.end(), k) ? 0 : 1;
+    const double heaviest_kg = 0.5;
+    const double allowance =
+        1e-9 * e0 + static_cast<double>(new_contacts) * heaviest_kg * g * settings.slop_m;
+    ASSERT_LE(now, previous + allowance) << "e " << e << " mu " << mu << " g " << g << " step " << step;
+    previous = now;
+    previous_keys = keys;
+  }
+  run = ClosedBoxRun{stepper.overflow, stepper.resting_contacts, stepper.all_converged, stepper.unconverged};
+}
+
+/// The closed-box run's counters: no contact overflow; resting forces held where fragments come to rest
+/// (e < 1 with gravity; e = 1 only bounces). Velocity solves that end at the iteration cap are recorded as
+/// a test property: with gravity the fragments come to rest in frictionless piles whose sweeps converge more
+/// slowly than 1,000 sweeps allow, and with Coulomb friction the problem is not monotone and Gauss-Seidel
+/// can cycle between the normal and tangential rows of nearly parallel contacts. Their restitution is capped
+/// so that they add no energy, and the energy bound holds regardless.
+inline void expect_closed_box_counters(const ClosedBoxRun& run, double e, double mu, bool gravity) {
+  EXPECT_FALSE(run.overflow);
+  if (gravity && e < 1.0) {
+    EXPECT_GT(run.resting_contacts, 0u);
+  }
+  ::testing::Test::RecordProperty(
+      "unconverged_solves_e" + std::to_string(e) + "_mu" + std::to_string(mu) + (gravity ? "_g" : ""),
+      run.unconverged);
+}
 
 }  // namespace breakup::test

@@ -559,5 +559,58 @@ TEST(CollisionSolver, FrictionOnAnIncline) {
   }
 }
 
+// The held resting wrench's work since the last resolve (HeldWork) is paid from the kinetic energy of the
+// islands it was held in, joined to the resolve's: a box sliding frictionless on a static plate (its one
+// contact neither approaching nor penetrating, so the solve itself changes nothing) and a box in free flight
+// that was held against it in the last step. Kinetic energy is exact arithmetic here (1e-12 relative).
+TEST(CollisionSolver, HeldWorkIsPaidByTheIslandItWasHeldIn) {
+  ContactSettings settings;
+  settings.friction = 0.0;
+  engine::CollisionWorld world(settings);
+  const Vec3 size(0.2, 0.2, 0.2);
+  const double mass_kg = 2.0;
+  world.add_body(make_plate(4.0, 1));
+  world.add_body(make_box(size));
+  world.add_body(make_box(size));
+  std::vector<CollisionBody> start(3);
+  start[1] = dynamic_body(Vec3(0, 0, settings.skin_m + 0.1), mass_kg, box_inertia(mass_kg, size));
+  start[1].v_BO_O_m_s = Vec3(1.0, 0, 0);  // 1 J, sliding
+  start[2] = dynamic_body(Vec3(1.0, 0, 1.0), mass_kg, box_inertia(mass_kg, size));
+  start[2].v_BO_O_m_s = Vec3(0, 2.0, 0);  // 4 J, free
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+  world.find_contacts(start, contacts);
+  ASSERT_FALSE(contacts.empty());
+  for (const Contact& c : contacts) ASSERT_EQ(c.body_b + c.body_a, 1);  // box 1 on the plate only
+  const auto resolved = [&](engine::HeldWork held_1, engine::HeldWork held_2) {
+    std::vector<CollisionBody> bodies = start;
+    bodies[1].held = held_1;
+    bodies[2].held = held_2;
+    world.resolve(bodies, contacts, 1e-3, std::vector<engine::BodyAcceleration>(3));
+    EXPECT_EQ(bodies[1].held.work_J, 0.0);  // cleared
+    EXPECT_EQ(bodies[1].held.island_body, -1);
+    return bodies;
+  };
+  // Nothing held: the solve leaves both alone.
+  std::vector<CollisionBody> after = resolved({}, {});
+  EXPECT_NEAR(test::kinetic_energy(after[1]), 1.0, 1e-12);
+  EXPECT_NEAR(test::kinetic_energy(after[2]), 4.0, 1e-12);
+  // 0.1 J of held work on the sliding box, held against the plate: its 1 J becomes 0.9 J, along +x.
+  after = resolved({0.1, 1, true}, {});
+  EXPECT_NEAR(test::kinetic_energy(after[1]), 0.9, 1e-12);
+  EXPECT_NEAR(after[1].v_BO_O_m_s.normalized().x(), 1.0, 1e-15);
+  EXPECT_NEAR(test::kinetic_energy(after[2]), 4.0, 1e-12);
+  // The two boxes were held against each other: +5 J and -5 J (each alone depends on the frame, as F.v in
+  // ECEF) sum to nothing, and nothing is paid though box 1 alone would have had 1 J to pay with.
+  after = resolved({5.0, 1, false}, {-5.0, 1, false});
+  EXPECT_NEAR(test::kinetic_energy(after[1]), 1.0, 1e-12);
+  EXPECT_NEAR(test::kinetic_energy(after[2]), 4.0, 1e-12);
+  // +5.05 J and -5 J: the joined island (on the plate, so about rest) pays 0.05 J of its 5 J, each
+  // velocity scaled alike by sqrt(1 - 0.05 / 5).
+  after = resolved({5.05, 1, false}, {-5.0, 1, false});
+  EXPECT_NEAR(test::kinetic_energy(after[1]) + test::kinetic_energy(after[2]), 4.95, 1e-12);
+  EXPECT_NEAR(after[2].v_BO_O_m_s.y(), 2.0 * std::sqrt(0.99), 1e-12);
+}
+
 }  // namespace
 }  // namespace breakup::test

@@ -89,7 +89,7 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
           largest_velocity_change_m_s, (state.bodies[body].v_BF_F_m_s - twin.bodies[body].v_BF_F_m_s).norm());
       // The rates keep their direction; they may only slow, by the first push's work against the
       // parts' differential loads, which the pair pays from its motion (ContactSolver::
-      // pay_projection_work; 3.9e-10 rad/s, 8e-10 of the 0.5 rad/s rate, measured).
+      // pay_contact_work; 3.9e-10 rad/s, 8e-10 of the 0.5 rad/s rate, measured).
       const Vec3& w_with = state.bodies[body].omega_BI_B_rad_s;
       const Vec3& w_without = twin.bodies[body].omega_BI_B_rad_s;
       EXPECT_LT((w_with - w_with.norm() * w_without.normalized()).norm(), 1e-12);

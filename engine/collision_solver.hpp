@@ -122,7 +122,7 @@ class ContactSolver {
   struct IslandMotion {
     double projection_work_J = 0.0;
     double velocity_solve_J = 0.0;  ///< [J] change of kinetic energy over the velocity solve
-    double held_work_J = 0.0;       ///< [J] CollisionBody::held_work_J summed
+    double held_work_J = 0.0;       ///< [J] HeldWork::work_J summed
     double kinetic_J = 0.0;
     Vec3 momentum_kg_m_s = Vec3::Zero();
     double mass_kg = 0.0;

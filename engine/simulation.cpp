@@ -19,10 +19,10 @@ namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
-// Flat ODE state of one body: r(3) v(3) q(4, wxyz) omega(3) T m.
-constexpr int kBodyStateSize = 15;  // position, velocity, attitude, rate, temperature, mass
-// After the state: the held contact wrench's work since the step's start [J], integrated with it (outside
-// the error control) for the next resolve to pay (CollisionBody::held).
+// Flat ODE state of one body: r(3) v(3) q(4, wxyz) omega(3) T m (kBodyStateSize), then the held contact
+// wrench's work since the step's start [J], integrated with it (outside the error control) for the next
+// resolve to pay (CollisionBody::held).
+constexpr int kBodyStateSize = 15;
 constexpr int kHeldWork = kBodyStateSize;
 using BodyVector = Eigen::Matrix<double, kBodyStateSize + 1, 1>;
 

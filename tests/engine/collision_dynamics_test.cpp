@@ -84,23 +84,8 @@ TEST(CollisionDynamics, BounceHeightsFollowRestitutionSquared) {
 // All twelve cases of collision.md §3 #5 (e in {0, 0.5, 1} x mu in {0, 0.5} x g off and on) at the
 // fragments' starting draw (seed 7); ten other draws in collision_energy_sweep_test.cpp.
 TEST(CollisionDynamics, EnergyNeverIncreasesForFragmentsInAClosedBox) {
-  for (const double e : {0.0, 0.5, 1.0}) {
-    for (const double mu : {0.0, 0.5}) {
-      for (const bool gravity : {false, true}) {
-        SCOPED_TRACE("e " + std::to_string(e) + " mu " + std::to_string(mu) + (gravity ? " g on" : " g off"));
-        ClosedBoxRun run;
-        expect_energy_never_increases(e, mu, gravity, 7, run);
-        if (HasFatalFailure()) return;
-        expect_closed_box_counters(run, e, mu, gravity);
-        // Without friction and gravity the contact LCP has unique solutions (blocks regularised), and at
-        // this draw every solve reaches the tolerance within the 1,000 sweeps (not at every draw: see the
-        // sweep).
-        if (mu == 0.0 && !gravity) {
-          EXPECT_TRUE(run.all_converged);
-        }
-      }
-    }
-  }
+  // At this draw every frictionless solve without gravity converges within the 1,000 sweeps.
+  expect_closed_box_cases(7, true);
 }
 
 // Signed distance of the lowest vertex to the plane z = z_plane (plates lie in z = const).

@@ -390,4 +390,26 @@ inline void expect_closed_box_counters(const ClosedBoxRun& run, double e, double
       run.unconverged);
 }
 
+/// All twelve cases of collision.md §3 #5 (e in {0, 0.5, 1} x mu in {0, 0.5} x g off and on) from the draw
+/// `seed`: energy and counters as above. `expect_convergence_without_g_and_mu`: also assert that every
+/// velocity solve converged where there is neither gravity nor friction (the contact LCP then has unique
+/// solutions, blocks regularised; at some draws a solve still ends at the cap).
+inline void expect_closed_box_cases(std::uint64_t seed, bool expect_convergence_without_g_and_mu) {
+  for (const double e : {0.0, 0.5, 1.0}) {
+    for (const double mu : {0.0, 0.5}) {
+      for (const bool gravity : {false, true}) {
+        SCOPED_TRACE("seed " + std::to_string(seed) + " e " + std::to_string(e) + " mu " +
+                     std::to_string(mu) + (gravity ? " g on" : " g off"));
+        ClosedBoxRun run;
+        expect_energy_never_increases(e, mu, gravity, seed, run);
+        if (::testing::Test::HasFatalFailure()) return;
+        expect_closed_box_counters(run, e, mu, gravity);
+        if (expect_convergence_without_g_and_mu && mu == 0.0 && !gravity) {
+          EXPECT_TRUE(run.all_converged);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace breakup::test

@@ -137,9 +137,11 @@ std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) 
   return {force_F, body.q_FB.conjugate() * moment_F};
 }
 
-// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step (for the held contacts).
+// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step (for the held contacts);
+// with `contact_free`, also the accelerations without the held contacts (BodyAcceleration's).
 BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
-                      bool melting_allowed, BodyState& scratch, Workspace& workspace, double held_s) {
+                      bool melting_allowed, BodyState& scratch, Workspace& workspace, double held_s,
+                      BodyAcceleration* contact_free = nullptr) {
   BodyVector dy = BodyVector::Zero();
   unpack(y, scratch);
   if (scratch.demised) return dy;
@@ -167,6 +169,11 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
                                            omega_BI_B.cross(inertia * omega_BI_B));
   // Its power in the collision world's frame (ECEF; the Earth's rate drops out of a pair's sum).
   dy(kHeldWork) = contact_force_F_N.dot(v) + contact_moment_B_Nm.dot(omega_BF_B);
+  if (contact_free != nullptr) {
+    contact_free->a_O_m_s2 = dy.segment<3>(3) - contact_force_F_N / mass;
+    // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
+    contact_free->alpha_B_rad_s2 = dy.segment<3>(10) - inertia.ldlt().solve(contact_moment_B_Nm);
+  }
 
   if (!body_model.point_mass) {
     const ThermalRates rates = lumped_thermal_rates(
@@ -181,7 +188,8 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
 }  // namespace
 
 struct StageBuffers {
-  std::vector<std::array<BodyVector, 7>> k;  // per body, per stage
+  std::vector<std::array<BodyVector, 7>> k;               // per body, per stage
+  std::vector<BodyAcceleration> last_stage_contact_free;  // per body: k[.][6]'s accelerations, contacts out
   std::vector<BodyVector> y0, y_new, y_err;
   std::vector<BodyState> scratch;
   std::vector<std::uint8_t> previous_flags;  // shadow flags before the update, one body at a time
@@ -192,6 +200,7 @@ struct StageBuffers {
   bool last_stage_is_first = false;          // k[.][6] = f(current state) (FSAL), flags unchanged
   StageBuffers(std::size_t bodies, std::size_t components, std::size_t triggers)
       : k(bodies),
+        last_stage_contact_free(bodies),
         y0(bodies),
         y_new(bodies),
         y_err(bodies),
@@ -295,7 +304,8 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
         if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
       }
       if (stage == 6) b.y_new[i] = y;
-      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, dt * kDopriC[stage]);
+      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, dt * kDopriC[stage],
+                            stage == 6 ? &b.last_stage_contact_free[i] : nullptr);
     }
     b.y_err[i].setZero();
     for (int j = 0; j < 7; ++j) b.y_err[i] += (dt * kDopriError[j]) * k[j];
@@ -745,11 +755,14 @@ void release_held_contacts(State& state, Workspace& workspace) {
   }
 }
 
-// What accelerates each body in a touching contact besides its contacts: its derivative now (with the shadow
-// flags of the last step, as the resolve's impulses are), into buffers.accelerations (zero for the others).
-// The resolve's projection is paid against them, and the resting forces hold against them. Their aero loads
-// count as aerodynamics, not as the collision phase the call sits in. False when nothing touches.
-bool touching_accelerations(const Model& model, const State& state, Workspace& workspace) {
+// What accelerates each body in a touching contact besides its contacts, into buffers.accelerations (zero for
+// the others), with the shadow flags of the last step, as the resolve's impulses are: the last step's last
+// stage less its held contacts where that stage is the derivative now (`last_stage_is_now`: dopri5, first
+// same as last), else the derivative evaluated now, whose aero loads count as aerodynamics, not as the
+// collision phase the call sits in. The resolve's projection is paid against them, and the resting forces
+// hold against them. False when nothing touches.
+bool touching_accelerations(const Model& model, const State& state, Workspace& workspace,
+                            bool last_stage_is_now) {
   const auto start = std::chrono::steady_clock::now();
   CollisionBuffers& buffers = workspace.collision_buffers();
   StageBuffers& b = workspace.stages();
@@ -765,6 +778,12 @@ bool touching_accelerations(const Model& model, const State& state, Workspace& w
     any_touching = true;
   }
   if (!any_touching) return false;
+  if (last_stage_is_now) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (touching[i] && buffers.bodies[i].enabled) buffers.accelerations[i] = b.last_stage_contact_free[i];
+    }
+    return true;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (!touching[i] || !buffers.bodies[i].enabled) continue;
     const BodyState& body = state.bodies[i];
@@ -806,7 +825,8 @@ void hold_resting_contacts(State& state, Workspace& workspace, double dt_s) {
   }
 }
 
-bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s) {
+bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s,
+                      bool last_stage_is_now) {
   if (colliding_bodies(model, state) < 2) {
     drop_parted_interfaces(workspace, {}, false);
     return false;
@@ -836,7 +856,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   drop_parted_interfaces(workspace, workspace.collision_world().interface_pairs_within_band(),
                          found.overflow);
   if (buffers.contacts.empty()) return false;
-  const bool touching = touching_accelerations(model, state, workspace);
+  const bool touching = touching_accelerations(model, state, workspace, last_stage_is_now);
   const SolveReport solved = workspace.collision_world().resolve(
       bodies, buffers.contacts, dt_s,
       touching ? std::span<const BodyAcceleration>(buffers.accelerations.data(), state.bodies.size())
@@ -900,14 +920,16 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       return demise(model, state, workspace, record, i);
     }
   }
-  // Contacts first (they change velocities), then shadows, then the step.
+  // Contacts first (they change velocities), then shadows, then the step. The last stage is the derivative
+  // now, with the held contacts in it, until they are released.
+  const bool last_stage_is_now = adaptive && b.last_stage_is_first;
   release_held_contacts(state, workspace);
   const double contact_dt_s =
       std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s);
   bool resolved = false;
   {
     const PhaseTimer timer(workspace.phase_times.collision_s);
-    resolved = resolve_contacts(model, state, workspace, contact_dt_s);
+    resolved = resolve_contacts(model, state, workspace, contact_dt_s, last_stage_is_now);
   }
   if (resolved && model.collision.contact.hold_resting_contacts)
     hold_resting_contacts(state, workspace, contact_dt_s);

@@ -91,7 +91,10 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace);
 /// Contacts between the living bodies at the start of a step (collision.hpp): finds them in a floating
 /// origin at the heaviest body and resolves them (PGS, restitution, stabilisation) over `dt_s`, changing
 /// velocities (and, with split impulse, poses) in `state`. Returns whether there were contacts.
-bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s);
+/// `last_stage_is_now`: the last step's last stage is the derivative at the state now (dopri5's first same
+/// as last, before the held contacts are released), and gives the touching bodies' accelerations.
+bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s,
+                      bool last_stage_is_now = false);
 
 enum class StepOutcome { advanced, finished, failed };
 

@@ -90,7 +90,6 @@ struct CollisionWorld::Impl {
   mutable std::vector<collision_detail::ContactSolver::FrictionTarget>
       friction_targets;           ///< resting_forces: per resting contact (accelerations: m/s^2, O axes)
   mutable std::vector<int> host;  ///< resting_forces: per body, the body its wrench turns with
-  mutable std::vector<int> held_island;  ///< resting_forces: union-find parent per body (-1: not held)
   /// Per body pair and query (time of impact, contact search): the triangle pairs near at the last rebuild.
   mutable std::vector<NearPairs> near_pairs;
   NearPairs& near(std::size_t a, std::size_t b, bool for_contacts) const {
@@ -1091,35 +1090,22 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const CollisionBody& carrier = bodies[static_cast<std::size_t>(host[i])];
     out[i].turn_rate_O_rad_s = carrier.q_OB * carrier.omega_B_rad_s;
   }
-  // The islands held together (bodies of finite mass linked by resting contacts), for HeldWork.
-  std::vector<int>& island = impl_->held_island;
-  island.assign(bodies.size(), -1);
+  // The islands held together, for HeldWork: the force solve's (bodies linked by resting contacts), anchored
+  // where one of their contacts is with a body of infinite mass.
   const auto dynamic = [&](int i) { return bodies[static_cast<std::size_t>(i)].inverse_mass_1_kg > 0.0; };
-  const auto root = [&](int i) {
-    while (island[static_cast<std::size_t>(i)] != i) i = island[static_cast<std::size_t>(i)];
-    return i;
-  };
   for (const Contact& contact : impl_->resting) {
     for (const int body : {contact.body_a, contact.body_b}) {
-      if (dynamic(body) && island[static_cast<std::size_t>(body)] < 0)
-        island[static_cast<std::size_t>(body)] = body;
+      if (dynamic(body)) out[static_cast<std::size_t>(body)].island_body = impl_->solver.island_of(body);
     }
-    if (dynamic(contact.body_a) && dynamic(contact.body_b)) {
-      const int ra = root(contact.body_a), rb = root(contact.body_b);
-      island[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
-    }
-  }
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    if (island[i] >= 0) out[i].island_body = root(static_cast<int>(i));
   }
   for (const Contact& contact : impl_->resting) {
     if (dynamic(contact.body_a) != dynamic(contact.body_b)) {
       const int body = dynamic(contact.body_a) ? contact.body_a : contact.body_b;
-      out[static_cast<std::size_t>(root(body))].anchored = true;
+      out[static_cast<std::size_t>(out[static_cast<std::size_t>(body)].island_body)].anchored = true;
     }
   }
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    if (island[i] >= 0) out[i].anchored = out[static_cast<std::size_t>(root(static_cast<int>(i)))].anchored;
+  for (BodyWrench& wrench : out) {
+    if (wrench.island_body >= 0) wrench.anchored = out[static_cast<std::size_t>(wrench.island_body)].anchored;
   }
   return report;
 }

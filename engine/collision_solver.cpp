@@ -297,21 +297,19 @@ void ContactSolver::pay_contact_work(std::span<CollisionBody> bodies,
   const auto excess = [](const IslandMotion& island) {
     return island.projection_work_J + island.velocity_solve_J + island.held_work_J;
   };
-  for (std::size_t i = 0; i < bodies.size(); ++i) {
-    if (!moves(i)) continue;
-    const IslandMotion& island = island_motion(i);
+  for (IslandMotion& island : island_motion_) {  // per island root
     if (!(excess(island) > 0.0) || !(island.kinetic_J > 0.0)) continue;
-    const double scale = std::sqrt(std::max(0.0, 1.0 - excess(island) / island.kinetic_J));
-    const Vec3 v_ref = reference(island);
-    bodies[i].v_BO_O_m_s = v_ref + scale * (motion_[i].v - v_ref);
-    bodies[i].omega_B_rad_s *= scale;
+    island.scale = std::sqrt(std::max(0.0, 1.0 - excess(island) / island.kinetic_J));
+    island.pays = true;
+    ++report.islands_paid;
+    report.work_paid_J += std::min(excess(island), island.kinetic_J);
   }
-  for (std::size_t root = 0; root < bodies.size(); ++root) {
-    const IslandMotion& island = island_motion_[root];
-    if (excess(island) > 0.0 && island.kinetic_J > 0.0) {
-      ++report.islands_paid;
-      report.work_paid_J += std::min(excess(island), island.kinetic_J);
-    }
+  for (std::size_t i = 0; i < bodies.size(); ++i) {
+    if (!moves(i) || !island_motion(i).pays) continue;
+    const IslandMotion& island = island_motion(i);
+    const Vec3 v_ref = reference(island);
+    bodies[i].v_BO_O_m_s = v_ref + island.scale * (motion_[i].v - v_ref);
+    bodies[i].omega_B_rad_s *= island.scale;
   }
 }
 

@@ -40,6 +40,11 @@ class ContactSolver {
                     std::span<const FrictionTarget> friction_targets = {},
                     std::span<const BodyAcceleration> accelerations = {});
 
+  /// After solve: one body of `body`'s island (bodies linked by the solve's contacts, static and
+  /// kinematic ones not linking; joined to the held islands where it paid their work), the same for all
+  /// of the island.
+  int island_of(int body);
+
  private:
   struct Row {
     int a = 0;
@@ -91,7 +96,6 @@ class ContactSolver {
   /// set of all 2^count); applies the impulse change.
   void solve_block(const Block& block, std::vector<Motion>& motion, bool push);
 
-  int island_of(int body);
   /// After the velocity solve and the projection (when `projected`): what each island's resolve and its
   /// held wrench's work since the last resolve would add, taken from its kinetic energy.
   void pay_contact_work(std::span<CollisionBody> bodies, std::span<const BodyAcceleration> accelerations,
@@ -127,6 +131,8 @@ class ContactSolver {
     Vec3 momentum_kg_m_s = Vec3::Zero();
     double mass_kg = 0.0;
     bool anchored = false;
+    bool pays = false;   ///< the excess is positive and there is kinetic energy to pay it with
+    double scale = 1.0;  ///< [-] of the motion about the reference velocity, when it pays
   };
   std::vector<IslandMotion> island_motion_;
   std::vector<Motion> entry_motion_;  ///< per body, before the solve (when paying the contact work)

@@ -199,11 +199,22 @@ RelativeMotion relative_motion(const CollisionBody& a, const CollisionBody& b, c
   motion.centre_b = pose.translation;
   motion.frame_velocity = motion.velocity - motion.omega_a.cross(motion.centre_b);
   motion.frame_omega = motion.omega_b - motion.omega_a;
-  // In A, d(frame_velocity)/dt = -omega_a x (R_a^T dv + frame_velocity), |frame_velocity| <= |dv| + |omega_a|
-  // |centre_b|, and |centre_b| grows by at most |dv| per second.
+  // In A, with u = R_a^T dv (fixed in O, turning at -omega_a in A) and c = centre_b,
+  // d(frame_velocity)/dt = D = -omega_a x (u + frame_velocity) = -2 omega_a x u + omega_a x (omega_a x c).
+  // Two bounds on |D| over the advance, the smaller kept:
+  //  - term by term: 2 |omega_a| |dv| + |omega_a|^2 |c|, with |c| growing by at most |dv| per second;
+  //  - D now plus its change: dD/dt = 2 omega_a x (omega_a x u) + omega_a x (omega_a x frame_velocity), so
+  //    |dD/dt| <= 3 |omega_a|^2 |dv| + |omega_a|^3 |c|. Tight where b rides along with A (u ~ omega_a x c,
+  //    the centrifugal and Coriolis terms then partly cancel): a capsule resting on a tumbling bay's wall,
+  //    which the first bound would see drifting off at three times its centripetal acceleration.
   const double spin_a = motion.omega_a.norm();
   const double speed = motion.velocity.norm();
-  motion.frame_drift_m_s2 = spin_a * (2.0 * speed + spin_a * (motion.centre_b.norm() + speed * horizon_s));
+  const double farthest_m = motion.centre_b.norm() + speed * horizon_s;  // [m] bound on |c| over the advance
+  const double term_by_term = spin_a * (2.0 * speed + spin_a * farthest_m);
+  const Vec3 drift_now = -motion.omega_a.cross(motion.velocity + motion.frame_velocity);
+  const double from_now =
+      drift_now.norm() + horizon_s * spin_a * spin_a * (3.0 * speed + spin_a * farthest_m);
+  motion.frame_drift_m_s2 = std::min(term_by_term, from_now);
   motion.speed = speed;
   motion.frame_speed = motion.frame_velocity.norm();
   motion.spin_a = spin_a;
@@ -514,6 +525,10 @@ bool reuse_searched_pairs(std::span<const SearchedPair> pairs,
 }
 
 }  // namespace
+
+double frame_drift_bound_m_s2(const CollisionBody& a, const CollisionBody& b, double horizon_s) {
+  return relative_motion(a, b, relative_pose(a, b), horizon_s).frame_drift_m_s2;
+}
 
 ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, double dt_s) const {
   ToiResult result;

@@ -93,6 +93,10 @@ struct CollisionBody {
 /// r += v t, q_OB <- q_OB * exp(omega_B t). This is the motion time_of_impact assumes.
 void advance_pose(CollisionBody& body, double t_s);
 
+/// [m/s^2] time_of_impact's bound on the acceleration of b's centre of mass seen in a's rotating frame
+/// (a's body axes, a at rest) while both move by advance_pose for up to `horizon_s` (exposed for its test).
+double frame_drift_bound_m_s2(const CollisionBody& a, const CollisionBody& b, double horizon_s);
+
 /// The earliest impact found by time_of_impact.
 struct ToiResult {
   double time_s = 0.0;             ///< [s] in [0, dt]; dt when no pair comes into contact

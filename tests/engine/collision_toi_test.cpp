@@ -157,6 +157,133 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   EXPECT_GT(rewalked, 0u);
 }
 
+/// [m] b's centre of mass in a's body axes once both have moved by advance_pose for t_s >= 0.
+Vec3 centre_in_frame_of(const CollisionBody& a0, const CollisionBody& b0, double t_s) {
+  CollisionBody a = a0;
+  CollisionBody b = b0;
+  advance_pose(a, t_s);
+  advance_pose(b, t_s);
+  return a.q_OB.conjugate() * (b.r_BO_O_m - a.r_BO_O_m);
+}
+
+/// [s] step of frame_acceleration_m_s2's differences.
+constexpr double kDifferenceStep_s = 1e-4;
+
+/// [m/s^2] |d^2/dt^2| of centre_in_frame_of at t_s >= kDifferenceStep_s, by central differences
+/// (truncation ~1e-9 |omega|^4 |c|, rounding ~1e-8 |r| for these speeds and sizes).
+double frame_acceleration_m_s2(const CollisionBody& a, const CollisionBody& b, double t_s) {
+  const double h_s = kDifferenceStep_s;
+  return ((centre_in_frame_of(a, b, t_s + h_s) - 2.0 * centre_in_frame_of(a, b, t_s) +
+           centre_in_frame_of(a, b, t_s - h_s)) /
+          (h_s * h_s))
+      .norm();
+}
+
+// The frame drift (engine/collision.cpp RelativeMotion): a bound on the acceleration of b's centre in A's
+// rotating frame over the whole advance, on which time_of_impact's frame-velocity bounds rest. Oracle: that
+// acceleration by central differences at 41 times in [h, horizon] (h = 0.1 ms, the differences' step), for
+// 200 random motions of a capsule in a tumbling box (host rates up to 5 rad/s, the capsule carried along
+// plus up to 3 m/s, horizons 1 to 300 ms).
+TEST(CollisionToi, FrameDriftBoundsTheAccelerationSeenFromTheFrameBody) {
+  RandomVectors unit(20261221);
+  for (int trial = 0; trial < 200; ++trial) {
+    CollisionBody host = dynamic_body(unit.vector(1.0), 500.0, box_inertia(500.0, Vec3(1.0, 1.0, 1.0)));
+    host.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(), unit.vector(1.0)));
+    host.v_BO_O_m_s = unit.vector(2.0 * std::abs(unit()));
+    host.omega_B_rad_s = unit.vector(5.0 * std::abs(unit()));
+    const Vec3 offset_O = unit.vector(0.5 * std::abs(unit()));
+    CollisionBody rebr = dynamic_body(host.r_BO_O_m + offset_O, 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+    rebr.v_BO_O_m_s = host.v_BO_O_m_s + (host.q_OB * host.omega_B_rad_s).cross(offset_O) +
+                      unit.vector(3.0 * std::abs(unit()));
+    const double horizon_s = 1e-3 + 0.299 * std::abs(unit());
+    const double bound_m_s2 = engine::frame_drift_bound_m_s2(host, rebr, horizon_s);
+    for (int k = 0; k <= 40; ++k) {
+      const double t_s = kDifferenceStep_s + (horizon_s - kDifferenceStep_s) * k / 40;
+      ASSERT_LE(frame_acceleration_m_s2(host, rebr, t_s), bound_m_s2 + 1e-6)
+          << "trial " << trial << " at " << t_s << " s of " << horizon_s << " s";
+    }
+  }
+}
+
+// The same bound for a capsule riding along with a box turning at omega about z (v = omega x c, c = x_c
+// along x): seen from the box, its centre c(t) = Rz(-omega t) (x_c, omega x_c t) accelerates at
+// x_c omega^2 sqrt(1 + (omega t)^2), its centripetal acceleration at first; the Coriolis and centrifugal
+// terms of the rotating frame partly cancel. The bound stays within 25 % of that over a 50 ms advance
+// (1.20 times): a capsule resting on a tumbling bay's wall, between two steps. Bounded term by term
+// (2 omega |v| + omega^2 |c|), as before this test, it was 3.05 times, and time_of_impact stopped every step
+// of the capsule-in-bay benchmark after about 40 ms.
+TEST(CollisionToi, FrameDriftIsTightForABodyRidingAlongWithTheFrameBody) {
+  const double omega_rad_s = 1.0;
+  const double centre_x_m = 0.897;
+  const double horizon_s = 0.05;
+  CollisionBody box = dynamic_body(Vec3::Zero(), 500.0, box_inertia(500.0, Vec3(2.0, 2.0, 2.0)));
+  box.omega_B_rad_s = Vec3(0.0, 0.0, omega_rad_s);
+  CollisionBody rebr = dynamic_body(Vec3(centre_x_m, 0.0, 0.0), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+  rebr.v_BO_O_m_s = Vec3(0.0, omega_rad_s * centre_x_m, 0.0);
+  const auto analytic_m_s2 = [&](double t_s) {
+    return centre_x_m * omega_rad_s * omega_rad_s * std::hypot(1.0, omega_rad_s * t_s);
+  };
+  EXPECT_NEAR(frame_acceleration_m_s2(box, rebr, kDifferenceStep_s), analytic_m_s2(kDifferenceStep_s), 1e-6);
+  EXPECT_NEAR(frame_acceleration_m_s2(box, rebr, horizon_s), analytic_m_s2(horizon_s), 1e-6);
+  const double bound_m_s2 = engine::frame_drift_bound_m_s2(box, rebr, horizon_s);
+  EXPECT_GE(bound_m_s2, analytic_m_s2(horizon_s));
+  EXPECT_LE(bound_m_s2, 1.25 * analytic_m_s2(horizon_s));
+}
+
+// time_of_impact on that motion: the capsule (radius 0.1 m) riding along with a box (2 m) that turns at
+// omega = 1 rad/s about z, its side 3 mm from the wall at x = +1 m (x_c = 0.897 m). Its attitude stays
+// fixed in the box, and the wall's normal e(t) = (cos wt, sin wt) sees its centre at
+// x_c (cos wt + wt sin wt): the gap closes by x_c (cos wt + wt sin wt - 1), to the free target
+// (skin + margin/2 = 1 mm) at t1 = 66.8 ms and to the target plus its tolerance (1.25 mm) at t2 = 62.5 ms.
+// The advance must stop in [t2, t1], the oracle confirming the guarantee, in a few iterations (3 here,
+// 65.5 ms; 4 with the term-by-term frame drift).
+TEST(CollisionToi, ACapsuleRidingAlongATumblingBoxStopsAtItsWall) {
+  const TriangleMesh capsule = make_capsule(0.1, 0.1, 8, 4);
+  const TriangleMesh box = make_bay(2.0, 4);
+  ContactSettings settings;
+  CollisionWorld world(settings);
+  world.add_body(box);
+  world.add_body(capsule);
+  const double omega_rad_s = 1.0;
+  std::vector<CollisionBody> bodies(2);
+  bodies[0] = dynamic_body(Vec3::Zero(), 500.0, box_inertia(500.0, Vec3(2.0, 2.0, 2.0)));
+  bodies[0].omega_B_rad_s = Vec3(0.0, 0.0, omega_rad_s);
+  bodies[1] = dynamic_body(Vec3::Zero(), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+  double farthest_x_m = 0.0;
+  for (const Vec3& vertex : world_vertices(capsule, bodies[1]))
+    farthest_x_m = std::max(farthest_x_m, vertex.x());
+  const double gap_m = 0.003;
+  const double centre_x_m = 1.0 - gap_m - farthest_x_m;
+  bodies[1].r_BO_O_m.x() = centre_x_m;
+  bodies[1].v_BO_O_m_s = Vec3(0.0, omega_rad_s * centre_x_m, 0.0);
+  bodies[1].omega_B_rad_s = bodies[0].omega_B_rad_s;
+  ASSERT_NEAR(brute_force_distance(box, bodies[0], capsule, bodies[1]), gap_m, 1e-12);
+  // [s] when the gap has closed by `closing_m`, by bisection on the closed form above.
+  const auto closed_by = [&](double closing_m) {
+    double lo = 0.0;
+    double hi = 1.0;
+    for (int k = 0; k < 100; ++k) {
+      const double t = 0.5 * (lo + hi);
+      const double wt = omega_rad_s * t;
+      (centre_x_m * (std::cos(wt) + wt * std::sin(wt) - 1.0) < closing_m ? lo : hi) = t;
+    }
+    return lo;
+  };
+  const double free_target_m = settings.skin_m + 0.5 * settings.margin_m;
+  const double t1_s = closed_by(gap_m - free_target_m);
+  const double t2_s = closed_by(gap_m - free_target_m - 0.25 * settings.margin_m);
+  const ToiResult toi = world.time_of_impact(bodies, 0.2);
+  EXPECT_LE(toi.time_s, t1_s);
+  EXPECT_GE(toi.time_s, t2_s);
+  EXPECT_FALSE(toi.iteration_cap_hit);
+  EXPECT_LE(toi.iterations, 5);
+  EXPECT_TRUE(stays_apart(box, capsule, bodies, toi.time_s, 100, free_target_m));
+  // The closed form against the oracle at t1: the gap is then the free target.
+  std::vector<CollisionBody> moved = bodies;
+  for (CollisionBody& body : moved) advance_pose(body, t1_s);
+  EXPECT_NEAR(brute_force_distance(box, moved[0], capsule, moved[1]), free_target_m, 1e-9);
+}
+
 // A wall sweeping into a resting capsule: a 3 m plate turning at 5 rad/s about its in-plane x axis, the
 // capsule 0.5 m off the axis and 0.3 m above the plate. Seen from the plate, the capsule's approach speed
 // grows from omega y = 2.5 m/s as the plate turns (the plate meets the capsule's lowest point once

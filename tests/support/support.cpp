@@ -8,7 +8,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
+#include <system_error>
+#include <vector>
+
+#include <gtest/gtest.h>
 
 namespace breakup::test {
 
@@ -22,6 +27,38 @@ std::filesystem::path breakup_binary() {
   throw std::runtime_error("BREAKUP_BINARY is not set: run the tests through ctest");
 }
 
+namespace {
+/// The directories fresh_temp_dir made, removed when the test process exits with every test passed (kept
+/// for a look otherwise, or with BREAKUP_KEEP_TEST_DIRS set); only by the process that made them, not by a
+/// forked child.
+class TempDirs {
+ public:
+  void add(const std::filesystem::path& dir) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    dirs_.push_back(dir);
+  }
+  ~TempDirs() {
+    if (::getpid() != owner_ || std::getenv("BREAKUP_KEEP_TEST_DIRS") != nullptr) return;
+    if (const auto* unit_test = ::testing::UnitTest::GetInstance();
+        unit_test != nullptr && unit_test->Failed())
+      return;
+    for (const std::filesystem::path& dir : dirs_) {
+      std::error_code ignored;  // a directory a test already removed, or one still in use elsewhere
+      std::filesystem::remove_all(dir, ignored);
+    }
+  }
+
+ private:
+  pid_t owner_ = ::getpid();
+  std::mutex mutex_;
+  std::vector<std::filesystem::path> dirs_;
+};
+TempDirs& temp_dirs() {
+  static TempDirs dirs;  // built at the first call, after gtest's UnitTest, so destroyed before it
+  return dirs;
+}
+}  // namespace
+
 std::filesystem::path fresh_temp_dir(const std::string& tag) {
   static std::atomic<int> counter{0};
   const auto dir =
@@ -29,6 +66,7 @@ std::filesystem::path fresh_temp_dir(const std::string& tag) {
       ("breakup_test_" + tag + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  temp_dirs().add(dir);
   return dir;
 }
 

@@ -11,7 +11,8 @@ std::filesystem::path source_dir();
 /// Path of the built `breakup` executable (set by CTest through BREAKUP_BINARY).
 std::filesystem::path breakup_binary();
 
-/// A fresh, empty directory under the system temporary folder, unique per call.
+/// A fresh, empty directory under the system temporary folder, unique per call; removed when the test process
+/// exits with every test passed (set BREAKUP_KEEP_TEST_DIRS to keep it).
 std::filesystem::path fresh_temp_dir(const std::string& tag);
 
 /// Writes `text` to `path` (creating parent directories) and returns the path.

@@ -37,6 +37,15 @@ double brute_force_distance(const TriangleMesh& mesh_a, const CollisionBody& a, 
   return least;
 }
 
+/// A collision world holding meshes a and b as bodies 0 and 1.
+CollisionWorld world_of(const TriangleMesh& mesh_a, const TriangleMesh& mesh_b,
+                        const ContactSettings& settings) {
+  CollisionWorld world(settings);
+  world.add_body(mesh_a);
+  world.add_body(mesh_b);
+  return world;
+}
+
 /// Seeded draws for the oracle tests: numbers uniform in [-1, 1), and vectors of a given length along the
 /// direction of a point uniform in the cube [-1, 1)^3 (not uniform on the sphere; any spread serves here).
 struct RandomVectors {
@@ -80,9 +89,7 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfASpinningCapsule) {
   RandomVectors unit(20261214);
   int impacts = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    CollisionWorld world(settings);
-    world.add_body(plate);
-    world.add_body(capsule);
+    CollisionWorld world = world_of(plate, capsule, settings);
     std::vector<CollisionBody> bodies(2);
     bodies[0].inverse_mass_1_kg = 0.0;  // the plate is static
     bodies[1] = dynamic_body(Vec3(0.1 * unit(), 0.1 * unit(), 0.2 + 0.05 * unit()), 4.0,
@@ -116,11 +123,9 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   std::size_t rewalked = 0;
   for (int trial = 0; trial < 30; ++trial) {
     const bool box_first = trial % 2 == 0;
-    CollisionWorld world(settings);
     const TriangleMesh& first = box_first ? box : capsule;
     const TriangleMesh& second = box_first ? capsule : box;
-    world.add_body(first);
-    world.add_body(second);
+    CollisionWorld world = world_of(first, second, settings);
     CollisionBody host = dynamic_body(Vec3(0.3, -0.2, 0.1), 500.0, box_inertia(500.0, Vec3(1.0, 1.0, 1.0)));
     host.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI * unit(), unit.vector(1.0)));
     host.v_BO_O_m_s = unit.vector(2.0);
@@ -241,9 +246,7 @@ TEST(CollisionToi, ACapsuleRidingAlongATumblingBoxStopsAtItsWall) {
   const TriangleMesh capsule = make_capsule(0.1, 0.1, 8, 4);
   const TriangleMesh box = make_bay(2.0, 4);
   ContactSettings settings;
-  CollisionWorld world(settings);
-  world.add_body(box);
-  world.add_body(capsule);
+  CollisionWorld world = world_of(box, capsule, settings);
   const double omega_rad_s = 1.0;
   std::vector<CollisionBody> bodies(2);
   bodies[0] = dynamic_body(Vec3::Zero(), 500.0, box_inertia(500.0, Vec3(2.0, 2.0, 2.0)));
@@ -293,9 +296,7 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfAWallSweepingIntoACapsule) {
   const TriangleMesh capsule = make_capsule(0.1, 0.1, 8, 4);
   const TriangleMesh plate = make_plate(3.0, 6);
   ContactSettings settings;
-  CollisionWorld world(settings);
-  world.add_body(plate);
-  world.add_body(capsule);
+  CollisionWorld world = world_of(plate, capsule, settings);
   std::vector<CollisionBody> bodies(2);
   bodies[0].omega_B_rad_s = Vec3(5.0, 0.0, 0.0);
   bodies[1] = dynamic_body(Vec3(0.0, 0.5, 1.15), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
@@ -315,9 +316,7 @@ TEST(CollisionToi, SpinAlongAWallDoesNotStopTheAdvance) {
   const TriangleMesh capsule = make_capsule(0.15, 0.1, 64, 16);
   const TriangleMesh plate = make_plate(2.0, 8);
   ContactSettings settings;
-  CollisionWorld world(settings);
-  world.add_body(plate);
-  world.add_body(capsule);
+  CollisionWorld world = world_of(plate, capsule, settings);
   std::vector<CollisionBody> bodies(2);
   bodies[1] = dynamic_body(Vec3::Zero(), 4.0, box_inertia(4.0, Vec3(0.3, 0.3, 0.4)));
   bodies[1].q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()));  // capsule axis along y
@@ -355,9 +354,7 @@ TEST(CollisionToi, ReusesTheLastContactSearchOnlyWhileThePoseHasHardlyMoved) {
     const TriangleMesh& first = bay_first ? bay : capsule;
     const TriangleMesh& second = bay_first ? capsule : bay;
     const auto fresh_world = [&] {
-      CollisionWorld world(settings);
-      world.add_body(first);
-      world.add_body(second);
+      CollisionWorld world = world_of(first, second, settings);
       return world;
     };
     std::vector<CollisionBody> bodies(2);

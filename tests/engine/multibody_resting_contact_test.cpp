@@ -119,6 +119,71 @@ TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps)
             1e-4 * speed_change_m_s);
 }
 
+// The held wrench's work, integrated with each step as a 16th state component (engine/simulation.cpp
+// derivative, power F.v + M.omega_BF): the stages' F.v sum to F.(r_end - r_start), as the same stages' v sum
+// to the displacement, up to the force's turn at the held island's rate Omega (at most |Omega| dt / 2 of
+// |F| |dr|) and the moment's work (at most |M| |omega_BF| dt). For the pair the two shares, each |F| times
+// the 2-3.5 km flown in a step (1e7 J), cancel to F.(the box's displacement relative to the shield), the
+// work the held forces do on the pair (0.1 J here), which its next resolve pays; the turns cancel with them
+// (one island, one rate) but for |Omega| |F| |dv| dt^2 / 2, dv the relative velocity. Baumgarte
+// stabilisation: the resolve at a step's start then changes velocities only (split impulse would also move
+// the positions by up to the slop before the integration, outside the displacement the force acts over).
+// Oracle: the positions before and after each step that held resting forces.
+TEST(MultibodyRestingContact, HeldWorkIsTheHeldForceTimesTheDisplacement) {
+  CaseSpec spec = shield_and_box(true);
+  spec.collision.contact.stabilisation = ContactSettings::Stabilisation::baumgarte;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  while (state.bodies.size() == 1 && !state.finished) step(model, state, workspace, record);
+  ASSERT_EQ(state.bodies.size(), 3u);
+  const std::size_t shield = 1, box = 2;
+  const double earth_rate_rad_s = model.environment.earth_rate_rad_s;
+  int checked = 0;
+  double largest_pair_work_J = 0.0;
+  while (!state.finished) {
+    const double t0_s = state.t_s;
+    const Vec3 r0_shield = state.bodies[shield].r_BF_F_m;
+    const Vec3 r0_box = state.bodies[box].r_BF_F_m;
+    const double dv0_m_s = (state.bodies[box].v_BF_F_m_s - state.bodies[shield].v_BF_F_m_s).norm();
+    const std::uint64_t resting_before = workspace.collisions.resting_steps;
+    ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
+    if (workspace.collisions.resting_steps == resting_before) continue;
+    const double dt_s = state.t_s - t0_s;
+    const BodyState& s = state.bodies[shield];
+    const BodyState& b = state.bodies[box];
+    const Vec3& force_N = b.contact_force_F_N;
+    ASSERT_GT(force_N.norm(), 0.0);
+    EXPECT_LT((s.contact_force_F_N + force_N).norm(), 1e-9 * force_N.norm());
+    EXPECT_EQ(s.contact_turn_rate_F_rad_s, b.contact_turn_rate_F_rad_s);
+    const Vec3 dr_shield = s.r_BF_F_m - r0_shield;
+    const Vec3 dr_box = b.r_BF_F_m - r0_box;
+    // [J] the moment's work bound, |omega_BF| <= |omega_BI| + the Earth's rate (twice the end value: the
+    // rates change by less than that within a step here).
+    const auto moment_work_bound_J = [&](const BodyState& body) {
+      return body.contact_moment_F_Nm.norm() * 2.0 * (body.omega_BI_B_rad_s.norm() + earth_rate_rad_s) * dt_s;
+    };
+    const double turn = 0.5 * b.contact_turn_rate_F_rad_s.norm() * dt_s;
+    const double rounding_J = 1e-14 * force_N.norm() * dr_box.norm();
+    // [J] what the turn leaves in the pair's sum (twice the larger end value of the relative speed)
+    const double dv_m_s = 2.0 * std::max(dv0_m_s, (b.v_BF_F_m_s - s.v_BF_F_m_s).norm());
+    const double pair_turn_J = turn * force_N.norm() * dv_m_s * dt_s;
+    EXPECT_NEAR(s.contact_held.work_J, s.contact_force_F_N.dot(dr_shield),
+                turn * force_N.norm() * dr_shield.norm() + moment_work_bound_J(s) + rounding_J);
+    EXPECT_NEAR(b.contact_held.work_J, force_N.dot(dr_box),
+                turn * force_N.norm() * dr_box.norm() + moment_work_bound_J(b) + rounding_J);
+    const double pair_J = s.contact_held.work_J + b.contact_held.work_J;
+    EXPECT_NEAR(pair_J, force_N.dot(dr_box - dr_shield),
+                moment_work_bound_J(s) + moment_work_bound_J(b) + pair_turn_J + rounding_J);
+    largest_pair_work_J = std::max(largest_pair_work_J, std::abs(pair_J));
+    ++checked;
+  }
+  std::printf("  %d steps held resting forces; the pair's held work at most %.3e J per step\n", checked,
+              largest_pair_work_J);
+  EXPECT_GT(checked, 5);
+}
+
 // Total kinetic energy of the living bodies about their centre of mass: translation plus rotation [J].
 double kinetic_energy_about_centre_J(const State& state) {
   double mass_kg = 0.0;

@@ -16,8 +16,8 @@ using collision_detail::Triangle;
 
 void advance_pose(CollisionBody& body, double t_s) {
   body.r_BO_O_m += body.v_BO_O_m_s * t_s;
-  const double angle = body.omega_B_rad_s.norm() * t_s;
-  if (angle > 0.0) {
+  const double angle = body.omega_B_rad_s.norm() * t_s;  // negative for t_s < 0: the pose t_s ago
+  if (angle != 0.0) {
     const Eigen::Quaterniond turn(Eigen::AngleAxisd(angle, body.omega_B_rad_s.normalized()));
     body.q_OB = (body.q_OB * turn).normalized();
   }

@@ -89,8 +89,8 @@ struct CollisionBody {
   HeldWork held;                          ///< of the resting-contact wrench held since the last resolve
 };
 
-/// Moves a body for `t_s` with constant linear velocity and constant body-axis angular velocity:
-/// r += v t, q_OB <- q_OB * exp(omega_B t). This is the motion time_of_impact assumes.
+/// Moves a body for `t_s` (back for t_s < 0) with constant linear velocity and constant body-axis angular
+/// velocity: r += v t, q_OB <- q_OB * exp(omega_B t). This is the motion time_of_impact assumes.
 void advance_pose(CollisionBody& body, double t_s);
 
 /// [m/s^2] time_of_impact's bound on the acceleration of b's centre of mass seen in a's rotating frame

@@ -162,7 +162,7 @@ TEST(CollisionToi, NeverPassesTheFirstContactOfACapsuleInATumblingBox) {
   EXPECT_GT(rewalked, 0u);
 }
 
-/// [m] b's centre of mass in a's body axes once both have moved by advance_pose for t_s >= 0.
+/// [m] b's centre of mass in a's body axes once both have moved by advance_pose for t_s.
 Vec3 centre_in_frame_of(const CollisionBody& a0, const CollisionBody& b0, double t_s) {
   CollisionBody a = a0;
   CollisionBody b = b0;
@@ -171,24 +171,36 @@ Vec3 centre_in_frame_of(const CollisionBody& a0, const CollisionBody& b0, double
   return a.q_OB.conjugate() * (b.r_BO_O_m - a.r_BO_O_m);
 }
 
-/// [s] step of frame_acceleration_m_s2's differences.
-constexpr double kDifferenceStep_s = 1e-4;
-
-/// [m/s^2] |d^2/dt^2| of centre_in_frame_of at t_s >= kDifferenceStep_s, by central differences
-/// (truncation ~1e-9 |omega|^4 |c|, rounding ~1e-8 |r| for these speeds and sizes).
+/// [m/s^2] |d^2/dt^2| of centre_in_frame_of at t_s, by central differences (truncation ~1e-9 |omega|^4 |c|,
+/// rounding ~1e-8 |r| for these speeds and sizes).
 double frame_acceleration_m_s2(const CollisionBody& a, const CollisionBody& b, double t_s) {
-  const double h_s = kDifferenceStep_s;
+  const double h_s = 1e-4;
   return ((centre_in_frame_of(a, b, t_s + h_s) - 2.0 * centre_in_frame_of(a, b, t_s) +
            centre_in_frame_of(a, b, t_s - h_s)) /
           (h_s * h_s))
       .norm();
 }
 
+// advance_pose for -t undoes advance_pose for t (the differences below look back in time): exactly in
+// exact arithmetic, to rounding here, for a body moving at 7 km/s and spinning at 39.6 rad/s for 50 ms (a
+// turn of 1.98 rad).
+TEST(CollisionToi, AdvancePoseForANegativeTimeGoesBack) {
+  CollisionBody body = dynamic_body(Vec3(1.0, -2.0, 3.0), 4.0, box_inertia(4.0, Vec3(0.2, 0.2, 0.3)));
+  body.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Vec3(1.0, 2.0, -0.5).normalized()));
+  body.v_BO_O_m_s = Vec3(7000.0, 30.0, -5.0);
+  body.omega_B_rad_s = Vec3(-12.0, 35.0, 14.0);
+  CollisionBody moved = body;
+  advance_pose(moved, 0.05);
+  EXPECT_NEAR(moved.q_OB.angularDistance(body.q_OB), body.omega_B_rad_s.norm() * 0.05, 1e-12);
+  advance_pose(moved, -0.05);
+  EXPECT_NEAR((moved.r_BO_O_m - body.r_BO_O_m).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(moved.q_OB.angularDistance(body.q_OB), 0.0, 1e-12);
+}
+
 // The frame drift (engine/collision.cpp RelativeMotion): a bound on the acceleration of b's centre in A's
 // rotating frame over the whole advance, on which time_of_impact's frame-velocity bounds rest. Oracle: that
-// acceleration by central differences at 41 times in [h, horizon] (h = 0.1 ms, the differences' step), for
-// 200 random motions of a capsule in a tumbling box (host rates up to 5 rad/s, the capsule carried along
-// plus up to 3 m/s, horizons 1 to 300 ms).
+// acceleration by central differences at 41 times in [0, horizon], for 200 random motions of a capsule in a
+// tumbling box (host rates up to 5 rad/s, the capsule carried along plus up to 3 m/s, horizons 1 to 300 ms).
 TEST(CollisionToi, FrameDriftBoundsTheAccelerationSeenFromTheFrameBody) {
   RandomVectors unit(20261221);
   for (int trial = 0; trial < 200; ++trial) {
@@ -203,7 +215,7 @@ TEST(CollisionToi, FrameDriftBoundsTheAccelerationSeenFromTheFrameBody) {
     const double horizon_s = 1e-3 + 0.299 * std::abs(unit());
     const double bound_m_s2 = engine::frame_drift_bound_m_s2(host, rebr, horizon_s);
     for (int k = 0; k <= 40; ++k) {
-      const double t_s = kDifferenceStep_s + (horizon_s - kDifferenceStep_s) * k / 40;
+      const double t_s = horizon_s * k / 40;
       ASSERT_LE(frame_acceleration_m_s2(host, rebr, t_s), bound_m_s2 + 1e-6)
           << "trial " << trial << " at " << t_s << " s of " << horizon_s << " s";
     }
@@ -228,7 +240,7 @@ TEST(CollisionToi, FrameDriftIsTightForABodyRidingAlongWithTheFrameBody) {
   const auto analytic_m_s2 = [&](double t_s) {
     return centre_x_m * omega_rad_s * omega_rad_s * std::hypot(1.0, omega_rad_s * t_s);
   };
-  EXPECT_NEAR(frame_acceleration_m_s2(box, rebr, kDifferenceStep_s), analytic_m_s2(kDifferenceStep_s), 1e-6);
+  EXPECT_NEAR(frame_acceleration_m_s2(box, rebr, 0.0), analytic_m_s2(0.0), 1e-6);
   EXPECT_NEAR(frame_acceleration_m_s2(box, rebr, horizon_s), analytic_m_s2(horizon_s), 1e-6);
   const double bound_m_s2 = engine::frame_drift_bound_m_s2(box, rebr, horizon_s);
   EXPECT_GE(bound_m_s2, analytic_m_s2(horizon_s));

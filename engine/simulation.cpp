@@ -165,14 +165,15 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
 
   // Euler's equations; melting scales the inertia with the mass (shape kept, density reduced, as TITAN does).
   const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
-  dy.segment<3>(10) = inertia.ldlt().solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
+  const Eigen::LDLT<Mat3> inertia_solver(inertia);
+  dy.segment<3>(10) = inertia_solver.solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
                                            omega_BI_B.cross(inertia * omega_BI_B));
   // Its power in the collision world's frame (ECEF; the Earth's rate drops out of a pair's sum).
   dy(kHeldWork) = contact_force_F_N.dot(v) + contact_moment_B_Nm.dot(omega_BF_B);
   if (contact_free != nullptr) {
     contact_free->a_O_m_s2 = dy.segment<3>(3) - contact_force_F_N / mass;
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    contact_free->alpha_B_rad_s2 = dy.segment<3>(10) - inertia.ldlt().solve(contact_moment_B_Nm);
+    contact_free->alpha_B_rad_s2 = dy.segment<3>(10) - inertia_solver.solve(contact_moment_B_Nm);
   }
 
   if (!body_model.point_mass) {

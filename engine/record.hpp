@@ -56,11 +56,33 @@ constexpr std::size_t body_sample_offset(std::string_view name) {
   return offset;
 }
 
+/// A rigid body that recorded under a track's name: a track starts with one and gains another each time a
+/// split leaves a child with the parent's name but fewer components (docs/config.md "Body names").
+struct TrackSegment {
+  double t_start_s = 0.0;               ///< [s] flight time of its first row
+  std::vector<std::string> components;  ///< the case's component names it holds, in file order
+  std::array<double, 3> com_in_vehicle_m{};  ///< [m] its centre of mass in the vehicle frame (the origin of
+                                             ///< its body frame B; B has the vehicle's axes)
+};
+
 /// The time series of one body: `rows` samples of body_sample_width() doubles, row-major.
 struct BodyTrack {
   std::string name;
   std::vector<double> rows;
+  std::vector<TrackSegment> segments;  ///< what the track's rows are of, in time order
   std::size_t sample_count() const { return rows.size() / body_sample_width(); }
+};
+
+/// Two bodies found inside each other by the interpenetration monitor (engine/interpenetration.hpp), which
+/// tests every vertex of each body's collision surface against the other's closed collision solids,
+/// independently of the contact search.
+struct Interpenetration {
+  double t_s = 0.0;              ///< [s] flight time of the check
+  std::string body_inside;       ///< the body whose vertex lies inside the other
+  std::string body_solid;        ///< the body whose closed solid holds that vertex
+  std::string component_solid;   ///< the component of body_solid that holds it
+  double depth_m = 0.0;          ///< [m] the vertex's distance to that component's surface
+  std::array<double, 3> vertex_F_m{};  ///< [m] the vertex, ECEF
 };
 
 /// Something that happened during a run (trigger fired, demise, termination).
@@ -77,7 +99,8 @@ enum class RunStatus : std::int32_t {
   completed = 0,
   failed_nonfinite = 1,
   failed_step_size = 2,
-  failed_capacity = 3
+  failed_capacity = 3,
+  failed_interpenetration = 4  ///< two bodies inside each other deeper than collision.max_interpenetration_m
 };
 
 constexpr std::string_view to_string(RunStatus status) {
@@ -90,6 +113,8 @@ constexpr std::string_view to_string(RunStatus status) {
       return "failed_step_size";
     case RunStatus::failed_capacity:
       return "failed_capacity";
+    case RunStatus::failed_interpenetration:
+      return "failed_interpenetration";
   }
   return "unknown";
 }
@@ -110,6 +135,8 @@ struct RunCounters {
   std::uint64_t restitution_capped = 0;  ///< impact islands whose restitution was lowered (SolveReport)
   double pgs_max_residual_m_s = 0.0;     ///< [m/s] largest PGS residual at the end of a contact solve
   double max_penetration_m = 0.0;        ///< [m] deepest penetration met before a contact solve
+  double max_interpenetration_m = 0.0;   ///< [m] deepest vertex of one body inside another's solid at a check
+  std::uint64_t interpenetration_checks = 0;  ///< monitor checks (recorded samples and events)
 };
 
 /// One integer counter of RunCounters as a root attribute of the run file (uint64).
@@ -128,7 +155,7 @@ struct MeasureField {
 };
 
 /// The integer counters, in attribute order.
-inline constexpr std::array<CountField, 12> kRunCountFields{{
+inline constexpr std::array<CountField, 13> kRunCountFields{{
     {"steps_accepted", &RunCounters::steps_accepted, "integrator steps accepted"},
     {"steps_rejected", &RunCounters::steps_rejected, "integrator steps rejected by the error control"},
     {"aero_evaluations", &RunCounters::aero_evaluations, "aerothermal evaluations (all bodies)"},
@@ -146,14 +173,19 @@ inline constexpr std::array<CountField, 12> kRunCountFields{{
      "impact islands whose restitution was lowered from e so that they gained no kinetic energy (solves "
      "short of convergence)",
      true},
+    {"interpenetration_checks", &RunCounters::interpenetration_checks,
+     "interpenetration monitor checks (every recorded sample and event)", true},
 }};
 
 /// The measured values, in attribute order after the counters.
-inline constexpr std::array<MeasureField, 2> kRunMeasureFields{{
+inline constexpr std::array<MeasureField, 3> kRunMeasureFields{{
     {"pgs_max_residual_m_s", &RunCounters::pgs_max_residual_m_s,
      "[m/s] largest PGS residual of the normal contact LCP at the end of a solve"},
     {"max_penetration_m", &RunCounters::max_penetration_m,
-     "[m] deepest penetration met before a contact solve"},
+     "[m] deepest penetration met before a contact solve (a contact's depth: at most the skin once "
+     "triangles cross)"},
+    {"max_interpenetration_m", &RunCounters::max_interpenetration_m,
+     "[m] deepest vertex of one body inside another body's closed collision solid, over the monitor's checks"},
 }};
 
 /// [s] Wall-clock time spent in the engine's phases (provenance, not a result: it varies run to run).
@@ -172,6 +204,9 @@ struct RunRecord {
   RunCounters counters;
   double wall_time_s = 0.0;  ///< [s] wall-clock time of the run (provenance, not a result)
   PhaseTimes phase_times;    ///< [s] where engine::run spent it (the rest: integration, events, output)
+  /// Per check, every pair inside each other deeper than collision.skin_m (its deepest vertex), time order.
+  std::vector<Interpenetration> interpenetrations;
+  Interpenetration deepest;  ///< the deepest over the run (depth 0 and no names when none)
 };
 
 }  // namespace breakup::engine

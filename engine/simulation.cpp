@@ -493,7 +493,15 @@ void record_body(const Model& model, const State& state, std::size_t index, Work
   const BodyLoads loads = body_loads(model, state, index, workspace);
   auto track = std::find_if(record.bodies.begin(), record.bodies.end(),
                             [&](const BodyTrack& t) { return t.name == body.model->name; });
-  if (track == record.bodies.end()) track = record.bodies.insert(record.bodies.end(), {body.model->name, {}});
+  if (track == record.bodies.end()) track = record.bodies.insert(record.bodies.end(), {body.model->name, {}, {}});
+  if (track->segments.empty() || track->segments.back().components.size() != body.model->components.size()) {
+    // A new body under this name (a child keeping its parent's name holds fewer components).
+    TrackSegment& segment = track->segments.emplace_back();
+    segment.t_start_s = state.t_s;
+    for (const std::size_t c : body.model->components) segment.components.push_back(model.components[c].name);
+    const Vec3& com = body.model->com_in_vehicle_m;
+    segment.com_in_vehicle_m = {com.x(), com.y(), com.z()};
+  }
   const double windward_area = loads.aero.wetted_area_m2 + loads.aero.shadowed_area_m2;
   std::vector<double>& rows = track->rows;
   const std::size_t start = rows.size();

@@ -152,6 +152,7 @@ struct MeasureField {
   std::string_view name;
   double RunCounters::*member;
   std::string_view description;
+  bool added_within_schema = false;  ///< added within the schema version: a file without it reads as 0
 };
 
 /// The integer counters, in attribute order.
@@ -185,7 +186,8 @@ inline constexpr std::array<MeasureField, 3> kRunMeasureFields{{
      "[m] deepest penetration met before a contact solve (a contact's depth: at most the skin once "
      "triangles cross)"},
     {"max_interpenetration_m", &RunCounters::max_interpenetration_m,
-     "[m] deepest vertex of one body inside another body's closed collision solid, over the monitor's checks"},
+     "[m] deepest vertex of one body inside another body's closed collision solid, over the monitor's checks",
+     true},
 }};
 
 /// [s] Wall-clock time spent in the engine's phases (provenance, not a result: it varies run to run).

@@ -1066,12 +1066,15 @@ InputError map_error(const InputError& error, const OverriddenText& overridden, 
 
 /// [m/s^2] standard gravity (CGPM 1901), for the default restitution threshold.
 constexpr double kStandardGravity_m_s2 = 9.80665;
+/// [1] default collision.max_interpenetration_m in skins (collision.skin_m).
+constexpr double kInterpenetrationPerSkin = 4.0;
 
 engine::CollisionSpec read_collision(const std::optional<ConfigTable>& table, double dt_s) {
   engine::CollisionSpec spec;
   // Default threshold 2 g dt: an approach no faster than what gravity (or drag) adds over about two steps
   // is a resting contact, which does not bounce (collision.md §1.4: Bullet, Jolt, Box2D thresholds).
   spec.contact.restitution_threshold_m_s = 2.0 * kStandardGravity_m_s2 * dt_s;
+  spec.max_interpenetration_m = kInterpenetrationPerSkin * spec.contact.skin_m;
   if (!table) return spec;
   engine::ContactSettings& contact = spec.contact;
   const Interval unit = Interval::closed(0.0, 1.0);
@@ -1100,6 +1103,16 @@ engine::CollisionSpec read_collision(const std::optional<ConfigTable>& table, do
     throw table->error(table->contains("skin_m") ? "skin_m" : "margin_m",
                        "skin_m (" + format_number(contact.skin_m) + " m) must be below margin_m (" +
                            format_number(contact.margin_m) + " m)");
+  }
+  // Default: a few skins deep, well past what a resolved contact leaves (at most the skin once triangles
+  // cross) and far below the decimetres of a body passing through another (issue 21).
+  spec.max_interpenetration_m = table->number_or(
+      "max_interpenetration_m", kInterpenetrationPerSkin * contact.skin_m, Interval::positive());
+  if (!(spec.max_interpenetration_m >= contact.skin_m)) {
+    throw table->error(table->contains("max_interpenetration_m") ? "max_interpenetration_m" : "skin_m",
+                       "max_interpenetration_m (" + format_number(spec.max_interpenetration_m) +
+                           " m) must not be below skin_m (" + format_number(contact.skin_m) +
+                           " m): a resolved contact may leave the bodies a skin deep");
   }
   return spec;
 }
@@ -1324,6 +1337,7 @@ std::vector<std::string> case_keys() {
       "collision.slop_m",
       "collision.margin_m",
       "collision.skin_m",
+      "collision.max_interpenetration_m",
       "collision.restitution_threshold_m_s",
       "collision.max_contacts",
       "collision.max_candidates",

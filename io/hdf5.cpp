@@ -142,16 +142,45 @@ bool H5Object::has_attribute(std::string_view name) const {
   return exists > 0;
 }
 
-void H5Object::write_scalar_attribute(std::string_view name, hid_t file_type, hid_t memory_type,
-                                      const void* value) const {
+void H5Object::write_attribute_in(std::string_view name, hid_t space, hid_t file_type, hid_t memory_type,
+                                  const void* value) const {
   const std::string key(name);
   const Where here{file(), path() + "@" + key};
   require_link_name(name, here);
   if (has_attribute(name)) check(H5Adelete(id(), key.c_str()), here, "H5Adelete");
-  H5Dataspace space(check_id(H5Screate(H5S_SCALAR), here, "H5Screate"));
-  H5Attribute attribute(check_id(
-      H5Acreate2(id(), key.c_str(), file_type, space.id(), H5P_DEFAULT, H5P_DEFAULT), here, "H5Acreate"));
+  H5Attribute attribute(
+      check_id(H5Acreate2(id(), key.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT), here, "H5Acreate"));
   check(H5Awrite(attribute.id(), memory_type, value), here, "H5Awrite");
+}
+
+void H5Object::write_scalar_attribute(std::string_view name, hid_t file_type, hid_t memory_type,
+                                      const void* value) const {
+  const Where here{file(), path() + "@" + std::string(name)};
+  H5Dataspace space(check_id(H5Screate(H5S_SCALAR), here, "H5Screate"));
+  write_attribute_in(name, space.id(), file_type, memory_type, value);
+}
+
+void H5Object::write_attribute(std::string_view name, std::span<const double> values) const {
+  const Where here{file(), path() + "@" + std::string(name)};
+  if (values.empty()) reject(here, "an array attribute needs at least one value");
+  const hsize_t size = values.size();
+  H5Dataspace space(check_id(H5Screate_simple(1, &size, nullptr), here, "H5Screate_simple"));
+  write_attribute_in(name, space.id(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
+}
+
+std::vector<double> H5Object::read_attribute_doubles(std::string_view name) const {
+  const std::string key(name);
+  const Where here{file(), path() + "@" + key};
+  if (!has_attribute(name)) reject(here, "missing attribute");
+  H5Attribute attribute(check_id(H5Aopen(id(), key.c_str(), H5P_DEFAULT), here, "H5Aopen"));
+  H5Type type(check_id(H5Aget_type(attribute.id()), here, "H5Aget_type"));
+  H5Dataspace space(check_id(H5Aget_space(attribute.id()), here, "H5Aget_space"));
+  if (H5Tget_class(type.id()) != H5T_FLOAT) reject(here, "attribute of another type class");
+  const hssize_t points = H5Sget_simple_extent_npoints(space.id());
+  if (points < 0) fail(here, "H5Sget_simple_extent_npoints");
+  std::vector<double> values(static_cast<std::size_t>(points));
+  if (!values.empty()) check(H5Aread(attribute.id(), H5T_NATIVE_DOUBLE, values.data()), here, "H5Aread");
+  return values;
 }
 
 void H5Object::write_attribute(std::string_view name, std::string_view value) const {

@@ -96,11 +96,17 @@ class H5Object {
   void write_attribute(std::string_view name, std::int32_t value) const;
   void write_attribute(std::string_view name, std::int64_t value) const;
   void write_attribute(std::string_view name, std::uint64_t value) const;
+  /// Sets a 1-D float64 array attribute of values.size() elements (at least 1).
+  void write_attribute(std::string_view name, std::span<const double> values) const;
 
   /// Reads a scalar attribute; T is double, std::int32_t, std::int64_t, std::uint64_t or std::string.
   /// Throws if it is missing or of another type class.
   template <class T>
   T read_attribute(std::string_view name) const;
+
+  /// Reads a float64 attribute of any number of elements (a scalar gives one). Throws if it is missing or
+  /// of another type class.
+  std::vector<double> read_attribute_doubles(std::string_view name) const;
 
   bool has_attribute(std::string_view name) const;
   /// Attribute names in creation order.
@@ -115,6 +121,8 @@ class H5Object {
  private:
   void write_scalar_attribute(std::string_view name, hid_t file_type, hid_t memory_type,
                               const void* value) const;
+  void write_attribute_in(std::string_view name, hid_t space, hid_t file_type, hid_t memory_type,
+                          const void* value) const;
   H5ObjectHandle handle_;
   std::string file_;
   std::string path_;

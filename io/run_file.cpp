@@ -19,6 +19,40 @@ H5Extent field_extent(std::size_t samples, int width) {
   return H5Extent{samples, width == 1 ? 0 : static_cast<std::size_t>(width)};
 }
 
+/// The separator of the component names in /bodies/<name>/segments/components.
+constexpr char kComponentSeparator = '\n';
+
+/// /bodies/<name>/segments: one row per rigid body that recorded under the track's name.
+void write_segments(const H5Group& body, const engine::BodyTrack& track) {
+  const H5Group group = body.create_group(kSegmentsGroup);
+  const std::size_t count = track.segments.size();
+  std::vector<double> t_start(count), com(3 * count);
+  std::vector<std::string> components(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const engine::TrackSegment& segment = track.segments[k];
+    t_start[k] = segment.t_start_s;
+    for (std::size_t j = 0; j < 3; ++j) com[3 * k + j] = segment.com_in_vehicle_m[j];
+    for (const std::string& name : segment.components) {
+      if (name.empty() || name.find(kComponentSeparator) != std::string::npos)
+        throw H5Error(group.file(), group.path() + "/components",
+                      "component name \"" + name + "\" is empty or holds a newline (the separator)");
+      components[k] += (components[k].empty() ? "" : std::string(1, kComponentSeparator)) + name;
+    }
+  }
+  const H5Dataset start = group.write_dataset("t_start_s", t_start, H5Extent{count, 0});
+  start.write_attribute("unit", "s");
+  start.write_attribute("description", "flight time of the segment's first row of the track");
+  const H5Dataset centre = group.write_dataset("com_in_vehicle_m", com, H5Extent{count, 3});
+  centre.write_attribute("unit", "m");
+  centre.write_attribute("description",
+                         "the segment body's centre of mass in the vehicle frame (the origin of its body "
+                         "frame B, which has the vehicle's axes)");
+  group.write_strings("components", components)
+      .write_attribute("description",
+                       "the case's component names the segment body holds, in case-file order, joined by "
+                       "newlines");
+}
+
 void write_body(const H5Group& bodies, const engine::BodyTrack& track, const std::filesystem::path& path) {
   const std::size_t row_width = engine::body_sample_width();
   if (track.rows.size() % row_width != 0)
@@ -40,6 +74,7 @@ void write_body(const H5Group& bodies, const engine::BodyTrack& track, const std
     dataset.write_attribute("description", field.description);
     offset += width;
   }
+  write_segments(body, track);
 }
 
 void write_events(const H5Group& root, const std::vector<engine::Event>& events) {
@@ -56,6 +91,42 @@ void write_events(const H5Group& root, const std::vector<engine::Event>& events)
     for (std::size_t row = 0; row < events.size(); ++row) texts[row] = events[row].*column.member;
     group.write_strings(column.name, texts).write_attribute("description", column.description);
   }
+}
+
+void write_interpenetration(const H5Group& root, const std::vector<engine::Interpenetration>& rows) {
+  const H5Group group = root.create_group(kInterpenetrationGroup);
+  const std::size_t count = rows.size();
+  std::vector<double> numbers(count);
+  for (const auto& column : kInterpenetrationNumberColumns) {
+    for (std::size_t row = 0; row < count; ++row) numbers[row] = rows[row].*column.member;
+    const H5Dataset dataset = group.write_dataset(column.name, numbers, H5Extent{count, 0});
+    dataset.write_attribute("unit", column.unit);
+    dataset.write_attribute("description", column.description);
+  }
+  std::vector<std::string> texts(count);
+  for (const auto& column : kInterpenetrationTextColumns) {
+    for (std::size_t row = 0; row < count; ++row) texts[row] = rows[row].*column.member;
+    group.write_strings(column.name, texts).write_attribute("description", column.description);
+  }
+  std::vector<double> vertices(3 * count);
+  for (std::size_t row = 0; row < count; ++row)
+    for (std::size_t j = 0; j < 3; ++j) vertices[3 * row + j] = rows[row].vertex_F_m[j];
+  const H5Dataset vertex = group.write_dataset(kInterpenetrationVertexColumn, vertices, H5Extent{count, 3});
+  vertex.write_attribute("unit", "m");
+  vertex.write_attribute("description", "the deepest vertex of body_inside, Earth-fixed (ECEF)");
+}
+
+std::string deepest_name(std::string_view column) {
+  return std::string(kDeepestPrefix) + std::string(column);
+}
+
+void write_deepest(const H5Group& root, const engine::Interpenetration& deepest) {
+  for (const auto& column : kInterpenetrationNumberColumns)
+    root.write_attribute(deepest_name(column.name), deepest.*column.member);
+  for (const auto& column : kInterpenetrationTextColumns)
+    root.write_attribute(deepest_name(column.name), deepest.*column.member);
+  root.write_attribute(deepest_name(kInterpenetrationVertexColumn),
+                       std::span<const double>(deepest.vertex_F_m));
 }
 
 void write_content(const H5File& file, const engine::RunRecord& record, const RunFileMetadata& meta) {
@@ -78,9 +149,11 @@ void write_content(const H5File& file, const engine::RunRecord& record, const Ru
     root.write_attribute(field.name, record.counters.*field.member);
   for (const auto& field : engine::kRunMeasureFields)
     root.write_attribute(field.name, record.counters.*field.member);
+  write_deepest(root, record.deepest);
   const H5Group bodies = root.create_group("bodies");
   for (const auto& track : record.bodies) write_body(bodies, track, file.path());
   write_events(root, record.events);
+  write_interpenetration(root, record.interpenetrations);
 }
 
 /// Flushes a file's or directory's data to the storage device.
@@ -97,9 +170,47 @@ void fsync_path(const std::filesystem::path& path, int open_flags) {
                                             std::error_code(fsync_errno, std::generic_category()));
 }
 
+/// A 1-D column of `rows` values, or [rows, 3] for `width` 3, as the table's other columns.
+void require_extent(const H5Dataset& dataset, std::size_t rows, std::size_t width, std::string_view what) {
+  const H5Extent found = dataset.extent();
+  if (!(found == H5Extent{rows, width == 1 ? 0 : width}))
+    throw H5Error(dataset.file(), dataset.path(),
+                  "shape [" + std::to_string(found.rows) + "," + std::to_string(found.columns) +
+                      "], expected " + std::to_string(rows) + " " + std::string(what) +
+                      (width == 1 ? "" : " x 3") + " (0 = 1-D)");
+}
+
+/// /bodies/<name>/segments; a file written before segments were recorded has none (an empty list).
+std::vector<engine::TrackSegment> read_segments(const H5Group& body) {
+  if (!body.contains(kSegmentsGroup)) return {};
+  const H5Group group = body.open_group(kSegmentsGroup);
+  const H5Dataset start = group.open_dataset("t_start_s");
+  const std::size_t count = start.extent().rows;
+  require_extent(start, count, 1, "segments");
+  const H5Dataset centre = group.open_dataset("com_in_vehicle_m");
+  require_extent(centre, count, 3, "segments");
+  const H5Dataset names = group.open_dataset("components");
+  require_extent(names, count, 1, "segments");
+  const std::vector<double> t_start = start.read_doubles();
+  const std::vector<double> com = centre.read_doubles();
+  const std::vector<std::string> components = names.read_strings();
+  std::vector<engine::TrackSegment> segments(count);
+  for (std::size_t k = 0; k < count; ++k) {
+    segments[k].t_start_s = t_start[k];
+    for (std::size_t j = 0; j < 3; ++j) segments[k].com_in_vehicle_m[j] = com[3 * k + j];
+    std::size_t begin = 0;
+    while (begin < components[k].size()) {
+      const std::size_t end = std::min(components[k].find(kComponentSeparator, begin), components[k].size());
+      segments[k].components.push_back(components[k].substr(begin, end - begin));
+      begin = end + 1;
+    }
+  }
+  return segments;
+}
+
 engine::BodyTrack read_body(const H5Group& bodies, const std::string& name) {
   const H5Group body = bodies.open_group(name);
-  engine::BodyTrack track{name, {}};
+  engine::BodyTrack track{name, {}, read_segments(body)};
   const std::size_t samples = body.open_dataset(kBodySampleFields.front().name).extent().rows;
   const std::size_t row_width = engine::body_sample_width();
   track.rows.resize(samples * row_width);
@@ -148,6 +259,48 @@ std::vector<engine::Event> read_events(const H5Group& root) {
   return events;
 }
 
+/// /interpenetration; a file written before the monitor existed has none (no rows).
+std::vector<engine::Interpenetration> read_interpenetration(const H5Group& root) {
+  if (!root.contains(kInterpenetrationGroup)) return {};
+  const H5Group group = root.open_group(kInterpenetrationGroup);
+  const std::size_t count = group.open_dataset(kInterpenetrationNumberColumns.front().name).extent().rows;
+  std::vector<engine::Interpenetration> rows(count);
+  for (const auto& column : kInterpenetrationNumberColumns) {
+    const H5Dataset dataset = group.open_dataset(column.name);
+    require_extent(dataset, count, 1, "rows");
+    const std::vector<double> values = dataset.read_doubles();
+    for (std::size_t row = 0; row < count; ++row) rows[row].*column.member = values[row];
+  }
+  for (const auto& column : kInterpenetrationTextColumns) {
+    const H5Dataset dataset = group.open_dataset(column.name);
+    require_extent(dataset, count, 1, "rows");
+    std::vector<std::string> values = dataset.read_strings();
+    for (std::size_t row = 0; row < count; ++row) rows[row].*column.member = std::move(values[row]);
+  }
+  const H5Dataset vertex = group.open_dataset(kInterpenetrationVertexColumn);
+  require_extent(vertex, count, 3, "rows");
+  const std::vector<double> vertices = vertex.read_doubles();
+  for (std::size_t row = 0; row < count; ++row)
+    for (std::size_t j = 0; j < 3; ++j) rows[row].vertex_F_m[j] = vertices[3 * row + j];
+  return rows;
+}
+
+/// The deepest_interpenetration_* root attributes; absent in a file written before them: none (zeros).
+engine::Interpenetration read_deepest(const H5Group& root) {
+  engine::Interpenetration deepest;
+  if (!root.has_attribute(deepest_name(kInterpenetrationNumberColumns.front().name))) return deepest;
+  for (const auto& column : kInterpenetrationNumberColumns)
+    deepest.*column.member = root.read_attribute<double>(deepest_name(column.name));
+  for (const auto& column : kInterpenetrationTextColumns)
+    deepest.*column.member = root.read_attribute<std::string>(deepest_name(column.name));
+  const std::string vertex_name = deepest_name(kInterpenetrationVertexColumn);
+  const std::vector<double> vertex = root.read_attribute_doubles(vertex_name);
+  if (vertex.size() != 3)
+    throw H5Error(root.file(), "/@" + vertex_name, std::to_string(vertex.size()) + " values, expected 3");
+  for (std::size_t j = 0; j < 3; ++j) deepest.vertex_F_m[j] = vertex[j];
+  return deepest;
+}
+
 engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadata* meta) {
   const H5File file = H5File::open_read(path);
   const H5Group root = file.root();
@@ -177,8 +330,12 @@ engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadat
                                         ? 0
                                         : root.read_attribute<std::uint64_t>(field.name);
   }
-  for (const auto& field : engine::kRunMeasureFields)
-    record.counters.*field.member = root.read_attribute<double>(field.name);
+  for (const auto& field : engine::kRunMeasureFields) {
+    record.counters.*field.member = field.added_within_schema && !root.has_attribute(field.name)
+                                        ? 0.0
+                                        : root.read_attribute<double>(field.name);
+  }
+  record.deepest = read_deepest(root);
   if (meta != nullptr) {
     meta->code_version = root.read_attribute<std::string>("code_version");
     meta->case_name = root.read_attribute<std::string>("case_name");
@@ -190,6 +347,7 @@ engine::RunRecord read_content(const std::filesystem::path& path, RunFileMetadat
   const H5Group bodies = root.open_group("bodies");
   for (const auto& name : bodies.child_names()) record.bodies.push_back(read_body(bodies, name));
   record.events = read_events(root);
+  record.interpenetrations = read_interpenetration(root);
   return record;
 }
 

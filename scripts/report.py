@@ -447,6 +447,17 @@ def followed_body(bodies, token):
     return series
 
 
+def interpenetration_text(attrs):
+    """The run file's deepest interpenetration (docs/output.md): depth, pair and time, or "none"."""
+    depth = float(attrs.get("max_interpenetration_m", 0.0))
+    inside = text(attrs.get("deepest_interpenetration_body_inside", ""))
+    if depth <= 0.0 or not inside:
+        return "none"
+    return (f"{depth:.4g} m: {inside} in {text(attrs.get('deepest_interpenetration_body_solid', ''))} "
+            f"({text(attrs.get('deepest_interpenetration_component_solid', ''))}) at t = "
+            f"{float(attrs.get('deepest_interpenetration_t_s', 0.0)):.6g} s")
+
+
 def event_label(kind, detail):
     return (detail.split(": ")[0] if kind == "fragmentation" else kind)[:40]
 
@@ -459,10 +470,12 @@ def run_report(directory, bodies_option):
     os.makedirs(out, exist_ok=True)
     figures = []
     with h5py.File(os.path.join(directory, "run.h5"), "r") as f:
-        bodies = {name: {k: g[k][:] for k in g} for name, g in f["bodies"].items()}
+        bodies = {name: {k: g[k][:] for k in g if isinstance(g[k], h5py.Dataset)}  # not the segments group
+                  for name, g in f["bodies"].items()}
         events = {k: f["events"][k][:] for k in f["events"]}
         status = text(f.attrs.get("status", ""))
         case_name = text(f.attrs.get("case_name", ""))
+        deepest = interpenetration_text(f.attrs)
     kinds = [text(k) for k in events.get("kind", [])]
     details = [text(d) for d in events.get("detail", [])]
     event_t = events.get("t_s", np.zeros(0))
@@ -551,7 +564,8 @@ def run_report(directory, bodies_option):
 
     rows = [(fmt(t, 7), fmt(h, 6), html.escape(k), html.escape(text(bd)), html.escape(d))
             for t, h, k, bd, d in zip(event_t, event_h, kinds, events.get("body", []), details)]
-    parts = [f"<h2>Run</h2><p>case {html.escape(case_name)}, status {html.escape(status)}</p>",
+    parts = [f"<h2>Run</h2><p>case {html.escape(case_name)}, status {html.escape(status)}; deepest "
+             f"interpenetration {html.escape(deepest)}</p>",
              "<h2>Events</h2>", table(("t [s]", "altitude [km]", "kind", "body", "detail"), rows), "<h2>Figures</h2>"]
     parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'
               "</figcaption></figure>" for n in figures]

@@ -203,6 +203,41 @@ TEST(CaseFile, MultiBodyExamplesLoad) {
   EXPECT_EQ(box.collision.contact.stabilisation, engine::ContactSettings::Stabilisation::split_impulse);
 }
 
+// Oracle: docs/config.md, collision.max_interpenetration_m: default 4 x collision.skin_m (a power-of-two
+// factor, so the products below are exact), an explicit value as written.
+TEST(CaseFile, MaxInterpenetrationDefaultsToFourSkins) {
+  EXPECT_EQ(load_case(write_case(kBase)).collision.max_interpenetration_m, 2e-3);  // default skin 5e-4 m
+  EXPECT_EQ(
+      load_case(write_case(kBase + "[collision]\nrestitution = 0.5\n")).collision.max_interpenetration_m,
+      2e-3);
+  const engine::CaseSpec thin = load_case(write_case(kBase + "[collision]\nskin_m = 1e-4\n"));
+  EXPECT_EQ(thin.collision.contact.skin_m, 1e-4);
+  EXPECT_EQ(thin.collision.max_interpenetration_m, 4e-4);
+  EXPECT_EQ(load_case(write_case(kBase + "[collision]\nmax_interpenetration_m = 0.02\n"))
+                .collision.max_interpenetration_m,
+            0.02);
+  // Exactly the skin is allowed (the bound is "not below skin_m").
+  EXPECT_EQ(load_case(write_case(kBase + "[collision]\nmax_interpenetration_m = 5e-4\n"))
+                .collision.max_interpenetration_m,
+            5e-4);
+  // The examples keep the default: capsule_in_box.toml sets [collision] but not this key.
+  const engine::CaseSpec box = load_case(source_dir() / "configs/examples/capsule_in_box.toml");
+  EXPECT_EQ(box.collision.max_interpenetration_m, 4.0 * box.collision.contact.skin_m);
+}
+
+TEST(CaseFileErrors, MaxInterpenetrationMustBePositiveAndAtLeastTheSkin) {
+  expect_error(kBase + "[collision]\nmax_interpenetration_m = 0.0\n", "max_interpenetration_m",
+               "collision.max_interpenetration_m", "must be > 0");
+  expect_error(kBase + "[collision]\nmax_interpenetration_m = -1e-3\n", "max_interpenetration_m",
+               "collision.max_interpenetration_m", "must be > 0");
+  expect_error(kBase + "[collision]\nmax_interpenetration_m = 1e-4\n", "max_interpenetration_m",
+               "collision.max_interpenetration_m", "must not be below skin_m (5e-04 m)");
+  expect_error(kBase + "[collision]\nmargin_m = 0.1\nskin_m = 0.01\nmax_interpenetration_m = 0.005\n",
+               "max_interpenetration_m", "collision.max_interpenetration_m", "(0.005 m) must not be below");
+  const std::string below = kBase + "[collision]\nmax_interpenetration_m = 1e-4\n";
+  EXPECT_EQ(error_of(below).column, position_of(below, "1e-4").second);  // the value's column (toml++)
+}
+
 TEST(CaseFile, TwoCubesExampleSplitConservesMassAndMomentum) {
   // configs/examples/two_cubes.toml split at its entry state (the bolts' trigger moved above the entry
   // altitude, so it is due at once): a rigid split (issue 3 §1) conserves the mass and the linear momentum
@@ -958,7 +993,7 @@ TEST(CaseFile, KeysLookedUpEqualCaseKeys) {
       "[collision]\nenabled = true\nrestitution = 0.3\nfriction = 0.2\niterations = 20\ntolerance = 1e-8\n"
       "stabilisation = \"baumgarte\"\nbaumgarte_beta = 0.2\nsplit_impulse_beta = 0.6\nslop_m = 1e-4\n"
       "margin_m = 2e-3\nskin_m = 5e-4\nrestitution_threshold_m_s = 0.1\nmax_contacts = 64\n"
-      "max_candidates = 1000\n"
+      "max_candidates = 1000\nmax_interpenetration_m = 0.01\n"
       "[initial.attitude]\nquaternion_wxyz = [1, 0, 0, 0]\n"
       "[environment]\natmosphere = { table = \"atmosphere.csv\" }\n"
       "[engine]\npoint_mass = { reference_area_m2 = 1.0, cd_table = \"cd.csv\", table_variable = \"mach\" "

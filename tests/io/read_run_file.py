@@ -26,6 +26,11 @@ def parse_arguments():
     parser.add_argument("--value", action="append", default=[], metavar="DATASET:ROW:COLUMN=VALUE",
                         help="an exact value; DATASET relative to the root, COLUMN 0 for 1-D datasets")
     parser.add_argument("--attr", action="append", default=[], metavar="NAME=VALUE", help="a root attribute")
+    parser.add_argument("--interpenetration", type=int, required=True, help="number of /interpenetration rows")
+    parser.add_argument("--segments", action="append", default=[], metavar="BODY:COUNT",
+                        help="a body's number of track segments")
+    parser.add_argument("--component-list", action="append", default=[], metavar="BODY:ROW=A,B",
+                        help="the components of a body's segment, split on newlines")
     return parser.parse_args()
 
 
@@ -51,7 +56,7 @@ def check_bodies(file, arguments, failures):
         failures.append(f"/bodies holds {list(file['bodies'])}, expected {[name for name, _ in bodies]}")
     for body_name, samples in bodies:
         group = file["bodies"][body_name]
-        if list(group) != [name for name, _, _ in fields]:
+        if list(group) != [name for name, _, _ in fields] + ["segments"]:
             failures.append(f"{group.name} holds {list(group)}")
         for name, width, unit in fields:
             dataset = group[name]
@@ -83,6 +88,39 @@ def check_events(file, arguments, failures):
         elif column.dtype != np.float64 or decode(group[name].attrs["unit"]) != unit:
             failures.append(f"/events/{name}: {column.dtype} in {decode(group[name].attrs.get('unit'))!r}, "
                             f"expected float64 in {unit!r}")
+
+
+def check_segments(file, arguments, failures):
+    """/bodies/<name>/segments: parallel columns t_start_s [k], com_in_vehicle_m [k,3], components [k]."""
+    for spec in arguments.segments:
+        body, count = spec.rsplit(":", 1)
+        group = file["bodies"][body]["segments"]
+        count = int(count)
+        expected = {"t_start_s": (count,), "com_in_vehicle_m": (count, 3), "components": (count,)}
+        for name, shape in expected.items():
+            if group[name].shape != shape:
+                failures.append(f"{group[name].name}: shape {group[name].shape}, expected {shape}")
+    for spec in arguments.component_list:
+        location, expected = spec.split("=", 1)
+        body, row = location.rsplit(":", 1)
+        names = decode(file["bodies"][body]["segments"]["components"][int(row)]).splitlines()
+        if names != expected.split(","):
+            failures.append(f"/bodies/{body}/segments/components[{row}]: {names}, expected {expected.split(',')}")
+
+
+def check_interpenetration(file, arguments, failures):
+    """/interpenetration: parallel columns, present (possibly with 0 rows) in every file."""
+    group = file["interpenetration"]
+    rows = arguments.interpenetration
+    for name in ("t_s", "depth_m", "body_inside", "body_solid", "component_solid", "vertex_F_m"):
+        shape = (rows, 3) if name == "vertex_F_m" else (rows,)
+        if group[name].shape != shape:
+            failures.append(f"{group[name].name}: shape {group[name].shape}, expected {shape}")
+    for name in ("t_s", "depth_m", "vertex_F_m"):
+        if decode(group[name].attrs["unit"]) != name.rsplit("_", 1)[-1]:
+            failures.append(f"{group[name].name}: unit {decode(group[name].attrs['unit'])!r}")
+    if file.attrs["deepest_interpenetration_vertex_F_m"].shape != (3,):
+        failures.append("deepest_interpenetration_vertex_F_m is not a [3] attribute")
 
 
 def check_values(file, arguments, failures):
@@ -122,6 +160,8 @@ def main():
         check_bodies(file, arguments, failures)
         check_events(file, arguments, failures)
         check_values(file, arguments, failures)
+        check_segments(file, arguments, failures)
+        check_interpenetration(file, arguments, failures)
     if failures:
         print("\n".join(failures))
         return 1

@@ -34,7 +34,7 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   engine::RunRecord record;
   const std::size_t width = engine::body_sample_width();
   for (const std::string name : {"equipped_bay", "rebr"}) {
-    engine::BodyTrack track{name, std::vector<double>(samples * width)};
+    engine::BodyTrack track{name, std::vector<double>(samples * width), {}};
     for (std::size_t row = 0; row < samples; ++row)
       for (std::size_t column = 0; column < width; ++column)
         track.rows[row * width + column] = sample_value(record.bodies.size(), row, column);
@@ -56,8 +56,29 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   }
   record.status = engine::RunStatus::failed_step_size;
   record.message = "step size 1e-9 s below dt_min_s";
-  record.counters = {123456, 789,       4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678, 9, 10, 11,
-                     12,     1.0 / 3.0, 2.5e-4};
+  record.counters = {
+      123456, 789,    4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678, 9, 10, 11, 12, 1.0 / 3.0,
+      2.5e-4, 0.0125, 4321};
+  // The equipped bay's track is two rigid bodies (a split left it fewer components), the REBR's one.
+  record.bodies[0].segments = {
+      {0.0, {"eeb_frustum", "eeb_cap", "avionics_bay"}, {7.2, 1.0 / 3.0, -0.0}},
+      {324.5 + 1.0 / 7.0, {"eeb_frustum", "avionics_bay"}, {7.1, 0.25, -1e-300}},
+  };
+  record.bodies[1].segments = {{324.5 + 1.0 / 7.0, {"rebr"}, {6.9, 0.0, 0.1}}};
+  // The monitor's rows only with events (0 rows otherwise: the empty table is the other case).
+  if (events > 0) {
+    record.interpenetrations = {
+        {310.0 + 1.0 / 3.0,
+         "propulsion_bay",
+         "equipped_bay",
+         "eeb_frustum",
+         6e-4,
+         {4.1e6, -1.0 / 3.0, 2.5e5}},
+        {310.5, "rebr", "equipped_bay", "avionics_bay", 0.0125, {4.1e6 + 0.5, 1e-3, std::sqrt(2.0)}},
+        {311.0, "propulsion_bay", "equipped_bay", "eeb_frustum", 1e-3, {-0.0, 0.0, 1.0}},
+    };
+    record.deepest = record.interpenetrations[1];
+  }
   record.wall_time_s = 0.1 + 0.2;
   record.phase_times = {0.01, 1.0 / 7.0, 0.25};
   return record;
@@ -126,6 +147,32 @@ TEST_P(RunFileRoundTrip, IsBitExact) {
     EXPECT_EQ(read.events[k].body, written.events[k].body);
     EXPECT_EQ(read.events[k].detail, written.events[k].detail);
   }
+  for (std::size_t b = 0; b < written.bodies.size(); ++b) {
+    const auto& segments = written.bodies[b].segments;
+    ASSERT_EQ(read.bodies[b].segments.size(), segments.size());
+    for (std::size_t k = 0; k < segments.size(); ++k) {
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(read.bodies[b].segments[k].t_start_s),
+                std::bit_cast<std::uint64_t>(segments[k].t_start_s));
+      EXPECT_EQ(read.bodies[b].segments[k].components, segments[k].components);
+      for (std::size_t j = 0; j < 3; ++j)
+        EXPECT_EQ(std::bit_cast<std::uint64_t>(read.bodies[b].segments[k].com_in_vehicle_m[j]),
+                  std::bit_cast<std::uint64_t>(segments[k].com_in_vehicle_m[j]));
+    }
+  }
+  const auto expect_same = [](const engine::Interpenetration& got, const engine::Interpenetration& want) {
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(got.t_s), std::bit_cast<std::uint64_t>(want.t_s));
+    EXPECT_EQ(got.body_inside, want.body_inside);
+    EXPECT_EQ(got.body_solid, want.body_solid);
+    EXPECT_EQ(got.component_solid, want.component_solid);
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(got.depth_m), std::bit_cast<std::uint64_t>(want.depth_m));
+    for (std::size_t j = 0; j < 3; ++j)
+      EXPECT_EQ(std::bit_cast<std::uint64_t>(got.vertex_F_m[j]),
+                std::bit_cast<std::uint64_t>(want.vertex_F_m[j]));
+  };
+  ASSERT_EQ(read.interpenetrations.size(), written.interpenetrations.size());
+  for (std::size_t k = 0; k < written.interpenetrations.size(); ++k)
+    expect_same(read.interpenetrations[k], written.interpenetrations[k]);
+  expect_same(read.deepest, written.deepest);
   EXPECT_EQ(read.status, written.status);
   EXPECT_EQ(read.message, written.message);
   for (const auto& field : engine::kRunCountFields)
@@ -167,7 +214,31 @@ TEST(RunFile, StoresAttributesAndFieldLayout) {
   EXPECT_EQ(root.read_attribute<std::uint64_t>("shadow_rays"), 18446744073709551615ULL);
   EXPECT_EQ(root.read_attribute<double>("wall_time_s"), 0.1 + 0.2);
   EXPECT_EQ(root.read_attribute<double>("shadow_time_s"), 1.0 / 7.0);
-  EXPECT_EQ(root.child_names(), (std::vector<std::string>{"bodies", "events"}));
+  EXPECT_EQ(root.read_attribute<double>("max_interpenetration_m"), 0.0125);
+  EXPECT_EQ(root.read_attribute<std::uint64_t>("interpenetration_checks"), 4321u);
+  EXPECT_EQ(root.read_attribute<double>("deepest_interpenetration_t_s"), 310.5);
+  EXPECT_EQ(root.read_attribute<std::string>("deepest_interpenetration_body_inside"), "rebr");
+  EXPECT_EQ(root.read_attribute<std::string>("deepest_interpenetration_body_solid"), "equipped_bay");
+  EXPECT_EQ(root.read_attribute<std::string>("deepest_interpenetration_component_solid"), "avionics_bay");
+  EXPECT_EQ(root.read_attribute<double>("deepest_interpenetration_depth_m"), 0.0125);
+  EXPECT_EQ(root.read_attribute_doubles("deepest_interpenetration_vertex_F_m"),
+            (std::vector<double>{4.1e6 + 0.5, 1e-3, std::sqrt(2.0)}));
+  EXPECT_EQ(root.child_names(), (std::vector<std::string>{"bodies", "events", "interpenetration"}));
+  const H5Group table = root.open_group("interpenetration");
+  EXPECT_EQ(table.child_names(), (std::vector<std::string>{"t_s", "depth_m", "body_inside", "body_solid",
+                                                           "component_solid", "vertex_F_m"}));
+  EXPECT_EQ(table.open_dataset("vertex_F_m").extent(), (H5Extent{3, 3}));
+  EXPECT_EQ(table.open_dataset("depth_m").read_doubles(), (std::vector<double>{6e-4, 0.0125, 1e-3}));
+  EXPECT_EQ(table.open_dataset("body_inside").read_strings(),
+            (std::vector<std::string>{"propulsion_bay", "rebr", "propulsion_bay"}));
+  const H5Group segments = root.open_group("bodies").open_group("equipped_bay").open_group("segments");
+  EXPECT_EQ(segments.child_names(),
+            (std::vector<std::string>{"t_start_s", "com_in_vehicle_m", "components"}));
+  EXPECT_EQ(segments.open_dataset("components").read_strings(),
+            (std::vector<std::string>{"eeb_frustum\neeb_cap\navionics_bay", "eeb_frustum\navionics_bay"}));
+  EXPECT_EQ(segments.open_dataset("com_in_vehicle_m").extent(), (H5Extent{2, 3}));
+  EXPECT_EQ(segments.open_dataset("t_start_s").read_attribute<std::string>("unit"), "s");
+  EXPECT_EQ(segments.open_dataset("com_in_vehicle_m").read_attribute<std::string>("unit"), "m");
 
   const H5Group bodies = root.open_group("bodies");
   EXPECT_EQ(bodies.child_names(), (std::vector<std::string>{"equipped_bay", "rebr"}));
@@ -182,6 +253,7 @@ TEST(RunFile, StoresAttributesAndFieldLayout) {
     EXPECT_EQ(dataset.read_attribute<std::string>("unit"), field.unit);
     EXPECT_EQ(dataset.read_attribute<std::string>("description"), field.description);
   }
+  expected_names.emplace_back("segments");
   EXPECT_EQ(body.child_names(), expected_names);
 
   // Fixed-length strings sized longest + 1: the longest detail is "joint j0 fired at 73 km" (23 characters).
@@ -210,6 +282,9 @@ TEST(RunFile, ReadableByH5py) {
   for (const auto& column : kEventNumberColumns)
     command << " --event-column " << column.name << ":" << column.unit;
   for (const auto& column : kEventTextColumns) command << " --event-column " << column.name << ":-";
+  command << " --interpenetration " << record.interpenetrations.size();
+  for (const auto& body : record.bodies)
+    command << " --segments " << body.name << ":" << body.segments.size();
   const std::size_t width = engine::body_sample_width();
   for (const auto& [field, row, k] : {std::tuple{"altitude_m", 0, 0},
                                       {"r_BF_F_m", 999, 2},
@@ -224,7 +299,14 @@ TEST(RunFile, ReadableByH5py) {
           << " --value events/kind:2:0=demise"
           << " --value events/detail:1:0= --attr case_name=sphere --attr status=failed_step_size"
           << " --attr status_code=2 --attr run_id=57 --attr wall_time_s=" << exact_text(record.wall_time_s)
-          << " --attr shadow_rays=18446744073709551615";
+          << " --attr shadow_rays=18446744073709551615"
+          << " --value interpenetration/depth_m:1:0=0.0125 --value interpenetration/vertex_F_m:1:2="
+          << exact_text(std::sqrt(2.0)) << " --value interpenetration/component_solid:0:0=eeb_frustum"
+          << " --value bodies/equipped_bay/segments/t_start_s:1:0=" << exact_text(324.5 + 1.0 / 7.0)
+          << " --value bodies/equipped_bay/segments/com_in_vehicle_m:0:1=" << exact_text(1.0 / 3.0)
+          << " --component-list equipped_bay:1=eeb_frustum,avionics_bay --component-list rebr:0=rebr"
+          << " --attr deepest_interpenetration_body_inside=rebr --attr deepest_interpenetration_t_s=310.5"
+          << " --attr max_interpenetration_m=0.0125";
   std::string output;
   const int exit_code = test::run_command(command.str(), output);
   EXPECT_EQ(exit_code, 0) << command.str() << "\n" << output;
@@ -320,6 +402,148 @@ TEST(RunFile, MissingDatasetIsAnInputError) {
     EXPECT_EQ(error.key, "/bodies/rebr/mach");
     EXPECT_EQ(error.message, "missing dataset");
   }
+}
+
+// Oracle: docs/output.md, "added within schema 2": a file written before the interpenetration monitor and the
+// track segments (no /interpenetration, no segments groups, no max_interpenetration_m,
+// interpenetration_checks or deepest_interpenetration_* attributes) reads with none of them (zeros, empty).
+TEST(RunFile, FileWithoutTheMonitorOrSegmentsStillReads) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  const engine::RunRecord written = synthetic_record(10, 2);
+  write_run_file(path, written, synthetic_metadata());
+  {
+    const H5File file = H5File::open_read_write(path);
+    const H5Group root = file.root();
+    root.remove("interpenetration");
+    for (const std::string body : {"equipped_bay", "rebr"})
+      root.open_group("bodies").open_group(body).remove("segments");
+    for (const std::string name :
+         {"max_interpenetration_m", "interpenetration_checks", "deepest_interpenetration_t_s",
+          "deepest_interpenetration_depth_m", "deepest_interpenetration_body_inside",
+          "deepest_interpenetration_body_solid", "deepest_interpenetration_component_solid",
+          "deepest_interpenetration_vertex_F_m"})
+      ASSERT_GE(H5Adelete(root.id(), name.c_str()), 0) << name;
+  }
+  const engine::RunRecord read = read_run_file(path);
+  EXPECT_TRUE(read.interpenetrations.empty());
+  EXPECT_EQ(read.deepest.depth_m, 0.0);
+  EXPECT_EQ(read.deepest.t_s, 0.0);
+  EXPECT_EQ(read.deepest.body_inside, "");
+  EXPECT_EQ(read.counters.max_interpenetration_m, 0.0);
+  EXPECT_EQ(read.counters.interpenetration_checks, 0u);
+  EXPECT_EQ(read.counters.max_penetration_m, 2.5e-4);  // the rest as written
+  ASSERT_EQ(read.bodies.size(), 2u);
+  EXPECT_TRUE(read.bodies[0].segments.empty());
+  EXPECT_EQ(read.bodies[0].sample_count(), 10u);
+  EXPECT_EQ(read.events.size(), 2u);
+}
+
+// Oracle: docs/output.md: /interpenetration is written with 0 rows when the monitor found nothing, and a
+// track without segments gets an empty segments group, so readers need no special case.
+TEST(RunFile, EmptyTablesAreWrittenWithZeroRows) {
+  const auto path = test::fresh_temp_dir("run_file") / "run.h5";
+  engine::RunRecord record = synthetic_record(4, 0);
+  record.bodies[1].segments.clear();
+  write_run_file(path, record, synthetic_metadata());
+  {
+    const H5File file = H5File::open_read(path);
+    const H5Group table = file.root().open_group("interpenetration");
+    EXPECT_EQ(table.open_dataset("t_s").extent(), (H5Extent{0, 0}));
+    EXPECT_EQ(table.open_dataset("body_solid").extent(), (H5Extent{0, 0}));
+    EXPECT_EQ(table.open_dataset("vertex_F_m").extent(), (H5Extent{0, 3}));
+    EXPECT_EQ(file.root().read_attribute<std::string>("deepest_interpenetration_body_inside"), "");
+    EXPECT_EQ(file.root().read_attribute_doubles("deepest_interpenetration_vertex_F_m"),
+              (std::vector<double>{0.0, 0.0, 0.0}));
+    const H5Group segments = file.root().open_group("bodies").open_group("rebr").open_group("segments");
+    EXPECT_EQ(segments.open_dataset("com_in_vehicle_m").extent(), (H5Extent{0, 3}));
+    EXPECT_EQ(segments.open_dataset("components").extent(), (H5Extent{0, 0}));
+  }
+  const engine::RunRecord read = read_run_file(path);
+  EXPECT_TRUE(read.interpenetrations.empty());
+  EXPECT_TRUE(read.bodies[1].segments.empty());
+  EXPECT_EQ(read.bodies[0].segments.size(), 2u);
+}
+
+// Oracle: engine::RunStatus::failed_interpenetration = 4 (engine/record.hpp); a segment with no components
+// stays empty (not one empty name); a component name holding the separator is refused, not garbled.
+TEST(RunFile, InterpenetrationStatusAndSegmentEdgeCases) {
+  const auto dir = test::fresh_temp_dir("run_file");
+  engine::RunRecord record = synthetic_record(2, 1);
+  record.status = engine::RunStatus::failed_interpenetration;
+  record.message = "bodies propulsion_bay and equipped_bay are inside each other";
+  record.bodies[1].segments.push_back({1.0, {}, {0.0, 0.0, 0.0}});
+  write_run_file(dir / "run.h5", record, synthetic_metadata());
+  {
+    const H5File file = H5File::open_read(dir / "run.h5");
+    EXPECT_EQ(file.root().read_attribute<std::int32_t>("status_code"), 4);
+    EXPECT_EQ(file.root().read_attribute<std::string>("status"), "failed_interpenetration");
+  }
+  const engine::RunRecord read = read_run_file(dir / "run.h5");
+  EXPECT_EQ(read.status, engine::RunStatus::failed_interpenetration);
+  ASSERT_EQ(read.bodies[1].segments.size(), 2u);
+  EXPECT_TRUE(read.bodies[1].segments[1].components.empty());
+
+  record.bodies[0].segments[0].components[1] = "two\nlines";
+  try {
+    write_run_file(dir / "bad.h5", record, synthetic_metadata());
+    ADD_FAILURE() << "no exception for a component name with a newline";
+  } catch (const H5Error& error) {
+    EXPECT_NE(error.reason.find("holds a newline"), std::string::npos) << error.what();
+    EXPECT_EQ(error.object, "/bodies/equipped_bay/segments/components");
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.h5"));
+}
+
+// Oracle: docs/output.md "Content digest": the provenance attributes listed there do not enter the digest;
+// every other value does, down to one bit of one sample, a unit string and the order of two rows.
+TEST(RunFileDigest, CoversResultsButNotProvenance) {
+  const auto dir = test::fresh_temp_dir("run_digest");
+  const engine::RunRecord record = synthetic_record(50, 3);
+  const RunFileMetadata meta = synthetic_metadata();
+  write_run_file(dir / "a.h5", record, meta);
+  const std::string digest = run_file_digest(dir / "a.h5");
+  EXPECT_EQ(digest.size(), 64u);
+  EXPECT_EQ(digest.find_first_not_of("0123456789abcdef"), std::string::npos) << digest;
+  EXPECT_EQ(run_file_digest(dir / "a.h5"), digest);
+
+  engine::RunRecord timed = record;
+  timed.wall_time_s = 99.0;
+  timed.phase_times = {1.0, 2.0, 3.0};
+  RunFileMetadata moved = meta;
+  moved.code_version = "0.1.0+0123456789ab-dirty";
+  moved.case_path = "/elsewhere/sphere.toml";
+  write_run_file(dir / "b.h5", timed, moved);
+  EXPECT_EQ(run_file_digest(dir / "b.h5"), digest) << "provenance entered the digest";
+
+  const auto digest_of = [&](const engine::RunRecord& changed, const RunFileMetadata& changed_meta) {
+    write_run_file(dir / "c.h5", changed, changed_meta);
+    return run_file_digest(dir / "c.h5");
+  };
+  engine::RunRecord one_bit = record;
+  one_bit.bodies[1].rows[17] = std::nextafter(one_bit.bodies[1].rows[17], 1e300);
+  EXPECT_NE(digest_of(one_bit, meta), digest) << "a sample's last bit";
+  engine::RunRecord swapped = record;
+  std::swap(swapped.interpenetrations[0], swapped.interpenetrations[2]);
+  EXPECT_NE(digest_of(swapped, meta), digest) << "the order of two rows";
+  engine::RunRecord segment = record;
+  segment.bodies[0].segments[1].components.pop_back();
+  EXPECT_NE(digest_of(segment, meta), digest) << "a segment's components";
+  engine::RunRecord counted = record;
+  ++counted.counters.interpenetration_checks;
+  EXPECT_NE(digest_of(counted, meta), digest) << "a counter";
+  RunFileMetadata other_case = meta;
+  other_case.case_text += " ";
+  EXPECT_NE(digest_of(record, other_case), digest) << "the case text";
+  RunFileMetadata other_run = meta;
+  other_run.run_id = 58;
+  EXPECT_NE(digest_of(record, other_run), digest) << "the run id";
+  {
+    write_run_file(dir / "c.h5", record, meta);
+    const H5File file = H5File::open_read_write(dir / "c.h5");
+    file.root().open_group("events").open_dataset("t_s").write_attribute("unit", std::string_view("min"));
+  }
+  EXPECT_NE(run_file_digest(dir / "c.h5"), digest) << "a dataset's unit attribute";
+  EXPECT_THROW(run_file_digest(dir / "missing.h5"), InputError);
 }
 
 // ---- the HDF5 seam itself
@@ -442,6 +666,33 @@ TEST(RunFileDocs, AttributeAndEventTablesMatchAWrittenFile) {
     ASSERT_EQ(row.size(), 3u) << field.name;
     EXPECT_EQ(row[1], "float64") << field.name;
     EXPECT_EQ(row[2], field.description) << field.name;
+  }
+
+  for (const std::string_view name : {"deepest_interpenetration_t_s", "deepest_interpenetration_depth_m"})
+    EXPECT_EQ(row_of(name).at(1), "float64") << name;
+  EXPECT_EQ(row_of("deepest_interpenetration_vertex_F_m").at(1), "float64 [3]");
+
+  // Per body: the segments group's datasets, their shapes, units and descriptions.
+  documented.clear();
+  const auto segment_rows = doc_table("Track segments");
+  for (const auto& row : segment_rows) documented.push_back(row.at(0));
+  const H5Group segments = root.open_group("bodies").open_group("equipped_bay").open_group("segments");
+  EXPECT_EQ(documented, segments.child_names());
+  for (const auto& row : segment_rows) {
+    const H5Dataset dataset = segments.open_dataset(row.at(0));
+    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
+    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
+  }
+
+  documented.clear();
+  const auto interpenetration_rows = doc_table("Interpenetration");
+  for (const auto& row : interpenetration_rows) documented.push_back(row.at(0));
+  const H5Group table = root.open_group("interpenetration");
+  EXPECT_EQ(documented, table.child_names());
+  for (const auto& row : interpenetration_rows) {
+    const H5Dataset dataset = table.open_dataset(row.at(0));
+    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
+    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
   }
 
   documented.clear();

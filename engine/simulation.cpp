@@ -493,7 +493,8 @@ void record_body(const Model& model, const State& state, std::size_t index, Work
   const BodyLoads loads = body_loads(model, state, index, workspace);
   auto track = std::find_if(record.bodies.begin(), record.bodies.end(),
                             [&](const BodyTrack& t) { return t.name == body.model->name; });
-  if (track == record.bodies.end()) track = record.bodies.insert(record.bodies.end(), {body.model->name, {}, {}});
+  if (track == record.bodies.end())
+    track = record.bodies.insert(record.bodies.end(), {body.model->name, {}, {}});
   if (track->segments.empty() || track->segments.back().components.size() != body.model->components.size()) {
     // A new body under this name (a child keeping its parent's name holds fewer components).
     TrackSegment& segment = track->segments.emplace_back();
@@ -890,6 +891,57 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   return true;
 }
 
+bool check_interpenetration(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
+  std::vector<BodySolid>& solids = workspace.solids;
+  while (solids.size() < state.bodies.size())
+    solids.push_back(build_body_solid(model, *state.bodies[solids.size()].model));
+  ++record.counters.interpenetration_checks;
+  const auto checked = [&](std::size_t i) { return state.bodies[i].alive && !state.bodies[i].demised; };
+  const auto pose = [&](std::size_t i) {
+    return SolidPose{state.bodies[i].q_FB.normalized().toRotationMatrix(), state.bodies[i].r_BF_F_m};
+  };
+  const double skin_m = model.collision.contact.skin_m;
+  bool too_deep = false;
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (!checked(i)) continue;
+    for (std::size_t j = i + 1; j < state.bodies.size(); ++j) {
+      if (!checked(j)) continue;
+      const SolidPose pose_i = pose(i);
+      const SolidPose pose_j = pose(j);
+      const VertexInside j_in_i = deepest_vertex_inside(solids[i], pose_i, solids[j], pose_j);
+      const VertexInside i_in_j = deepest_vertex_inside(solids[j], pose_j, solids[i], pose_i);
+      const bool j_deeper = j_in_i.depth_m >= i_in_j.depth_m;
+      const VertexInside& deepest = j_deeper ? j_in_i : i_in_j;
+      if (deepest.depth_m <= skin_m && deepest.depth_m <= record.deepest.depth_m) continue;
+      const std::size_t inside = j_deeper ? j : i;
+      const std::size_t solid = j_deeper ? i : j;
+      const Vec3 vertex_F =
+          (j_deeper ? pose_j : pose_i).rotation_OB * solids[inside].vertices_B_m[deepest.vertex] +
+          state.bodies[inside].r_BF_F_m;
+      Interpenetration found{state.t_s,
+                             state.bodies[inside].model->name,
+                             state.bodies[solid].model->name,
+                             solids[solid].pieces[deepest.piece].component,
+                             deepest.depth_m,
+                             {vertex_F.x(), vertex_F.y(), vertex_F.z()}};
+      if (deepest.depth_m > record.deepest.depth_m) record.deepest = found;
+      if (deepest.depth_m > skin_m) record.interpenetrations.push_back(found);
+      too_deep = too_deep || deepest.depth_m > model.collision.max_interpenetration_m;
+    }
+  }
+  record.counters.max_interpenetration_m = record.deepest.depth_m;
+  if (!too_deep || !model.collision.enabled) return true;
+  const Interpenetration& d = record.deepest;
+  fail(record, RunStatus::failed_interpenetration,
+       "bodies " + d.body_inside + " and " + d.body_solid +
+           " are inside each other at t = " + std::to_string(d.t_s) + " s: a vertex of " + d.body_inside +
+           " lies " + std::to_string(d.depth_m) + " m inside component " + d.component_solid + " of " +
+           d.body_solid + ", beyond collision.max_interpenetration_m = " +
+           std::to_string(model.collision.max_interpenetration_m) +
+           " m (the contacts let them pass through each other; run.h5 /interpenetration has every check)");
+  return false;
+}
+
 void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (state.bodies[i].alive && !state.bodies[i].demised) record_body(model, state, i, workspace, record);
@@ -1112,7 +1164,9 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
              "termination altitude " + std::to_string(termination_m / 1000.0) + " km reached"});
         return StepOutcome::finished;
       }
-      fire_due_triggers(model, state, workspace, record);
+      if (fire_due_triggers(model, state, workspace, record) &&
+          !check_interpenetration(model, state, workspace, record))
+        return StepOutcome::failed;
       return StepOutcome::advanced;
     }
 
@@ -1124,6 +1178,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       if (stop_time_s == next_output_s) {
         record_sample(model, state, workspace, record);
         ++state.output_index;
+        if (!check_interpenetration(model, state, workspace, record)) return StepOutcome::failed;
       }
       if (stop_time_s >= model.termination.time_s) {
         state.finished = true;
@@ -1132,7 +1187,9 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
                                  "time limit " + std::to_string(model.termination.time_s) + " s reached"});
         return StepOutcome::finished;
       }
-      fire_due_triggers(model, state, workspace, record);
+      if (fire_due_triggers(model, state, workspace, record) &&
+          !check_interpenetration(model, state, workspace, record))
+        return StepOutcome::failed;
       // Keep the step the error control wanted, not the one shortened to land on the stop time.
       if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
     } else if (adaptive) {
@@ -1152,9 +1209,12 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record_sample(model, state, workspace, record);
   ++state.output_index;
   fire_due_triggers(model, state, workspace, record);
-  while (!state.finished) {
+  bool monitored = check_interpenetration(model, state, workspace, record);
+  while (monitored && !state.finished) {
     if (step(model, state, workspace, record) == StepOutcome::failed) break;
   }
+  // The final state (termination between output times) is checked too.
+  if (record.status == RunStatus::completed) check_interpenetration(model, state, workspace, record);
   // The final state, wherever the run ended, for every body whose last row is not already at that time.
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!state.bodies[i].alive || state.bodies[i].demised) continue;

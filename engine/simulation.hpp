@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "engine/aerothermo.hpp"
+#include "engine/interpenetration.hpp"
 #include "engine/model.hpp"
 #include "engine/record.hpp"
 
@@ -57,6 +58,8 @@ class Workspace {
   /// margin. A [[release]]d body is never in here. Kept by the workspace: a workspace taking over a copied
   /// State starts with none.
   std::vector<std::array<int, 2>> interface_pairs;
+  /// The interpenetration monitor's solids, one per body of the State (built when first checked).
+  std::vector<BodySolid> solids;
 
   CollisionWorld& collision_world() { return *collision_world_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
@@ -102,6 +105,13 @@ enum class StepOutcome { advanced, finished, failed };
 /// exactly at output times, at the time limit and at time triggers, and within the event tolerance of
 /// the termination altitude and of altitude and temperature triggers; a fired trigger splits its body.
 StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record);
+
+/// The interpenetration monitor (engine/interpenetration.hpp) at the state now, run at every recorded sample
+/// and event: for every pair of living bodies, the deepest vertex of either inside the other's solid. Adds
+/// the pairs deeper than collision.skin_m to record.interpenetrations, keeps record.deepest, and, when
+/// collisions are enabled and a depth exceeds collision.max_interpenetration_m, ends the run
+/// failed_interpenetration naming the pair, the time and the depth (returns false then).
+bool check_interpenetration(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
 
 /// Runs from `state` to termination, recording samples at every output interval.
 RunRecord run(const Model& model, State& state, Workspace& workspace);

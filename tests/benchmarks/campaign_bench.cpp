@@ -52,7 +52,7 @@ fs::path write_campaign(const fs::path& folder, const fs::path& case_file, std::
 engine::RunRecord synthetic_run(std::uint64_t run_id, std::size_t bodies, std::size_t samples) {
   engine::RunRecord record;
   for (std::size_t b = 0; b < bodies; ++b) {
-    engine::BodyTrack track{"body" + std::to_string(b), {}};
+    engine::BodyTrack track{"body" + std::to_string(b), {}, {}};
     track.rows.resize(samples * engine::body_sample_width());
     for (std::size_t i = 0; i < track.rows.size(); ++i)
       track.rows[i] = static_cast<double>(i % 977) + 1e-3 * static_cast<double>(run_id);

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -218,8 +220,24 @@ int command_status(const std::vector<std::string>& args) {
   const io::CampaignManifest manifest = io::read_manifest(paths);
   const RunSet set(manifest);
   std::uint64_t files = 0;
-  for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1))
-    if (fs::exists(paths.run_file(*k))) ++files;
+  // What the run files say (their root attributes only): outcomes, and the deepest interpenetration.
+  const io::CampaignSpec spec = io::stored_campaign(paths, manifest);
+  std::map<io::RunOutcome, std::uint64_t> outcomes;
+  std::uint64_t invalid = 0;
+  std::optional<std::pair<std::uint64_t, engine::Interpenetration>> deepest;
+  for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1)) {
+    if (!fs::exists(paths.run_file(*k))) continue;
+    ++files;
+    const std::optional<io::RunFileSummary> summary =
+        io::validate_run_file(paths.run_file(*k), spec.seed, *k, nullptr, io::RunFileCheck::attributes);
+    if (!summary) {
+      ++invalid;
+      continue;
+    }
+    ++outcomes[summary->outcome];
+    if (summary->deepest.depth_m > 0.0 && (!deepest || summary->deepest.depth_m > deepest->second.depth_m))
+      deepest.emplace(*k, summary->deepest);
+  }
   const std::map<std::uint64_t, io::FailureHistory> failures = io::read_failures(paths.journal());
   std::string state = "planned", rate, eta, pid;
   if (fs::exists(paths.progress())) {
@@ -235,6 +253,25 @@ int command_status(const std::vector<std::string>& args) {
       "campaign  %s\nstate     %s\nruns      %llu of %llu have a run file; %zu runs had failed attempts\n",
       paths.root.c_str(), state.c_str(), static_cast<unsigned long long>(files),
       static_cast<unsigned long long>(set.size()), failures.size());
+  std::string counts;
+  for (const auto& [outcome, count] : outcomes)
+    counts +=
+        (counts.empty() ? "" : ", ") + std::to_string(count) + " " + std::string(io::to_string(outcome));
+  if (invalid > 0) counts += (counts.empty() ? "" : ", ") + std::to_string(invalid) + " invalid";
+  if (files > 0) {
+    const auto interpenetrating = outcomes.find(io::RunOutcome::failed_interpenetration);
+    const std::uint64_t failed_inside = interpenetrating == outcomes.end() ? 0 : interpenetrating->second;
+    std::printf("outcomes  %s (of %llu run files)\n", counts.c_str(), static_cast<unsigned long long>(files));
+    std::printf("inside    %llu failed_interpenetration; ", static_cast<unsigned long long>(failed_inside));
+    if (deepest) {
+      const engine::Interpenetration& d = deepest->second;
+      std::printf("deepest interpenetration %.4g m in run %llu: %s inside %s (component %s) at t = %.3f s\n",
+                  d.depth_m, static_cast<unsigned long long>(deepest->first), d.body_inside.c_str(),
+                  d.body_solid.c_str(), d.component_solid.c_str(), d.t_s);
+    } else {
+      std::printf("no run file has two bodies inside each other\n");
+    }
+  }
   if (!rate.empty()) std::printf("rate      %s runs/s, ETA %s s\n", rate.c_str(), eta.c_str());
   if (files < set.size() && state != "running")
     std::printf("resume    breakup resume %s\n", paths.root.c_str());

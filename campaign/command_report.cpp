@@ -74,6 +74,18 @@ int command_report(const std::vector<std::string>& args) {
                   static_cast<long long>(summary.runs), static_cast<long long>(summary.completed),
                   summary.bodies, summary.scalars, (report.directory / "campaign.h5").c_str(),
                   (report.directory / "report" / "csv").c_str());
+      if (summary.deepest_run >= 0) {
+        std::printf(
+            "inside      %lld runs failed_interpenetration; deepest interpenetration %.4g m in run %lld: %s "
+            "inside %s at t = %.3f s\n",
+            static_cast<long long>(summary.failed_interpenetration), summary.deepest.depth_m,
+            static_cast<long long>(summary.deepest_run), summary.deepest.body_inside.c_str(),
+            summary.deepest.body_solid.c_str(), summary.deepest.t_s);
+      } else {
+        std::printf(
+            "inside      %lld runs failed_interpenetration; no run has two bodies inside each other\n",
+            static_cast<long long>(summary.failed_interpenetration));
+      }
       if (summary.under_supported_points > 0) {
         std::printf(
             "note        %zu band grid points have fewer live runs than the 3-sigma percentile band needs "

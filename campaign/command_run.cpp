@@ -63,6 +63,20 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
       static_cast<unsigned long long>(c.contact_steps), static_cast<unsigned long long>(c.contacts),
       static_cast<unsigned long long>(c.toi_limited_steps), static_cast<unsigned long long>(c.resting_steps),
       c.max_penetration_m, c.pgs_max_residual_m_s);
+  const engine::Interpenetration& deepest = record.deepest;
+  if (deepest.depth_m > 0.0) {
+    std::printf(
+        "inside    deepest interpenetration %.4g m (limit %.4g m): %s inside %s (component %s) at t = %.3f "
+        "s; "
+        "%zu findings deeper than the skin (/interpenetration) in %llu checks\n",
+        deepest.depth_m, spec.collision.max_interpenetration_m, deepest.body_inside.c_str(),
+        deepest.body_solid.c_str(), deepest.component_solid.c_str(), deepest.t_s,
+        record.interpenetrations.size(), static_cast<unsigned long long>(c.interpenetration_checks));
+  } else {
+    std::printf(
+        "inside    deepest interpenetration 0 m (limit %.4g m): no body inside another in %llu checks\n",
+        spec.collision.max_interpenetration_m, static_cast<unsigned long long>(c.interpenetration_checks));
+  }
   std::printf("events\n");
   for (const engine::Event& event : record.events) {
     std::printf("  t = %9.3f s  h = %8.3f km  %-12s %-12s %s\n", event.t_s, event.altitude_m / 1000.0,

@@ -35,6 +35,7 @@ namespace {
 constexpr std::int32_t kStatsSchemaVersion = 1;
 constexpr std::int32_t kStatusCompleted = 0;
 constexpr std::int32_t kStatusMissing = 14;
+constexpr std::int32_t kStatusFailedInterpenetration = 4;  // io::RunOutcome::failed_interpenetration
 
 // ---------------------------------------------------------------------------------------------------------------
 // Configuration
@@ -656,6 +657,41 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
     csv << "# failed " << failed << " of " << ran << ", fraction "
         << number(ran > 0 ? double(failed) / double(ran) : kNaN) << ", 95% Clopper-Pearson ["
         << number(ci.low) << ", " << number(ci.high) << "]\n";
+    // The interpenetration monitor (docs/output.md): runs ended by it, and the deepest over all runs.
+    const auto interpenetrating = by_code.find(kStatusFailedInterpenetration);
+    summary.failed_interpenetration = interpenetrating == by_code.end() ? 0 : interpenetrating->second;
+    const io::H5Group runs = root.open_group("runs");
+    if (runs.contains("max_interpenetration_m")) {  // stores merged before the monitor have none
+      const std::vector<double> depth = runs.open_dataset("max_interpenetration_m").read_doubles();
+      const std::vector<double> when = runs.open_dataset("deepest_interpenetration_t_s").read_doubles();
+      const std::vector<std::string> inside =
+          runs.open_dataset("deepest_interpenetration_body_inside").read_strings();
+      const std::vector<std::string> solid =
+          runs.open_dataset("deepest_interpenetration_body_solid").read_strings();
+      for (std::size_t k = 0; k < depth.size() && k < data.runs; ++k) {
+        if (!(depth[k] > 0.0) || (summary.deepest_run >= 0 && !(depth[k] > summary.deepest.depth_m)))
+          continue;
+        summary.deepest_run = static_cast<std::int64_t>(k);
+        summary.deepest.depth_m = depth[k];
+        summary.deepest.t_s = when.at(k);
+        summary.deepest.body_inside = inside.at(k);
+        summary.deepest.body_solid = solid.at(k);
+      }
+    }
+    group.write_attribute("runs_failed_interpenetration", summary.failed_interpenetration);
+    group.write_attribute("deepest_interpenetration_m",
+                          summary.deepest_run >= 0 ? summary.deepest.depth_m : 0.0);
+    group.write_attribute("deepest_interpenetration_run_id", summary.deepest_run);
+    group.write_attribute("deepest_interpenetration_t_s",
+                          summary.deepest_run >= 0 ? summary.deepest.t_s : kNaN);
+    group.write_attribute("deepest_interpenetration_body_inside", summary.deepest.body_inside);
+    group.write_attribute("deepest_interpenetration_body_solid", summary.deepest.body_solid);
+    csv << "# failed_interpenetration " << summary.failed_interpenetration << "; deepest interpenetration "
+        << number(summary.deepest_run >= 0 ? summary.deepest.depth_m : 0.0) << " m";
+    if (summary.deepest_run >= 0)
+      csv << " in run " << summary.deepest_run << " (" << summary.deepest.body_inside << " inside "
+          << summary.deepest.body_solid << " at t = " << number(summary.deepest.t_s) << " s)";
+    csv << "\n";
     io::write_text_file_atomically(csv_directory / "failures.csv", csv.str());
   }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "campaign/statistics.hpp"
+#include "engine/record.hpp"
 
 namespace breakup::campaign {
 
@@ -91,7 +92,11 @@ struct ReportSummary {
   std::int64_t completed = 0;
   std::size_t bodies = 0;
   std::size_t scalars = 0;
-  std::size_t under_supported_points = 0;  ///< band grid points below the 3-sigma percentile support
+  std::size_t under_supported_points = 0;    ///< band grid points below the 3-sigma percentile support
+  std::int64_t failed_interpenetration = 0;  ///< runs with status failed_interpenetration
+  std::int64_t deepest_run = -1;             ///< run with the deepest interpenetration, -1 when none
+  engine::Interpenetration
+      deepest;  ///< its depth, time and pair (component_solid and vertex not in the store)
 };
 
 /// Computes every statistic of DIR/campaign.h5 and replaces its /stats group; writes DIR/report/csv/*.csv.

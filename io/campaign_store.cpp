@@ -225,6 +225,8 @@ std::string_view to_string(RunOutcome outcome) {
       return "failed_step_size";
     case RunOutcome::failed_capacity:
       return "failed_capacity";
+    case RunOutcome::failed_interpenetration:
+      return "failed_interpenetration";
     case RunOutcome::crashed:
       return "crashed";
     case RunOutcome::timeout:
@@ -243,8 +245,8 @@ std::string run_outcome_codes() {
   std::string codes;
   for (RunOutcome outcome :
        {RunOutcome::completed, RunOutcome::failed_nonfinite, RunOutcome::failed_step_size,
-        RunOutcome::failed_capacity, RunOutcome::crashed, RunOutcome::timeout, RunOutcome::out_of_memory,
-        RunOutcome::invalid_file, RunOutcome::missing})
+        RunOutcome::failed_capacity, RunOutcome::failed_interpenetration, RunOutcome::crashed,
+        RunOutcome::timeout, RunOutcome::out_of_memory, RunOutcome::invalid_file, RunOutcome::missing})
     codes += (codes.empty() ? "" : ",") + std::to_string(static_cast<int>(outcome)) + "=" +
              std::string(to_string(outcome));
   return codes;
@@ -355,15 +357,31 @@ std::optional<RunFileSummary> validate_run_file(const fs::path& path, std::uint6
       const auto status = root.read_attribute<std::int32_t>("status_code");
       if (version != kRunFileSchemaVersion || file_seed != seed ||
           file_run != static_cast<std::int64_t>(run_id) || status < 0 ||
-          status > static_cast<std::int32_t>(RunOutcome::failed_capacity)) {
+          status > static_cast<std::int32_t>(RunOutcome::failed_interpenetration)) {
         if (problem != nullptr)
           *problem = path.string() + ": schema " + std::to_string(version) + ", seed " +
                      std::to_string(file_seed) + ", run " + std::to_string(file_run) + ", status " +
                      std::to_string(status) + " do not match this campaign's run";
         return std::nullopt;
       }
-      return RunFileSummary{static_cast<RunOutcome>(status), root.read_attribute<std::string>("message"),
-                            root.read_attribute<double>("wall_time_s")};
+      RunFileSummary summary{static_cast<RunOutcome>(status),
+                             root.read_attribute<std::string>("message"),
+                             root.read_attribute<double>("wall_time_s"),
+                             {}};
+      // The deepest interpenetration (docs/output.md); absent in files written before the monitor.
+      const auto text = [&](std::string_view column) {
+        const std::string name = std::string(kDeepestPrefix) + std::string(column);
+        return root.has_attribute(name) ? root.read_attribute<std::string>(name) : std::string();
+      };
+      const auto number = [&](std::string_view name) {
+        return root.has_attribute(name) ? root.read_attribute<double>(name) : 0.0;
+      };
+      summary.deepest.t_s = number(std::string(kDeepestPrefix) + "t_s");
+      summary.deepest.depth_m = number("max_interpenetration_m");
+      summary.deepest.body_inside = text("body_inside");
+      summary.deepest.body_solid = text("body_solid");
+      summary.deepest.component_solid = text("component_solid");
+      return summary;
     } catch (const H5Error& error) {
       if (problem != nullptr) *problem = error.what();
       return std::nullopt;
@@ -371,7 +389,8 @@ std::optional<RunFileSummary> validate_run_file(const fs::path& path, std::uint6
   }
   const std::optional<engine::RunRecord> record = read_valid_run(path, seed, run_id, problem);
   if (!record) return std::nullopt;
-  return RunFileSummary{static_cast<RunOutcome>(record->status), record->message, record->wall_time_s};
+  return RunFileSummary{static_cast<RunOutcome>(record->status), record->message, record->wall_time_s,
+                        record->deepest};
 }
 
 std::map<std::uint64_t, FailureHistory> read_failures(const fs::path& journal) {
@@ -471,6 +490,9 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
       std::vector<std::int32_t> status(n), attempts(n);
       std::vector<double> wall_s(n, 0.0);
       std::vector<std::string> message(n);
+      // The deepest interpenetration of every run with a valid file (NaN and empty names otherwise).
+      std::vector<double> deepest_depth(n, kNaN), deepest_t(n, kNaN);
+      std::vector<std::string> deepest_inside(n), deepest_solid(n);
       std::vector<std::vector<double>> inputs(parameters.size()), standard(parameters.size());
       for (std::size_t p = 0; p < parameters.size(); ++p) {
         inputs[p].reserve(n * static_cast<std::size_t>(samplers::value_width(parameters[p].distribution)));
@@ -503,6 +525,10 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
           attempts[k] = failed_attempts + 1;
           wall_s[k] = record->wall_time_s;
           message[k] = record->message;
+          deepest_depth[k] = record->deepest.depth_m;
+          deepest_t[k] = record->deepest.t_s;
+          deepest_inside[k] = record->deepest.body_inside;
+          deepest_solid[k] = record->deepest.body_solid;
           for (const engine::Event& event : record->events) {
             event_run.push_back(static_cast<std::int64_t>(k));
             event_t.push_back(event.t_s);
@@ -552,6 +578,12 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
       runs.write_dataset("attempts", attempts, H5Extent{n, 0});
       runs.write_dataset("wall_s", wall_s, H5Extent{n, 0}).write_attribute("unit", "s");
       runs.write_strings("message", message);
+      runs.write_dataset("max_interpenetration_m", deepest_depth, H5Extent{n, 0})
+          .write_attribute("unit", "m");
+      runs.write_dataset("deepest_interpenetration_t_s", deepest_t, H5Extent{n, 0})
+          .write_attribute("unit", "s");
+      runs.write_strings("deepest_interpenetration_body_inside", deepest_inside);
+      runs.write_strings("deepest_interpenetration_body_solid", deepest_solid);
 
       const H5Group inputs_group = root.create_group("inputs");
       const H5Group standard_group = root.create_group("inputs_standard");

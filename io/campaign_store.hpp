@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/record.hpp"
 #include "io/campaign_file.hpp"
 
 namespace breakup::io {
@@ -17,17 +18,18 @@ namespace breakup::io {
 /// Version of the campaign.h5 layout (root attribute `schema_version`).
 inline constexpr std::int32_t kCampaignSchemaVersion = 1;
 
-/// /runs/status codes: engine::RunStatus values 0..3 for runs that produced a file, then the farm's outcomes.
+/// /runs/status codes: engine::RunStatus values 0..4 for runs that produced a file, then the farm's outcomes.
 enum class RunOutcome : std::int32_t {
   completed = 0,
   failed_nonfinite = 1,
   failed_step_size = 2,
   failed_capacity = 3,
-  crashed = 10,        ///< the worker died by a signal or exited with an unexpected code
-  timeout = 11,        ///< killed after the per-run timeout
-  out_of_memory = 12,  ///< the worker ran out of its memory limit
-  invalid_file = 13,   ///< the worker reported success but its run file did not validate
-  missing = 14,        ///< never ran (not yet dispatched, or dispatch halted)
+  failed_interpenetration = 4,  ///< bodies inside each other beyond collision.max_interpenetration_m
+  crashed = 10,                 ///< the worker died by a signal or exited with an unexpected code
+  timeout = 11,                 ///< killed after the per-run timeout
+  out_of_memory = 12,           ///< the worker ran out of its memory limit
+  invalid_file = 13,            ///< the worker reported success but its run file did not validate
+  missing = 14,                 ///< never ran (not yet dispatched, or dispatch halted)
 };
 
 /// "0=completed,1=failed_nonfinite,...": the `codes` attribute of /runs/status.
@@ -92,6 +94,9 @@ struct RunFileSummary {
   RunOutcome outcome = RunOutcome::missing;
   std::string message;
   double wall_s = 0.0;  ///< [s] the run's wall time
+  /// The deepest interpenetration of the run (engine::RunRecord::deepest; zeros and empty names when none,
+  /// and in a run file written before the monitor existed).
+  engine::Interpenetration deepest;
 };
 
 /// How much of a run file validate_run_file reads.

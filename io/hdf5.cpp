@@ -168,18 +168,37 @@ void H5Object::write_attribute(std::string_view name, std::span<const double> va
   write_attribute_in(name, space.id(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
 }
 
-std::vector<double> H5Object::read_attribute_doubles(std::string_view name) const {
+namespace {
+
+/// An open attribute with its type and shape, and where it is for error messages.
+struct OpenAttribute {
+  Where here;
+  H5Attribute attribute;
+  H5Type type;
+  H5Dataspace space;
+};
+
+OpenAttribute open_attribute(const H5Object& object, std::string_view name) {
   const std::string key(name);
-  const Where here{file(), path() + "@" + key};
-  if (!has_attribute(name)) reject(here, "missing attribute");
-  H5Attribute attribute(check_id(H5Aopen(id(), key.c_str(), H5P_DEFAULT), here, "H5Aopen"));
-  H5Type type(check_id(H5Aget_type(attribute.id()), here, "H5Aget_type"));
-  H5Dataspace space(check_id(H5Aget_space(attribute.id()), here, "H5Aget_space"));
-  if (H5Tget_class(type.id()) != H5T_FLOAT) reject(here, "attribute of another type class");
-  const hssize_t points = H5Sget_simple_extent_npoints(space.id());
-  if (points < 0) fail(here, "H5Sget_simple_extent_npoints");
+  OpenAttribute open{Where{object.file(), object.path() + "@" + key}, {}, {}, {}};
+  if (!object.has_attribute(name)) reject(open.here, "missing attribute");
+  open.attribute =
+      H5Attribute(check_id(H5Aopen(object.id(), key.c_str(), H5P_DEFAULT), open.here, "H5Aopen"));
+  open.type = H5Type(check_id(H5Aget_type(open.attribute.id()), open.here, "H5Aget_type"));
+  open.space = H5Dataspace(check_id(H5Aget_space(open.attribute.id()), open.here, "H5Aget_space"));
+  return open;
+}
+
+}  // namespace
+
+std::vector<double> H5Object::read_attribute_doubles(std::string_view name) const {
+  const OpenAttribute open = open_attribute(*this, name);
+  if (H5Tget_class(open.type.id()) != H5T_FLOAT) reject(open.here, "attribute of another type class");
+  const hssize_t points = H5Sget_simple_extent_npoints(open.space.id());
+  if (points < 0) fail(open.here, "H5Sget_simple_extent_npoints");
   std::vector<double> values(static_cast<std::size_t>(points));
-  if (!values.empty()) check(H5Aread(attribute.id(), H5T_NATIVE_DOUBLE, values.data()), here, "H5Aread");
+  if (!values.empty())
+    check(H5Aread(open.attribute.id(), H5T_NATIVE_DOUBLE, values.data()), open.here, "H5Aread");
   return values;
 }
 
@@ -203,12 +222,11 @@ void H5Object::write_attribute(std::string_view name, std::uint64_t value) const
 
 template <class T>
 T H5Object::read_attribute(std::string_view name) const {
-  const std::string key(name);
-  const Where here{file(), path() + "@" + key};
-  if (!has_attribute(name)) reject(here, "missing attribute");
-  H5Attribute attribute(check_id(H5Aopen(id(), key.c_str(), H5P_DEFAULT), here, "H5Aopen"));
-  H5Type type(check_id(H5Aget_type(attribute.id()), here, "H5Aget_type"));
-  H5Dataspace space(check_id(H5Aget_space(attribute.id()), here, "H5Aget_space"));
+  const OpenAttribute open = open_attribute(*this, name);
+  const Where& here = open.here;
+  const H5Attribute& attribute = open.attribute;
+  const H5Type& type = open.type;
+  const H5Dataspace& space = open.space;
   if (H5Sget_simple_extent_npoints(space.id()) != 1) reject(here, "attribute is not a scalar");
   const H5T_class_t type_class = H5Tget_class(type.id());
   if constexpr (std::is_same_v<T, std::string>) {

@@ -30,20 +30,25 @@ struct RunFileMetadata {
   std::int64_t run_id = -1;  ///< -1 when the run is not part of a campaign
 };
 
-/// A float64 column of /events.
-struct EventNumberColumn {
+/// A float64 column of a table of `Row`s (/events, /interpenetration): one member of each row.
+template <class Row>
+struct NumberColumn {
   std::string_view name;
   std::string_view unit;
   std::string_view description;
-  double engine::Event::*member;
+  double Row::*member;
 };
 
-/// A fixed-length string column of /events.
-struct EventTextColumn {
+/// A fixed-length string column of a table of `Row`s.
+template <class Row>
+struct TextColumn {
   std::string_view name;
   std::string_view description;
-  std::string engine::Event::*member;
+  std::string Row::*member;
 };
+
+using EventNumberColumn = NumberColumn<engine::Event>;
+using EventTextColumn = TextColumn<engine::Event>;
 
 inline constexpr std::array<EventNumberColumn, 2> kEventNumberColumns{{
     {"t_s", "s", "flight time of the event", &engine::Event::t_s},
@@ -56,20 +61,9 @@ inline constexpr std::array<EventTextColumn, 3> kEventTextColumns{{
     {"detail", "free text", &engine::Event::detail},
 }};
 
-/// A float64 column of /interpenetration.
-struct InterpenetrationNumberColumn {
-  std::string_view name;
-  std::string_view unit;
-  std::string_view description;
-  double engine::Interpenetration::*member;
-};
-
-/// A fixed-length string column of /interpenetration (also a root attribute of the deepest one).
-struct InterpenetrationTextColumn {
-  std::string_view name;
-  std::string_view description;
-  std::string engine::Interpenetration::*member;
-};
+/// The columns of /interpenetration (each also a root attribute of the deepest row).
+using InterpenetrationNumberColumn = NumberColumn<engine::Interpenetration>;
+using InterpenetrationTextColumn = TextColumn<engine::Interpenetration>;
 
 inline constexpr std::array<InterpenetrationNumberColumn, 2> kInterpenetrationNumberColumns{{
     {"t_s", "s", "flight time of the monitor check", &engine::Interpenetration::t_s},

@@ -322,6 +322,38 @@ def support_notes(stats):
     return notes
 
 
+STATUS_NAMES = {0: "completed", 1: "failed_nonfinite", 2: "failed_step_size", 3: "failed_capacity",
+                4: "failed_interpenetration", 10: "crashed", 11: "timeout", 12: "out_of_memory", 13: "invalid_file",
+                14: "missing"}
+
+
+def interpenetration_rows(runs, summary_rows, fail):
+    """The interpenetration monitor in campaign.h5 /runs (docs/campaign.md): two summary rows, and one table row
+    per run whose bodies were ever inside each other, deepest first (at most 100). `fail`: /stats/failures
+    attributes."""
+    status = runs["status"][:]
+    failed = int(fail["runs_failed_interpenetration"]) if "runs_failed_interpenetration" in fail \
+        else int((status == 4).sum())
+    summary_rows.append(("failed_interpenetration", str(failed)))
+    if "max_interpenetration_m" not in runs:
+        summary_rows.append(("deepest interpenetration", "not recorded (a store merged before the monitor)"))
+        return []
+    depth = runs["max_interpenetration_m"][:]
+    when = runs["deepest_interpenetration_t_s"][:]
+    inside = [text(b) for b in runs["deepest_interpenetration_body_inside"][:]]
+    solid = [text(b) for b in runs["deepest_interpenetration_body_solid"][:]]
+    order = [int(k) for k in np.argsort(-np.nan_to_num(depth, nan=0.0), kind="stable") if depth[k] > 0.0]
+    if not order:
+        summary_rows.append(("deepest interpenetration", "none: no run has two bodies inside each other"))
+        return []
+    k = order[0]
+    summary_rows.append(("deepest interpenetration", html.escape(
+        f"{depth[k]:.4g} m in run {k}: {inside[k]} inside {solid[k]} at t = {when[k]:.6g} s; "
+        f"{len(order)} of {len(status)} runs have bodies inside each other")))
+    return [(str(k), html.escape(STATUS_NAMES.get(int(status[k]), str(status[k]))), fmt(depth[k], 4),
+             fmt(when[k], 7), html.escape(inside[k]), html.escape(solid[k])) for k in order[:100]]
+
+
 def campaign_report(directory, bodies_option):
     out = os.path.join(directory, "report")
     os.makedirs(out, exist_ok=True)
@@ -352,6 +384,7 @@ def campaign_report(directory, bodies_option):
             ("wall time, sum / max per run [s]", f"{fmt(wall.sum()) if wall.size else '-'} / "
                                                   f"{fmt(wall.max()) if wall.size else '-'}"),
         ]
+        inside_rows = interpenetration_rows(f["runs"], summary_rows, fail)
         inputs_rows = []
         if "inputs" in f:
             for name, d in f["inputs"].items():
@@ -390,6 +423,9 @@ def campaign_report(directory, bodies_option):
                                       fmt(ga["log_likelihood"], 6)))
         notes.extend(support_notes(stats))
     parts = ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
+    if inside_rows:
+        parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
+                  table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
     if inputs_rows:
         parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
     parts.append("<h2>Figures</h2>")

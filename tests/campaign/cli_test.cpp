@@ -65,6 +65,11 @@ TEST(Cli, RunWritesRunFileAndRefusesToOverwriteWithoutForce) {
       << output;
   EXPECT_TRUE(fs::exists(out / "run.h5"));
   EXPECT_NE(output.find("time limit"), std::string::npos) << output;
+  // One body: the interpenetration monitor finds nothing; the limit is the default 4 x skin_m
+  // (docs/config.md).
+  EXPECT_NE(output.find("inside    deepest interpenetration 0 m (limit 0.002 m): no body inside another"),
+            std::string::npos)
+      << output;
   const auto written = fs::last_write_time(out / "run.h5");
   // Existing results are never overwritten without --force (exit 2, file untouched).
   EXPECT_EQ(run_command(breakup() + " run " + case_file.string() + " -o " + out.string(), output), 2);

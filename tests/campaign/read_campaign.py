@@ -22,6 +22,14 @@ with h5py.File(path, "r") as f:
     codes = dict(item.split("=") for item in runs["status"].attrs["codes"].decode().split(","))
     assert codes["0"] == "completed" and codes["14"] == "missing", codes
     assert runs["message"].shape == (n,)
+    assert codes["4"] == "failed_interpenetration", codes
+    for name, unit in (("max_interpenetration_m", "m"), ("deepest_interpenetration_t_s", "s")):
+        assert runs[name].shape == (n,) and runs[name].dtype == np.float64, name
+        assert runs[name].attrs["unit"].decode() == unit, name
+    for name in ("deepest_interpenetration_body_inside", "deepest_interpenetration_body_solid"):
+        assert runs[name].shape == (n,) and h5py.check_string_dtype(runs[name].dtype).length is not None, name
+    depth = runs["max_interpenetration_m"][:]
+    assert np.all(depth[runs["status"][:] <= 4] >= 0.0), "every run with a run file has a depth >= 0"
     for name, width in parameters:
         width = int(width)
         shape = (n,) if width == 1 else (n, width)

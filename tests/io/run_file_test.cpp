@@ -672,39 +672,21 @@ TEST(RunFileDocs, AttributeAndEventTablesMatchAWrittenFile) {
     EXPECT_EQ(row_of(name).at(1), "float64") << name;
   EXPECT_EQ(row_of("deepest_interpenetration_vertex_F_m").at(1), "float64 [3]");
 
-  // Per body: the segments group's datasets, their shapes, units and descriptions.
-  documented.clear();
-  const auto segment_rows = doc_table("Track segments");
-  for (const auto& row : segment_rows) documented.push_back(row.at(0));
-  const H5Group segments = root.open_group("bodies").open_group("equipped_bay").open_group("segments");
-  EXPECT_EQ(documented, segments.child_names());
-  for (const auto& row : segment_rows) {
-    const H5Dataset dataset = segments.open_dataset(row.at(0));
-    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
-    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
-  }
-
-  documented.clear();
-  const auto interpenetration_rows = doc_table("Interpenetration");
-  for (const auto& row : interpenetration_rows) documented.push_back(row.at(0));
-  const H5Group table = root.open_group("interpenetration");
-  EXPECT_EQ(documented, table.child_names());
-  for (const auto& row : interpenetration_rows) {
-    const H5Dataset dataset = table.open_dataset(row.at(0));
-    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
-    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
-  }
-
-  documented.clear();
-  const auto event_rows = doc_table("Events");
-  for (const auto& row : event_rows) documented.push_back(row.at(0));
-  const H5Group events = root.open_group("events");
-  EXPECT_EQ(documented, events.child_names());
-  for (const auto& row : event_rows) {
-    const H5Dataset dataset = events.open_dataset(row.at(0));
-    EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
-    EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
-  }
+  // The column tables: names in file order, units ("-" for strings) and descriptions as in the file.
+  const auto expect_table = [](const std::string& heading, const H5Group& group) {
+    const auto rows = doc_table(heading);
+    std::vector<std::string> names;
+    for (const auto& row : rows) names.push_back(row.at(0));
+    EXPECT_EQ(names, group.child_names()) << heading;
+    for (const auto& row : rows) {
+      const H5Dataset dataset = group.open_dataset(row.at(0));
+      EXPECT_EQ(row.at(2), dataset.has_attribute("unit") ? dataset.read_attribute<std::string>("unit") : "-");
+      EXPECT_EQ(row.at(3), dataset.read_attribute<std::string>("description"));
+    }
+  };
+  expect_table("Track segments", root.open_group("bodies").open_group("equipped_bay").open_group("segments"));
+  expect_table("Interpenetration", root.open_group("interpenetration"));
+  expect_table("Events", root.open_group("events"));
 }
 
 }  // namespace

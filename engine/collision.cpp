@@ -100,12 +100,6 @@ struct CollisionWorld::Impl {
     near_pairs.emplace_back().key = key;  // its entries grow to what the pair needs, then stay
     return near_pairs.back();
   }
-  std::vector<std::array<int, 2>> interface_pairs;
-  mutable std::vector<std::array<int, 2>> interfaces_within_band;  ///< of the last find_contacts
-  bool is_interface(std::size_t a, std::size_t b) const {
-    const std::array<int, 2> pair{static_cast<int>(a), static_cast<int>(b)};
-    return std::find(interface_pairs.begin(), interface_pairs.end(), pair) != interface_pairs.end();
-  }
 };
 
 CollisionWorld::CollisionWorld(const ContactSettings& settings)
@@ -124,16 +118,8 @@ CollisionWorld::~CollisionWorld() = default;
 CollisionWorld::CollisionWorld(CollisionWorld&&) noexcept = default;
 CollisionWorld& CollisionWorld::operator=(CollisionWorld&&) noexcept = default;
 
-std::span<const std::array<int, 2>> CollisionWorld::interface_pairs_within_band() const {
-  return impl_->interfaces_within_band;
-}
-
 std::size_t CollisionWorld::body_count() const {
   return impl_->shapes.size();
-}
-
-void CollisionWorld::set_interface_pairs(std::span<const std::array<int, 2>> pairs) {
-  impl_->interface_pairs.assign(pairs.begin(), pairs.end());
 }
 
 int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
@@ -553,17 +539,14 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double centre_gap =
           (b0.r_BO_O_m - a0.r_BO_O_m).norm() - sa.bounding_radius_m - sb.bounding_radius_m - contact_band_m;
       if (centre_gap > centre_speed_m_s * horizon_s) continue;
-      const bool interface = impl_->is_interface(ia, ib);
       ++result.pairs_tested;
       // Triangle pairs separated by more than the band now are stopped when they reach the band
       // [skin + m/2, skin + 3m/4]. Pairs within the band now (touching features, kept apart by their
       // contacts) are stopped only before they come closer than 3/4 of min(skin, their distance now).
       const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
       const double free_tolerance_m = 0.25 * settings_.margin_m;
-      // Triangles that meet have no distance to advance on. At a broken joint's flush interface no pair
-      // within the contact band is advanced on: the faces there are in contact, which keeps them apart,
-      // and they jitter about the skin as the contacts push (stopping each approach would cut the steps).
-      const double deep_m = interface ? contact_band_m : meeting_distance_m(sa);
+      // Triangles that meet have no distance to advance on.
+      const double deep_m = meeting_distance_m(sa);
       auto& touching = impl_->touching;
       const RelativePose pose_now = relative_pose(a0, b0);
       NearPairs& near = impl_->near(swap ? ib : ia, swap ? ia : ib, false);
@@ -794,20 +777,15 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
   auto& searched = impl_->searched_touching;
   impl_->searched_pairs.clear();
   searched.clear();
-  impl_->interfaces_within_band.clear();
   for (std::size_t ia = 0; ia < n; ++ia) {
     for (std::size_t ib = ia + 1; ib < n; ++ib) {
       const CollisionBody& a = bodies[ia];
       const CollisionBody& b = bodies[ib];
       if (!can_interact(a, b)) continue;
-      const bool interface = impl_->is_interface(ia, ib);
-      const std::size_t candidates_before = report.candidates;
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
-      // [m] below this triangle distance the closest points give no direction (the triangles meet; or, at a
-      // flush interface, lie within the skin, where a rounded dimension leaves µm steps and overlaps).
+      // [m] below this triangle distance the closest points give no direction (the triangles meet).
       const double rounding_m = meeting_distance_m(sa);
-      const double meet_m = interface ? settings_.skin_m : rounding_m;
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
@@ -840,7 +818,7 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               Vec3 normal_a;
               bool is_ghost = false;
               Contact::NormalSource source = Contact::NormalSource::face_a;
-              if (distance_m > meet_m) {
+              if (distance_m > rounding_m) {
                 normal_a = (on_b - on_a) / distance_m;
                 if (collision_detail::feature_of(on_a, ta) != 0)
                   source = collision_detail::feature_of(on_b, tb) == 0 ? Contact::NormalSource::face_b
@@ -857,15 +835,29 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 };
                 is_ghost = ghost(on_a, ta, sa.features[si], face_normal_a) ||
                            ghost(on_b, tb, sb.features[sj], normal_b);
-              } else if (interface) {
-                // A flush interface: opposed faces push apart along a's outward normal. Continuing faces
-                // and edge-on faces meet only along the cut's seams; their face normals (one per
-                // segment of a round cut) point along the interface, not across it.
-                if (face_normal_a.dot(normal_b) > -cos_angle) return;
-                normal_a = face_normal_a;
-              } else {  // triangles meet (penetration beyond the skin): a's face normal, turned towards b
-                const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
-                normal_a = face_normal_a.dot(towards_b) >= 0.0 ? face_normal_a : Vec3(-face_normal_a);
+              } else {
+                // The triangles touch (a flush cut) or cross: the closest points give no direction. A face
+                // pushes a triangle that lies on its outer side (on its plane at a flush cut): opposed end
+                // faces push across the cut, and a side face edge-on to the other part's end face is pushed
+                // by that end face. Continuing faces side by side (one outward normal, the seam of a cut
+                // wall) push nothing: held along their normal, a cut's seams would hold its parts together.
+                if (face_normal_a.dot(normal_b) >= cos_angle) return;
+                const auto outside = [&](const Triangle& t, const Vec3& normal, const Vec3& on_plane) {
+                  return std::all_of(t.begin(), t.end(),
+                                     [&](const Vec3& v) { return normal.dot(v - on_plane) >= -rounding_m; });
+                };
+                if (outside(tb, face_normal_a, ta[0])) {
+                  normal_a = face_normal_a;
+                } else if (outside(ta, normal_b, tb[0])) {
+                  normal_a = -normal_b;
+                  source = Contact::NormalSource::face_b;
+                } else if (collision_detail::feature_of(on_a, ta) != 0 &&
+                           collision_detail::feature_of(on_b, tb) != 0) {
+                  return;  // edge on edge, each face beside the other (a cut's corner): no direction
+                } else {   // crossing: a's face normal, turned towards b
+                  const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
+                  normal_a = face_normal_a.dot(towards_b) >= 0.0 ? face_normal_a : Vec3(-face_normal_a);
+                }
               }
               std::vector<Contact>& list = is_ghost ? ghosts : candidates;
               if (list.size() == settings_.max_candidates) {
@@ -887,11 +879,12 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
             // Faces nearly parallel within the band touch along a patch, and their closest points are not
             // unique (rounding picks one): the vertices of each triangle over the other's face interior
             // are contacts too, so that a manifold always gets the corners of the patch.
-            // At a flush interface the faces coincide: vertices on the other face's boundary are corners of
-            // the patch too.
-            if (closest.distance_m <= rounding_m && !interface) return;
+            // Opposed faces flush at a cut coincide: vertices on the other face's boundary are corners of the
+            // patch too (a symmetric manifold, so the cut's push turns neither part).
+            const bool flush = closest.distance_m <= rounding_m && face_normal_a.dot(normal_b) <= -cos_angle;
+            if (closest.distance_m <= rounding_m && !flush) return;
             const auto on_patch = [&](const Vec3& on, const Triangle& t, double distance_m) {
-              return collision_detail::feature_of(on, t) == 0 || (interface && distance_m <= meet_m);
+              return collision_detail::feature_of(on, t) == 0 || (flush && distance_m <= rounding_m);
             };
             for (std::size_t k = 0; k < 3; ++k) {
               const Vec3 on_a = collision_detail::closest_point_on_triangle(tb[k], ta);
@@ -908,8 +901,6 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       // along the closest points' direction, are its contacts.
       if (candidates.empty()) candidates.swap(ghosts);
       ghosts.clear();
-      if (interface && report.candidates > candidates_before)
-        impl_->interfaces_within_band.push_back({static_cast<int>(ia), static_cast<int>(ib)});
       if (searched_fits) {
         std::sort(searched.begin() + static_cast<std::ptrdiff_t>(searched_begin), searched.end());
         impl_->searched_pairs.push_back({swap ? ib : ia, swap ? ia : ib, swap ? relative_pose(b, a) : pose,

@@ -249,18 +249,6 @@ class CollisionWorld {
                                std::span<const BodyAcceleration> accelerations, double dt_s,
                                std::span<BodyWrench> out) const;
 
-  /// Body pairs {a, b} (a < b) that still touch over the former interface of a failed joint. Such a pair
-  /// collides like any other, except for triangles closer than the skin (every face of the interface at
-  /// the split): there only opposed faces make a contact, along a's outward normal, and continuing or
-  /// edge-on faces (the seams of the cut) make none; the time of impact does not advance on them. Copies
-  /// `pairs`; replaces the set.
-  void set_interface_pairs(std::span<const std::array<int, 2>> pairs);
-
-  /// The interface pairs with triangle pairs within the contact band (skin + margin) at the last
-  /// find_contacts, contacts or not: a hinged interface whose only close faces are continuing ones makes no
-  /// contact, yet its two bodies have not parted. A pair not listed is apart by more than the band.
-  std::span<const std::array<int, 2>> interface_pairs_within_band() const;
-
   const ContactSettings& settings() const { return settings_; }
   std::size_t body_count() const;
 

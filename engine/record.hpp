@@ -59,8 +59,8 @@ constexpr std::size_t body_sample_offset(std::string_view name) {
 /// A rigid body that recorded under a track's name: a track starts with one and gains another each time a
 /// split leaves a child with the parent's name but fewer components (docs/config.md "Body names").
 struct TrackSegment {
-  double t_start_s = 0.0;               ///< [s] flight time of its first row
-  std::vector<std::string> components;  ///< the case's component names it holds, in file order
+  double t_start_s = 0.0;                    ///< [s] flight time of its first row
+  std::vector<std::string> components;       ///< the case's component names it holds, in file order
   std::array<double, 3> com_in_vehicle_m{};  ///< [m] its centre of mass in the vehicle frame (the origin of
                                              ///< its body frame B; B has the vehicle's axes)
 };
@@ -77,11 +77,11 @@ struct BodyTrack {
 /// tests every vertex of each body's collision surface against the other's closed collision solids,
 /// independently of the contact search.
 struct Interpenetration {
-  double t_s = 0.0;              ///< [s] flight time of the check
-  std::string body_inside;       ///< the body whose vertex lies inside the other
-  std::string body_solid;        ///< the body whose closed solid holds that vertex
-  std::string component_solid;   ///< the component of body_solid that holds it
-  double depth_m = 0.0;          ///< [m] the vertex's distance to that component's surface
+  double t_s = 0.0;                    ///< [s] flight time of the check
+  std::string body_inside;             ///< the body whose vertex lies inside the other
+  std::string body_solid;              ///< the body whose closed solid holds that vertex
+  std::string component_solid;         ///< the component of body_solid that holds it
+  double depth_m = 0.0;                ///< [m] the vertex's distance to that component's surface
   std::array<double, 3> vertex_F_m{};  ///< [m] the vertex, ECEF
 };
 

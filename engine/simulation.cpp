@@ -441,51 +441,6 @@ double locate(const Model& model, const State& state, Workspace& workspace, Stag
   return tau;
 }
 
-/// Whether bodies a and b touch over the former interface of a failed joint.
-bool is_interface(const Workspace& workspace, std::size_t a, std::size_t b) {
-  const std::array<int, 2> pair{static_cast<int>(std::min(a, b)), static_cast<int>(std::max(a, b))};
-  return std::find(workspace.interface_pairs.begin(), workspace.interface_pairs.end(), pair) !=
-         workspace.interface_pairs.end();
-}
-
-/// After a split (bodies from index `first_new` on are new): every pair of living bodies, one of them new,
-/// that a fired [[joint]] link connected is an interface pair (its parts start in flush contact over the
-/// former interface). Released bodies are not.
-void mark_interface_pairs(const Model& model, const State& state, Workspace& workspace,
-                          std::size_t first_new) {
-  StageBuffers& b = workspace.stages();
-  map_components(state, b);
-  for (const Link& link : model.assembly.links) {
-    if (state.fired[link.trigger] == 0 || model.assembly.triggers[link.trigger].release) continue;
-    const std::size_t body_a = b.body_of[link.a];
-    const std::size_t body_b = b.body_of[link.b];
-    if (body_a == body_b || body_a >= state.bodies.size() || body_b >= state.bodies.size()) continue;
-    if (body_a < first_new && body_b < first_new) continue;
-    if (is_interface(workspace, body_a, body_b)) continue;
-    workspace.interface_pairs.push_back(
-        {static_cast<int>(std::min(body_a, body_b)), static_cast<int>(std::max(body_a, body_b))});
-  }
-  workspace.collision_world().set_interface_pairs(workspace.interface_pairs);
-}
-
-/// Keeps the interface pairs that still have triangle pairs within the contact band (`within_band`, this
-/// step's contact search: contacts or not, as a hinged interface whose close faces are continuing ones has
-/// none) and drops the rest: apart by more than the band, or a body gone, a later meeting of the two is an
-/// impact like any other. After an overflow (contacts dropped) every pair stays. (Dropping a pair as soon as
-/// a step found no contact turned hinging interfaces into ordinary pairs with coincident faces, whose
-/// meeting triangles then held the steps at 0.2 ms: ATV-3 campaign seed 20121003, run 4.)
-void drop_parted_interfaces(Workspace& workspace, std::span<const std::array<int, 2>> within_band,
-                            bool overflow) {
-  std::vector<std::array<int, 2>>& pairs = workspace.interface_pairs;
-  if (pairs.empty() || overflow) return;
-  const auto parted = std::remove_if(pairs.begin(), pairs.end(), [&](const auto& pair) {
-    return std::find(within_band.begin(), within_band.end(), pair) == within_band.end();
-  });
-  if (parted == pairs.end()) return;
-  pairs.erase(parted, pairs.end());
-  workspace.collision_world().set_interface_pairs(pairs);
-}
-
 /// One sample row of body `index` appended to the track of its name (created the first time).
 void record_body(const Model& model, const State& state, std::size_t index, Workspace& workspace,
                  RunRecord& record) {
@@ -582,7 +537,6 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
                              parent.model->name, cause + ": " + parent.model->name + " -> " + children});
   }
   workspace.sync(state);
-  mark_interface_pairs(model, state, workspace, existing);
   // The children's first rows with their own shadows (a body freed inside another stays unloaded).
   update_shadowing(model, state, workspace);
   for (std::size_t i = existing; i < state.bodies.size(); ++i)
@@ -691,7 +645,6 @@ Workspace::Workspace(const Model& model)
   }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
-  interface_pairs.reserve(model.assembly.links.size());
 }
 
 Workspace::~Workspace() = default;
@@ -838,7 +791,6 @@ void hold_resting_contacts(State& state, Workspace& workspace, double dt_s) {
 bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s,
                       bool last_stage_is_now) {
   if (colliding_bodies(model, state) < 2) {
-    drop_parted_interfaces(workspace, {}, false);
     return false;
   }
   workspace.sync(state);
@@ -857,14 +809,11 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     }
   }
   if (!close) {
-    drop_parted_interfaces(workspace, {}, false);
     return false;
   }
   const ContactReport found = workspace.collision_world().find_contacts(bodies, buffers.contacts);
   CollisionCounters& counters = workspace.collisions;
   counters.overflow = counters.overflow || found.overflow;
-  drop_parted_interfaces(workspace, workspace.collision_world().interface_pairs_within_band(),
-                         found.overflow);
   if (buffers.contacts.empty()) return false;
   const bool touching = touching_accelerations(model, state, workspace, last_stage_is_now);
   const SolveReport solved = workspace.collision_world().resolve(

@@ -52,12 +52,6 @@ class Workspace {
   CollisionCounters collisions;
   PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far
 
-  /// Body pairs {a, b} (a < b) split apart by a failed [[joint]] that still touch at the former interface.
-  /// They collide from the split on; while in here, their flush faces push apart only across the interface
-  /// (CollisionWorld::set_interface_pairs). A pair leaves once its shapes are apart by more than the contact
-  /// margin. A [[release]]d body is never in here. Kept by the workspace: a workspace taking over a copied
-  /// State starts with none.
-  std::vector<std::array<int, 2>> interface_pairs;
   /// The interpenetration monitor's solids, one per body of the State (built when first checked).
   std::vector<BodySolid> solids;
 

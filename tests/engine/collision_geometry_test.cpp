@@ -222,10 +222,12 @@ TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {
 
 // Two 1 m cubes face to face at x = 0, as a failed joint leaves them: every triangle pair of the interface
 // and of its seams (the side faces continuing across x = 0, and each cube's side faces edge-on to the
-// other's end face) is at distance 0. As an interface pair only the opposed end faces make contacts, all
-// along the left cube's outward normal +x and at the full skin of penetration; left to the general rule,
-// the seams add contacts along y and z, which would hold the parts against sliding apart sideways.
-TEST(CollisionGeometry, FlushInterfaceContactsPushOnlyAcrossTheInterface) {
+// other's end face) is at distance 0, so every contact is at the full skin of penetration. The opposed
+// end faces push across the interface (+x, the left cube's outward normal); the seams' meeting faces give
+// contacts along their own face normals (y, z), which push the parts apart sideways by no more than the
+// skin and cancel in pairs. (A failed joint's parts are an ordinary pair: the rule that kept only the
+// opposed faces let hinged ATV-3 bays pass 0.7 m into each other, docs/config.md "Assemblies".)
+TEST(CollisionGeometry, FlushCutMakesContactsAcrossTheInterfaceAndAtItsSeams) {
   ContactSettings settings;
   engine::CollisionWorld world(settings);
   world.add_body(engine::make_box(Vec3(1.0, 1.0, 1.0)));
@@ -236,57 +238,15 @@ TEST(CollisionGeometry, FlushInterfaceContactsPushOnlyAcrossTheInterface) {
   bodies[1].r_BO_O_m = Vec3(0.5, 0.0, 0.0);
   std::vector<Contact> contacts;
   contacts.reserve(settings.max_contacts);
-
-  const std::vector<std::array<int, 2>> interface {
-    { 0, 1 }
-  };
-  world.set_interface_pairs(interface);
   const auto report = world.find_contacts(bodies, contacts);
   EXPECT_FALSE(report.overflow);
-  ASSERT_GE(contacts.size(), 3u);  // a support polygon
-  EXPECT_LE(contacts.size(), 4u);  // one manifold
+  const auto across = [](const Contact& contact) { return contact.normal_O.isApprox(Vec3::UnitX(), 1e-12); };
+  EXPECT_GE(std::count_if(contacts.begin(), contacts.end(), across), 3);  // a support polygon
   for (const Contact& contact : contacts) {
-    EXPECT_EQ(contact.normal_O, Vec3::UnitX());
     EXPECT_NEAR(contact.separation_m, -settings.skin_m, 1e-15);
     EXPECT_NEAR(contact.point_O_m.x(), 0.0, 1e-15);
-    EXPECT_LE(contact.point_O_m.tail<2>().cwiseAbs().maxCoeff(), 0.5 + 1e-15);
-  }
-
-  world.set_interface_pairs({});
-  world.find_contacts(bodies, contacts);
-  const auto along_the_interface = [](const Contact& contact) {
-    return std::abs(contact.normal_O.x()) < 0.5;
-  };
-  EXPECT_TRUE(std::any_of(contacts.begin(), contacts.end(), along_the_interface));
-}
-
-// Two coplanar 1 m plates edge to edge (a cut through a wall: continuing faces only, no end faces), as an
-// interface pair. Within the skin they make no contact (continuing faces push nothing), yet they have not
-// parted: interface_pairs_within_band lists the pair while some triangle pair lies within skin + margin
-// (0.1 mm apart, and 1.4 mm), and drops it beyond (1.6 mm).
-TEST(CollisionGeometry, InterfaceWithoutContactsStaysWithinTheBandUntilApartByMore) {
-  ContactSettings settings;
-  engine::CollisionWorld world(settings);
-  world.add_body(make_plate(1.0, 2));
-  world.add_body(make_plate(1.0, 2));
-  const std::vector<std::array<int, 2>> interface {
-    { 0, 1 }
-  };
-  world.set_interface_pairs(interface);
-  std::vector<Contact> contacts;
-  contacts.reserve(settings.max_contacts);
-  const double band_m = settings.skin_m + settings.margin_m;
-  for (const double gap_m : {1e-4, band_m - 1e-4, band_m + 1e-4}) {
-    std::vector<CollisionBody> bodies(2);
-    for (CollisionBody& body : bodies) body.inverse_mass_1_kg = 1.0;
-    bodies[0].r_BO_O_m = Vec3(-0.5, 0.0, 0.0);
-    bodies[1].r_BO_O_m = Vec3(0.5 + gap_m, 0.0, 0.0);
-    world.find_contacts(bodies, contacts);
-    const auto listed = world.interface_pairs_within_band();
-    if (gap_m < settings.skin_m) {
-      EXPECT_TRUE(contacts.empty()) << "gap " << gap_m;
-    }
-    EXPECT_EQ(listed.size(), gap_m <= band_m ? 1u : 0u) << "gap " << gap_m;
+    EXPECT_NEAR(contact.normal_O.cwiseAbs().maxCoeff(), 1.0, 1e-12);  // along x, y or z
+    EXPECT_GE(contact.normal_O.x(), -1e-12);  // never pulls the right cube into the left
   }
 }
 

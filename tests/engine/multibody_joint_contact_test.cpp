@@ -1,7 +1,6 @@
 // Bodies separated by a failed joint start in flush contact over their former interface. They collide from
-// the split on, but their interface contacts push only across the interface: parts that drift apart get no
-// impulse from each other (and once apart by more than the contact margin are an ordinary pair), and parts
-// driven together bounce.
+// the split on as any pair does: parts that drift apart get no impulse from each other, and parts driven
+// together bounce.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -62,8 +61,6 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
   while (state.bodies.size() == 1) ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
   ASSERT_EQ(state.bodies.size(), 3u);
   const std::size_t left = 1, right = 2;
-  ASSERT_EQ(workspace.interface_pairs.size(), 1u);
-  EXPECT_EQ(workspace.interface_pairs[0], (std::array<int, 2>{1, 2}));
 
   // Both keep the parent's attitude and (torque-free cubes) its rate, so the faces stay parallel and the
   // face gap is (r_right - r_left) . x_left - 1 m; each moves straight on, so the gap opens as
@@ -95,8 +92,8 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
       EXPECT_LT((w_with - w_with.norm() * w_without.normalized()).norm(), 1e-12);
       EXPECT_LE(w_with.norm(), w_without.norm() + 1e-12);
     }
-    if (workspace.interface_pairs.empty()) {
-      gap_at_parting_m = gap_before_m;
+    if (gap_m() > band_m) {
+      gap_at_parting_m = gap_m();
     } else {
       EXPECT_LE(gap_before_m, band_m + 1e-9);
     }
@@ -129,7 +126,6 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
     EXPECT_LT(closing_m_s, 0.0);  // they bounce apart
   }
   EXPECT_TRUE(collided);
-  EXPECT_TRUE(workspace.interface_pairs.empty());
 }
 
 }  // namespace

@@ -66,6 +66,7 @@ struct SearchedPair {
 
 struct CollisionWorld::Impl {
   std::vector<Shape> shapes;
+  std::vector<BodySolid> solids;  ///< per body: its closed component solids (none: no deep contacts)
   mutable collision_detail::PosedShape posed_b;
   mutable std::vector<std::array<std::int32_t, 2>> stack;
   mutable std::vector<std::int32_t> node_stack;  ///< point_distance_m's scratch
@@ -122,8 +123,9 @@ std::size_t CollisionWorld::body_count() const {
   return impl_->shapes.size();
 }
 
-int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B) {
+int CollisionWorld::add_body(const TriangleMesh& collision_mesh_B, const BodySolid* solid_B) {
   impl_->shapes.push_back(collision_detail::build_shape(collision_mesh_B, settings_.internal_edge_angle_rad));
+  impl_->solids.push_back(solid_B != nullptr ? *solid_B : BodySolid{});
   int deepest = 0;
   for (const Shape& shape : impl_->shapes) deepest = std::max(deepest, shape.depth);
   impl_->stack.resize(static_cast<std::size_t>(4 * deepest + 4));
@@ -138,6 +140,14 @@ namespace {
 /// coordinates of that size, not a gap (the closest points then give no direction).
 double meeting_distance_m(const Shape& sa) {
   return 1e-12 * (1.0 + sa.bounding_radius_m);
+}
+
+/// [m] triangle distance at or below which two triangles touch without a direction between them: 1 % of the
+/// skin. Below it the closest points' direction is rounding: poses come from ECEF coordinates (6.4e6 m,
+/// steps of 1e-9 m), and a flush cut's faces, placed from rounded case dimensions, are µm apart. A
+/// direction taken at 1e-10 m pushed two flush cubes along 45-degree seam normals.
+double touching_distance_m(const Shape& sa, double skin_m) {
+  return std::max(meeting_distance_m(sa), 0.01 * skin_m);
 }
 
 RelativePose relative_pose(const CollisionBody& a, const CollisionBody& b) {
@@ -546,7 +556,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
       const double free_target_m = settings_.skin_m + 0.5 * settings_.margin_m;
       const double free_tolerance_m = 0.25 * settings_.margin_m;
       // Triangles that meet have no distance to advance on.
-      const double deep_m = meeting_distance_m(sa);
+      const double deep_m = touching_distance_m(sa, settings_.skin_m);
       auto& touching = impl_->touching;
       const RelativePose pose_now = relative_pose(a0, b0);
       NearPairs& near = impl_->near(swap ? ib : ia, swap ? ia : ib, false);
@@ -785,11 +795,14 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       const Shape& sa = impl_->shapes[ia];
       const Shape& sb = impl_->shapes[ib];
       // [m] below this triangle distance the closest points give no direction (the triangles meet).
-      const double rounding_m = meeting_distance_m(sa);
+      const double rounding_m = touching_distance_m(sa, settings_.skin_m);
       if (sa.triangles.empty() || sb.triangles.empty()) continue;
       if ((b.r_BO_O_m - a.r_BO_O_m).norm() > sa.bounding_radius_m + sb.bounding_radius_m + band_m) continue;
       const RelativePose pose = relative_pose(a, b);
       candidates.clear();
+      // Crossing triangles give no direction; with both bodies' solids known, the vertices inside give it.
+      const bool solids_known = !impl_->solids[ia].pieces.empty() && !impl_->solids[ib].pieces.empty();
+      bool crossing = false;
       // The pairs within the band, keyed as time_of_impact keys them (its frame body is the larger).
       const bool swap = sb.bounding_radius_m > sa.bounding_radius_m;
       const std::size_t searched_begin = searched.size();
@@ -820,6 +833,16 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
               Contact::NormalSource source = Contact::NormalSource::face_a;
               if (distance_m > rounding_m) {
                 normal_a = (on_b - on_a) / distance_m;
+                // Closed solids: a direction from a face's interior into its own body means the triangles
+                // have passed each other (parallel faces pressed through by more than the touching distance
+                // turn the direction round, and the contact would push them on); the vertices inside give
+                // the contacts instead.
+                if (solids_known &&
+                    ((collision_detail::feature_of(on_a, ta) == 0 && normal_a.dot(face_normal_a) < 0.0) ||
+                     (collision_detail::feature_of(on_b, tb) == 0 && normal_a.dot(normal_b) > 0.0))) {
+                  crossing = true;
+                  return;
+                }
                 if (collision_detail::feature_of(on_a, ta) != 0)
                   source = collision_detail::feature_of(on_b, tb) == 0 ? Contact::NormalSource::face_b
                                                                        : Contact::NormalSource::edges;
@@ -854,7 +877,10 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 } else if (collision_detail::feature_of(on_a, ta) != 0 &&
                            collision_detail::feature_of(on_b, tb) != 0) {
                   return;  // edge on edge, each face beside the other (a cut's corner): no direction
-                } else {   // crossing: a's face normal, turned towards b
+                } else if (solids_known) {
+                  crossing = true;  // the vertices inside the other's solid give the contacts, below
+                  return;
+                } else {  // crossing: a's face normal, turned towards b
                   const Vec3 towards_b = (tb[0] + tb[1] + tb[2] - ta[0] - ta[1] - ta[2]) / 3.0;
                   normal_a = face_normal_a.dot(towards_b) >= 0.0 ? face_normal_a : Vec3(-face_normal_a);
                 }
@@ -899,6 +925,50 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       // (the fan of a sphere-cone's nose, each face 6.8 deg off its axis, every edge and the apex internal)
       // meeting a wall head-on. Dropping them all let the ATV's REBR run its nose into a rack; its ghosts,
       // along the closest points' direction, are its contacts.
+      if (crossing) {
+        // Beyond the skin: every vertex of either body inside the other's closed component solids gets a
+        // contact along the outward normal of the nearest face of the solid it is deepest in, as deep as it
+        // is (separation -(depth + skin)), at the midpoint of the vertex and its way out.
+        const auto add_inside = [&](const CollisionBody& holder, const BodySolid& solid,
+                                    const CollisionBody& visitor, const BodySolid& visiting,
+                                    bool holder_is_a) {
+          const Mat3 rotation_holder = holder.q_OB.toRotationMatrix();
+          const Mat3 rotation_visitor = visitor.q_OB.toRotationMatrix();
+          const Mat3 rotation_HV = rotation_holder.transpose() * rotation_visitor;
+          const Vec3 translation_H = rotation_holder.transpose() * (visitor.r_BO_O_m - holder.r_BO_O_m);
+          for (const Vec3& vertex : visiting.vertices_B_m) {
+            const Vec3 p_H = rotation_HV * vertex + translation_H;
+            if (p_H.norm() > solid.bounding_radius_m) continue;
+            double depth_m = 0.0;
+            Vec3 out_H = Vec3::Zero();
+            for (const SolidPiece& piece : solid.pieces) {
+              Vec3 normal_H;
+              const double d = depth_inside(piece, p_H, &normal_H);
+              if (d > depth_m) {
+                depth_m = d;
+                out_H = normal_H;
+              }
+            }
+            if (depth_m <= rounding_m) continue;  // on the surface: the triangle contacts hold it
+            if (candidates.size() == settings_.max_candidates) {
+              report.overflow = true;
+              return;
+            }
+            const Vec3 out_O = rotation_holder * out_H;
+            Contact contact;
+            contact.body_a = static_cast<int>(ia);
+            contact.body_b = static_cast<int>(ib);
+            contact.point_O_m = rotation_visitor * vertex + visitor.r_BO_O_m + 0.5 * depth_m * out_O;
+            contact.normal_O = holder_is_a ? out_O : Vec3(-out_O);
+            contact.separation_m = -(depth_m + settings_.skin_m);
+            contact.normal_source =
+                holder_is_a ? Contact::NormalSource::face_a : Contact::NormalSource::face_b;
+            candidates.push_back(contact);
+          }
+        };
+        add_inside(a, impl_->solids[ia], b, impl_->solids[ib], true);
+        add_inside(b, impl_->solids[ib], a, impl_->solids[ia], false);
+      }
       if (candidates.empty()) candidates.swap(ghosts);
       ghosts.clear();
       if (searched_fits) {

@@ -26,6 +26,7 @@
 #include <span>
 #include <vector>
 
+#include "engine/interpenetration.hpp"
 #include "engine/mesh.hpp"
 
 namespace breakup::engine {
@@ -196,8 +197,10 @@ class CollisionWorld {
   CollisionWorld& operator=(CollisionWorld&&) noexcept;
 
   /// Adds a body's collision mesh (body frame, about the centre of mass; closed or open) and builds its
-  /// bounding-volume tree once. Returns the body index. Allocates (not for the hot loop).
-  int add_body(const TriangleMesh& collision_mesh_B);
+  /// bounding-volume tree once. Returns the body index. Allocates (not for the hot loop). With `solid_B` (its
+  /// closed component solids, same axes), triangles of a pair that cross (beyond the skin) give way to
+  /// contacts at the vertices inside the other body's solid; without, to the crossing face's normal.
+  int add_body(const TriangleMesh& collision_mesh_B, const BodySolid* solid_B = nullptr);
 
   /// Earliest time in [0, dt] at which an enabled pair (at least one with finite mass) comes into
   /// contact, both moving as advance_pose. Per triangle pair: one separated by more than the margin now

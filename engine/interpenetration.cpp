@@ -112,16 +112,22 @@ BodySolid build_body_solid(const Model& model, const BodyModel& body) {
   return solid;
 }
 
-double depth_inside(const SolidPiece& piece, const Vec3& p_B_m) {
+double depth_inside(const SolidPiece& piece, const Vec3& p_B_m, Vec3* outward_normal_B) {
   if ((p_B_m.array() < piece.box_min_B_m.array()).any() || (p_B_m.array() > piece.box_max_B_m.array()).any())
     return 0.0;
   if (piece.convex) {
     // Inside a convex polyhedron the nearest surface point lies on the nearest face plane.
     double depth_m = INFINITY;
+    const Eigen::Vector4d* nearest = nullptr;
     for (const Eigen::Vector4d& plane : piece.planes) {
-      depth_m = std::min(depth_m, plane[3] - plane.head<3>().dot(p_B_m));
-      if (depth_m <= 0.0) return 0.0;
+      const double to_plane_m = plane[3] - plane.head<3>().dot(p_B_m);
+      if (to_plane_m <= 0.0) return 0.0;
+      if (to_plane_m < depth_m) {
+        depth_m = to_plane_m;
+        nearest = &plane;
+      }
     }
+    if (outward_normal_B != nullptr && nearest != nullptr) *outward_normal_B = nearest->head<3>();
     return depth_m;
   }
   // Generic directions (no face of a primitive is parallel to them); a crossing near an edge asks the next.
@@ -143,9 +149,17 @@ double depth_inside(const SolidPiece& piece, const Vec3& p_B_m) {
   if (votes >= 0) inside = votes >= 2;
   if (!inside) return 0.0;
   double distance2 = INFINITY;
+  const std::array<Vec3, 3>* nearest = nullptr;
   for (const auto& t : piece.triangles) {
-    distance2 =
-        std::min(distance2, (p_B_m - collision_detail::closest_point_on_triangle(p_B_m, t)).squaredNorm());
+    const double d2 = (p_B_m - collision_detail::closest_point_on_triangle(p_B_m, t)).squaredNorm();
+    if (d2 < distance2) {
+      distance2 = d2;
+      nearest = &t;
+    }
+  }
+  if (outward_normal_B != nullptr && nearest != nullptr) {
+    const auto& t = *nearest;
+    *outward_normal_B = (t[1] - t[0]).cross(t[2] - t[0]).normalized();
   }
   return std::sqrt(distance2);
 }

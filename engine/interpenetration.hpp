@@ -11,11 +11,11 @@
 // buried in a neighbour's volume gets its depth in that component only, so the monitor can under-state a
 // depth but never reports one where the solids do not overlap. Only vertices are tested: two boxes
 // crossing edge through edge with no vertex inside read as zero.
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
 
-#include "engine/frames.hpp"
 #include "engine/mesh.hpp"
 
 namespace breakup::engine {
@@ -44,8 +44,9 @@ struct BodySolid {
 BodySolid build_body_solid(const Model& model, const BodyModel& body);
 
 /// [m] Depth of point `p_B_m` (body axes of the piece's body) inside the piece: its distance to the piece's
-/// surface when inside, 0 when outside or on it.
-double depth_inside(const SolidPiece& piece, const Vec3& p_B_m);
+/// surface when inside, 0 when outside or on it. With `outward_normal_B`, a point inside also gets the
+/// outward normal of the nearest face (the way out).
+double depth_inside(const SolidPiece& piece, const Vec3& p_B_m, Vec3* outward_normal_B = nullptr);
 
 /// A rigid placement: x_O = rotation_OB x_B + r_BO_O_m.
 struct SolidPose {

@@ -66,6 +66,7 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
     for (auto& row : body.point_mass->cd_table)
       row.first = std::log10(row.first);  // interpolated in log10 Kn
   }
+  body.solid_B = build_body_solid(model, body);
   return body;
 }
 

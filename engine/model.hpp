@@ -11,6 +11,7 @@
 #include "engine/atmosphere.hpp"
 #include "engine/collision.hpp"
 #include "engine/frames.hpp"
+#include "engine/interpenetration.hpp"
 #include "engine/mesh.hpp"
 #include "engine/spec.hpp"
 
@@ -24,7 +25,8 @@ struct BodyModel {
   TriangleMesh mesh_B;                  ///< [m] surface in body axes about the centre of mass
   PanelSet panels_B;                    ///< one panel per triangle of mesh_B
   TriangleMesh collision_mesh_B;  ///< [m] what collides (body axes); mesh_B unless coarser ones are given
-  double mass_kg = 0.0;           ///< [kg] initial mass
+  BodySolid solid_B;     ///< its components' closed collision solids (body axes): inside tests and depths
+  double mass_kg = 0.0;  ///< [kg] initial mass
   Mat3 inertia_B_kg_m2 = Mat3::Zero();  ///< [kg m^2] about the centre of mass, body axes, at the initial mass
   Vec3 com_in_vehicle_m =
       Vec3::Zero();                 ///< [m] centre of mass in the vehicle frame (where B sits in the vehicle)

@@ -641,7 +641,7 @@ Workspace::Workspace(const Model& model)
           std::make_unique<CollisionBuffers>(body_capacity(model), model.collision.contact.max_contacts)) {
   for (const BodyModel& body : model.bodies) {
     shadow_scene_->add_body(body.mesh_B);
-    collision_world_->add_body(body.collision_mesh_B);
+    collision_world_->add_body(body.collision_mesh_B, &body.solid_B);
   }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
@@ -652,7 +652,8 @@ Workspace::~Workspace() = default;
 void Workspace::sync(const State& state) {
   for (; synced_bodies_ < state.bodies.size(); ++synced_bodies_) {
     shadow_scene_->add_body(state.bodies[synced_bodies_].model->mesh_B);
-    collision_world_->add_body(state.bodies[synced_bodies_].model->collision_mesh_B);
+    collision_world_->add_body(state.bodies[synced_bodies_].model->collision_mesh_B,
+                               &state.bodies[synced_bodies_].model->solid_B);
   }
   std::size_t flags = 0;
   for (const BodyState& body : state.bodies) flags = std::max(flags, body.shadowed.size());
@@ -840,10 +841,8 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
   return true;
 }
 
-bool check_interpenetration(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
-  std::vector<BodySolid>& solids = workspace.solids;
-  while (solids.size() < state.bodies.size())
-    solids.push_back(build_body_solid(model, *state.bodies[solids.size()].model));
+bool check_interpenetration(const Model& model, const State& state, RunRecord& record) {
+  const auto solid = [&](std::size_t i) -> const BodySolid& { return state.bodies[i].model->solid_B; };
   ++record.counters.interpenetration_checks;
   const auto checked = [&](std::size_t i) { return state.bodies[i].alive && !state.bodies[i].demised; };
   const auto pose = [&](std::size_t i) {
@@ -857,20 +856,20 @@ bool check_interpenetration(const Model& model, const State& state, Workspace& w
       if (!checked(j)) continue;
       const SolidPose pose_i = pose(i);
       const SolidPose pose_j = pose(j);
-      const VertexInside j_in_i = deepest_vertex_inside(solids[i], pose_i, solids[j], pose_j);
-      const VertexInside i_in_j = deepest_vertex_inside(solids[j], pose_j, solids[i], pose_i);
+      const VertexInside j_in_i = deepest_vertex_inside(solid(i), pose_i, solid(j), pose_j);
+      const VertexInside i_in_j = deepest_vertex_inside(solid(j), pose_j, solid(i), pose_i);
       const bool j_deeper = j_in_i.depth_m >= i_in_j.depth_m;
       const VertexInside& deepest = j_deeper ? j_in_i : i_in_j;
       if (deepest.depth_m <= skin_m && deepest.depth_m <= record.deepest.depth_m) continue;
       const std::size_t inside = j_deeper ? j : i;
-      const std::size_t solid = j_deeper ? i : j;
+      const std::size_t solid_body = j_deeper ? i : j;
       const Vec3 vertex_F =
-          (j_deeper ? pose_j : pose_i).rotation_OB * solids[inside].vertices_B_m[deepest.vertex] +
+          (j_deeper ? pose_j : pose_i).rotation_OB * solid(inside).vertices_B_m[deepest.vertex] +
           state.bodies[inside].r_BF_F_m;
       Interpenetration found{state.t_s,
                              state.bodies[inside].model->name,
-                             state.bodies[solid].model->name,
-                             solids[solid].pieces[deepest.piece].component,
+                             state.bodies[solid_body].model->name,
+                             solid(solid_body).pieces[deepest.piece].component,
                              deepest.depth_m,
                              {vertex_F.x(), vertex_F.y(), vertex_F.z()}};
       if (deepest.depth_m > record.deepest.depth_m) record.deepest = found;
@@ -1113,8 +1112,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
              "termination altitude " + std::to_string(termination_m / 1000.0) + " km reached"});
         return StepOutcome::finished;
       }
-      if (fire_due_triggers(model, state, workspace, record) &&
-          !check_interpenetration(model, state, workspace, record))
+      if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
         return StepOutcome::failed;
       return StepOutcome::advanced;
     }
@@ -1127,7 +1125,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       if (stop_time_s == next_output_s) {
         record_sample(model, state, workspace, record);
         ++state.output_index;
-        if (!check_interpenetration(model, state, workspace, record)) return StepOutcome::failed;
+        if (!check_interpenetration(model, state, record)) return StepOutcome::failed;
       }
       if (stop_time_s >= model.termination.time_s) {
         state.finished = true;
@@ -1136,8 +1134,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
                                  "time limit " + std::to_string(model.termination.time_s) + " s reached"});
         return StepOutcome::finished;
       }
-      if (fire_due_triggers(model, state, workspace, record) &&
-          !check_interpenetration(model, state, workspace, record))
+      if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
         return StepOutcome::failed;
       // Keep the step the error control wanted, not the one shortened to land on the stop time.
       if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
@@ -1158,12 +1155,12 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record_sample(model, state, workspace, record);
   ++state.output_index;
   fire_due_triggers(model, state, workspace, record);
-  bool monitored = check_interpenetration(model, state, workspace, record);
+  bool monitored = check_interpenetration(model, state, record);
   while (monitored && !state.finished) {
     if (step(model, state, workspace, record) == StepOutcome::failed) break;
   }
   // The final state (termination between output times) is checked too.
-  if (record.status == RunStatus::completed) check_interpenetration(model, state, workspace, record);
+  if (record.status == RunStatus::completed) check_interpenetration(model, state, record);
   // The final state, wherever the run ended, for every body whose last row is not already at that time.
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!state.bodies[i].alive || state.bodies[i].demised) continue;

@@ -5,7 +5,6 @@
 #include <memory>
 
 #include "engine/aerothermo.hpp"
-#include "engine/interpenetration.hpp"
 #include "engine/model.hpp"
 #include "engine/record.hpp"
 
@@ -51,9 +50,6 @@ class Workspace {
   std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
   CollisionCounters collisions;
   PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far
-
-  /// The interpenetration monitor's solids, one per body of the State (built when first checked).
-  std::vector<BodySolid> solids;
 
   CollisionWorld& collision_world() { return *collision_world_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
@@ -105,7 +101,7 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
 /// the pairs deeper than collision.skin_m to record.interpenetrations, keeps record.deepest, and, when
 /// collisions are enabled and a depth exceeds collision.max_interpenetration_m, ends the run
 /// failed_interpenetration naming the pair, the time and the depth (returns false then).
-bool check_interpenetration(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
+bool check_interpenetration(const Model& model, const State& state, RunRecord& record);
 
 /// Runs from `state` to termination, recording samples at every output interval.
 RunRecord run(const Model& model, State& state, Workspace& workspace);

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <utility>
 
 #include "engine/collision_geometry.hpp"
@@ -63,6 +64,44 @@ bool parity_inside(const std::vector<std::array<Vec3, 3>>& triangles, const Vec3
 
 }  // namespace
 
+std::optional<SolidPiece> solid_piece(const std::string& component, const TriangleMesh& mesh_B) {
+  if (!is_closed(mesh_B)) return std::nullopt;
+  SolidPiece piece;
+  piece.component = component;
+  const std::vector<Vec3>& vertices = mesh_B.vertices_m;
+  piece.box_min_B_m = piece.box_max_B_m = vertices.front();
+  for (const Vec3& v : vertices) {
+    piece.box_min_B_m = piece.box_min_B_m.cwiseMin(v);
+    piece.box_max_B_m = piece.box_max_B_m.cwiseMax(v);
+  }
+  const double extent_m = (piece.box_max_B_m - piece.box_min_B_m).norm();
+  const double rounding_m = 1e-9 * std::max(extent_m, 1.0);
+  piece.convex = true;
+  for (const auto& t : mesh_B.triangles) {
+    const std::array<Vec3, 3> triangle{vertices[t[0]], vertices[t[1]], vertices[t[2]]};
+    piece.triangles.push_back(triangle);
+    const Vec3 cross = (triangle[1] - triangle[0]).cross(triangle[2] - triangle[0]);
+    if (cross.norm() <= 1e-300) continue;  // a zero-area sliver has no plane
+    const Vec3 n = cross.normalized();
+    const double d = n.dot(triangle[0]);
+    const bool known = std::any_of(piece.planes.begin(), piece.planes.end(), [&](const Eigen::Vector4d& e) {
+      return e.head<3>().dot(n) > 1.0 - 1e-12 && std::abs(e[3] - d) <= rounding_m;
+    });
+    if (!known) piece.planes.emplace_back(n.x(), n.y(), n.z(), d);
+  }
+  for (const Eigen::Vector4d& plane : piece.planes) {
+    for (const Vec3& v : vertices) {
+      if (plane.head<3>().dot(v) - plane[3] > rounding_m) piece.convex = false;
+    }
+  }
+  if (piece.convex) {
+    piece.triangles.clear();
+  } else {
+    piece.planes.clear();
+  }
+  return piece;
+}
+
 BodySolid build_body_solid(const Model& model, const BodyModel& body) {
   BodySolid solid;
   solid.vertices_B_m = body.collision_mesh_B.vertices_m;
@@ -70,44 +109,9 @@ BodySolid build_body_solid(const Model& model, const BodyModel& body) {
     solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
   for (const std::size_t c : body.components) {
     const ComponentModel& component = model.components[c];
-    const TriangleMesh& mesh = component.collision_mesh_V;
-    if (!is_closed(mesh)) continue;
-    SolidPiece piece;
-    piece.component = component.name;
-    std::vector<Vec3> vertices;
-    vertices.reserve(mesh.vertices_m.size());
-    for (const Vec3& v : mesh.vertices_m) vertices.push_back(v - body.com_in_vehicle_m);
-    piece.box_min_B_m = piece.box_max_B_m = vertices.front();
-    for (const Vec3& v : vertices) {
-      piece.box_min_B_m = piece.box_min_B_m.cwiseMin(v);
-      piece.box_max_B_m = piece.box_max_B_m.cwiseMax(v);
-    }
-    const double extent_m = (piece.box_max_B_m - piece.box_min_B_m).norm();
-    const double rounding_m = 1e-9 * std::max(extent_m, 1.0);
-    piece.convex = true;
-    for (const auto& t : mesh.triangles) {
-      const std::array<Vec3, 3> triangle{vertices[t[0]], vertices[t[1]], vertices[t[2]]};
-      piece.triangles.push_back(triangle);
-      const Vec3 cross = (triangle[1] - triangle[0]).cross(triangle[2] - triangle[0]);
-      if (cross.norm() <= 1e-300) continue;  // a zero-area sliver has no plane
-      const Vec3 n = cross.normalized();
-      const double d = n.dot(triangle[0]);
-      const bool known = std::any_of(piece.planes.begin(), piece.planes.end(), [&](const Eigen::Vector4d& e) {
-        return e.head<3>().dot(n) > 1.0 - 1e-12 && std::abs(e[3] - d) <= rounding_m;
-      });
-      if (!known) piece.planes.emplace_back(n.x(), n.y(), n.z(), d);
-    }
-    for (const Eigen::Vector4d& plane : piece.planes) {
-      for (const Vec3& v : vertices) {
-        if (plane.head<3>().dot(v) - plane[3] > rounding_m) piece.convex = false;
-      }
-    }
-    if (piece.convex) {
-      piece.triangles.clear();
-    } else {
-      piece.planes.clear();
-    }
-    solid.pieces.push_back(std::move(piece));
+    TriangleMesh mesh_B = component.collision_mesh_V;
+    for (Vec3& v : mesh_B.vertices_m) v -= body.com_in_vehicle_m;
+    if (auto piece = solid_piece(component.name, mesh_B)) solid.pieces.push_back(std::move(*piece));
   }
   return solid;
 }

@@ -13,6 +13,7 @@
 // crossing edge through edge with no vertex inside read as zero.
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct BodySolid {
   std::vector<Vec3> vertices_B_m;  ///< [m] every vertex of the body's collision mesh, body axes
   double bounding_radius_m = 0.0;  ///< [m] largest vertex distance from the centre of mass
 };
+
+/// The piece a closed mesh (body axes) bounds; none for a mesh with boundary edges (no inside).
+std::optional<SolidPiece> solid_piece(const std::string& component, const TriangleMesh& mesh_B);
 
 /// The solid of `body` from the case's component collision meshes. Allocates: built when a body appears.
 BodySolid build_body_solid(const Model& model, const BodyModel& body);

@@ -11,6 +11,7 @@
 
 #include "engine/collision.hpp"
 #include "engine/collision_geometry.hpp"
+#include "engine/interpenetration.hpp"
 #include "engine/primitives.hpp"
 #include "tests/engine/collision_harness.hpp"
 
@@ -248,6 +249,47 @@ TEST(CollisionGeometry, FlushCutMakesContactsAcrossTheInterfaceAndAtItsSeams) {
     EXPECT_NEAR(contact.normal_O.cwiseAbs().maxCoeff(), 1.0, 1e-12);  // along x, y or z
     EXPECT_GE(contact.normal_O.x(), -1e-12);  // never pulls the right cube into the left
   }
+}
+
+// A 0.5 m cube pushed 5 cm into a 1 m cube through its +x face (centred at x = 0.7: x in [0.45, 0.95]),
+// deeper than the skin, so their triangles cross and give no direction. With both bodies' closed solids
+// the four vertices at x = 0.45 are the contacts: along the +x face's outward normal (the way out), as deep
+// as they are (separation -(0.05 m + skin)), midway between each vertex and the face (x = 0.475).
+TEST(CollisionGeometry, CrossingTrianglesGiveWayToTheVerticesInsideTheSolid) {
+  ContactSettings settings;
+  engine::CollisionWorld world(settings);
+  const TriangleMesh large = engine::make_box(Vec3(1.0, 1.0, 1.0));
+  const TriangleMesh small = engine::make_box(Vec3(0.5, 0.5, 0.5));
+  const auto solid_of = [](const TriangleMesh& mesh) {
+    engine::BodySolid solid;
+    solid.pieces.push_back(*engine::solid_piece("box", mesh));
+    solid.vertices_B_m = mesh.vertices_m;
+    for (const Vec3& v : mesh.vertices_m)
+      solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
+    return solid;
+  };
+  const engine::BodySolid large_solid = solid_of(large);
+  const engine::BodySolid small_solid = solid_of(small);
+  world.add_body(large, &large_solid);
+  world.add_body(small, &small_solid);
+  std::vector<CollisionBody> bodies(2);
+  for (CollisionBody& body : bodies) body.inverse_mass_1_kg = 1.0;
+  bodies[1].r_BO_O_m = Vec3(0.7, 0.0, 0.0);
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+  world.find_contacts(bodies, contacts);
+  ASSERT_EQ(contacts.size(), 4u);
+  for (const Contact& contact : contacts) {
+    EXPECT_NEAR((contact.normal_O - Vec3::UnitX()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(contact.separation_m, -(0.05 + settings.skin_m), 1e-12);
+    EXPECT_NEAR(contact.point_O_m.x(), 0.475, 1e-12);
+    EXPECT_NEAR(contact.point_O_m.tail<2>().cwiseAbs().maxCoeff(), 0.25, 1e-12);
+  }
+  // One resolve's split-impulse projection pushes the pair apart along x by beta (depth - slop) in all.
+  const double gap_before_m = bodies[1].r_BO_O_m.x() - bodies[0].r_BO_O_m.x();
+  world.resolve(bodies, contacts, 0.01);
+  const double pushed_m = bodies[1].r_BO_O_m.x() - bodies[0].r_BO_O_m.x() - gap_before_m;
+  EXPECT_NEAR(pushed_m, settings.split_impulse_beta * (0.05 + settings.skin_m - settings.slop_m), 1e-9);
 }
 
 // The ATV's REBR (a sphere-cone: 7.5 cm nose, 15 cm base, 25.08 deg, 24 segments) nose first onto a wall.

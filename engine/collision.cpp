@@ -144,8 +144,8 @@ double meeting_distance_m(const Shape& sa) {
 
 /// [m] triangle distance at or below which two triangles touch without a direction between them: 1 % of the
 /// skin. Below it the closest points' direction is rounding: poses come from ECEF coordinates (6.4e6 m,
-/// steps of 1e-9 m), and a flush cut's faces, placed from rounded case dimensions, are µm apart. A
-/// direction taken at 1e-10 m pushed two flush cubes along 45-degree seam normals.
+/// steps of 1e-9 m), and a flush cut's faces, placed from rounded case dimensions, are µm apart: a
+/// direction taken from such a distance is noise (two flush cubes would get 45-degree seam normals).
 double touching_distance_m(const Shape& sa, double skin_m) {
   return std::max(meeting_distance_m(sa), 0.01 * skin_m);
 }
@@ -932,39 +932,29 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
         const auto add_inside = [&](const CollisionBody& holder, const BodySolid& solid,
                                     const CollisionBody& visitor, const BodySolid& visiting,
                                     bool holder_is_a) {
-          const Mat3 rotation_holder = holder.q_OB.toRotationMatrix();
-          const Mat3 rotation_visitor = visitor.q_OB.toRotationMatrix();
-          const Mat3 rotation_HV = rotation_holder.transpose() * rotation_visitor;
-          const Vec3 translation_H = rotation_holder.transpose() * (visitor.r_BO_O_m - holder.r_BO_O_m);
-          for (const Vec3& vertex : visiting.vertices_B_m) {
-            const Vec3 p_H = rotation_HV * vertex + translation_H;
-            if (p_H.norm() > solid.bounding_radius_m) continue;
-            double depth_m = 0.0;
-            Vec3 out_H = Vec3::Zero();
-            for (const SolidPiece& piece : solid.pieces) {
-              Vec3 normal_H;
-              const double d = depth_inside(piece, p_H, &normal_H);
-              if (d > depth_m) {
-                depth_m = d;
-                out_H = normal_H;
-              }
-            }
-            if (depth_m <= rounding_m) continue;  // on the surface: the triangle contacts hold it
-            if (candidates.size() == settings_.max_candidates) {
-              report.overflow = true;
-              return;
-            }
-            const Vec3 out_O = rotation_holder * out_H;
-            Contact contact;
-            contact.body_a = static_cast<int>(ia);
-            contact.body_b = static_cast<int>(ib);
-            contact.point_O_m = rotation_visitor * vertex + visitor.r_BO_O_m + 0.5 * depth_m * out_O;
-            contact.normal_O = holder_is_a ? out_O : Vec3(-out_O);
-            contact.separation_m = -(depth_m + settings_.skin_m);
-            contact.normal_source =
-                holder_is_a ? Contact::NormalSource::face_a : Contact::NormalSource::face_b;
-            candidates.push_back(contact);
-          }
+          const SolidPose holder_pose{holder.q_OB.toRotationMatrix(), holder.r_BO_O_m};
+          const SolidPose visitor_pose{visitor.q_OB.toRotationMatrix(), visitor.r_BO_O_m};
+          visit_vertices_inside(solid, holder_pose, visiting, visitor_pose,
+                                [&](std::size_t vertex, double depth_m, std::size_t, const Vec3& out_H) {
+                                  if (depth_m <= rounding_m)
+                                    return;  // on the surface: the triangle contacts hold it
+                                  if (candidates.size() == settings_.max_candidates) {
+                                    report.overflow = true;
+                                    return;
+                                  }
+                                  const Vec3 out_O = holder_pose.rotation_OB * out_H;
+                                  Contact contact;
+                                  contact.body_a = static_cast<int>(ia);
+                                  contact.body_b = static_cast<int>(ib);
+                                  contact.point_O_m =
+                                      visitor_pose.rotation_OB * visiting.vertices_B_m[vertex] +
+                                      visitor.r_BO_O_m + 0.5 * depth_m * out_O;
+                                  contact.normal_O = holder_is_a ? out_O : Vec3(-out_O);
+                                  contact.separation_m = -(depth_m + settings_.skin_m);
+                                  contact.normal_source = holder_is_a ? Contact::NormalSource::face_a
+                                                                      : Contact::NormalSource::face_b;
+                                  candidates.push_back(contact);
+                                });
         };
         add_inside(a, impl_->solids[ia], b, impl_->solids[ib], true);
         add_inside(b, impl_->solids[ib], a, impl_->solids[ia], false);

@@ -168,23 +168,41 @@ double depth_inside(const SolidPiece& piece, const Vec3& p_B_m, Vec3* outward_no
   return std::sqrt(distance2);
 }
 
-VertexInside deepest_vertex_inside(const BodySolid& solid, const SolidPose& solid_pose,
-                                   const BodySolid& inside, const SolidPose& inside_pose) {
-  VertexInside deepest;
-  if (solid.pieces.empty() || inside.vertices_B_m.empty()) return deepest;
+void visit_vertices_inside(const BodySolid& solid, const SolidPose& solid_pose, const BodySolid& inside,
+                           const SolidPose& inside_pose,
+                           const std::function<void(std::size_t, double, std::size_t, const Vec3&)>& visit) {
+  if (solid.pieces.empty() || inside.vertices_B_m.empty()) return;
   // x_S = R_OS^T (R_OI x_I + r_I - r_S): the inside body's vertices in the solid body's axes.
   const Mat3 rotation_SI = solid_pose.rotation_OB.transpose() * inside_pose.rotation_OB;
   const Vec3 translation_S =
       solid_pose.rotation_OB.transpose() * (inside_pose.r_BO_O_m - solid_pose.r_BO_O_m);
-  if (translation_S.norm() > solid.bounding_radius_m + inside.bounding_radius_m) return deepest;
+  if (translation_S.norm() > solid.bounding_radius_m + inside.bounding_radius_m) return;
   for (std::size_t k = 0; k < inside.vertices_B_m.size(); ++k) {
     const Vec3 p = rotation_SI * inside.vertices_B_m[k] + translation_S;
     if (p.norm() > solid.bounding_radius_m) continue;
+    double depth_m = 0.0;
+    std::size_t deepest_piece = 0;
+    Vec3 out_S = Vec3::Zero();
     for (std::size_t piece = 0; piece < solid.pieces.size(); ++piece) {
-      const double depth_m = depth_inside(solid.pieces[piece], p);
-      if (depth_m > deepest.depth_m) deepest = {depth_m, k, piece};
+      Vec3 normal_S;
+      const double d = depth_inside(solid.pieces[piece], p, &normal_S);
+      if (d > depth_m) {
+        depth_m = d;
+        deepest_piece = piece;
+        out_S = normal_S;
+      }
     }
+    if (depth_m > 0.0) visit(k, depth_m, deepest_piece, out_S);
   }
+}
+
+VertexInside deepest_vertex_inside(const BodySolid& solid, const SolidPose& solid_pose,
+                                   const BodySolid& inside, const SolidPose& inside_pose) {
+  VertexInside deepest;
+  visit_vertices_inside(solid, solid_pose, inside, inside_pose,
+                        [&](std::size_t vertex, double depth_m, std::size_t piece, const Vec3&) {
+                          if (depth_m > deepest.depth_m) deepest = {depth_m, vertex, piece};
+                        });
   return deepest;
 }
 

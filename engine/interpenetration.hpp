@@ -13,6 +13,7 @@
 // crossing edge through edge with no vertex inside read as zero.
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,6 +65,14 @@ struct VertexInside {
   std::size_t vertex = 0;  ///< index into BodySolid::vertices_B_m of the inside body
   std::size_t piece = 0;   ///< index into BodySolid::pieces of the solid body
 };
+
+/// Every vertex of `inside` that lies within `solid` (both placed in one frame O), with its depth in the
+/// piece it is deepest in, that piece and the piece's outward normal there (the solid's body axes):
+/// visit(vertex index, depth [m], piece index, outward normal). The monitor and the contacts beyond the skin
+/// (CollisionWorld::find_contacts) both read the solids through it.
+void visit_vertices_inside(const BodySolid& solid, const SolidPose& solid_pose, const BodySolid& inside,
+                           const SolidPose& inside_pose,
+                           const std::function<void(std::size_t, double, std::size_t, const Vec3&)>& visit);
 
 /// The deepest vertex of `inside` within `solid`, both placed in one frame O.
 VertexInside deepest_vertex_inside(const BodySolid& solid, const SolidPose& solid_pose,

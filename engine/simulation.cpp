@@ -852,9 +852,9 @@ bool check_interpenetration(const Model& model, const State& state, RunRecord& r
   bool too_deep = false;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!checked(i)) continue;
+    const SolidPose pose_i = pose(i);
     for (std::size_t j = i + 1; j < state.bodies.size(); ++j) {
       if (!checked(j)) continue;
-      const SolidPose pose_i = pose(i);
       const SolidPose pose_j = pose(j);
       const VertexInside j_in_i = deepest_vertex_inside(solid(i), pose_i, solid(j), pose_j);
       const VertexInside i_in_j = deepest_vertex_inside(solid(j), pose_j, solid(i), pose_i);

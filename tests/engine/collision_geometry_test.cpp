@@ -223,12 +223,11 @@ TEST(CollisionGeometry, TreeSearchFindsTheSameCandidatesAsBruteForce) {
 
 // Two 1 m cubes face to face at x = 0, as a failed joint leaves them: every triangle pair of the interface
 // and of its seams (the side faces continuing across x = 0, and each cube's side faces edge-on to the
-// other's end face) is at distance 0, so every contact is at the full skin of penetration. The opposed
-// end faces push across the interface (+x, the left cube's outward normal); the seams' meeting faces give
-// contacts along their own face normals (y, z), which push the parts apart sideways by no more than the
-// skin and cancel in pairs. (A failed joint's parts are an ordinary pair: the rule that kept only the
-// opposed faces let hinged ATV-3 bays pass 0.7 m into each other, docs/config.md "Assemblies".)
-TEST(CollisionGeometry, FlushCutMakesContactsAcrossTheInterfaceAndAtItsSeams) {
+// other's end face) is at distance 0, so every contact is at the full skin of penetration. Only the
+// opposed end faces push, across the cut (+x, the left cube's outward normal), at the four corners of the
+// shared square; the seams push nothing (continuing faces side by side, and corners where two side faces
+// meet), so nothing holds the parts against sliding apart.
+TEST(CollisionGeometry, FlushCutPushesOnlyAcrossTheInterface) {
   ContactSettings settings;
   engine::CollisionWorld world(settings);
   world.add_body(engine::make_box(Vec3(1.0, 1.0, 1.0)));
@@ -241,13 +240,13 @@ TEST(CollisionGeometry, FlushCutMakesContactsAcrossTheInterfaceAndAtItsSeams) {
   contacts.reserve(settings.max_contacts);
   const auto report = world.find_contacts(bodies, contacts);
   EXPECT_FALSE(report.overflow);
-  const auto across = [](const Contact& contact) { return contact.normal_O.isApprox(Vec3::UnitX(), 1e-12); };
-  EXPECT_GE(std::count_if(contacts.begin(), contacts.end(), across), 3);  // a support polygon
+  ASSERT_EQ(contacts.size(), 4u);
   for (const Contact& contact : contacts) {
+    EXPECT_NEAR((contact.normal_O - Vec3::UnitX()).norm(), 0.0, 1e-12);
     EXPECT_NEAR(contact.separation_m, -settings.skin_m, 1e-15);
     EXPECT_NEAR(contact.point_O_m.x(), 0.0, 1e-15);
-    EXPECT_NEAR(contact.normal_O.cwiseAbs().maxCoeff(), 1.0, 1e-12);  // along x, y or z
-    EXPECT_GE(contact.normal_O.x(), -1e-12);  // never pulls the right cube into the left
+    EXPECT_NEAR(contact.point_O_m.y() * contact.point_O_m.y(), 0.25, 1e-12);  // a corner: |y| = |z| = 0.5
+    EXPECT_NEAR(contact.point_O_m.z() * contact.point_O_m.z(), 0.25, 1e-12);
   }
 }
 

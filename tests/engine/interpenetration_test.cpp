@@ -39,6 +39,13 @@ double deepest_between(const Model& model) {
                   deepest_vertex_inside(second, pose(1), first, pose(0)).depth_m);
 }
 
+/// [m] The same for `first` at `first_at_m` and `second` at `second_at_m` (vehicle frame).
+double deepest_between(TriangleMesh first, const Vec3& first_at_m, TriangleMesh second,
+                       const Vec3& second_at_m) {
+  return deepest_between(
+      build_model(pair_case(std::move(first), first_at_m, std::move(second), second_at_m)));
+}
+
 TEST(Interpenetration, DepthInsideABoxIsTheDistanceToItsNearestFace) {
   // A 2 x 1 x 1 m box about its centre: (0.3, 0.1, 0) is 0.7, 0.4 and 0.5 m from the faces it faces.
   CaseSpec spec = pair_case(make_box(Vec3(2.0, 1.0, 1.0)), Vec3::Zero(), make_box(Vec3(0.1, 0.1, 0.1)),
@@ -57,33 +64,34 @@ TEST(Interpenetration, DepthInsideABoxIsTheDistanceToItsNearestFace) {
 TEST(Interpenetration, BoxPushedIntoABoxReadsItsOverlap) {
   // A 0.5 m cube centred at x = 1.15 spans x in [0.9, 1.4]; the 2 m cube ends at x = 1. The small cube's
   // four vertices at x = 0.9 (|y|, |z| = 0.25) are 0.1 m inside; no vertex of the large cube is in the small.
-  const Model model = build_model(pair_case(make_box(Vec3(2.0, 2.0, 2.0)), Vec3::Zero(),
-                                            make_box(Vec3(0.5, 0.5, 0.5)), Vec3(1.15, 0.0, 0.0)));
-  EXPECT_NEAR(deepest_between(model), 0.1, 1e-9);
+  EXPECT_NEAR(deepest_between(make_box(Vec3(2.0, 2.0, 2.0)), Vec3::Zero(), make_box(Vec3(0.5, 0.5, 0.5)),
+                              Vec3(1.15, 0.0, 0.0)),
+              0.1, 1e-9);
   // Moved out to x = 1.25 + 1e-3 it is clear.
-  const Model apart = build_model(pair_case(make_box(Vec3(2.0, 2.0, 2.0)), Vec3::Zero(),
-                                            make_box(Vec3(0.5, 0.5, 0.5)), Vec3(1.251, 0.0, 0.0)));
-  EXPECT_EQ(deepest_between(apart), 0.0);
+  EXPECT_EQ(deepest_between(make_box(Vec3(2.0, 2.0, 2.0)), Vec3::Zero(), make_box(Vec3(0.5, 0.5, 0.5)),
+                            Vec3(1.251, 0.0, 0.0)),
+            0.0);
 }
 
 TEST(Interpenetration, SphereThroughAPlateReadsItsPoleDepth) {
   // A 0.3 m icosphere (a vertex at each pole of the y axis from one subdivision on) centred at y = 0.4 on
   // a plate y in [-0.2, 0.2]: its lower pole at y = 0.1 is 0.1 m inside, the deepest of its vertices.
-  const Model model = build_model(
-      pair_case(make_box(Vec3(2.0, 0.4, 2.0)), Vec3::Zero(), make_sphere(0.3, 2), Vec3(0.0, 0.4, 0.0)));
-  EXPECT_NEAR(deepest_between(model), 0.1, 1e-9);
+  EXPECT_NEAR(
+      deepest_between(make_box(Vec3(2.0, 0.4, 2.0)), Vec3::Zero(), make_sphere(0.3, 2), Vec3(0.0, 0.4, 0.0)),
+      0.1, 1e-9);
 }
 
 TEST(Interpenetration, ThinWallReadsAtMostHalfItsThickness) {
   // A 2 cm wall (y in [-0.01, 0.01]) and a 0.5 m cube whose lower face is at y = 0.004: 0.006 m from the
   // wall's upper face. A vertex can be at most half the thickness inside a wall: a body passed right
-  // through a thin wall with no vertex inside it reads 0 (the monitor's blind spot, docs/architecture.md).
-  const Model model = build_model(pair_case(make_box(Vec3(2.0, 0.02, 2.0)), Vec3::Zero(),
-                                            make_box(Vec3(0.5, 0.5, 0.5)), Vec3(0.0, 0.254, 0.0)));
-  EXPECT_NEAR(deepest_between(model), 0.006, 1e-9);
-  const Model through = build_model(pair_case(make_box(Vec3(2.0, 0.02, 2.0)), Vec3::Zero(),
-                                              make_box(Vec3(0.5, 0.5, 0.5)), Vec3(0.0, 0.05, 0.0)));
-  EXPECT_EQ(deepest_between(through), 0.0);
+  // through a thin wall with no vertex inside it reads 0 (the monitor's blind spot, docs/config.md
+  // "Assemblies").
+  EXPECT_NEAR(deepest_between(make_box(Vec3(2.0, 0.02, 2.0)), Vec3::Zero(), make_box(Vec3(0.5, 0.5, 0.5)),
+                              Vec3(0.0, 0.254, 0.0)),
+              0.006, 1e-9);
+  EXPECT_EQ(deepest_between(make_box(Vec3(2.0, 0.02, 2.0)), Vec3::Zero(), make_box(Vec3(0.5, 0.5, 0.5)),
+                            Vec3(0.0, 0.05, 0.0)),
+            0.0);
 }
 
 TEST(Interpenetration, HollowBoxCavityIsOutsideItsSolidAndItsWallIsInside) {
@@ -96,10 +104,9 @@ TEST(Interpenetration, HollowBoxCavityIsOutsideItsSolidAndItsWallIsInside) {
   ASSERT_EQ(solid.pieces.size(), 1u);
   EXPECT_FALSE(solid.pieces[0].convex);
   EXPECT_EQ(deepest_between(clear), 0.0);
-  const Model into_wall =
-      build_model(pair_case(make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt), Vec3::Zero(),
-                            make_box(Vec3(0.5, 0.5, 0.5)), Vec3(0.72, 0.0, 0.0)));
-  EXPECT_NEAR(deepest_between(into_wall), 0.02, 1e-9);
+  EXPECT_NEAR(deepest_between(make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt), Vec3::Zero(),
+                              make_box(Vec3(0.5, 0.5, 0.5)), Vec3(0.72, 0.0, 0.0)),
+              0.02, 1e-9);
 }
 
 TEST(Interpenetration, RunEndsFailedInterpenetrationNamingThePairTimeAndDepth) {

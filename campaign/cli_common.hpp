@@ -11,8 +11,13 @@
 namespace breakup::campaign {
 
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitRunFailed = 1;  ///< a run ended with a failure status
-inline constexpr int kExitBadInput = 2;   ///< bad input or usage: nothing was written
+inline constexpr int kExitRunFailed = 1;    ///< a run ended with a failure status
+inline constexpr int kExitBadInput = 2;     ///< bad input or usage: nothing was written
+inline constexpr int kExitOutOfMemory = 3;  ///< an allocation failed
+/// The system refused a file operation (read-only or full file system, no permission, a path below a regular
+/// file): the message names the path and the reason.
+inline constexpr int kExitStorage = 4;
+inline constexpr int kExitInternal = 70;  ///< an unexpected exception (a bug): its message is printed
 inline constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
 /// Bad command-line usage: printed like bad input, exit code 2.
@@ -27,8 +32,29 @@ bool parse_options(const std::string& name, const std::string& usage,
                    const boost::program_options::positional_options_description& positional,
                    const std::vector<std::string>& args, boost::program_options::variables_map& values);
 
-/// Refuses an existing, non-empty output directory unless `force` (UsageError).
+/// `value` in its shortest round-trip form (0.05, not 0.050000000000000003): --help defaults and messages.
+std::string shown(double value);
+
+/// The text of an error (an HDF5 or file-system reason) says the storage failed: a full disk, a quota, an I/O
+/// error, a file-size limit or a read-only file system.
+bool is_storage_failure(const std::string& text);
+
+/// "PATH: what failed: reason" of a file-system error (libstdc++'s what() without its prefix).
+std::string filesystem_message(const std::filesystem::filesystem_error& error);
+
+/// Refuses a path that cannot be created or written: the nearest existing folder at or above it is not a
+/// directory (a path below a regular file) or not writable (read-only, no permission). UsageError naming the
+/// path and the reason.
+void check_writable_destination(const std::filesystem::path& target);
+
+/// Refuses an existing, non-empty output directory unless `force` (UsageError), and one that cannot be
+/// created or written (below a regular file, read-only, no permission): UsageError naming the path and the
+/// reason, before anything runs.
 void check_output_directory(const std::filesystem::path& directory, bool force);
+
+/// The same rule for an output file (CSV, VTK): its folder must be writable, and an existing file is
+/// overwritten only with `force` (UsageError naming the file otherwise).
+void check_output_file(const std::filesystem::path& file, bool force);
 
 // The subcommands (one file each).
 int command_run(const std::vector<std::string>& args);

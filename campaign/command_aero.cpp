@@ -89,7 +89,7 @@ int command_aero(const std::vector<std::string>& args) {
   std::string case_file, sweep_file, vtk_file, output_file;
   double altitude_km = std::nan(""), speed = std::nan(""), alpha_deg = 0.0, beta_deg = 0.0;
   double wall_temperature_K = std::nan("");
-  bool json_output = false;
+  bool json_output = false, force = false;
   options.add_options()("case", po::value(&case_file)->required(), "case file (TOML)")(
       "altitude-km", po::value(&altitude_km), "geometric altitude [km]")("velocity-m-s", po::value(&speed),
                                                                          "speed relative to the air [m/s]")(
@@ -102,16 +102,19 @@ int command_aero(const std::vector<std::string>& args) {
       "CSV of conditions: altitude_km,velocity_m_s[,alpha_deg,beta_deg,wall_temperature_K]")(
       "output,o", po::value(&output_file), "with --sweep: write the result table here instead of stdout")(
       "vtk", po::value(&vtk_file),
-      "write the per-panel pressure, shear and heat flux as a VTK PolyData file (.vtp)");
+      "write the per-panel pressure, shear and heat flux as a VTK PolyData file (.vtp)")(
+      "force", po::bool_switch(&force), "overwrite existing -o and --vtk files");
   po::positional_options_description positional;
   positional.add("case", 1);
   po::variables_map values;
   if (!parse_options("aero",
                      "CASE --altitude-km H --velocity-m-s V [--alpha-deg A --beta-deg B] [--json] [--vtk "
-                     "FILE] | --sweep FILE.csv",
+                     "FILE] [--force] | --sweep FILE.csv [-o FILE]",
                      options, positional, args, values)) {
     return kExitOk;
   }
+  if (!output_file.empty()) check_output_file(output_file, force);
+  if (!vtk_file.empty()) check_output_file(vtk_file, force);
   const engine::CaseSpec spec = io::load_case(case_file);
   const engine::Model model = engine::build_model(spec);
   if (model.engine.point_mass)

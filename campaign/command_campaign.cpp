@@ -1,6 +1,7 @@
 // The campaign subcommands: plan, campaign, resume, status, merge, export, rerun, extend (docs/campaign.md).
 #include <signal.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -16,6 +17,7 @@
 #include "campaign/farm.hpp"
 #include "campaign/mpi_backend.hpp"
 #include "campaign/plan.hpp"
+#include "io/hdf5.hpp"
 #include "io/io.hpp"
 
 namespace breakup::campaign {
@@ -24,6 +26,10 @@ namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 namespace {
+
+/// [1] the most local worker processes --workers accepts (each is a process with its own address-space
+/// limit).
+constexpr std::size_t kMaxWorkers = 1024;
 
 /// The farm options every running subcommand takes.
 struct FarmOptions {
@@ -39,20 +45,27 @@ struct FarmOptions {
         "run the attempts)")(
         "max-attempts", po::value(&settings.max_attempts)->default_value(settings.max_attempts),
         "attempts of a run that crashes, hangs, runs out of memory or writes an invalid file")(
-        "run-timeout", po::value(&settings.run_timeout_s)->default_value(settings.run_timeout_s),
+        "run-timeout",
+        po::value(&settings.run_timeout_s)
+            ->default_value(settings.run_timeout_s, shown(settings.run_timeout_s)),
         "[s] hard cap on one attempt")(
-        "timeout-factor", po::value(&settings.timeout_factor)->default_value(settings.timeout_factor),
+        "timeout-factor",
+        po::value(&settings.timeout_factor)
+            ->default_value(settings.timeout_factor, shown(settings.timeout_factor)),
         "once 5 runs completed, an attempt is killed after this many times their median wall time")(
-        "min-timeout", po::value(&settings.min_timeout_s)->default_value(settings.min_timeout_s),
+        "min-timeout",
+        po::value(&settings.min_timeout_s)
+            ->default_value(settings.min_timeout_s, shown(settings.min_timeout_s)),
         "[s] the median-based timeout is never shorter")(
         "halt-fail-fraction",
-        po::value(&settings.halt_fail_fraction)->default_value(settings.halt_fail_fraction),
+        po::value(&settings.halt_fail_fraction)
+            ->default_value(settings.halt_fail_fraction, shown(settings.halt_fail_fraction)),
         "stop dispatching when more than this fraction of ended runs failed ...")(
         "halt-min-ended", po::value(&settings.halt_min_ended)->default_value(settings.halt_min_ended),
         "... once this many runs ended")(
-        "grace", po::value(&settings.grace_s)->default_value(settings.grace_s),
+        "grace", po::value(&settings.grace_s)->default_value(settings.grace_s, shown(settings.grace_s)),
         "[s] after SIGINT/SIGTERM, running attempts may finish this long before they are killed")(
-        "memory-limit-mb", po::value(&memory_limit_mb)->default_value(0.0),
+        "memory-limit-mb", po::value(&memory_limit_mb)->default_value(0.0, "0"),
         "[MiB] address-space limit of each worker (0 = 90 % of RAM / workers)");
   }
 
@@ -60,6 +73,15 @@ struct FarmOptions {
     if (settings.max_attempts < 1) throw UsageError("--max-attempts must be >= 1");
     if (!(settings.run_timeout_s > 0.0)) throw UsageError("--run-timeout must be > 0");
     if (!(memory_limit_mb >= 0.0)) throw UsageError("--memory-limit-mb must be >= 0");
+    if (settings.workers > kMaxWorkers)
+      throw UsageError("--workers " + std::to_string(settings.workers) + ": at most " +
+                       std::to_string(kMaxWorkers) +
+                       " worker processes on one machine (0 = one per core); use --backend mpi to go wider");
+    if (!(settings.timeout_factor > 0.0)) throw UsageError("--timeout-factor must be > 0");
+    if (!(settings.min_timeout_s >= 0.0)) throw UsageError("--min-timeout must be >= 0");
+    if (!(settings.halt_fail_fraction >= 0.0 && settings.halt_fail_fraction <= 1.0))
+      throw UsageError("--halt-fail-fraction must be in [0, 1]");
+    if (!(settings.grace_s >= 0.0)) throw UsageError("--grace must be >= 0");
     if (backend != "local" && backend != "mpi")
       throw UsageError("--backend " + backend + ": expected local or mpi");
     FarmSettings result = settings;
@@ -115,6 +137,28 @@ std::string progress_field(const std::string& json, const std::string& key) {
   if (begin < json.size() && json[begin] == '"') ++begin;
   const std::size_t end = json.find_first_of("\",\n", begin);
   return json.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+}
+
+/// "0.909 runs/s, ETA 1h2m5s" from progress.json's runs_per_s and eta_s: three significant digits, and no ETA
+/// while it is unknown (eta_s < 0) or when no driver is running.
+std::string rate_line(const std::string& rate_text, const std::string& eta_text, bool running) {
+  double rate = 0.0, eta = -1.0;
+  try {
+    rate = std::stod(rate_text);
+    eta = eta_text.empty() ? -1.0 : std::stod(eta_text);
+  } catch (const std::exception&) {
+    return "unknown (progress.json unreadable)";
+  }
+  char text[64];
+  std::snprintf(text, sizeof text, "%.3g runs/s", rate);
+  std::string line = text;
+  if (!running) return line + " (last session)";
+  if (!(eta >= 0.0) || !std::isfinite(eta)) return line + ", ETA unknown";
+  const auto total = static_cast<long long>(std::llround(eta));
+  line += ", ETA ";
+  if (total >= 3600) line += std::to_string(total / 3600) + "h";
+  if (total >= 60) line += std::to_string((total % 3600) / 60) + "m";
+  return line + std::to_string(total % 60) + "s";
 }
 
 }  // namespace
@@ -272,7 +316,7 @@ int command_status(const std::vector<std::string>& args) {
       std::printf("no run file has two bodies inside each other\n");
     }
   }
-  if (!rate.empty()) std::printf("rate      %s runs/s, ETA %s s\n", rate.c_str(), eta.c_str());
+  if (!rate.empty()) std::printf("rate      %s\n", rate_line(rate, eta, state == "running").c_str());
   if (files < set.size() && state != "running")
     std::printf("resume    breakup resume %s\n", paths.root.c_str());
   return kExitOk;
@@ -328,20 +372,30 @@ int command_merge(const std::vector<std::string>& args) {
 int command_export(const std::vector<std::string>& args) {
   po::options_description options("breakup export options");
   std::string directory, output;
-  bool csv = false;
+  bool csv = false, force = false;
   options.add_options()("directory", po::value(&directory)->required(), "campaign directory")(
       "csv", po::bool_switch(&csv), "inputs and per-run scalar results as CSV")(
-      "output,o", po::value(&output), "CSV file (default DIR/campaign.csv)");
+      "output,o", po::value(&output), "CSV file (default DIR/campaign.csv)")(
+      "force", po::bool_switch(&force), "overwrite an existing CSV file");
   po::positional_options_description positional;
   positional.add("directory", 1);
   po::variables_map values;
-  if (!parse_options("export", "DIR --csv [-o FILE]", options, positional, args, values)) return kExitOk;
+  if (!parse_options("export", "DIR --csv [-o FILE] [--force]", options, positional, args, values))
+    return kExitOk;
   if (!csv) throw UsageError("breakup export: choose a format (--csv)");
   const io::CampaignPaths paths = paths_of(directory);
   io::read_manifest(paths);
-  if (!fs::exists(paths.store())) io::merge_campaign(paths, version());
   const fs::path target = output.empty() ? paths.root / "campaign.csv" : fs::path(output);
-  io::export_csv(paths, target);
+  check_output_file(target, force);
+  if (!fs::exists(paths.store())) io::merge_campaign(paths, version());
+  try {
+    io::export_csv(paths, target);
+  } catch (const io::H5Error& error) {
+    if (is_storage_failure(error.what())) throw;
+    throw UsageError(error.what() +
+                     std::string("; campaign.h5 is unreadable or incomplete: run `breakup merge ") +
+                     paths.root.string() + "` to rebuild it from the run files");
+  }
   std::printf("%s\n", target.c_str());
   return kExitOk;
 }
@@ -404,6 +458,8 @@ int command_extend(const std::vector<std::string>& args) {
     if (runs <= manifest.run_count)
       throw UsageError("breakup extend: --runs " + std::to_string(runs) +
                        " must exceed the current N = " + std::to_string(manifest.run_count));
+    if (runs > io::kMaxRunCount)
+      throw UsageError("breakup extend: --runs " + io::run_count_limit_message(runs));
     if (!manifest.only_runs.empty() || manifest.first_run != 0 || manifest.end_run != manifest.run_count)
       throw UsageError("breakup extend: extend the whole campaign, not a shard or a rerun directory");
     manifest.run_count = runs;

@@ -1,7 +1,15 @@
 #include "campaign/plan.hpp"
 
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+#include <variant>
+
 #include "campaign/campaign.hpp"
 #include "campaign/cli_common.hpp"
+#include "campaign/farm.hpp"
+#include "io/config_reader.hpp"
 
 namespace breakup::campaign {
 
@@ -21,6 +29,74 @@ Shard parse_shard(const std::string& text) {
   } catch (const std::exception&) {
   }
   throw UsageError("--shard " + text + ": expected i/S with 0 <= i < S, e.g. 3/100");
+}
+
+namespace {
+
+/// The extreme values of scalar parameter `p` over the runs of `set`: its distribution's bounds where they
+/// are finite (just inside an open uniform or truncation bound, as the draws are), else the smallest and
+/// largest draw of the set's runs. Each entry: (value, where it comes from).
+std::vector<std::pair<double, std::string>> extremes(const io::CampaignSpec& spec, std::size_t p,
+                                                     const RunSet& set) {
+  const samplers::Distribution& distribution = spec.parameters[p].distribution;
+  std::vector<std::pair<double, std::string>> result;
+  if (const auto* uniform = std::get_if<samplers::Uniform>(&distribution)) {
+    result.emplace_back(std::nextafter(uniform->low, uniform->high), "the uniform's low bound");
+    result.emplace_back(std::nextafter(uniform->high, uniform->low), "the uniform's high bound");
+    return result;
+  }
+  if (const auto* choice = std::get_if<samplers::Choice>(&distribution)) {
+    for (std::size_t i = 0; i < choice->values.size(); ++i)
+      if (choice->weights.empty() || choice->weights[i] > 0.0)
+        result.emplace_back(choice->values[i], "a choice value");
+    return result;
+  }
+  const auto* normal = std::get_if<samplers::Normal>(&distribution);
+  if (normal == nullptr) return result;  // quaternions and vectors: no scalar range to check
+  if (normal->low && normal->high) {
+    result.emplace_back(std::nextafter(*normal->low, normal->mean), "the truncation's low bound");
+    result.emplace_back(std::nextafter(*normal->high, normal->mean), "the truncation's high bound");
+    return result;
+  }
+  // Unbounded on a side: the smallest and largest value actually drawn (O(runs) time, O(1) memory).
+  double low = std::numeric_limits<double>::infinity(), high = -low;
+  std::uint64_t low_run = 0, high_run = 0;
+  const std::vector<samplers::Parameter> parameters = spec.sampler_parameters();  // Sobol: all, in order
+  for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1)) {
+    const double x =
+        samplers::sample_run(spec.seed, *k, spec.run_count, parameters, spec.design)[p].physical[0];
+    if (x < low) low = x, low_run = *k;
+    if (x > high) high = x, high_run = *k;
+  }
+  if (std::isfinite(low)) result.emplace_back(low, "run " + std::to_string(low_run) + "'s draw");
+  if (std::isfinite(high)) result.emplace_back(high, "run " + std::to_string(high_run) + "'s draw");
+  return result;
+}
+
+}  // namespace
+
+void check_sampled_ranges(const io::CampaignSpec& spec, const io::CampaignManifest& manifest) {
+  const RunSet set(manifest);
+  const std::optional<std::uint64_t> first = set.first_at_or_after(0);
+  if (!first) return;
+  const std::vector<io::CaseOverride> base = run_overrides(spec, *first);
+  for (std::size_t p = 0; p < spec.parameters.size(); ++p) {
+    if (samplers::value_width(spec.parameters[p].distribution) != 1) continue;
+    for (const auto& [value, origin] : extremes(spec, p, set)) {
+      std::vector<io::CaseOverride> overrides = base;
+      overrides[p].values = {value};
+      try {
+        io::load_case(spec.case_path, overrides);
+      } catch (const io::InputError& error) {
+        const io::CampaignParameter& parameter = spec.parameters[p];
+        throw io::InputError(
+            spec.source_path.string(), parameter.distribution_line, parameter.distribution_column,
+            "parameter[" + std::to_string(p) + "].distribution",
+            "draws reach " + io::format_number(value) + " (" + origin + ") for " + parameter.target +
+                ", which the case refuses: " + error.what() + "; narrow the distribution to the key's range");
+      }
+    }
+  }
 }
 
 io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::CampaignPaths& paths,
@@ -43,7 +119,9 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
                        std::to_string(spec.run_count - 1) + ")");
   io::load_case(spec.case_path,
                 run_overrides(spec, manifest.first_run));  // the whole case, as run 0 flies it
+  check_sampled_ranges(spec, manifest);
 
+  check_writable_destination(paths.root);
   if (fs::exists(paths.root)) {
     if (!fs::is_directory(paths.root))
       throw UsageError(paths.root.string() + ": exists and is not a directory");

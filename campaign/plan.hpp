@@ -35,6 +35,12 @@ struct PlanOptions {
 io::CampaignManifest plan_directory(const std::filesystem::path& campaign_file,
                                     const io::CampaignPaths& paths, const PlanOptions& options = {});
 
+/// Refuses (InputError at the parameter's `distribution`) a scalar parameter whose draws reach a value the
+/// case's key does not take (density_factor from U(-0.5, 1.2)): each parameter's bounds, or where unbounded
+/// the smallest and largest draw of the directory's runs, are read through io::load_case with the other
+/// parameters at the first run's values. Quaternion and vector parameters are not checked here.
+void check_sampled_ranges(const io::CampaignSpec& spec, const io::CampaignManifest& manifest);
+
 /// Run `run_id`'s case overrides: each parameter's physical values at its target.
 std::vector<io::CaseOverride> run_overrides(const io::CampaignSpec& spec, std::uint64_t run_id);
 

@@ -249,6 +249,8 @@ ParsedCampaign parse(const fs::path& file_name, std::string_view text) {
   if (runs_integer == nullptr || runs_integer->get() <= 0)
     throw root.error_at(runs, "runs", "expected an integer >= 1 (the number of runs N)");
   spec.run_count = static_cast<std::uint64_t>(runs_integer->get());
+  if (spec.run_count > kMaxRunCount)
+    throw root.error_at(runs, "runs", run_count_limit_message(spec.run_count));
   parsed.runs_location = {static_cast<int>(runs.source().begin.line),
                           static_cast<int>(runs.source().begin.column)};
   spec.seed = parse_seed(root);
@@ -288,6 +290,9 @@ ParsedCampaign parse(const fs::path& file_name, std::string_view text) {
     entry.distribution = parse_distribution(parameter);
     const std::string problem = samplers::validate(entry.distribution);
     if (!problem.empty()) throw parameter.error_at(*parameter.find("distribution"), "distribution", problem);
+    const toml::node& distribution_node = *parameter.find("distribution");
+    entry.distribution_line = static_cast<int>(distribution_node.source().begin.line);
+    entry.distribution_column = static_cast<int>(distribution_node.source().begin.column);
     const toml::node& target = *parameter.find("target");
     parsed.target_locations.emplace_back(static_cast<int>(target.source().begin.line),
                                          static_cast<int>(target.source().begin.column));
@@ -301,6 +306,12 @@ ParsedCampaign parse(const fs::path& file_name, std::string_view text) {
 }
 
 }  // namespace
+
+std::string run_count_limit_message(std::uint64_t runs) {
+  return std::to_string(runs) + " runs: above the limit of " + std::to_string(kMaxRunCount) +
+         " runs a campaign may have (planning holds every run's inputs in memory, about 300 B a run, and "
+         "campaign.h5 keeps a row per run); split the study into campaigns of different seeds";
+}
 
 std::vector<samplers::Parameter> CampaignSpec::sampler_parameters() const {
   std::vector<samplers::Parameter> result;

@@ -21,6 +21,8 @@ struct CampaignParameter {
   std::string target;  ///< case-file key path, e.g. "initial.angular_velocity_deg_s"
   std::string unit;    ///< unit of the target key from its suffix ("km", "deg/s", "1")
   samplers::Distribution distribution;
+  int distribution_line = 0;    ///< [1] where `distribution` is in the campaign file (0: not from a file)
+  int distribution_column = 0;  ///< [1]
 };
 
 /// An evenly spaced grid start, start + step, ... up to and including stop (within step / 1e9).
@@ -37,6 +39,14 @@ struct StatisticsSpec {
   std::vector<double> time_bins_s;                         ///< [s] times of the marginal histograms
   std::vector<std::pair<std::string, std::string>> pairs;  ///< body pairs for relative quantities
 };
+
+/// [1] the most runs a campaign may have. Planning samples every run's inputs in memory (about 300 B a run:
+/// 0.3 GB and 9 s at the limit) and campaign.h5 keeps a row per run (113 MB at the limit); `status` and
+/// `resume` look at every run id. Larger studies split into campaigns of different seeds.
+inline constexpr std::uint64_t kMaxRunCount = 1'000'000;
+
+/// "N runs: above the limit of ... (why)": the message of a run count beyond kMaxRunCount.
+std::string run_count_limit_message(std::uint64_t runs);
 
 /// A parsed campaign file.
 struct CampaignSpec {

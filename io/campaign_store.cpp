@@ -656,6 +656,18 @@ void export_csv(const CampaignPaths& paths, const fs::path& output) {
       columns.push_back({name, dataset.read_doubles(), width});
     }
   }
+  // A damaged store (bit flips, a truncated copy) must not be read past its ends.
+  const std::string store = paths.store().string();
+  if (status.size() != run_id.size() || attempts.size() != run_id.size())
+    throw H5Error(store, "/runs",
+                  "status and attempts have " + std::to_string(status.size()) + " and " +
+                      std::to_string(attempts.size()) + " rows for " + std::to_string(run_id.size()) +
+                      " run ids");
+  for (const Column& column : columns)
+    if (column.values.size() != run_id.size() * column.width)
+      throw H5Error(store, column.header,
+                    std::to_string(column.values.size()) + " values for " + std::to_string(run_id.size()) +
+                        " runs of width " + std::to_string(column.width));
   std::ostringstream text;
   text << "run_id,status,attempts";
   for (const Column& column : columns) {

@@ -1178,8 +1178,31 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
                                            " km) must be above termination.altitude_km (" +
                                            format_number(spec.termination.altitude_m / 1e3) + " km)");
   }
-  if (const auto output = root.optional_table("output")) {
+  const std::optional<ConfigTable> output = root.optional_table("output");
+  if (output)
     spec.output.interval_s = output->number_or("interval_s", spec.output.interval_s, Interval::positive());
+  // Sizes decided by the file are bounded here, before a run can spin or grow towards out-of-memory.
+  const double samples = spec.termination.time_s / spec.output.interval_s;
+  if (samples > kMaxSamplesPerBody) {
+    const std::string message = "termination.time_s / output.interval_s = " + format_number(samples) +
+                                " samples per body, above the " + format_number(kMaxSamplesPerBody) +
+                                " a run records (each body's time series is held in memory until the run "
+                                "file is written); raise output.interval_s";
+    if (output && output->contains("interval_s")) throw output->error("interval_s", message);
+    throw termination.error("time_s", message);
+  }
+  if (const std::optional<ConfigTable> engine_table = root.optional_table("engine")) {
+    const engine::EngineSettings& settings = engine_input.spec;
+    if (settings.integrator == engine::Integrator::rk4 && settings.dt_s < settings.dt_min_s)
+      throw engine_table->error("dt_s", "the rk4 step (" + format_number(settings.dt_s) +
+                                            " s) is below engine.dt_min_s (" +
+                                            format_number(settings.dt_min_s) + " s); raise dt_s");
+    const double rk4_steps = spec.termination.time_s / settings.dt_s;
+    if (settings.integrator == engine::Integrator::rk4 && rk4_steps > static_cast<double>(settings.max_steps))
+      throw engine_table->error("dt_s", "termination.time_s / dt_s = " + format_number(rk4_steps) +
+                                            " rk4 steps, above engine.max_steps (" +
+                                            format_number(static_cast<double>(settings.max_steps)) +
+                                            "); raise dt_s or max_steps");
   }
 
   // Every key is known before any mesh or table file is read: a typo is reported first, and fast.

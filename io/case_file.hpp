@@ -11,6 +11,10 @@
 
 namespace breakup::io {
 
+/// [1] the most samples per body a case may ask for (termination.time_s / output.interval_s): a run holds
+/// every body's time series in memory until it writes the run file.
+inline constexpr double kMaxSamplesPerBody = 1e6;
+
 /// One value replaced (or added) before the case is validated, e.g. by a campaign sample.
 struct CaseOverride {
   /// Case-file key path, in the file's units: "initial.altitude_km", "initial.attitude.quaternion_wxyz".

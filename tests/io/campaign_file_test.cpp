@@ -109,6 +109,28 @@ TEST_F(CampaignFileErrors, NonPositiveRunCount) {
   EXPECT_EQ(error_of(file), file.string() + ":2:8: runs: expected an integer >= 1 (the number of runs N)");
 }
 
+// Issue 23: runs = 1000000000 made `plan` grow to 14.5 GB before it gave up. Refused where it is written,
+// with the limit (io::kMaxRunCount = 1,000,000) and why; one run more than the limit is refused, the limit is
+// not.
+TEST_F(CampaignFileErrors, RunCountAboveTheLimitIsRefusedWithTheReason) {
+  const std::string rest =
+      "seed = 1\ndesign = \"monte_carlo\"\n[[parameter]]\nname = \"f\"\n"
+      "target = \"environment.density_factor\"\ndistribution = { uniform = { low = 0.8, high = 1.2 } }\n";
+  for (const char* runs : {"1000000000", "1000000000000", "1000001"}) {
+    const fs::path file = write_campaign("runs = " + std::string(runs) + "\n" + rest);
+    EXPECT_EQ(
+        error_of(file),
+        file.string() + ":2:8: runs: " + runs +
+            " runs: above the limit of 1000000 runs a campaign may have (planning holds every run's "
+            "inputs in memory, about 300 B a run, and campaign.h5 keeps a row per run); split the study "
+            "into campaigns of different seeds");
+  }
+  EXPECT_EQ(load_campaign(write_campaign("runs = 1000000\n" + rest)).run_count, 1000000u);
+  // 1e12 is a float in TOML: not a count.
+  const std::string float_runs = error_of(write_campaign("runs = 1e12\n" + rest));
+  EXPECT_NE(float_runs.find(":2:8: runs: expected an integer >= 1"), std::string::npos) << float_runs;
+}
+
 TEST_F(CampaignFileErrors, TargetTheCaseLacks) {
   const fs::path file =
       write_campaign(std::string(kHeader) +

@@ -559,6 +559,25 @@ TEST(CaseFileErrors, OutOfRangeValues) {
   expect_error(kBase + "[output]\ninterval_s = 0\n", "interval_s", "output.interval_s", "must be > 0");
 }
 
+// Issue 23: sizes the file decides are bounded when it is read (before, rk4 with dt_s = 1e-300 spun to
+// max_steps for ~400 s and interval_s = 1e-9 grew ~16 MB/s towards out-of-memory). kBase flies 100 s.
+TEST(CaseFileErrors, StepAndSampleCountsAreBoundedAtReadTime) {
+  const std::string rk4 = kBase + "[engine]\nintegrator = \"rk4\"\n";
+  // Below the default dt_min_s = 1e-6 s (engine/spec.hpp).
+  expect_error(rk4 + "dt_s = 1e-300\n", "dt_s", "engine.dt_s", "below engine.dt_min_s (1e-06 s)");
+  // 100 s / 1e-6 s = 1e8 steps, above the default max_steps = 1e7.
+  expect_error(rk4 + "dt_s = 1e-6\n", "dt_s", "engine.dt_s", "1e+08 rk4 steps, above engine.max_steps");
+  // ... which a larger max_steps admits.
+  EXPECT_EQ(load_case(write_case(rk4 + "dt_s = 1e-6\nmax_steps = 200000000\n", "rk4_steps")).engine.dt_s,
+            1e-6);
+  // 100 s / 1e-9 s = 1e11 samples per body, above io::kMaxSamplesPerBody = 1e6.
+  expect_error(kBase + "[output]\ninterval_s = 1e-9\n", "interval_s", "output.interval_s",
+               "1e+11 samples per body, above the 1e+06 a run records");
+  // Exactly at the bound (100 s / 1e-4 s = 1e6) is accepted.
+  EXPECT_EQ(load_case(write_case(kBase + "[output]\ninterval_s = 1e-4\n", "samples")).output.interval_s,
+            1e-4);
+}
+
 TEST(CaseFileErrors, InconsistentValues) {
   const std::string thick =
       replaced(kBase, R"(shape = { type = "sphere", radius_m = 1.0, subdivisions = 2 })",

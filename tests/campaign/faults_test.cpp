@@ -1,0 +1,261 @@
+// Issue 23: faults, sizes and stores around the input. Nothing aborts (no `terminate called`, no rc 134),
+// nothing is lost, every refusal is one line naming what and why. Each test drives the `breakup` executable.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "tests/campaign/campaign_fixtures.hpp"
+#include "tests/support/support.hpp"
+
+namespace breakup {
+namespace {
+
+namespace fs = std::filesystem;
+using test::breakup;
+using test::Result;
+using test::write_campaign;
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// No abort, no uncaught exception: the process ended through main's return.
+void expect_clean_exit(const Result& result) {
+  EXPECT_NE(result.code, 134) << result.output;
+  EXPECT_EQ(result.output.find("terminate called"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("Aborted"), std::string::npos) << result.output;
+}
+
+/// The output has exactly one line starting with "error: ".
+std::size_t error_lines(const std::string& output) {
+  std::size_t count = 0;
+  std::stringstream lines(output);
+  for (std::string line; std::getline(lines, line);) count += line.rfind("error: ", 0) == 0 ? 1 : 0;
+  return count;
+}
+
+// ---- row `--workers -1`: Boost turned "-1" into 2^64 - 1 workers (std::length_error, rc 134).
+
+TEST(Faults, NegativeWorkerCountIsRefusedBeforeAnythingIsWritten) {
+  const fs::path campaign = write_campaign("faults_workers", 2);
+  const fs::path out = test::fresh_temp_dir("faults_workers_out") / "c";
+  Result result = breakup("campaign " + campaign.string() + " -o " + out.string() + " --workers -1");
+  EXPECT_EQ(result.code, 2) << result.output;
+  expect_clean_exit(result);
+  EXPECT_NE(result.output.find("--workers -1: expected a whole number >= 0"), std::string::npos)
+      << result.output;
+  EXPECT_FALSE(fs::exists(out)) << "a refused option must not leave a directory";
+  // Past the bound (1024 local workers) the message names it.
+  result = breakup("campaign " + campaign.string() + " -o " + out.string() + " --workers 100000");
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_NE(result.output.find("at most 1024"), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(out));
+  // Every unsigned option gets the same check (here report's --memory-mb).
+  result = breakup("report " + out.string() + " --memory-mb -5");
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_NE(result.output.find("--memory-mb -5: expected a whole number >= 0"), std::string::npos)
+      << result.output;
+}
+
+// ---- row `status`, `--help`: 0.90869002891950545 runs/s, ETA -1 s, (=0.050000000000000003).
+
+TEST(Faults, HelpShowsDefaultsInShortestForm) {
+  const Result result = breakup("campaign --help");
+  EXPECT_EQ(result.code, 0) << result.output;
+  // FarmSettings::halt_fail_fraction = 0.05 and run_timeout_s = 3600.
+  EXPECT_NE(result.output.find("--halt-fail-fraction arg (=0.05)"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("--run-timeout arg (=3600)"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("0.0500000"), std::string::npos) << result.output;
+}
+
+TEST(Faults, StatusRoundsTheRateAndNeverShowsANegativeEta) {
+  const fs::path campaign = write_campaign("faults_status", 4);
+  const fs::path out = test::fresh_temp_dir("faults_status_out") / "c";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + out.string()).code, 0);
+  const auto progress = [&](const std::string& state, const std::string& eta) {
+    test::write_file(out / "progress.json",
+                     "{\n  \"state\": \"" + state +
+                         "\",\n  \"total\": 4,\n  \"runs_per_s\": 0.90869002891950545,\n"
+                         "  \"eta_s\": " +
+                         eta + ",\n  \"driver_pid\": " + std::to_string(::getpid()) +
+                         ",\n  \"updated_unix_s\": 0\n}\n");
+  };
+  // A live driver (this test's pid) whose ETA is not known yet (-1 in progress.json).
+  progress("running", "-1");
+  Result result = breakup("status " + out.string());
+  EXPECT_EQ(result.code, 0) << result.output;
+  EXPECT_NE(result.output.find("rate      0.909 runs/s, ETA unknown\n"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("0.90869"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("-1"), std::string::npos) << result.output;
+  // 125.4 s rounds to 2 min 5 s.
+  progress("running", "125.4");
+  result = breakup("status " + out.string());
+  EXPECT_NE(result.output.find("rate      0.909 runs/s, ETA 2m5s\n"), std::string::npos) << result.output;
+  // A finished session has no ETA.
+  progress("finished", "0");
+  result = breakup("status " + out.string());
+  EXPECT_NE(result.output.find("rate      0.909 runs/s (last session)\n"), std::string::npos)
+      << result.output;
+}
+
+// ---- row `-o` on a read-only mount, below a regular file, under /proc: terminate called ... rc 134.
+
+TEST(Faults, UnwritableOutputPathsAreOneLineNamingThePath) {
+  const fs::path root = test::fresh_temp_dir("faults_output");
+  const fs::path file = test::write_file(root / "plain_file", "not a directory\n");
+  const fs::path case_file = test::source_dir() / "configs/examples/point_mass_short.toml";
+  const fs::path campaign = write_campaign("faults_output_campaign", 2);
+  const std::string below_file = (file / "sub").string();
+  const std::string in_proc = "/proc/breakup_faults_test/out";
+  for (const std::string& target : {below_file, in_proc}) {
+    for (const std::string& command :
+         {"run " + case_file.string() + " -o " + target, "campaign " + campaign.string() + " -o " + target,
+          "plan " + campaign.string() + " -o " + target}) {
+      const Result result = breakup(command);
+      EXPECT_NE(result.code, 0) << command << "\n" << result.output;
+      expect_clean_exit(result);
+      EXPECT_EQ(error_lines(result.output), 1u) << command << "\n" << result.output;
+      EXPECT_NE(result.output.find("error: " + target), std::string::npos) << command << "\n"
+                                                                           << result.output;
+    }
+  }
+  // export --csv to a file below a regular file, and under /proc.
+  const fs::path planned = root / "planned";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + planned.string()).code, 0);
+  for (const std::string& target : {below_file + "/x.csv", in_proc + ".csv"}) {
+    const Result result = breakup("export " + planned.string() + " --csv -o " + target);
+    EXPECT_NE(result.code, 0) << result.output;
+    expect_clean_exit(result);
+    EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+    EXPECT_NE(result.output.find("error: " + target), std::string::npos) << result.output;
+  }
+}
+
+TEST(Faults, ReadOnlyOutputDirectoryIsRefusedBeforeTheRun) {
+  if (::geteuid() == 0) GTEST_SKIP() << "root writes into a mode-0555 directory";
+  const fs::path root = test::fresh_temp_dir("faults_readonly");
+  const fs::path locked = root / "locked";
+  fs::create_directories(locked);
+  ::chmod(locked.c_str(), 0555);
+  const fs::path case_file = test::source_dir() / "configs/examples/point_mass_short.toml";
+  const Result result = breakup("run " + case_file.string() + " -o " + (locked / "out").string());
+  ::chmod(locked.c_str(), 0755);
+  EXPECT_EQ(result.code, 2) << result.output;
+  expect_clean_exit(result);
+  EXPECT_NE(result.output.find("Permission denied"), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(locked / "out"));
+}
+
+// ---- row `aero --vtk`, `export --csv`: existing files overwritten silently.
+
+TEST(Faults, ExportAndAeroFilesAreOverwrittenOnlyWithForce) {
+  const fs::path root = test::fresh_temp_dir("faults_overwrite");
+  const fs::path campaign = write_campaign("faults_overwrite_campaign", 2);
+  const fs::path planned = root / "planned";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + planned.string()).code, 0);
+  const fs::path csv = test::write_file(root / "table.csv", "keep me\n");
+  Result result = breakup("export " + planned.string() + " --csv -o " + csv.string());
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_NE(result.output.find(csv.string() + ": exists; pass --force to overwrite"), std::string::npos)
+      << result.output;
+  EXPECT_EQ(read_text(csv), "keep me\n");
+  result = breakup("export " + planned.string() + " --csv -o " + csv.string() + " --force");
+  EXPECT_EQ(result.code, 0) << result.output;
+  EXPECT_EQ(read_text(csv).rfind("run_id,status,attempts", 0), 0u) << read_text(csv);
+
+  const std::string sphere = (test::source_dir() / "configs/examples/sphere.toml").string();
+  const fs::path vtp = test::write_file(root / "field.vtp", "keep me too\n");
+  const std::string aero = "aero " + sphere + " --altitude-km 90 --velocity-m-s 7500 --vtk " + vtp.string();
+  result = breakup(aero);
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_NE(result.output.find("--force"), std::string::npos) << result.output;
+  EXPECT_EQ(read_text(vtp), "keep me too\n");
+  result = breakup(aero + " --force");
+  EXPECT_EQ(result.code, 0) << result.output;
+  EXPECT_NE(read_text(vtp).find("<VTKFile"), std::string::npos);
+}
+
+// ---- row: a truncated or corrupted campaign.h5 under `export --csv`: abort, rc 134.
+
+TEST(Faults, DamagedStoreUnderExportSaysToMerge) {
+  const fs::path campaign = write_campaign("faults_store", 4);
+  const fs::path planned = test::fresh_temp_dir("faults_store_out") / "c";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + planned.string()).code, 0);
+  const fs::path store = planned / "campaign.h5";
+  const std::string bytes = read_text(store);
+  // Truncated to 60 % (a copy cut short), then bytes of the middle zeroed (a damaged sector).
+  for (int damage = 0; damage < 2; ++damage) {
+    std::string damaged = bytes;
+    if (damage == 0) {
+      damaged.resize(bytes.size() * 6 / 10);
+    } else {
+      for (std::size_t i = bytes.size() / 3; i < bytes.size() * 2 / 3; ++i) damaged[i] = '\0';
+    }
+    test::write_file(store, damaged);
+    const fs::path csv = planned / ("damaged_" + std::to_string(damage) + ".csv");
+    const Result result = breakup("export " + planned.string() + " --csv -o " + csv.string());
+    EXPECT_EQ(result.code, 2) << "damage " << damage << "\n" << result.output;
+    expect_clean_exit(result);
+    EXPECT_NE(result.output.find("run `breakup merge " + planned.string() + "`"), std::string::npos)
+        << result.output;
+    EXPECT_FALSE(fs::exists(csv));
+  }
+  // The run files are the truth: merge rebuilds the store and export works again.
+  ASSERT_EQ(breakup("merge " + planned.string()).code, 0);
+  EXPECT_EQ(breakup("export " + planned.string() + " --csv").code, 0);
+}
+
+// ---- row `density_factor` sampled from U(-0.5, 1.2): plan accepted, the campaign stopped at the first
+// negative draw after running others.
+
+/// A campaign of the point-mass case with one parameter on environment.density_factor (which must be > 0).
+fs::path density_campaign(const std::string& tag, const std::string& distribution, int runs) {
+  const fs::path folder = test::fresh_temp_dir(tag);
+  return test::write_file(
+      folder / "campaign.toml",
+      "case = \"" + (test::source_dir() / "configs/examples/point_mass_short.toml").string() + "\"\nruns = " +
+          std::to_string(runs) + "\nseed = 5\ndesign = \"monte_carlo\"\n\n[[parameter]]\nname = \"f\"\n" +
+          "target = \"environment.density_factor\"\ndistribution = " + distribution + "\n");
+}
+
+TEST(Faults, SampledValuesOutsideTheKeysRangeAreRefusedAtPlanTime) {
+  // Bounded: the uniform's low bound (just above -0.5, as the draws are) is out of density_factor's range.
+  fs::path campaign = density_campaign("faults_range_uniform", "{ uniform = { low = -0.5, high = 1.2 } }", 4);
+  const fs::path out = test::fresh_temp_dir("faults_range_out") / "c";
+  Result result = breakup("plan " + campaign.string() + " -o " + out.string());
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_TRUE(std::regex_search(
+      result.output,
+      std::regex(campaign.string() +
+                 R"(:9:16: parameter\[0\]\.distribution: draws reach -0\.4999+\d* \(the uniform's )"
+                 R"(low bound\) for environment\.density_factor, which the case refuses: .*)"
+                 R"(point_mass_short\.toml.*environment\.density_factor)")))
+      << result.output;
+  EXPECT_FALSE(fs::exists(out));
+  // Unbounded: N(1, 0.6) over 200 runs draws below 0 (P(z < -1.67) = 4.8 % a run); named with its run.
+  campaign = density_campaign("faults_range_normal", "{ normal = { mean = 1.0, sigma = 0.6 } }", 200);
+  result = breakup("campaign " + campaign.string() + " -o " + out.string());
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_TRUE(std::regex_search(
+      result.output,
+      std::regex(R"(parameter\[0\]\.distribution: draws reach -[0-9.e-]+ \(run \d+'s draw\))")))
+      << result.output;
+  EXPECT_FALSE(fs::exists(out));
+  // Inside the range: planned.
+  campaign = density_campaign("faults_range_ok", "{ normal = { mean = 1.0, sigma = 0.05 } }", 200);
+  result = breakup("plan " + campaign.string() + " -o " + out.string());
+  EXPECT_EQ(result.code, 0) << result.output;
+}
+
+}  // namespace
+}  // namespace breakup

@@ -363,9 +363,15 @@ int command_merge(const std::vector<std::string>& args) {
     }
     io::write_text_atomically(paths.journal(), journal_lines);
   }
-  const std::uint64_t valid = io::merge_campaign(paths, version());
-  std::printf("%s: %llu valid run files merged\n", paths.store().c_str(),
+  std::vector<std::string> dropped;
+  const std::uint64_t valid = io::merge_campaign(paths, version(), &dropped);
+  for (const std::string& problem : dropped) std::fprintf(stderr, "dropped   %s\n", problem.c_str());
+  std::printf("%s: %llu valid run files merged", paths.store().c_str(),
               static_cast<unsigned long long>(valid));
+  if (!dropped.empty())
+    std::printf(", %zu invalid ones dropped (named above; `breakup resume %s` runs them again)",
+                dropped.size(), paths.root.c_str());
+  std::printf("\n");
   return kExitOk;
 }
 

@@ -126,6 +126,7 @@ std::uint64_t Dispatcher::scan() {
         continue;
       }
       journal_.note("invalid run file removed: " + problem);
+      std::fprintf(stderr, "invalid run file removed (the run goes again): %s\n", problem.c_str());
       fs::remove(file);
     }
     const auto failure = failures_.find(*k);

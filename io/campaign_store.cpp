@@ -206,6 +206,20 @@ std::optional<engine::RunRecord> read_valid_run(const fs::path& path, std::uint6
                    std::to_string(run_id);
       return std::nullopt;
     }
+    if (std::string changed = verify_run_file_digest(path); !changed.empty()) {
+      if (problem != nullptr) *problem = std::move(changed);
+      return std::nullopt;
+    }
+    // A completed run has finite samples (the engine ends a run failed_nonfinite otherwise).
+    if (record.status == engine::RunStatus::completed)
+      for (const engine::BodyTrack& track : record.bodies)
+        for (std::size_t i = 0; i < track.rows.size(); ++i)
+          if (!std::isfinite(track.rows[i])) {
+            if (problem != nullptr)
+              *problem = path.string() + ": /bodies/" + track.name + ": a non-finite value in sample " +
+                         std::to_string(i / engine::body_sample_width()) + " of a completed run";
+            return std::nullopt;
+          }
     return record;
   } catch (const InputError& error) {
     if (problem != nullptr) *problem = error.what();
@@ -459,7 +473,8 @@ void Journal::note(std::string_view text) {
   append("note\t" + clean_field(text));
 }
 
-std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code_version) {
+std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code_version,
+                             std::vector<std::string>* dropped) {
   const CampaignManifest manifest = read_manifest(paths);
   const CampaignSpec spec = stored_campaign(paths, manifest);
   const std::uint64_t n = manifest.run_count;
@@ -538,6 +553,7 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
             event_detail.push_back(event.detail);
           }
         } else if (!problem.empty()) {
+          if (dropped != nullptr) dropped->push_back(problem);
           status[k] = static_cast<std::int32_t>(RunOutcome::invalid_file);
           attempts[k] = failed_attempts;
           message[k] = problem;

@@ -143,8 +143,11 @@ class Journal {
 
 /// Rebuilds DIR/campaign.h5 from the manifest, the campaign copy, the journal and the run files, in run-id
 /// order (independent of completion order and worker count), written to a temporary and renamed. Returns the
-/// number of runs with a valid run file.
-std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code_version);
+/// number of runs with a valid run file. Each run file that exists but is not valid (unreadable, another
+/// run's, its content digest changed, non-finite samples in a completed run) counts as invalid_file and, when
+/// `dropped` is given, is named there with the reason.
+std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code_version,
+                             std::vector<std::string>* dropped = nullptr);
 
 /// DIR/campaign.csv (or `output`): run_id, status, attempts, every input column, every /scalars column, from
 /// campaign.h5. Numbers round-trip exactly.

@@ -148,4 +148,26 @@ std::string run_file_digest(const std::filesystem::path& path) {
   }
 }
 
+std::string verify_run_file_digest(const std::filesystem::path& path) {
+  std::string stored;
+  try {
+    const H5File file = H5File::open_read(path);
+    const H5Group root = file.root();
+    if (!root.has_attribute(kContentDigestAttribute)) return {};
+    stored = root.read_attribute<std::string>(std::string(kContentDigestAttribute));
+  } catch (const H5Error& error) {
+    return error.what();
+  }
+  std::string computed;
+  try {
+    computed = run_file_digest(path);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  if (computed == stored) return {};
+  return path.string() + ": content digest " + computed.substr(0, 16) + "... differs from the stored " +
+         std::string(kContentDigestAttribute) + " " + stored.substr(0, 16) +
+         "...: a value changed after the run wrote the file";
+}
+
 }  // namespace breakup::io

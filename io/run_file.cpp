@@ -362,6 +362,14 @@ void write_run_file(const std::filesystem::path& path, const engine::RunRecord& 
     H5File file = H5File::create(temporary);
     write_content(file, record, meta);
     file.close();
+    // The digest of what was written, stored in the file itself (and left out of the digest): resume and
+    // merge recompute it, so a value changed afterwards is found.
+    const std::string digest = run_file_digest(temporary);
+    {
+      H5File stamped = H5File::open_read_write(temporary);
+      stamped.root().write_attribute(std::string(kContentDigestAttribute), digest);
+      stamped.close();
+    }
     fsync_path(temporary, O_RDONLY);
     std::filesystem::rename(temporary, path);
   } catch (...) {

@@ -101,13 +101,23 @@ engine::RunRecord read_run_file(const std::filesystem::path& path, RunFileMetada
 
 /// Root attributes that run_file_digest leaves out: provenance that legitimately differs between two runs of
 /// the same case with the same code (docs/output.md "Content digest" says why, one by one).
-inline constexpr std::array<std::string_view, 6> kDigestExcludedRootAttributes{
-    "code_version", "case_path", "wall_time_s", "aero_time_s", "shadow_time_s", "collision_time_s"};
+inline constexpr std::array<std::string_view, 7> kDigestExcludedRootAttributes{
+    "code_version",  "case_path",        "wall_time_s",   "aero_time_s",
+    "shadow_time_s", "collision_time_s", "content_sha256"};
+
+/// Root attribute holding run_file_digest of the file as written (write_run_file), checked by
+/// verify_run_file_digest.
+inline constexpr std::string_view kContentDigestAttribute = "content_sha256";
 
 /// SHA-256 (64 lower-case hex digits) of a run file's content: every group, dataset and attribute, visited
 /// in name order, each as its path, type (class, size, sign), shape and stored bytes, except the root
 /// attributes of kDigestExcludedRootAttributes. Independent of the HDF5 storage (chunking, compression,
 /// object addresses), so equal results give equal digests. Throws InputError naming the file and object.
 std::string run_file_digest(const std::filesystem::path& path);
+
+/// Empty when `path`'s stored content_sha256 equals its run_file_digest (or when it has none: files written
+/// before 2026-12-24), else what differs: a value changed after the file was written (a flipped bit, an
+/// edit).
+std::string verify_run_file_digest(const std::filesystem::path& path);
 
 }  // namespace breakup::io

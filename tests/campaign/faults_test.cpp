@@ -1,15 +1,18 @@
 // Issue 23: faults, sizes and stores around the input. Nothing aborts (no `terminate called`, no rc 134),
 // nothing is lost, every refusal is one line naming what and why. Each test drives the `breakup` executable.
+#include <hdf5.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/campaign/campaign_fixtures.hpp"
 #include "tests/support/support.hpp"
@@ -255,6 +258,78 @@ TEST(Faults, SampledValuesOutsideTheKeysRangeAreRefusedAtPlanTime) {
   campaign = density_campaign("faults_range_ok", "{ normal = { mean = 1.0, sigma = 0.05 } }", 200);
   result = breakup("plan " + campaign.string() + " -o " + out.string());
   EXPECT_EQ(result.code, 0) << result.output;
+}
+
+// ---- row: a run file with a flipped value (T = 1e6 K, altitude = NaN) passed resume; merge did not name it.
+
+/// Sets element `index` of dataset `path` in an existing HDF5 file to `value` (the HDF5 C API directly: the
+/// damage is done outside breakup's own writer). With `drop_digest` the file's content_sha256 goes too.
+void set_value(const fs::path& file, const std::string& path, std::size_t index, double value,
+               bool drop_digest = false) {
+  const hid_t handle = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(handle, 0) << file;
+  const hid_t dataset = H5Dopen2(handle, path.c_str(), H5P_DEFAULT);
+  ASSERT_GE(dataset, 0) << path;
+  const hid_t space = H5Dget_space(dataset);
+  std::vector<double> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  ASSERT_LT(index, values.size());
+  ASSERT_GE(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  values[index] = value;
+  ASSERT_GE(H5Dwrite(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0);
+  if (drop_digest) {
+    ASSERT_GE(H5Adelete(handle, "content_sha256"), 0);
+  }
+  H5Sclose(space);
+  H5Dclose(dataset);
+  H5Fclose(handle);
+}
+
+std::vector<std::int32_t> statuses(const fs::path& store) {
+  const hid_t handle = H5Fopen(store.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t dataset = H5Dopen2(handle, "/runs/status", H5P_DEFAULT);
+  const hid_t space = H5Dget_space(dataset);
+  std::vector<std::int32_t> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  H5Dread(dataset, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+  H5Sclose(space);
+  H5Dclose(dataset);
+  H5Fclose(handle);
+  return values;
+}
+
+TEST(Faults, ChangedRunFilesAreFoundByTheirDigestNamedByMergeAndRunAgainByResume) {
+  const fs::path campaign = write_campaign("faults_digest", 4);
+  const fs::path out = test::fresh_temp_dir("faults_digest_out") / "c";
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + out.string() + " --workers 2").code, 0);
+  const auto run_file = [&](int k) { return out / "runs" / ("run_00000" + std::to_string(k) + ".h5"); };
+  // Run 1: a temperature of 1e6 K; run 2: an altitude of NaN (both still readable HDF5 of the right shape);
+  // run 3: NaN in a file whose digest was removed too (as a file written before digests would be).
+  set_value(run_file(1), "/bodies/ball/temperature_K", 5, 1e6);
+  set_value(run_file(2), "/bodies/ball/altitude_m", 3, std::nan(""));
+  set_value(run_file(3), "/bodies/ball/altitude_m", 3, std::nan(""), true);
+  Result result = breakup("merge " + out.string());
+  EXPECT_EQ(result.code, 0) << result.output;
+  for (int k : {1, 2})
+    EXPECT_NE(result.output.find("dropped   " + run_file(k).string() + ": content digest "),
+              std::string::npos)
+        << k << "\n"
+        << result.output;
+  EXPECT_NE(result.output.find("dropped   " + run_file(3).string() +
+                               ": /bodies/ball: a non-finite value in sample 3 of a completed run"),
+            std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find("1 valid run files merged, 3 invalid ones dropped"), std::string::npos)
+      << result.output;
+  // invalid_file = 13 (docs/campaign.md /runs/status).
+  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 13, 13, 13}));
+  // Resume removes them (named), runs them again, and the store is whole.
+  result = breakup("resume " + out.string() + " --workers 2");
+  EXPECT_EQ(result.code, 0) << result.output;
+  for (int k : {1, 2, 3})
+    EXPECT_NE(result.output.find("invalid run file removed (the run goes again): " + run_file(k).string()),
+              std::string::npos)
+        << k << "\n"
+        << result.output;
+  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0, 0}));
 }
 
 }  // namespace

@@ -17,6 +17,14 @@ namespace breakup::campaign {
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
+namespace {
+
+/// [1] below this |ln L_A - ln L_B| (nats) neither campaign explains the data better: a likelihood ratio
+/// under e, 2 ln B < 2 on the scale of Kass & Raftery (1995), "not worth more than a bare mention".
+constexpr double kIndistinguishableNats = 1.0;
+
+}  // namespace
+
 int command_compare(const std::vector<std::string>& args) {
   po::options_description options("breakup compare options");
   std::string directory_a, directory_b, measured;
@@ -77,6 +85,14 @@ int command_compare(const std::vector<std::string>& args) {
   const double difference = total_a - total_b;
   if (common_total == 0) {
     std::printf("\nno measured point is covered by at least 2 live runs of both campaigns: no verdict\n");
+    return kExitOk;
+  }
+  if (std::abs(difference) < kIndistinguishableNats) {
+    std::printf(
+        "\nverdict: indistinguishable: |ln L_A - ln L_B| = %.3g < %g over %lld points (a likelihood ratio "
+        "below "
+        "e: Kass & Raftery's 'not worth more than a bare mention')\n",
+        std::abs(difference), kIndistinguishableNats, static_cast<long long>(common_total));
     return kExitOk;
   }
   std::printf(

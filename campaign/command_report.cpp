@@ -1,5 +1,6 @@
 // `breakup report DIR`: campaign statistics into DIR/campaign.h5 /stats and DIR/report/csv, then the figures
 // and DIR/report/index.html by scripts/report.py; for a run directory (run.h5 only) the single-run figures.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -97,6 +98,27 @@ int command_report(const std::vector<std::string>& args) {
     }
   } else if (report.measured_csv) {
     throw UsageError(directory + ": --measured needs a campaign directory (campaign.h5)");
+  } else {
+    // A run's bodies are named by their components joined with '+': a --bodies entry is a name or one of
+    // them.
+    std::vector<std::string> names;
+    try {
+      names = io::H5File::open_read(report.directory / "run.h5").root().open_group("bodies").child_names();
+    } catch (const io::H5Error& error) {
+      throw io::InputError(error.file, 0, 0, error.object, error.reason);
+    }
+    for (const std::string& wanted : report.figure_bodies) {
+      const bool found = std::any_of(names.begin(), names.end(), [&](const std::string& name) {
+        std::stringstream parts(name);
+        for (std::string part; std::getline(parts, part, '+');)
+          if (part == wanted) return true;
+        return name == wanted;
+      });
+      if (!found)
+        throw UsageError("--bodies " + wanted + ": no body of that name in " +
+                         (report.directory / "run.h5").string() + "; its bodies are: " + joined(names));
+    }
+    clear_report_folder(report.directory / "report");
   }
   if (!report.draw_figures) return kExitOk;
   const int status = run_report_script(report);

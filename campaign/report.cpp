@@ -19,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "campaign/cli_common.hpp"
 #include "io/csv.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
@@ -1132,6 +1133,13 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       }
     }
   }
+  for (const std::string& name : options.figure_bodies)
+    if (std::find(data.bodies.begin(), data.bodies.end(), name) == data.bodies.end())
+      throw UsageError("--bodies " + name + ": no body of that name in " + campaign_file.string() +
+                       "; its bodies are: " + joined(data.bodies));
+  // The report folder holds only this report: what an earlier report wrote (figures of other bodies, CSV of
+  // other measurements) goes first.
+  clear_report_folder(options.directory / "report");
   const fs::path csv_directory = options.directory / "report" / "csv";
   fs::create_directories(csv_directory);
 
@@ -1339,6 +1347,21 @@ fs::path find_report_script(const std::optional<fs::path>& option) {
     directory = directory.parent_path();
   }
   throw io::InputError("scripts/report.py", 0, 0, "", "not found beside the executable; pass --script");
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string text;
+  for (const std::string& name : names) text += (text.empty() ? "" : ", ") + name;
+  return text.empty() ? "(none)" : text;
+}
+
+void clear_report_folder(const fs::path& folder) {
+  if (!fs::is_directory(folder)) return;
+  for (const auto& entry : fs::recursive_directory_iterator(folder)) {
+    const std::string extension = entry.path().extension().string();
+    if (entry.is_regular_file() && (extension == ".png" || extension == ".html" || extension == ".csv"))
+      fs::remove(entry.path());
+  }
 }
 
 int run_report_script(const ReportOptions& options) {

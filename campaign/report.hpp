@@ -105,6 +105,13 @@ ReportSummary compute_statistics(const ReportOptions& options);
 /// Locates scripts/report.py: the option, else $BREAKUP_SOURCE_DIR/scripts, else upwards from the executable.
 std::filesystem::path find_report_script(const std::optional<std::filesystem::path>& option);
 
+/// "a, b, c" (or "(none)"): body names in a message.
+std::string joined(const std::vector<std::string>& names);
+
+/// Removes what a report writes (*.png, *.html, *.csv, also in csv/) from `folder`, so that it holds only the
+/// next report; other files are left.
+void clear_report_folder(const std::filesystem::path& folder);
+
 /// Runs `/usr/bin/python3 report.py DIR [--bodies a,b]`; returns its exit code.
 int run_report_script(const ReportOptions& options);
 

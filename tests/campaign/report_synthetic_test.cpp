@@ -509,6 +509,53 @@ TEST(CommandLine, ReportAndCompareVerdict) {
   EXPECT_NE(output.find("verdict: A explains the measurements better"), std::string::npos) << output;
 }
 
+// Issue 23: `compare A A` said "A explains the measurements better ... = 0"; within 1 nat (a likelihood ratio
+// below e, Kass & Raftery 1995) the verdict is "indistinguishable".
+TEST(CommandLine, CompareOfACampaignWithItselfIsIndistinguishable) {
+  const fs::path a = test::fresh_temp_dir("report_compare_self") / "a";
+  write_synthetic_campaign(a, 120, 1.0);
+  const fs::path csv = test::write_file(a.parent_path() / "measured.csv",
+                                        "time_s,capsule.omega_x_deg_s\n5,0.3\n20,-0.8\n40,1.1\n60,0.2\n");
+  std::string output;
+  ASSERT_EQ(test::run_command(test::breakup_binary().string() + " compare " + a.string() + " " + a.string() +
+                                  " --measured " + csv.string(),
+                              output),
+            0)
+      << output;
+  EXPECT_NE(output.find("verdict: indistinguishable: |ln L_A - ln L_B| = 0 < 1 over 4 points"),
+            std::string::npos)
+      << output;
+  EXPECT_EQ(output.find("explains the measurements better"), std::string::npos) << output;
+}
+
+// Issue 23: `report --bodies nosuch` gave rc 0 and no body figures, and an older report's files stayed.
+TEST(CommandLine, ReportRefusesUnknownBodiesAndHoldsOnlyItsOwnFiles) {
+  const fs::path a = test::fresh_temp_dir("report_bodies") / "a";
+  write_synthetic_campaign(a, 40, 1.0);
+  const fs::path stale = test::write_file(a / "report" / "omega_altitude_old_body.png", "stale");
+  const fs::path stale_csv = test::write_file(a / "report" / "csv" / "measured_old.csv", "stale");
+  const fs::path kept = test::write_file(a / "report" / "notes.txt", "the user's own file");
+  std::string output;
+  EXPECT_EQ(test::run_command(test::breakup_binary().string() + " report " + a.string() +
+                                  " --no-figures --bodies capsule,nosuch",
+                              output),
+            2)
+      << output;
+  EXPECT_NE(output.find("error: --bodies nosuch: no body of that name in " + (a / "campaign.h5").string() +
+                        "; its bodies are: capsule, bay"),
+            std::string::npos)
+      << output;
+  EXPECT_TRUE(fs::exists(stale)) << "a refused report changes nothing";
+  ASSERT_EQ(
+      test::run_command(test::breakup_binary().string() + " report " + a.string() + " --no-figures", output),
+      0)
+      << output;
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_FALSE(fs::exists(stale_csv));
+  EXPECT_TRUE(fs::exists(kept));
+  EXPECT_TRUE(fs::exists(a / "report/csv/bands_time_capsule.csv"));
+}
+
 /// Width and height from a PNG's IHDR chunk (bytes 16..23, big-endian).
 std::pair<int, int> png_size(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);

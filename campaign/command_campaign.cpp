@@ -424,16 +424,11 @@ int command_rerun(const std::vector<std::string>& args) {
     const io::CampaignPaths paths = paths_of(directory);
     const io::CampaignManifest manifest = io::read_manifest(paths);
     verify_sources(paths, manifest);
-    if (manifest.run_count != io::stored_campaign(paths, manifest).run_count)
-      throw UsageError("rerun of an extended campaign is not supported");
     PlanOptions plan;
     plan.only_runs = parse_run_list(runs);
+    plan.run_count = manifest.run_count;  // extended runs are part of the campaign
     const io::CampaignPaths fresh = paths_of(output);
-    io::CampaignManifest planned = plan_directory(manifest.campaign_file, fresh, plan);
-    if (planned.run_count != manifest.run_count) {
-      planned.run_count = manifest.run_count;
-      io::write_manifest(fresh, planned);
-    }
+    plan_directory(manifest.campaign_file, fresh, plan);
     return run_campaign_directory(fresh, settings, backend);
   });
 }

@@ -37,8 +37,13 @@ engine::CaseSpec stored_case(const io::RunFileMetadata& meta, const fs::path& ru
   }
   const fs::path folder = case_path.has_parent_path() ? case_path.parent_path() : fs::path(".");
   if (!fs::is_directory(folder, error)) {
-    throw UsageError(run_file.string() + ": the case's folder " + folder.string() +
-                     " (for its materials and meshes) does not exist");
+    throw UsageError(
+        run_file.string() + ": the case's folder " + folder.string() +
+        " (for its materials and meshes) does not exist" +
+        (case_path.is_relative()
+             ? "; the file stores the case path as typed (written before 2026-12-24): run export-vtk "
+               "from the folder the run was started in"
+             : ""));
   }
   const fs::path copy = folder / (".export-vtk-" + std::to_string(::getpid()) + ".toml");
   io::write_text_file_atomically(copy, meta.case_text);
@@ -165,7 +170,9 @@ int command_export_vtk(const std::vector<std::string>& args) {
   for (std::size_t i = 0; i < record.bodies.size(); ++i) track_of[record.bodies[i].name] = i;
 
   fs::create_directories(output);
-  std::vector<std::uint8_t> fired(model.assembly.triggers.size(), 0), built_for;
+  // The bodies are built for the first sample whatever fired (a case without triggers has an empty `fired`).
+  std::vector<std::uint8_t> fired(model.assembly.triggers.size(), 0);
+  std::optional<std::vector<std::uint8_t>> built_for;
   std::vector<std::size_t> group(model.components.size());
   std::vector<engine::BodyModel> bodies;  // the bodies under `built_for`
   std::vector<io::TimeSeriesEntry> entries;
@@ -177,7 +184,7 @@ int command_export_vtk(const std::vector<std::string>& args) {
     for (const auto& [t_fired, trigger] : firings) {
       if (t_fired <= t_s) fired[trigger] = 1;
     }
-    if (fired != built_for) {
+    if (!built_for || fired != *built_for) {
       engine::partition(model.assembly, fired, group);
       bodies.clear();
       for (const std::vector<std::size_t>& members : engine::groups_of(group)) {

@@ -150,7 +150,8 @@ int command_run(const std::vector<std::string>& args) {
 
   fs::create_directories(output);
   metadata.case_name = spec.name;
-  metadata.case_path = spec.source_path;
+  // Absolute, so that export-vtk finds the case's materials and meshes from any folder.
+  metadata.case_path = fs::absolute(spec.source_path).lexically_normal().string();
   metadata.case_text = spec.source_text;
   metadata.code_version = version();
   io::write_run_file(fs::path(output) / "run.h5", record, metadata);

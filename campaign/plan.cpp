@@ -101,7 +101,12 @@ void check_sampled_ranges(const io::CampaignSpec& spec, const io::CampaignManife
 
 io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::CampaignPaths& paths,
                                     const PlanOptions& options) {
-  const io::CampaignSpec spec = io::load_campaign(campaign_file);
+  io::CampaignSpec spec = io::load_campaign(campaign_file);
+  if (options.run_count != 0) {
+    if (spec.design != samplers::Design::monte_carlo && options.run_count != spec.run_count)
+      throw UsageError("only a monte_carlo campaign has another N than its file's");
+    spec.run_count = options.run_count;
+  }
   const std::string case_text = io::read_text_file(spec.case_path);
   io::CampaignManifest manifest;
   manifest.campaign_file = spec.source_path;

@@ -26,6 +26,7 @@ Shard parse_shard(const std::string& text);
 struct PlanOptions {
   Shard shard;
   std::vector<std::uint64_t> only_runs;  ///< when not empty: just these ids (each < N)
+  std::uint64_t run_count = 0;           ///< [1] N when not 0 (rerun of an extended Monte Carlo campaign)
 };
 
 /// Plans `paths.root` for `campaign_file`: copies the campaign and case files, writes plan.toml (with both

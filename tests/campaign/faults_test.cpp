@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "io/run_file.hpp"
 #include "tests/campaign/campaign_fixtures.hpp"
 #include "tests/support/support.hpp"
 
@@ -330,6 +332,53 @@ TEST(Faults, ChangedRunFilesAreFoundByTheirDigestNamedByMergeAndRunAgainByResume
         << k << "\n"
         << result.output;
   EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0, 0}));
+}
+
+// ---- row `extend cs --runs 10` then `rerun cs --runs 9`: "run 9 is not part of the campaign (runs 0..7)".
+
+TEST(Faults, ExtendedRunsCanBeRerun) {
+  const fs::path campaign = write_campaign("faults_extend", 3);
+  const fs::path out = test::fresh_temp_dir("faults_extend_out") / "c";
+  const fs::path again = out.parent_path() / "again";
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + out.string() + " --workers 2").code, 0);
+  ASSERT_EQ(breakup("extend " + out.string() + " --runs 5 --workers 2").code, 0);
+  const Result result = breakup("rerun " + out.string() + " --runs 4 -o " + again.string() + " --workers 1");
+  ASSERT_EQ(result.code, 0) << result.output;
+  // Run 4 is a pure function of (seed, 4): the rerun's file says what the extension's says.
+  EXPECT_EQ(io::run_file_digest(again / "runs/run_000004.h5"),
+            io::run_file_digest(out / "runs/run_000004.h5"));
+  // Past the extended N the message names the extended range.
+  const Result beyond = breakup("rerun " + out.string() + " --runs 5 -o " + (again.string() + "2"));
+  EXPECT_EQ(beyond.code, 2) << beyond.output;
+  EXPECT_NE(beyond.output.find("run 5 is not part of the campaign (runs 0..4)"), std::string::npos)
+      << beyond.output;
+}
+
+// ---- rows `export-vtk` of sphere.toml's run (0 samples written, bodies built only after a trigger) and
+// `export-vtk` from another folder (a relative case path stored in run.h5).
+
+TEST(Faults, ExportVtkOfASingleBodyRunFromAnotherFolder) {
+  const fs::path folder = test::fresh_temp_dir("faults_vtk");
+  fs::copy_file(test::source_dir() / "configs/materials.toml", folder / "materials.toml");
+  std::string text = read_text(test::source_dir() / "configs/examples/sphere.toml");
+  const std::size_t at = text.find("time_s = 365.0");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 14, "time_s = 10.0");
+  test::write_file(folder / "case.toml", text);
+  // The case named relative to the folder the run starts in, as a user types it.
+  Result result = breakup("run case.toml -o out", "cd " + folder.string() + " &&");
+  ASSERT_EQ(result.code, 0) << result.output;
+  result = breakup("export-vtk " + (folder / "out").string(), "cd / &&");
+  ASSERT_EQ(result.code, 0) << result.output;
+  // 10 s at output.interval_s = 0.5 s: samples at 0, 0.5, ..., 10 s, every one with the sphere.
+  EXPECT_NE(result.output.find("samples   21 written, 0 without the frame body skipped"), std::string::npos)
+      << result.output;
+  const std::string pvd = read_text(folder / "out/vtk_earth/surfaces.pvd");
+  std::size_t datasets = 0;
+  for (std::size_t p = pvd.find("<DataSet"); p != std::string::npos; p = pvd.find("<DataSet", p + 1))
+    ++datasets;
+  EXPECT_EQ(datasets, 21u) << pvd;
+  EXPECT_TRUE(fs::exists(folder / "out/vtk_earth/surfaces_000020.vtp"));
 }
 
 }  // namespace

@@ -1217,6 +1217,18 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
     } catch (const InputError& error) {
       throw environment.atmosphere_table->error("table", error.what());
     }
+    // A run starting above the table would fly on extrapolated densities from its first step.
+    const std::vector<engine::AtmosphereRow>& rows = environment.spec.atmosphere_table;
+    const double top_m = rows.back().altitude_m;
+    if (spec.initial.altitude_m > top_m)
+      throw environment.atmosphere_table->error(
+          "table",
+          environment.atmosphere_file.string() + " covers " + format_number(rows.front().altitude_m / 1e3) +
+              " to " + format_number(top_m / 1e3) + " km; the entry at " +
+              format_number(spec.initial.altitude_m / 1e3) + " km (initial.altitude_km) is " +
+              format_number((spec.initial.altitude_m - top_m) / 1e3) +
+              " km above its top, where the density would be extrapolated; extend the table up to the "
+              "entry altitude or start lower");
   }
   spec.environment = std::move(environment.spec);
   if (engine_input.cd_table) engine_input.spec.point_mass->cd_table = read_cd_table(*engine_input.cd_table);

@@ -692,6 +692,30 @@ TEST(CaseFileErrors, BadAtmosphereTableNamesBothFiles) {
   }
 }
 
+// Issue 23: a 50-100 km table for an entry at 120 km (kBase) was extrapolated 20 km above its top, silently.
+TEST(CaseFileErrors, AtmosphereTableBelowTheEntryAltitudeIsRefused) {
+  const fs::path dir = fresh_temp_dir("config_low_atmosphere");
+  write_file(dir / "materials.toml", kMaterials);
+  const fs::path csv =
+      write_file(dir / "low.csv",
+                 "altitude_km,temperature_K,density_kg_m3,molar_mass_kg_mol\n50,270.65,1.027e-3,"
+                 "0.0289644\n100,195.08,5.604e-7,0.0289644\n");
+  const std::string text = kBase + "[environment]\natmosphere = { table = \"low.csv\" }\n";
+  const fs::path file = write_file(dir / "case.toml", text);
+  try {
+    load_case(file);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& error) {
+    EXPECT_EQ(error.line, position_of(text, "atmosphere =").first);
+    EXPECT_EQ(error.key, "environment.atmosphere.table");
+    EXPECT_EQ(error.message,
+              csv.string() +
+                  " covers 50 to 100 km; the entry at 120 km (initial.altitude_km) is 20 km above "
+                  "its top, where the density would be extrapolated; extend the table up to the "
+                  "entry altitude or start lower");
+  }
+}
+
 TEST(CaseFileErrors, BadMaterialLibraryNamesItsFile) {
   const fs::path dir = fresh_temp_dir("config_bad_materials");
   const std::string library = replaced(kMaterials, "latent_heat_J_kg", "latent_heat_kJ_kg");

@@ -120,20 +120,13 @@ bool step_may_melt(const BodyModel& body_model, const BodyVector& y0) {
   return y0(13) >= body_model.material.melt_temperature_K;
 }
 
-// The held resting-contact wrench `held_s` into the step: force (ECEF axes) and moment (body axes at the
-// attitude in `body`), both turned by the turn rate.
+// The held resting-contact wrench `held_s` into the step (held_wrench_at): force (ECEF axes) and moment (body
+// axes at the attitude in `body`).
 std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) {
   if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_F_Nm.isZero(0.0))
     return {Vec3::Zero(), Vec3::Zero()};
-  Vec3 force_F = body.contact_force_F_N;
-  Vec3 moment_F = body.contact_moment_F_Nm;
-  const double angle_rad = body.contact_turn_rate_F_rad_s.norm() * held_s;
-  if (angle_rad > 0.0) {
-    const Mat3 turn =
-        Eigen::AngleAxisd(angle_rad, body.contact_turn_rate_F_rad_s.normalized()).toRotationMatrix();
-    force_F = turn * force_F;
-    moment_F = turn * moment_F;
-  }
+  const auto [force_F, moment_F] = held_wrench_at(
+      BodyWrench{body.contact_force_F_N, body.contact_moment_F_Nm, body.contact_turn_rate_F_rad_s}, held_s);
   return {force_F, body.q_FB.conjugate() * moment_F};
 }
 
@@ -194,7 +187,6 @@ struct StageBuffers {
   std::vector<BodyVector> y0, y_new, y_err;
   std::vector<BodyState> scratch;
   std::vector<std::uint8_t> previous_flags;  // shadow flags before the update, one body at a time
-  std::vector<std::uint8_t> touching_body;   // per body: in a touching contact (resting forces)
   std::vector<std::size_t> group;            // partition of the components
   std::vector<std::size_t> body_of;          // living body holding each component
   std::vector<std::size_t> due;              // triggers to fire
@@ -209,21 +201,17 @@ struct StageBuffers {
         group(components),
         body_of(components) {
     due.reserve(triggers);
-    touching_body.reserve(bodies);
   }
 };
 
-/// Collision scratch: the bodies in the floating origin, the contact list, sized once.
+/// Collision scratch: the bodies in the floating origin, sized once.
 struct CollisionBuffers {
   std::vector<CollisionBody> bodies;
-  std::vector<Contact> contacts;
-  std::vector<BodyAcceleration> accelerations;  // resting_forces input, per body
-  std::vector<BodyWrench> wrenches;             // resting_forces output, per body
+  std::vector<BodyAcceleration> accelerations;  // step_limit input, per body
+  std::vector<BodyWrench> wrenches;             // begin_step's held wrenches, per body
   Vec3 origin_F_m = Vec3::Zero();               ///< [m] the floating origin O of the last fill, ECEF
-  CollisionBuffers(std::size_t capacity, std::size_t max_contacts)
-      : bodies(capacity), accelerations(capacity), wrenches(capacity) {
-    contacts.reserve(max_contacts);
-  }
+  explicit CollisionBuffers(std::size_t capacity)
+      : bodies(capacity), accelerations(capacity), wrenches(capacity) {}
 };
 
 namespace {
@@ -579,55 +567,24 @@ bool collision_capacity_exceeded(const Model& model, const State& state, const W
 }
 
 /// The step allowed by the collisions from the current state, whose derivative is in the stage buffers'
-/// first stage: the first contact within dt_s, by conservative advancement on the motion with the
-/// step-average velocities v + a dt/2 and rates omega + alpha dt/2 (which end the step where the integrator
-/// will, and stray from its path by at most (|a_rel| + |alpha| r) dt^2 / 8, held below half the skin); and,
-/// for bodies whose swept bounding spheres meet, the study's min(l_ref) / v_rel.
+/// first stage (ContactPhase::step_limit, with the accelerations of that stage).
 double collision_step_limit(const Model& model, const State& state, Workspace& workspace, double dt_s) {
   if (colliding_bodies(model, state) < 2) return dt_s;
   workspace.sync(state);
   CollisionBuffers& buffers = workspace.collision_buffers();
   const StageBuffers& stages = workspace.stages();
-  const ContactSettings& contact = model.collision.contact;
   fill_collision_bodies(model, state, buffers);
   const std::size_t n = state.bodies.size();
-  double limit = dt_s;
-  for (std::size_t a = 0; a < n; ++a) {
-    for (std::size_t b = a + 1; b < n; ++b) {
-      const CollisionBody& body_a = buffers.bodies[a];
-      const CollisionBody& body_b = buffers.bodies[b];
-      if (!body_a.enabled || !body_b.enabled) continue;
-      const double v_rel = (body_a.v_BO_O_m_s - body_b.v_BO_O_m_s).norm();
-      // Linear plus angular acceleration (|alpha| times the bounding radius): what makes the integrated
-      // path stray from the constant-rate motion time_of_impact assumes.
-      const double a_rel = (stages.k[a][0].segment<3>(3) - stages.k[b][0].segment<3>(3)).norm() +
-                           stages.k[a][0].segment<3>(10).norm() * state.bodies[a].model->bounding_radius_m +
-                           stages.k[b][0].segment<3>(10).norm() * state.bodies[b].model->bounding_radius_m;
-      const double gap = (body_a.r_BO_O_m - body_b.r_BO_O_m).norm() -
-                         state.bodies[a].model->bounding_radius_m - state.bodies[b].model->bounding_radius_m;
-      if (gap > v_rel * dt_s + 0.5 * a_rel * dt_s * dt_s + contact.margin_m) continue;
-      if (v_rel > 0.0) {
-        limit = std::min(limit, std::min(state.bodies[a].model->reference_length_m,
-                                         state.bodies[b].model->reference_length_m) /
-                                    v_rel);
-      }
-      if (a_rel > 0.0) limit = std::min(limit, std::sqrt(4.0 * contact.skin_m / a_rel));
-    }
-  }
   for (std::size_t i = 0; i < n; ++i) {
-    CollisionBody& body = buffers.bodies[i];
-    if (!body.enabled) continue;
-    body.v_BO_O_m_s += (0.5 * limit) * stages.k[i][0].segment<3>(3);
+    buffers.accelerations[i].a_O_m_s2 = stages.k[i][0].segment<3>(3);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    body.omega_B_rad_s += (0.5 * limit) * stages.k[i][0].segment<3>(10);
+    buffers.accelerations[i].alpha_B_rad_s2 = stages.k[i][0].segment<3>(10);
   }
-  const ToiResult toi = workspace.collision_world().time_of_impact(
-      std::span<const CollisionBody>(buffers.bodies.data(), n), limit);
-
-  workspace.collisions.toi_iterations += static_cast<std::uint64_t>(toi.iterations);
-  workspace.collisions.overflow = workspace.collisions.overflow || toi.overflow;
-  if (toi.time_s < limit) ++workspace.collisions.toi_limited_steps;
-  return std::max(toi.time_s, model.engine.dt_min_s);
+  return workspace.contact_phase()
+      .step_limit(std::span<const CollisionBody>(buffers.bodies.data(), n),
+                  std::span<const BodyAcceleration>(buffers.accelerations.data(), n), dt_s,
+                  model.engine.dt_min_s, workspace.collisions)
+      .dt_s;
 }
 
 }  // namespace
@@ -636,12 +593,12 @@ Workspace::Workspace(const Model& model)
     : shadow_scene_(std::make_unique<ShadowScene>()),
       stages_(std::make_unique<StageBuffers>(body_capacity(model), model.components.size(),
                                              model.assembly.triggers.size())),
-      collision_world_(std::make_unique<CollisionWorld>(model.collision.contact)),
-      collision_buffers_(
-          std::make_unique<CollisionBuffers>(body_capacity(model), model.collision.contact.max_contacts)) {
+      contact_phase_(std::make_unique<ContactPhase>(model.collision.contact)),
+      collision_buffers_(std::make_unique<CollisionBuffers>(body_capacity(model))) {
   for (const BodyModel& body : model.bodies) {
     shadow_scene_->add_body(body.mesh_B);
-    collision_world_->add_body(body.collision_mesh_B, &body.solid_B);
+    contact_phase_->add_body(body.collision_mesh_B, &body.solid_B, body.bounding_radius_m,
+                             body.reference_length_m);
   }
   shadow_scene_->commit();
   synced_bodies_ = model.bodies.size();
@@ -651,9 +608,10 @@ Workspace::~Workspace() = default;
 
 void Workspace::sync(const State& state) {
   for (; synced_bodies_ < state.bodies.size(); ++synced_bodies_) {
-    shadow_scene_->add_body(state.bodies[synced_bodies_].model->mesh_B);
-    collision_world_->add_body(state.bodies[synced_bodies_].model->collision_mesh_B,
-                               &state.bodies[synced_bodies_].model->solid_B);
+    const BodyModel& body = *state.bodies[synced_bodies_].model;
+    shadow_scene_->add_body(body.mesh_B);
+    contact_phase_->add_body(body.collision_mesh_B, &body.solid_B, body.bounding_radius_m,
+                             body.reference_length_m);
   }
   std::size_t flags = 0;
   for (const BodyState& body : state.bodies) flags = std::max(flags, body.shadowed.size());
@@ -719,123 +677,66 @@ void release_held_contacts(State& state, Workspace& workspace) {
   }
 }
 
-// What accelerates each body in a touching contact besides its contacts, into buffers.accelerations (zero for
-// the others), with the shadow flags of the last step, as the resolve's impulses are: the last step's last
-// stage less its held contacts where that stage is the derivative now (`last_stage_is_now`: dopri5, first
-// same as last), else the derivative evaluated now, whose aero loads count as aerodynamics, not as the
-// collision phase the call sits in. The resolve's projection is paid against them, and the resting forces
-// hold against them. False when nothing touches.
-bool touching_accelerations(const Model& model, const State& state, Workspace& workspace,
-                            bool last_stage_is_now) {
+// What accelerates each touching body besides its contacts, into `out` (ContactPhase::begin_step's fill),
+// with the shadow flags of the last step, as the resolve's impulses are: the last step's last stage less its
+// held contacts where that stage is the derivative now (`last_stage_is_now`: dopri5, first same as last),
+// else the derivative evaluated now, whose aero loads count as aerodynamics, not as the collision phase the
+// call sits in. The resolve's projection is paid against them, and the resting forces hold against them.
+void fill_touching_accelerations(const Model& model, const State& state, Workspace& workspace,
+                                 bool last_stage_is_now, std::span<const std::uint8_t> touching,
+                                 std::span<BodyAcceleration> out) {
   const auto start = std::chrono::steady_clock::now();
-  CollisionBuffers& buffers = workspace.collision_buffers();
+  const CollisionBuffers& buffers = workspace.collision_buffers();
   StageBuffers& b = workspace.stages();
-  const std::size_t n = state.bodies.size();
-  bool any_touching = false;
-  for (std::size_t i = 0; i < n; ++i) buffers.accelerations[i] = BodyAcceleration{};
-  std::vector<std::uint8_t>& touching = b.touching_body;
-  touching.assign(n, 0);
-  for (const Contact& contact : buffers.contacts) {
-    if (contact.separation_m > 0.0) continue;
-    touching[static_cast<std::size_t>(contact.body_a)] = 1;
-    touching[static_cast<std::size_t>(contact.body_b)] = 1;
-    any_touching = true;
-  }
-  if (!any_touching) return false;
-  if (last_stage_is_now) {
-    for (std::size_t i = 0; i < n; ++i) {
-      if (touching[i] && buffers.bodies[i].enabled) buffers.accelerations[i] = b.last_stage_contact_free[i];
-    }
-    return true;
-  }
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < touching.size(); ++i) {
     if (!touching[i] || !buffers.bodies[i].enabled) continue;
+    if (last_stage_is_now) {
+      out[i] = b.last_stage_contact_free[i];
+      continue;
+    }
     const BodyState& body = state.bodies[i];
     b.scratch[i] = body;
     const BodyVector y = pack(body);
     const BodyVector dy =
         derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i], workspace, 0.0);
-    buffers.accelerations[i].a_O_m_s2 = dy.segment<3>(3);
+    out[i].a_O_m_s2 = dy.segment<3>(3);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    buffers.accelerations[i].alpha_B_rad_s2 = dy.segment<3>(10);
+    out[i].alpha_B_rad_s2 = dy.segment<3>(10);
   }
   // The caller's collision timer runs through this; the loads are in aero_s already.
-  workspace.phase_times.collision_s -=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return true;
-}
-
-// Resting-contact forces for the coming step (CollisionWorld::resting_forces) on the contacts
-// resolve_contacts just resolved, against touching_accelerations (taken before that resolve: the impulses
-// change the loads by ~dv/v, 1e-4 at orbital speed).
-void hold_resting_contacts(State& state, Workspace& workspace, double dt_s) {
-  CollisionBuffers& buffers = workspace.collision_buffers();
-  const std::size_t n = state.bodies.size();
-  const PhaseTimer timer(workspace.phase_times.collision_s);
-  const std::span<const CollisionBody> bodies(buffers.bodies.data(), n);
-  const RestingReport held = workspace.collision_world().resting_forces(
-      bodies, buffers.contacts, std::span<const BodyAcceleration>(buffers.accelerations.data(), n), dt_s,
-      std::span<BodyWrench>(buffers.wrenches.data(), n));
-  CollisionCounters& counters = workspace.collisions;
-  if (held.contacts > 0) ++counters.resting_steps;
-  counters.resting_contacts += held.contacts;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!buffers.bodies[i].enabled) continue;
-    state.bodies[i].contact_force_F_N = buffers.wrenches[i].force_O_N;
-    state.bodies[i].contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
-    state.bodies[i].contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
-    state.bodies[i].contact_held =
-        HeldWork{0.0, buffers.wrenches[i].island_body, buffers.wrenches[i].anchored};
+  if (!last_stage_is_now) {
+    workspace.phase_times.collision_s -=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }
 
 bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s,
                       bool last_stage_is_now) {
-  if (colliding_bodies(model, state) < 2) {
-    return false;
-  }
+  if (colliding_bodies(model, state) < 2) return false;
   workspace.sync(state);
   CollisionBuffers& buffers = workspace.collision_buffers();
   fill_collision_bodies(model, state, buffers);
-  const std::span<CollisionBody> bodies(buffers.bodies.data(), state.bodies.size());
-  // Only pairs whose bounding spheres come within the margin can have contacts.
-  const double margin_m = model.collision.contact.margin_m;
-  bool close = false;
-  for (std::size_t a = 0; a < bodies.size() && !close; ++a) {
-    for (std::size_t b = a + 1; b < bodies.size() && !close; ++b) {
-      close =
-          bodies[a].enabled && bodies[b].enabled &&
-          (bodies[a].r_BO_O_m - bodies[b].r_BO_O_m).norm() <=
-              state.bodies[a].model->bounding_radius_m + state.bodies[b].model->bounding_radius_m + margin_m;
-    }
-  }
-  if (!close) {
-    return false;
-  }
-  const ContactReport found = workspace.collision_world().find_contacts(bodies, buffers.contacts);
-  CollisionCounters& counters = workspace.collisions;
-  counters.overflow = counters.overflow || found.overflow;
-  if (buffers.contacts.empty()) return false;
-  const bool touching = touching_accelerations(model, state, workspace, last_stage_is_now);
-  const SolveReport solved = workspace.collision_world().resolve(
-      bodies, buffers.contacts, dt_s,
-      touching ? std::span<const BodyAcceleration>(buffers.accelerations.data(), state.bodies.size())
-               : std::span<const BodyAcceleration>{});
-  ++counters.contact_steps;
-  counters.contacts += buffers.contacts.size();
-  counters.pgs_iterations += static_cast<std::uint64_t>(solved.iterations);
-  counters.restitution_capped += static_cast<std::uint64_t>(solved.restitution_capped);
-  counters.max_penetration_m = std::max(counters.max_penetration_m, solved.max_penetration_m);
-  counters.pgs_max_residual_m_s = std::max(counters.pgs_max_residual_m_s, solved.residual_m_s);
+  const std::size_t n = state.bodies.size();
+  const ContactStepReport report = workspace.contact_phase().begin_step(
+      std::span<CollisionBody>(buffers.bodies.data(), n), dt_s,
+      [&](std::span<const std::uint8_t> touching, std::span<BodyAcceleration> out) {
+        fill_touching_accelerations(model, state, workspace, last_stage_is_now, touching, out);
+      },
+      std::span<BodyWrench>(buffers.wrenches.data(), n), workspace.collisions);
+  if (!report.resolved) return false;
   const Vec3 omega_E_F = earth_rate_F(model);
-  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (!bodies[i].enabled) continue;
+  for (std::size_t i = 0; i < n; ++i) {
+    const CollisionBody& solved = buffers.bodies[i];
+    if (!solved.enabled) continue;
     BodyState& body = state.bodies[i];
-    body.r_BF_F_m = buffers.origin_F_m + bodies[i].r_BO_O_m;
-    body.q_FB = bodies[i].q_OB.normalized();
-    body.v_BF_F_m_s = bodies[i].v_BO_O_m_s;
-    body.omega_BI_B_rad_s = bodies[i].omega_B_rad_s + body.q_FB.conjugate() * omega_E_F;
-    body.contact_held = bodies[i].held;  // paid: cleared
+    body.r_BF_F_m = buffers.origin_F_m + solved.r_BO_O_m;
+    body.q_FB = solved.q_OB.normalized();
+    body.v_BF_F_m_s = solved.v_BO_O_m_s;
+    body.omega_BI_B_rad_s = solved.omega_B_rad_s + body.q_FB.conjugate() * omega_E_F;
+    body.contact_held = solved.held;  // the last flight's work paid; the island of the coming hold
+    body.contact_force_F_N = buffers.wrenches[i].force_O_N;
+    body.contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
+    body.contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
   }
   workspace.stages().last_stage_is_first = false;
   return true;
@@ -935,13 +836,10 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
   release_held_contacts(state, workspace);
   const double contact_dt_s =
       std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s);
-  bool resolved = false;
   {
     const PhaseTimer timer(workspace.phase_times.collision_s);
-    resolved = resolve_contacts(model, state, workspace, contact_dt_s, last_stage_is_now);
+    resolve_contacts(model, state, workspace, contact_dt_s, last_stage_is_now);
   }
-  if (resolved && model.collision.contact.hold_resting_contacts)
-    hold_resting_contacts(state, workspace, contact_dt_s);
 
   if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
   bool flags_changed = false;

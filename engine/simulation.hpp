@@ -5,33 +5,19 @@
 #include <memory>
 
 #include "engine/aerothermo.hpp"
+#include "engine/contact_phase.hpp"
 #include "engine/model.hpp"
 #include "engine/record.hpp"
 
 namespace breakup::engine {
 
 class ShadowScene;
-class CollisionWorld;
 struct StageBuffers;
 struct CollisionBuffers;
 
-/// Collision work of a run so far (copied into RunCounters at the end of a run).
-struct CollisionCounters {
-  std::uint64_t contact_steps = 0;       ///< steps that started with contacts to resolve
-  std::uint64_t contacts = 0;            ///< contact points resolved, summed over those steps
-  std::uint64_t pgs_iterations = 0;      ///< PGS sweeps (velocity solve), summed
-  std::uint64_t toi_iterations = 0;      ///< conservative-advancement iterations of time_of_impact, summed
-  std::uint64_t toi_limited_steps = 0;   ///< steps shortened to land on a first contact
-  std::uint64_t resting_steps = 0;       ///< steps that held resting-contact forces
-  std::uint64_t resting_contacts = 0;    ///< resting contacts, summed over those steps
-  std::uint64_t restitution_capped = 0;  ///< impact islands whose restitution was lowered, summed
-  double max_penetration_m = 0.0;        ///< [m] deepest penetration met before a solve
-  double pgs_max_residual_m_s = 0.0;     ///< [m/s] largest PGS residual at the end of a solve
-  bool overflow = false;                 ///< a contact or candidate capacity was exceeded
-};
-
-/// Per-run scratch space: the Embree scene (one geometry per body, instanced) and the integrator buffers,
-/// sized once for body_capacity(model) bodies and reused every step.
+/// Per-run scratch space: the Embree scene (one geometry per body, instanced), the contact phase (one
+/// collision body per body) and the integrator buffers, sized once for body_capacity(model) bodies and
+/// reused every step.
 class Workspace {
  public:
   explicit Workspace(const Model& model);
@@ -51,13 +37,13 @@ class Workspace {
   CollisionCounters collisions;
   PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far
 
-  CollisionWorld& collision_world() { return *collision_world_; }
+  ContactPhase& contact_phase() { return *contact_phase_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
 
  private:
   std::unique_ptr<ShadowScene> shadow_scene_;
   std::unique_ptr<StageBuffers> stages_;
-  std::unique_ptr<CollisionWorld> collision_world_;
+  std::unique_ptr<ContactPhase> contact_phase_;
   std::unique_ptr<CollisionBuffers> collision_buffers_;
   std::size_t synced_bodies_ = 0;
 };
@@ -81,11 +67,13 @@ BodyLoads body_loads(const Model& model, const State& state, std::size_t index, 
 /// number). Returns whether any flag changed.
 bool update_shadowing(const Model& model, State& state, Workspace& workspace);
 
-/// Contacts between the living bodies at the start of a step (collision.hpp): finds them in a floating
-/// origin at the heaviest body and resolves them (PGS, restitution, stabilisation) over `dt_s`, changing
-/// velocities (and, with split impulse, poses) in `state`. Returns whether there were contacts.
-/// `last_stage_is_now`: the last step's last stage is the derivative at the state now (dopri5's first same
-/// as last, before the held contacts are released), and gives the touching bodies' accelerations.
+/// The contact phase's first step (ContactPhase::begin_step) for the living bodies at the start of a step,
+/// in a floating origin at the heaviest body: their contacts resolved over `dt_s` (PGS, restitution,
+/// stabilisation), changing velocities (and, with split impulse, poses) in `state`, and the resting
+/// contacts' forces held over the step (BodyState::contact_force_F_N and its moment and turn rate). Returns
+/// whether there were contacts. `last_stage_is_now`: the last step's last stage is the derivative at the
+/// state now (dopri5's first same as last, before the held contacts are released), and gives the touching
+/// bodies' accelerations.
 bool resolve_contacts(const Model& model, State& state, Workspace& workspace, double dt_s,
                       bool last_stage_is_now = false);
 

@@ -187,7 +187,10 @@ TEST(CollisionDynamics, RestingBoxSettlesAtTheSlopWithoutDriftOrEnergyGain) {
         const CollisionBody& b = stepper.bodies[1];
         max_ke = std::max(max_ke, kinetic_energy(b));
         if (k > 500) {
-          ASSERT_LT(b.v_BO_O_m_s.norm(), 1e-6) << "step " << k;
+          // Resting: held, nothing moves; with impulses alone each step's flight picks up g dt, which the
+          // next step's resolve takes away again (the velocity here is the one after the flight).
+          const Vec3 v_after_flight_m_s = held ? Vec3::Zero() : Vec3(stepper.gravity_m_s2 * dt);
+          ASSERT_LT((b.v_BO_O_m_s - v_after_flight_m_s).norm(), 1e-6) << "step " << k;
           ASSERT_LT((b.omega_B_rad_s).norm(), 1e-6) << "step " << k;
         }
       }

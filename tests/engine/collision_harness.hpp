@@ -1,9 +1,8 @@
 #pragma once
 // Test harness for the collision suites: meshes (capsule, plate, subdivided box) and a local-frame
-// rigid-body stepper in the order the engine uses: free flight (constant gravity, exact ballistic;
-// rotation at constant body rate, as advance_pose; under the held resting-contact wrench, integrated)
-// clipped at the time of impact -> contacts -> resolve (its projection paid against gravity) -> resting
-// forces held over the next flight.
+// rigid-body stepper that runs the engine's contact phase (engine/contact_phase.hpp: contacts, resolve,
+// resting forces, step limit) between free flights (constant gravity, exact ballistic; rotation at constant
+// body rate, as advance_pose; under the held resting-contact wrench, integrated).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include <vector>
 
 #include "engine/collision.hpp"
+#include "engine/contact_phase.hpp"
 #include "engine/primitives.hpp"
 
 namespace breakup::test {
@@ -150,26 +150,25 @@ inline std::uint64_t state_hash(const std::vector<CollisionBody>& bodies) {
   return hash;
 }
 
-/// The stepper. Counters accumulate over all steps.
+/// The stepper: the engine's contact phase (engine/contact_phase.hpp) with a free flight under constant
+/// gravity in place of the engine's integrator. A step of dt is flown in pieces: begin_step (contacts found,
+/// resolved, resting forces held), step_limit (the time of impact on the step-average motion), flight; until
+/// dt is used up. Counters accumulate over all steps.
 struct Stepper {
-  explicit Stepper(const ContactSettings& s) : world(s), hold_resting_contacts(s.hold_resting_contacts) {
-    contacts.reserve(s.max_contacts);
-  }
+  explicit Stepper(const ContactSettings& s) : phase(s) {}
 
-  engine::CollisionWorld world;
+  engine::ContactPhase phase;
+  engine::CollisionCounters counters;
   std::vector<CollisionBody> bodies;
-  std::vector<Contact> contacts;
+  std::vector<Contact> contacts;  ///< resolved by the last step's last begin_step that had contacts
   Vec3 gravity_m_s2 = Vec3::Zero();
-  int impacts = 0;  ///< ToI clips
+  int impacts = 0;  ///< flights shortened by a time of impact
   int resolves = 0;
   int max_pgs_iterations = 0;
   bool all_converged = true;
   int unconverged = 0;  ///< velocity solves that ended at the iteration cap
   bool overflow = false;
   double max_penetration_m = 0.0;
-  /// Hold the engine's resting-contact forces over each flight (ContactSettings::hold_resting_contacts, as
-  /// the engine's step does); false: impulses alone.
-  bool hold_resting_contacts = true;
   std::vector<engine::BodyWrench> held;  ///< per body, over the coming flight
   std::size_t resting_contacts = 0;      ///< resting contacts held, summed over the holds
   std::size_t near_reused = 0;  ///< tree walks of the queries served by near pairs (ToiResult, ContactReport)
@@ -177,15 +176,20 @@ struct Stepper {
   std::function<void(const std::vector<CollisionBody>& before, const std::vector<CollisionBody>& after)>
       on_resolve;
 
+  /// Adds a body; its bounding radius and reference length (the largest extent) from its mesh, as the
+  /// engine's BodyModel takes them.
   int add(const TriangleMesh& mesh, const CollisionBody& state) {
+    double radius_m = 0.0;
+    for (const Vec3& v : mesh.vertices_m) radius_m = std::max(radius_m, v.norm());
     bodies.push_back(state);
-    return world.add_body(mesh);
+    held.emplace_back();
+    return phase.add_body(mesh, nullptr, radius_m, engine::largest_extent_m(mesh));
   }
 
   void fly(double h) {
     for (std::size_t i = 0; i < bodies.size(); ++i) {
       CollisionBody& b = bodies[i];
-      if (i < held.size() && !(held[i].force_O_N.isZero(0.0) && held[i].moment_O_Nm.isZero(0.0))) {
+      if (!(held[i].force_O_N.isZero(0.0) && held[i].moment_O_Nm.isZero(0.0))) {
         fly_held(b, held[i], h);
         continue;
       }
@@ -198,8 +202,8 @@ struct Stepper {
     }
   }
 
-  /// Free flight under gravity and a held resting-contact wrench turning at its rate (BodyWrench), as the
-  /// engine's step holds it: r' = v, v' = g + F(t)/m, q' = q omega_B / 2, omega_B' = I^-1 M_B(t) (no
+  /// Free flight under gravity and a held resting-contact wrench turning at its rate (held_wrench_at), as the
+  /// engine's derivative holds it: r' = v, v' = g + F(t)/m, q' = q omega_B / 2, omega_B' = I^-1 M_B(t) (no
   /// gyroscopic term, as the free flight's constant body rate, so that the kinetic energy changes by the
   /// wrench's power alone). Sixteen classical RK4 steps of h/16.
   void fly_held(CollisionBody& b, const engine::BodyWrench& wrench, double h) {
@@ -209,16 +213,11 @@ struct Stepper {
       Vec3 dw;
       double power_W;  // of the wrench
     };
-    const double rate = wrench.turn_rate_O_rad_s.norm();
-    const auto turned = [&](const Vec3& x, double t) -> Vec3 {
-      if (rate * t == 0.0) return x;
-      return Eigen::AngleAxisd(rate * t, wrench.turn_rate_O_rad_s / rate) * x;
-    };
     const auto rates = [&](double t, const Vec3& v, const Eigen::Vector4d& q, const Vec3& w) {
       const Eigen::Quaterniond attitude(q(0), q(1), q(2), q(3));
       const Eigen::Quaterniond spin = attitude * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
-      const Vec3 force_O = turned(wrench.force_O_N, t);
-      const Vec3 moment_B = attitude.normalized().conjugate() * turned(wrench.moment_O_Nm, t);
+      const auto [force_O, moment_O] = engine::held_wrench_at(wrench, t);
+      const Vec3 moment_B = attitude.normalized().conjugate() * moment_O;
       return Rates{v, gravity_m_s2 + b.inverse_mass_1_kg * force_O,
                    0.5 * Eigen::Vector4d(spin.w(), spin.x(), spin.y(), spin.z()),
                    b.inverse_inertia_B * moment_B, force_O.dot(v) + moment_B.dot(w)};
@@ -247,49 +246,62 @@ struct Stepper {
     b.held.work_J += work_J;
   }
 
-  /// What accelerates the bodies besides their contacts: gravity, on the bodies of finite mass.
-  std::vector<engine::BodyAcceleration> accelerations() const {
+  /// What accelerates the bodies besides their contacts: gravity, on the bodies of finite mass, and the held
+  /// wrench at the start of the flight (as the engine's first stage has it).
+  std::vector<engine::BodyAcceleration> accelerations(bool with_held) const {
     std::vector<engine::BodyAcceleration> out(bodies.size());
     for (std::size_t i = 0; i < bodies.size(); ++i) {
-      if (bodies[i].inverse_mass_1_kg > 0.0) out[i].a_O_m_s2 = gravity_m_s2;
+      const CollisionBody& b = bodies[i];
+      if (b.inverse_mass_1_kg == 0.0) continue;
+      out[i].a_O_m_s2 = gravity_m_s2;
+      if (!with_held) continue;
+      out[i].a_O_m_s2 += b.inverse_mass_1_kg * held[i].force_O_N;
+      out[i].alpha_B_rad_s2 = b.inverse_inertia_B * (b.q_OB.conjugate() * held[i].moment_O_Nm);
     }
     return out;
   }
 
-  /// The engine's resting-contact forces for the coming step (CollisionWorld::resting_forces), under
-  /// gravity, on the contacts just resolved; none where there are none.
-  void hold(double dt) {
-    held.assign(bodies.size(), engine::BodyWrench{});
-    if (!hold_resting_contacts || contacts.empty()) return;
-    const engine::RestingReport report = world.resting_forces(bodies, contacts, accelerations(), dt, held);
-    resting_contacts += report.contacts;
-    for (std::size_t i = 0; i < bodies.size(); ++i)
-      bodies[i].held = engine::HeldWork{0.0, held[i].island_body, held[i].anchored};
-  }
-
+  /// One step of dt. A step may take many pieces (the step limit's min(l_ref) / v_rel: a 1 cm fragment at
+  /// 7 km/s flies 1.4 us pieces) but at most 64 impacts.
   void step(double dt) {
     double t = 0.0;
-    for (int substep = 0; substep < 64; ++substep) {
-      const auto toi = world.time_of_impact(bodies, dt - t);
-      fly(toi.time_s);
-      t += toi.time_s;
-      if (toi.body_a >= 0) ++impacts;
-      const auto found = world.find_contacts(bodies, contacts);
-      near_reused += static_cast<std::size_t>(toi.near_reused) + found.near_reused;
-      overflow = overflow || found.overflow;
-      if (!contacts.empty()) {
-        std::vector<CollisionBody> before;
-        if (on_resolve) before = bodies;
-        const auto solved = world.resolve(bodies, contacts, dt, accelerations());
+    contacts.clear();
+    for (int step_impacts = 0; step_impacts <= 64;) {
+      std::vector<CollisionBody> before;
+      if (on_resolve) before = bodies;
+      const std::vector<engine::BodyAcceleration> contact_free = accelerations(false);
+      // Over the piece it means to fly (the engine: the step it proposes): resting forces held over a
+      // longer horizon than they act pull an opening pair back only part of the way, and their work in
+      // the piece can exceed what its island can pay from its motion.
+      const double remaining_s = dt - t;
+      const engine::ContactStepReport report = phase.begin_step(
+          bodies, remaining_s,
+          [&](std::span<const std::uint8_t> touching, std::span<engine::BodyAcceleration> out) {
+            for (std::size_t i = 0; i < touching.size(); ++i) {
+              if (touching[i]) out[i] = contact_free[i];
+            }
+          },
+          held, counters);
+      near_reused += report.found.near_reused;
+      overflow = overflow || report.found.overflow;
+      if (report.resolved) {
+        contacts = phase.contacts();
         ++resolves;
-        max_pgs_iterations = std::max(max_pgs_iterations, solved.iterations);
-        all_converged = all_converged && solved.converged;
-        unconverged += solved.converged ? 0 : 1;
-        max_penetration_m = std::max(max_penetration_m, solved.max_penetration_m);
+        max_pgs_iterations = std::max(max_pgs_iterations, report.solved.iterations);
+        all_converged = all_converged && report.solved.converged;
+        unconverged += report.solved.converged ? 0 : 1;
+        max_penetration_m = std::max(max_penetration_m, report.solved.max_penetration_m);
+        resting_contacts += report.resting.contacts;
         if (on_resolve) on_resolve(before, bodies);
       }
-      hold(dt);
-      if (toi.body_a < 0) return;
+      const engine::StepLimit limit =
+          phase.step_limit(bodies, accelerations(true), remaining_s, 0.0, counters);
+      near_reused += static_cast<std::size_t>(limit.toi.near_reused);
+      overflow = overflow || limit.toi.overflow;
+      fly(limit.dt_s);
+      t += limit.dt_s;
+      if (limit.toi.body_a >= 0) ++impacts, ++step_impacts;
+      if (limit.dt_s >= remaining_s) return;
     }
     ADD_FAILURE() << "step needed more than 64 impacts";
   }
@@ -339,10 +351,13 @@ inline void expect_energy_never_increases(double e, double mu, bool gravity, std
     b.q_OB = Eigen::Quaterniond(next(), next(), next(), next()).normalized();
     stepper.add(sphere ? fragment_sphere : fragment_box, b);
   }
+  // Less the held resting wrench's work in the last flight (CollisionBody::held), which the next step's
+  // resolve takes from its island's motion: the energy as that resolve will leave it before its impulses.
+  // Work it cannot pay shows in the next step's check.
   const auto energy = [&] {
     double total = 0.0;
     for (const auto& b : stepper.bodies) {
-      total += kinetic_energy(b);
+      total += kinetic_energy(b) - b.held.work_J;
       if (b.inverse_mass_1_kg > 0.0) total += g * b.r_BO_O_m.z() / b.inverse_mass_1_kg;
     }
     return total;
@@ -367,7 +382,9 @@ inline void expect_energy_never_increases(double e, double mu, bool gravity, std
     const double heaviest_kg = 0.5;
     const double allowance =
         1e-9 * e0 + static_cast<double>(new_contacts) * heaviest_kg * g * settings.slop_m;
-    ASSERT_LE(now, previous + allowance) << "e " << e << " mu " << mu << " g " << g << " step " << step;
+    ASSERT_LE(now, previous + allowance)
+        << "e " << e << " mu " << mu << " g " << g << " step " << step << " gain " << now - previous
+        << " J, allowance " << allowance << " J, new contacts " << new_contacts;
     previous = now;
     previous_keys = keys;
   }

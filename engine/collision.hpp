@@ -7,8 +7,8 @@
 // depth and normal (from the closest points of the triangles, which never touch). Meshes may be open
 // (a zero-thickness wall is a single layer of triangles); contacts are two-sided.
 //
-// Protocol of one step (what the engine does): time_of_impact -> move both bodies to that time ->
-// find_contacts -> resolve; repeat until the step is used up. time_of_impact never lets the triangles
+// Protocol of one step (engine/contact_phase.hpp puts it together): find_contacts -> resolve ->
+// resting_forces -> time_of_impact -> move the bodies to that time; repeat until the step is used up. time_of_impact never lets the triangles
 // of two bodies meet before the contacts have been resolved, including a full pass through a thin wall
 // within one step and a fast rotation: it is conservative advancement with bounds on the closing speed of
 // every triangle pair, both in O and in the larger body's rotating frame (so that a capsule carried by a

@@ -24,20 +24,12 @@
 //   tau = tau_fm B with B = bridging_factor (physics.md §2.4).
 // - Heat flux regime: Kn <= knudsen_continuum_heat continuum, Kn >= knudsen_free_molecular free
 //   molecular, in between TITAN's nose-radius bridging of Stanton numbers St = q / (rho V^3 / 2)
-//   (physics.md §3.3): St = St_cont + (St_fm - St_cont) B_q(Kn, R_N). TITAN evaluates St_cont at the
-//   altitude where Kn = knudsen_continuum_heat and St_fm where Kn = knudsen_free_molecular. Here, without
-//   an atmosphere inversion, the same idea at the current temperature and speed: the hard-sphere mean free
-//   path is inversely proportional to density, so St_cont is evaluated with the density (and pressure)
-//   scaled by Kn / knudsen_continuum_heat and St_fm with the density scaled by Kn / knudsen_free_molecular.
-//   St_fm is independent of density at fixed T and V, so only the continuum end point moves. The two
-//   readings differ by the temperature (and composition) change between the altitudes.
-// - B_q(Kn, R): for each of the four FOSTRAD calibration radii a monotone PCHIP curve (Fritsch-Carlson
-//   monotonicity with the Fritsch-Butland harmonic-mean slopes and the shape-preserving three-point end
-//   slopes, as MATLAB's and scipy's pchip) through the (log10 Kn, value) knots, Kn clamped to the knot
-//   range (every table ends flat, so this equals extrapolation), clipped to [0, 1]; then a PCHIP across the
-//   four radii (in R, clamped to [0.0875, 5.3] m). The knots span five decades at roughly even log spacing,
-//   so log10 Kn gives each cubic piece a comparable share of the curve; a PCHIP in Kn itself differs by at
-//   most 0.022 in B_q on these tables (scipy 1.10 comparison).
+//   (physics.md §3.3): St = St_cont + (St_fm - St_cont) B_q(Kn, R_N), St_cont evaluated with the density
+//   (and pressure) scaled by Kn / knudsen_continuum_heat and St_fm with the density scaled by
+//   Kn / knudsen_free_molecular, at the current temperature and speed (why: docs/physics-notes.md §2).
+// - B_q(Kn, R): a monotone PCHIP in log10 Kn per FOSTRAD calibration radius, Kn clamped to the knot range,
+//   clipped to [0, 1], then a PCHIP across the four radii, R clamped to [0.0875, 5.3] m (the slopes and
+//   why log10 Kn: docs/physics-notes.md §2).
 // - The stagnation heat flux reported is the same bridged expression at sin(theta) = 1, so it equals the
 //   value of a panel facing the flow.
 #include <cstdint>

@@ -3,11 +3,11 @@
 // plus the gas properties derived from temperature, density and composition (reference physics.md §1).
 //
 // USSA-76 (physics.md §1.1-1.2):
-// - Below 86 km geometric: the exact layer equations in geopotential altitude H = r0 z/(r0 + z). They give
-// the
-//   molecular-scale temperature T_M and the pressure; rho = p M0/(R* T_M) exactly. The kinetic temperature is
-//   T = T_M (M/M0) with M/M0 = 1 below 80 km and the standard's Table 8 (0.5 km steps in geometric altitude,
-//   0.999579 at 86 km) interpolated linearly in 80-86 km. Below 0 km the first layer is continued.
+// - Below 86 km geometric: the exact layer equations in geopotential altitude H = r0 z/(r0 + z). They
+//   give the molecular-scale temperature T_M and the pressure; rho = p M0/(R* T_M) exactly. The kinetic
+//   temperature is T = T_M (M/M0) with M/M0 = 1 below 80 km and the standard's Table 8 (0.5 km steps in
+//   geometric altitude, 0.999579 at 86 km) interpolated linearly in 80-86 km. Below 0 km the first layer
+//   is continued.
 // - Above 86 km: T from the four pieces of §1.2; density by log-linear interpolation in geometric altitude
 //   through the standard's printed Table I densities; mean molar mass and gamma from the Table VIII species
 //   (M = sum n_i M_i / sum n_i; gamma mole-weighted, 7/5 for N2 and O2, 5/3 for O, Ar, He, H), interpolated

@@ -407,10 +407,10 @@ bool traverse_near(NearPairs& near, const Shape& sa, const Shape& sb, const Rela
             for (std::int32_t j = nb.first; j < nb.first + nb.count; ++j) {
               const auto [ta, normal_a, tb, normal_b] = posed_pair(sa, posed_b, i, j);
               // The edge axes reject far pairs here, once per rebuild; the contact search then goes from
-              // the plane gap straight to the exact distance (nominal ATV-3 run 4 % faster). The time of
-              // impact's lists, rebuilt at nearly every call while a body moves about (capsule in bay),
-              // test them only where the face planes do not separate the pair (flush faces): elsewhere
-              // they cost more than they save (bay case: collision time 0.063 -> 0.051 s per run).
+              // the plane gap straight to the exact distance. The time of impact's lists, rebuilt at
+              // nearly every call while a body moves about (capsule in bay), test them only where the
+              // face planes do not separate the pair (flush faces): elsewhere they cost more than they
+              // save (docs/physics-notes.md §1; costs: tests/benchmarks/results/multibody_bench.csv).
               const double gap_m = plane_gap(ta, normal_a, tb, normal_b);
               if (gap_m > band_m) continue;
               if ((edge_axes_everywhere || gap_m == 0.0) &&
@@ -499,8 +499,8 @@ bool reuse_searched_pairs(std::span<const SearchedPair> pairs,
   const auto searched =
       std::find_if(pairs.begin(), pairs.end(), [&](const SearchedPair& p) { return p.a == a && p.b == b; });
   if (searched == pairs.end()) return false;
-  // |dR|_F, not point_drift_m's |dR|_2: the tighter bound reuses more often, but the nominal ATV-3 run then
-  // took 11,570 steps and 20.0 s instead of 10,505 and 17.3 s (back to back, 2026-12-20).
+  // |dR|_F, not point_drift_m's |dR|_2: the tighter bound reuses more often, but it put the nominal ATV-3
+  // run on a path with more steps and more time (tests/benchmarks/results/atv3_nominal.csv).
   const double drift_m = (pose_now.translation - searched->pose.translation).norm() +
                          (pose_now.rotation - searched->pose.rotation).norm() * sb.bounding_radius_m +
                          meeting_distance_m(sa);

@@ -30,7 +30,7 @@
 // component in (-1e-18, 0) gets a reciprocal of the wrong sign. Its rtcOccluded1M stream traversal let
 // such rays through a closed box (normals perpendicular to the flow, rotated by a pose with 1e-20
 // rounding entries: issue 3 §2). Components below 1e-18 in magnitude are passed as +0, which Embree
-// treats as the +1e-18 it would use anyway, now with a consistent sign: with that, the streams block
+// treats as the +1e-18 it would use anyway, with a consistent sign: with that, the streams block
 // those rays too, and the packets block them with or without it (shadow_test
 // ClosedBoxBlocksEveryRayFromInside, TinyDirectionComponentsDoNotLeak).
 //

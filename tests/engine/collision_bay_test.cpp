@@ -70,8 +70,8 @@ TEST(CollisionBay, CapsuleNeverEscapesAClosedBayOverOneHundredThousandSteps) {
   run_capsule_in_bay(Vec3::Zero(), false);
 }
 
-// One bounce in ~1,500 used to meet ghost contacts of the wall's internal diagonal edge (5 points within
-// 0.5 mm, normals up to 37 deg apart) that PGS needed 3,000 sweeps for; they are dropped now (collision.cpp).
+// About one bounce in 1,500 meets ghost contacts of the wall's internal diagonal edge (5 points within
+// 0.5 mm, normals up to 37 deg apart) that PGS would need 3,000 sweeps for; collision.cpp drops them.
 TEST(CollisionBay, CapsuleKeepsItsEnergyOverOneHundredThousandSteps) {
   run_capsule_in_bay(Vec3::Zero(), true);
 }

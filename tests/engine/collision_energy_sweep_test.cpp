@@ -11,8 +11,8 @@ namespace {
 
 class ClosedBoxEnergySweep : public ::testing::TestWithParam<std::uint64_t> {};
 
-// At seed 5, e = 0, mu = 0 without gravity one velocity solve ends at the 1,000-sweep cap (measured
-// 2026-12-21), so convergence is recorded here (a test property per case), not asserted.
+// At seed 5, e = 0, mu = 0 without gravity one velocity solve ends at the 1,000-sweep cap, so
+// convergence is recorded here (a test property per case), not asserted.
 TEST_P(ClosedBoxEnergySweep, EnergyNeverIncreasesForFragmentsInAClosedBox) {
   expect_closed_box_cases(GetParam(), false);
 }

@@ -398,8 +398,8 @@ TEST(CollisionSolver, UnconvergedFrictionalImpactsNeverGainEnergy) {
     capped += report.restitution_capped;
     EXPECT_LE(kinetic_energy(bodies), ke0 * (1 + 1e-12)) << "problem " << problem;
   }
-  // The path under test ran: 9 of the 400 islands were capped; without the cap those 9 gained up to 11 % of
-  // their kinetic energy (8.09 J from 7.55 J).
+  // The path under test runs: 9 of the 400 islands are capped; without the cap those 9 would gain up to
+  // 11 % of their kinetic energy (8.09 J from 7.55 J).
   EXPECT_GE(capped, 5);
   EXPECT_EQ(solves, 400);
 }

@@ -226,9 +226,9 @@ TEST(CollisionToi, FrameDriftBoundsTheAccelerationSeenFromTheFrameBody) {
 // along x): seen from the box, its centre c(t) = Rz(-omega t) (x_c, omega x_c t) accelerates at
 // x_c omega^2 sqrt(1 + (omega t)^2), its centripetal acceleration at first; the Coriolis and centrifugal
 // terms of the rotating frame partly cancel. The bound stays within 25 % of that over a 50 ms advance
-// (1.20 times): a capsule resting on a tumbling bay's wall, between two steps. Bounded term by term
-// (2 omega |v| + omega^2 |c|), as before this test, it was 3.05 times, and the capsule-in-bay benchmark's
-// advances took 3-4 iterations and up to 360 exact distances per resting step instead of 2-3 and 200.
+// (1.20 times): a capsule resting on a tumbling bay's wall, between two steps. The term-by-term bound
+// (2 omega |v| + omega^2 |c|) alone is 3.05 times (docs/physics-notes.md §1; what it costs the
+// capsule-in-bay benchmark: tests/benchmarks/results/multibody_bench.csv).
 TEST(CollisionToi, FrameDriftIsTightForABodyRidingAlongWithTheFrameBody) {
   const double omega_rad_s = 1.0;
   const double centre_x_m = 0.897;

@@ -209,9 +209,9 @@ TEST(MultibodyRestingContact, HeldForcesAddNoEnergyToACapsuleTumbledInAClosedBox
   // the density scaled by 1e-9 (no load): contacts are the only forces between the two, so their kinetic
   // energy about the common centre of mass can only fall (e < 1) or stay (e = 1; 4e-6 measured, the
   // speculative and split-impulse rounding). The ball rides on the walls, pressed outwards, and most steps
-  // hold resting contacts. A held force that supplied the centripetal acceleration did work: at e = 0 the
-  // energy rose 3.6-fold in 200 s (by 10 % in these 40 s) before the velocity terms were kept from
-  // adding force.
+  // hold resting contacts. A held force that supplied the centripetal acceleration would do work: were the
+  // velocity terms allowed to add force, the energy at e = 0 would rise 3.6-fold in 200 s (by 10 % in
+  // these 40 s).
   constexpr double deg = 3.14159265358979323846 / 180.0;
   for (const double restitution : {1.0, 0.0}) {
     CaseSpec spec;

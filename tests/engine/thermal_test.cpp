@@ -141,15 +141,15 @@ TEST(ThermalFlight, MeltOnsetInsideOneLongStepIsLocatedNotIntegratedThrough) {
   // "non-finite state"). A body reaching its melt temperature inside a step switches from dm/dt = 0 to
   // dm/dt = -Q/L between dopri5 stages; stage 5 weights the third stage's rates by a_42 = 64448/6561 = 9.8,
   // so a long step drives that stage's mass below zero and the rates overflow. Such a trial step must be
-  // rejected like any failed error test (a NaN error norm used to pass it: the 20,000 K case demised 10 %
-  // late), and the onset must be located so that no step integrates across the switch (the 4000 K case
-  // was 3.9e-6 late without it). Oracle: heating from T0 to T_melt takes t_h = integral m0 cp(T) / Q(T) dT
-  // (Simpson, 2000 intervals), Q(T) = eps sigma (T_sink^4 - T^4) A with eps clamped at 0.16, then melting
-  // takes t_m = (1 - kDemiseMassFraction) m0 L / Q(T_melt) (physics.md §3.5). The radiative sink is the heat
-  // source: on a 5 cm sphere Q = 73 kW at 4000 K (t_h = 22 ms, t_m = 6.9 s) and 46 MW at 20,000 K (t_m = 11
-  // ms), so the 2 s first step (engine.dt_s) straddles the onset; the aerodynamic heat at 600 km with the
-  // density scaled by 1e-6 is below 1e-9 of Q. Tolerance 1e-8: the onset is located to 1e-6 K (at most 2e-8 s
-  // of heating), the demise to 1e-9 of m0.
+  // rejected like any failed error test (were a NaN error norm to pass, the 20,000 K case would demise
+  // 10 % late), and the onset must be located so that no step integrates across the switch (without that
+  // the 4000 K case demises 3.9e-6 late). Oracle: heating from T0 to T_melt takes t_h = integral m0 cp(T) /
+  // Q(T) dT (Simpson, 2000 intervals), Q(T) = eps sigma (T_sink^4 - T^4) A with eps clamped at 0.16, then
+  // melting takes t_m = (1 - kDemiseMassFraction) m0 L / Q(T_melt) (physics.md §3.5). The radiative sink is
+  // the heat source: on a 5 cm sphere Q = 73 kW at 4000 K (t_h = 22 ms, t_m = 6.9 s) and 46 MW at 20,000 K
+  // (t_m = 11 ms), so the 2 s first step (engine.dt_s) straddles the onset; the aerodynamic heat at 600 km
+  // with the density scaled by 1e-6 is below 1e-9 of Q. Tolerance 1e-8: the onset is located to 1e-6 K (at
+  // most 2e-8 s of heating), the demise to 1e-9 of m0.
   for (const double T_sink : {4000.0, 20000.0}) {
     SCOPED_TRACE("sink " + std::to_string(T_sink) + " K");
     const double T_melt = aluminium().melt_temperature_K, T0 = T_melt - 1.0;

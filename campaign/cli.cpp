@@ -1,5 +1,6 @@
 // The `breakup` command line: a table of subcommands, each with its own --help (Boost.program_options).
 #include <linux/magic.h>
+#include <signal.h>
 #include <sys/statfs.h>
 #include <unistd.h>
 
@@ -152,11 +153,15 @@ std::string shown(double value) {
   return std::string(text, result.ptr);
 }
 
-bool is_storage_failure(const std::string& text) {
+std::string storage_reason(const std::string& text) {
   for (const char* reason : {"No space left on device", "Disk quota exceeded", "Input/output error",
                              "File too large", "Read-only file system"})
-    if (text.find(reason) != std::string::npos) return true;
-  return false;
+    if (text.find(reason) != std::string::npos) return reason;
+  return {};
+}
+
+bool is_storage_failure(const std::string& text) {
+  return !storage_reason(text).empty();
 }
 
 std::string filesystem_message(const fs::filesystem_error& error) {
@@ -176,6 +181,9 @@ std::string version() {
 }
 
 int main(int argc, char** argv) {
+  // A file-size limit (RLIMIT_FSIZE) then fails the write with EFBIG, which is reported, instead of killing
+  // the process with SIGXFSZ. Inherited by the workers.
+  ::signal(SIGXFSZ, SIG_IGN);
   if (argc < 2) {
     print_usage(std::cerr);
     return kExitBadInput;
@@ -209,8 +217,14 @@ int main(int argc, char** argv) {
     std::cerr << "error: " << filesystem_message(error) << "\n";
     return kExitStorage;
   } catch (const io::H5Error& error) {
+    // A refused write is one line (the library's stack repeats the reason a dozen times); bad input in full.
+    const std::string storage = storage_reason(error.what());
+    if (!storage.empty()) {
+      std::cerr << "error: " << error.file << ": the storage refused a write: " << storage << "\n";
+      return kExitStorage;
+    }
     std::cerr << "error: " << error.what() << "\n";
-    return is_storage_failure(error.what()) ? kExitStorage : kExitBadInput;
+    return kExitBadInput;
   } catch (const std::bad_alloc&) {
     std::cerr << "error: breakup " << name << ": out of memory\n";
     return kExitOutOfMemory;

@@ -39,6 +39,9 @@ std::string shown(double value);
 /// error, a file-size limit or a read-only file system.
 bool is_storage_failure(const std::string& text);
 
+/// Which of those reasons `text` names ("No space left on device", ...), empty when none.
+std::string storage_reason(const std::string& text);
+
 /// "PATH: what failed: reason" of a file-system error (libstdc++'s what() without its prefix).
 std::string filesystem_message(const std::filesystem::filesystem_error& error);
 

@@ -216,8 +216,9 @@ int command_campaign(const std::vector<std::string>& args) {
     PlanOptions plan;
     if (!shard.empty()) plan.shard = parse_shard(shard);
     const io::CampaignPaths paths = paths_of(output);
-    plan_directory(source, paths, plan);
-    return run_campaign_directory(paths, settings, backend);
+    std::unique_ptr<DirectoryLock> lock;
+    plan_directory(source, paths, plan, &lock);
+    return run_campaign_directory(paths, settings, backend, std::move(lock));
   });
 }
 
@@ -245,8 +246,9 @@ int command_resume(const std::vector<std::string>& args) {
     const io::CampaignManifest manifest = io::read_manifest(paths);
     if (!new_directory.empty()) {
       const io::CampaignPaths fresh = paths_of(new_directory);
-      plan_directory(manifest.campaign_file, fresh);
-      return run_campaign_directory(fresh, settings, backend);
+      std::unique_ptr<DirectoryLock> lock;
+      plan_directory(manifest.campaign_file, fresh, {}, &lock);
+      return run_campaign_directory(fresh, settings, backend, std::move(lock));
     }
     return run_campaign_directory(paths, settings, backend);
   });
@@ -283,7 +285,13 @@ int command_status(const std::vector<std::string>& args) {
       deepest.emplace(*k, summary->deepest);
   }
   const std::map<std::uint64_t, io::FailureHistory> failures = io::read_failures(paths.journal());
-  std::string state = "planned", rate, eta, pid;
+  // Without progress.json no driver ran here (a plan, or a merge that gathered shards): say what the run
+  // files say.
+  std::string state = files == 0 ? "planned"
+                      : files - invalid == set.size()
+                          ? "merged: every run has a valid run file (no driver ran here)"
+                          : "merged: some runs have no valid run file (no driver ran here)";
+  std::string rate, eta, pid;
   if (fs::exists(paths.progress())) {
     const std::string json = io::read_text_file(paths.progress());
     state = progress_field(json, "state");
@@ -334,32 +342,50 @@ int command_merge(const std::vector<std::string>& args) {
   po::variables_map values;
   if (!parse_options("merge", "DIR [SHARD_DIR ...]", options, positional, args, values)) return kExitOk;
   const io::CampaignPaths paths = paths_of(directory);
+  std::unique_ptr<DirectoryLock> lock;
   if (!shards.empty()) {
-    const io::CampaignPaths first_shard = paths_of(shards.front());
-    const io::CampaignManifest shard_manifest = io::read_manifest(first_shard);
-    if (!fs::exists(paths.manifest())) {
-      io::CampaignManifest whole = shard_manifest;
+    // Every shard is checked before anything is written: a refusal leaves DIR as it was.
+    std::vector<io::CampaignPaths> shard_paths;
+    std::vector<io::CampaignManifest> shard_manifests;
+    for (const std::string& shard : shards) {
+      shard_paths.push_back(paths_of(shard));
+      shard_manifests.push_back(io::read_manifest(shard_paths.back()));
+    }
+    const bool planned = fs::exists(paths.manifest());
+    const io::CampaignManifest reference = planned ? io::read_manifest(paths) : shard_manifests.front();
+    const std::string reference_name = planned ? paths.root.string() : shard_paths.front().root.string();
+    for (std::size_t i = 0; i < shards.size(); ++i) {
+      const io::CampaignManifest& other = shard_manifests[i];
+      if (other.campaign_sha256 != reference.campaign_sha256 || other.case_sha256 != reference.case_sha256 ||
+          other.run_count != reference.run_count)
+        throw UsageError(shards[i] + ": a shard of another campaign than " + reference_name +
+                         " (campaign SHA-256 " + other.campaign_sha256.substr(0, 12) + "... against " +
+                         reference.campaign_sha256.substr(0, 12) +
+                         "..., N = " + std::to_string(other.run_count) + " against " +
+                         std::to_string(reference.run_count) + "); nothing was written");
+    }
+    check_writable_destination(paths.root);
+    if (!planned) {
+      io::CampaignManifest whole = shard_manifests.front();
       whole.first_run = 0;
       whole.end_run = whole.run_count;
       whole.only_runs.clear();
       fs::create_directories(paths.runs());
-      fs::copy_file(first_shard.campaign_copy(), paths.campaign_copy(), fs::copy_options::overwrite_existing);
-      fs::copy_file(first_shard.case_copy(), paths.case_copy(), fs::copy_options::overwrite_existing);
+      lock = std::make_unique<DirectoryLock>(paths);
+      fs::copy_file(shard_paths.front().campaign_copy(), paths.campaign_copy(),
+                    fs::copy_options::overwrite_existing);
+      fs::copy_file(shard_paths.front().case_copy(), paths.case_copy(), fs::copy_options::overwrite_existing);
       io::write_manifest(paths, whole);
+    } else {
+      lock = std::make_unique<DirectoryLock>(paths);
     }
-    const io::CampaignManifest manifest = io::read_manifest(paths);
     std::string journal_lines;
-    for (const std::string& shard : shards) {
-      const io::CampaignPaths shard_paths = paths_of(shard);
-      const io::CampaignManifest other = io::read_manifest(shard_paths);
-      if (other.campaign_sha256 != manifest.campaign_sha256 || other.case_sha256 != manifest.case_sha256 ||
-          other.run_count != manifest.run_count)
-        throw UsageError(shard + ": a shard of another campaign than " + paths.root.string());
-      const RunSet set(other);
+    for (std::size_t i = 0; i < shards.size(); ++i) {
+      const RunSet set(shard_manifests[i]);
       for (std::optional<std::uint64_t> k = set.first_at_or_after(0); k; k = set.first_at_or_after(*k + 1))
-        if (fs::exists(shard_paths.run_file(*k)) && !fs::exists(paths.run_file(*k)))
-          fs::copy_file(shard_paths.run_file(*k), paths.run_file(*k));
-      if (fs::exists(shard_paths.journal())) journal_lines += io::read_text_file(shard_paths.journal());
+        if (fs::exists(shard_paths[i].run_file(*k)) && !fs::exists(paths.run_file(*k)))
+          fs::copy_file(shard_paths[i].run_file(*k), paths.run_file(*k));
+      if (fs::exists(shard_paths[i].journal())) journal_lines += io::read_text_file(shard_paths[i].journal());
     }
     io::write_text_atomically(paths.journal(), journal_lines);
   }
@@ -428,8 +454,9 @@ int command_rerun(const std::vector<std::string>& args) {
     plan.only_runs = parse_run_list(runs);
     plan.run_count = manifest.run_count;  // extended runs are part of the campaign
     const io::CampaignPaths fresh = paths_of(output);
-    plan_directory(manifest.campaign_file, fresh, plan);
-    return run_campaign_directory(fresh, settings, backend);
+    std::unique_ptr<DirectoryLock> lock;
+    plan_directory(manifest.campaign_file, fresh, plan, &lock);
+    return run_campaign_directory(fresh, settings, backend, std::move(lock));
   });
 }
 

@@ -9,10 +9,12 @@
 //   oom          reserve memory until the address-space limit refuses (exit 3)
 //   die_writing  start the run file's temporary, then SIGKILL itself before the rename
 //   slow         sleep 250 ms, then run normally (gives the kill tests a window independent of machine speed)
+//   enospc       the run file's write fails with ENOSPC at the I/O seam (a full disk, without needing one)
 #include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -119,6 +121,9 @@ int run_worker(const fs::path& directory, std::uint64_t run_id, int attempt) {
   metadata.code_version = version();
   metadata.campaign_seed = spec.seed;
   metadata.run_id = static_cast<std::int64_t>(run_id);
+  if (fault == "enospc")
+    throw fs::filesystem_error("write", paths.run_file(run_id),
+                               std::make_error_code(std::errc::no_space_on_device));
   io::write_run_file(paths.run_file(run_id), record, metadata);
   return record.status == engine::RunStatus::completed ? kWorkerCompleted : kWorkerSimulationFailed;
 }
@@ -143,6 +148,24 @@ int command_worker(const std::vector<std::string>& args) {
   } catch (const std::bad_alloc&) {
     std::cerr << "error: run " << run_id << ": out of memory\n";
     return kWorkerOutOfMemory;
+  } catch (const fs::filesystem_error& error) {
+    // A full disk, a quota, an I/O error, a file-size limit: the campaign stops, the attempt does not count.
+    // Anything else of the file system is retried like a crash.
+    const int code = error.code().value();
+    const bool storage =
+        error.code().category() == std::generic_category() ||
+                error.code().category() == std::system_category()
+            ? code == ENOSPC || code == EDQUOT || code == EIO || code == EFBIG || code == EROFS
+            : false;
+    std::cerr << "error: run " << run_id << ": " << filesystem_message(error) << "\n";
+    return storage ? kWorkerStorageFailed : kExitInternal;
+  } catch (const io::H5Error& error) {
+    const std::string storage = storage_reason(error.what());
+    std::cerr << "error: run " << run_id << ": "
+              << (storage.empty() ? std::string(error.what())
+                                  : error.file + ": the storage refused a write: " + storage)
+              << "\n";
+    return storage.empty() ? kExitInternal : kWorkerStorageFailed;
   }
 }
 

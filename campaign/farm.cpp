@@ -233,6 +233,21 @@ void Dispatcher::ended(const Attempt& attempt, const AttemptEnd& end) {
   } else if (end.code == kWorkerOutOfMemory) {
     outcome = io::RunOutcome::out_of_memory;
     message = "worker ran out of its memory limit";
+  } else if (end.code == kWorkerStorageFailed) {
+    // Not the run's fault: no attempt counted, nothing more dispatched; the run goes again on resume.
+    storage_failed_ = true;
+    if (stop_reason_.empty()) {
+      std::string last = last_line_of(log);
+      if (last.rfind("error: ", 0) == 0) last.erase(0, 7);
+      stop_reason_ = "run " + std::to_string(attempt.run_id) + ": the storage refused a write (" + last + ")";
+    }
+    remove_run_temporaries(attempt.run_id);
+    try {
+      journal_.note("stopped: " + stop_reason_ + " (attempt not counted)");
+    } catch (const std::exception&) {
+      // the journal is on the same full disk: the message goes to the terminal only
+    }
+    return;
   } else if (end.code == kWorkerBadInput) {
     aborted_ = true;
     stop_reason_ = "run " + std::to_string(attempt.run_id) + ": bad input: " + last_line_of(log);
@@ -254,9 +269,7 @@ void Dispatcher::ended(const Attempt& attempt, const AttemptEnd& end) {
     return;
   }
   // A worker killed while writing leaves its hidden temporary: it never counts, and it goes now.
-  const std::string temporary_prefix = "." + paths_.run_file(attempt.run_id).filename().string() + ".tmp";
-  for (const auto& entry : fs::directory_iterator(paths_.runs()))
-    if (entry.path().filename().string().rfind(temporary_prefix, 0) == 0) fs::remove(entry.path());
+  remove_run_temporaries(attempt.run_id);
   io::FailureHistory& history = failures_[attempt.run_id];
   ++history.attempts;
   history.last = outcome;
@@ -267,6 +280,13 @@ void Dispatcher::ended(const Attempt& attempt, const AttemptEnd& end) {
   } else {
     record_final(true);
   }
+}
+
+void Dispatcher::remove_run_temporaries(std::uint64_t run_id) const {
+  const std::string temporary_prefix = "." + paths_.run_file(run_id).filename().string() + ".tmp";
+  std::error_code ignored;
+  for (const auto& entry : fs::directory_iterator(paths_.runs(), ignored))
+    if (entry.path().filename().string().rfind(temporary_prefix, 0) == 0) fs::remove(entry.path(), ignored);
 }
 
 void Dispatcher::request_stop(const std::string& reason) {
@@ -316,12 +336,14 @@ void Dispatcher::write_progress(const std::string& state) const {
        << ",\n  \"eta_s\": " << c.eta_s << ",\n  \"driver_pid\": " << ::getpid()
        << ",\n  \"driver_cpu_s\": " << cpu_s << ",\n  \"driver_max_rss_kb\": " << usage.ru_maxrss
        << ",\n  \"updated_unix_s\": " << std::time(nullptr) << "\n}\n";
-  const fs::path temporary = paths_.root / ".progress.json.tmp";
-  {
-    std::ofstream stream(temporary, std::ios::trunc);
-    stream << text.str();
+  // Whole or not at all: a full disk keeps the last complete progress.json (it was left empty).
+  try {
+    io::write_text_atomically(paths_.progress(), text.str());
+  } catch (const std::exception& error) {
+    if (!progress_write_failed_)
+      std::fprintf(stderr, "warning: %s not updated: %s\n", paths_.progress().c_str(), error.what());
+    progress_write_failed_ = true;
   }
-  fs::rename(temporary, paths_.progress());
 }
 
 void Dispatcher::print_progress_line() const {
@@ -409,7 +431,7 @@ void LocalBackend::reap(Dispatcher& dispatcher) {
     const Attempt attempt = slot->attempt;
     slot.reset();
     dispatcher.ended(attempt, end);
-    if (dispatcher.aborted()) kill_all(true);
+    if (dispatcher.aborted() || dispatcher.storage_failed()) kill_all(true);
   }
 }
 
@@ -515,6 +537,10 @@ std::uint64_t default_memory_limit(std::size_t workers) {
 
 long spawn_worker(const fs::path& executable, const fs::path& directory, const Attempt& attempt,
                   const fs::path& log, std::uint64_t memory_limit_bytes) {
+  // An attempt that did not count (stopped, storage refused) runs again under its number: Boost.Process
+  // opens the log without truncating, so the old text goes first.
+  std::error_code ignored;
+  fs::remove(log, ignored);
   WorkerProcessSetup setup;
   setup.memory_limit_bytes = memory_limit_bytes;
   setup.driver = ::getpid();
@@ -578,30 +604,32 @@ void remove_temporaries(const io::CampaignPaths& paths) {
   }
 }
 
-namespace {
+namespace {}  // namespace
 
-/// An exclusive lock on DIR/.lock for the life of the driver: one driver per directory.
-class DirectoryLock {
- public:
-  explicit DirectoryLock(const io::CampaignPaths& paths) {
-    fd_ = ::open(paths.lock().c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    if (fd_ < 0 || ::flock(fd_, LOCK_EX | LOCK_NB) != 0)
-      throw UsageError(paths.root.string() + ": another breakup driver is running in this directory");
+DirectoryLock::DirectoryLock(const io::CampaignPaths& paths) {
+  fd_ = ::open(paths.lock().c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw fs::filesystem_error("open", paths.lock(), std::error_code(errno, std::generic_category()));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw UsageError(
+        paths.root.string() +
+        ": another breakup driver holds this directory (DIR/.lock); wait for it, or see `breakup "
+        "status " +
+        paths.root.string() + "`");
   }
-  ~DirectoryLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  DirectoryLock(const DirectoryLock&) = delete;
-  DirectoryLock& operator=(const DirectoryLock&) = delete;
+}
 
- private:
-  int fd_ = -1;
-};
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
 
-}  // namespace
+namespace {}  // namespace
 
-int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& requested, Backend& backend) {
-  const DirectoryLock lock(paths);
+int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& requested, Backend& backend,
+                           std::unique_ptr<DirectoryLock> lock) {
+  if (!lock) lock = std::make_unique<DirectoryLock>(paths);
   const io::CampaignManifest manifest = io::read_manifest(paths);
   verify_sources(paths, manifest);
   const io::CampaignSpec spec = io::load_campaign(manifest.campaign_file);
@@ -615,20 +643,41 @@ int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& r
   const std::uint64_t to_do = dispatcher.scan();
   dispatcher.write_progress("running");
   if (to_do > 0) backend.run(dispatcher);
-  const std::string state = dispatcher.aborted()       ? "aborted"
-                            : dispatcher.interrupted() ? "interrupted"
-                            : dispatcher.halted()      ? "halted"
-                                                       : "finished";
+  const std::string state = dispatcher.aborted()          ? "aborted"
+                            : dispatcher.storage_failed() ? "stopped_storage"
+                            : dispatcher.interrupted()    ? "interrupted"
+                            : dispatcher.halted()         ? "halted"
+                                                          : "finished";
   dispatcher.write_progress(state);
   if (::isatty(STDERR_FILENO) != 0) std::fputc('\n', stderr);
-  io::merge_campaign(paths, version());
   const ProgressCounts counts = dispatcher.counts();
+  try {
+    io::merge_campaign(paths, version());
+  } catch (const std::exception& error) {
+    // The merge writes a temporary and renames it: the previous campaign.h5 stays whole.
+    if (!is_storage_failure(error.what()) && dynamic_cast<const fs::filesystem_error*>(&error) == nullptr)
+      throw;
+    std::fprintf(
+        stderr,
+        "error: %s not rebuilt, the previous one is kept (%s); %llu of %llu runs have ended: free space "
+        "and run `breakup resume %s`\n",
+        paths.store().c_str(), error.what(), static_cast<unsigned long long>(counts.ended),
+        static_cast<unsigned long long>(counts.total), paths.root.c_str());
+    return kExitStorage;
+  }
   std::printf("campaign %s: %llu of %llu runs ended, %llu completed, %llu failed; %s written\n",
               paths.root.c_str(), static_cast<unsigned long long>(counts.ended),
               static_cast<unsigned long long>(counts.total),
               static_cast<unsigned long long>(counts.completed),
               static_cast<unsigned long long>(counts.failed), paths.store().c_str());
   std::fflush(stdout);
+  if (dispatcher.storage_failed()) {
+    std::fprintf(
+        stderr,
+        "error: campaign stopped: %s; no attempt was counted: free space and run `breakup resume %s`\n",
+        dispatcher.stop_reason().c_str(), paths.root.c_str());
+    return kExitStorage;
+  }
   if (dispatcher.aborted()) {
     std::fprintf(stderr, "error: campaign aborted: %s\n", dispatcher.stop_reason().c_str());
     return kExitBadInput;

@@ -23,6 +23,9 @@ inline constexpr int kWorkerCompleted = 0;         ///< run file committed, stat
 inline constexpr int kWorkerSimulationFailed = 1;  ///< run file committed with a failure status: not retried
 inline constexpr int kWorkerBadInput = 2;          ///< configuration error: the campaign stops
 inline constexpr int kWorkerOutOfMemory = 3;       ///< allocation failed under the memory limit: retried
+/// The storage refused a write (full disk, quota, I/O error, file-size limit): the campaign stops dispatching
+/// and the attempt does not count (campaign/cli_common.hpp kExitStorage).
+inline constexpr int kWorkerStorageFailed = 4;
 /// Exit code of an interrupted campaign command (SIGINT/SIGTERM): the directory is resumable.
 inline constexpr int kExitInterrupted = 130;
 
@@ -97,7 +100,7 @@ class Dispatcher {
 
   /// SIGINT/SIGTERM: no new attempts.
   void request_stop(const std::string& reason);
-  bool stopping() const { return stop_requested_ || halted_ || aborted_; }
+  bool stopping() const { return stop_requested_ || halted_ || aborted_ || storage_failed_; }
   bool done() const { return running_ == 0 && (stopping() || !has_work()); }
 
   /// [s] the current per-attempt timeout.
@@ -116,11 +119,15 @@ class Dispatcher {
   bool interrupted() const { return stop_requested_; }
   bool halted() const { return halted_; }
   bool aborted() const { return aborted_; }
+  /// A worker could not write (kWorkerStorageFailed): stop, count nothing, resume once there is space.
+  bool storage_failed() const { return storage_failed_; }
   const std::string& stop_reason() const { return stop_reason_; }
 
  private:
   bool has_work() const;
   void record_final(bool failed);
+  /// Removes run `run_id`'s hidden temporaries in DIR/runs (a worker killed or refused while writing).
+  void remove_run_temporaries(std::uint64_t run_id) const;
 
   io::CampaignPaths paths_;
   RunSet set_;
@@ -136,8 +143,9 @@ class Dispatcher {
   std::deque<double> recent_wall_s_;                      ///< last completed wall times (timeout median)
   std::uint64_t ended_ = 0, completed_ = 0, failed_ = 0, running_ = 0, ended_this_session_ = 0;
   std::chrono::steady_clock::time_point session_start_ = std::chrono::steady_clock::now();
-  bool stop_requested_ = false, halted_ = false, aborted_ = false;
+  bool stop_requested_ = false, halted_ = false, aborted_ = false, storage_failed_ = false;
   std::string stop_reason_;
+  mutable bool progress_write_failed_ = false;  ///< warned once about progress.json
 };
 
 /// Where attempts run. run() returns when dispatcher.done().
@@ -175,8 +183,24 @@ void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& 
 /// Removes the temporaries a killed driver or worker may leave (hidden ".*.tmp*" files in DIR and DIR/runs).
 void remove_temporaries(const io::CampaignPaths& paths);
 
+/// An exclusive flock on DIR/.lock (created, DIR must exist): one driver per directory, from before planning
+/// to the end of the run. Throws UsageError saying that another breakup driver holds it.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const io::CampaignPaths& paths);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 /// Runs the directory's remaining attempts through `backend`, then merges campaign.h5. Returns the exit code:
-/// 0 all runs completed, 1 some failed, 2 aborted on bad input, kExitInterrupted when stopped by a signal.
-int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& settings, Backend& backend);
+/// 0 all runs completed, 1 some failed, 2 aborted on bad input, 4 stopped because the storage refused a
+/// write, kExitInterrupted when stopped by a signal. `lock`: the directory's lock when the caller
+/// (plan_directory) already holds it; else it is taken here.
+int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& settings, Backend& backend,
+                           std::unique_ptr<DirectoryLock> lock = nullptr);
 
 }  // namespace breakup::campaign

@@ -1,7 +1,10 @@
 #include "campaign/plan.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <variant>
@@ -100,7 +103,7 @@ void check_sampled_ranges(const io::CampaignSpec& spec, const io::CampaignManife
 }
 
 io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::CampaignPaths& paths,
-                                    const PlanOptions& options) {
+                                    const PlanOptions& options, std::unique_ptr<DirectoryLock>* keep_lock) {
   io::CampaignSpec spec = io::load_campaign(campaign_file);
   if (options.run_count != 0) {
     if (spec.design != samplers::Design::monte_carlo && options.run_count != spec.run_count)
@@ -127,32 +130,53 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
   check_sampled_ranges(spec, manifest);
 
   check_writable_destination(paths.root);
+  // Judged before anything is written: a directory that is neither new, empty nor breakup's (no DIR/.lock) is
+  // refused as it is.
+  const auto holds_only = [&](std::initializer_list<const char*> names) {
+    for (const auto& entry : fs::directory_iterator(paths.root)) {
+      const std::string name = entry.path().filename().string();
+      if (std::find_if(names.begin(), names.end(), [&](const char* n) { return name == n; }) == names.end())
+        return false;
+    }
+    return true;
+  };
   if (fs::exists(paths.root)) {
     if (!fs::is_directory(paths.root))
       throw UsageError(paths.root.string() + ": exists and is not a directory");
-    if (fs::exists(paths.manifest())) {
-      const io::CampaignManifest existing = io::read_manifest(paths);
-      if (existing.campaign_sha256 != manifest.campaign_sha256 ||
-          existing.case_sha256 != manifest.case_sha256 || existing.dependencies != manifest.dependencies)
-        throw UsageError(paths.root.string() + ": holds a different campaign (planned from " +
-                         existing.campaign_file.string() + ", campaign SHA-256 " +
-                         existing.campaign_sha256.substr(0, 12) + "..., case SHA-256 " +
-                         existing.case_sha256.substr(0, 12) +
-                         "..., or other materials, meshes or tables); choose another output directory");
-      if (existing.first_run != manifest.first_run || existing.end_run != manifest.end_run ||
-          existing.only_runs != manifest.only_runs)
-        throw UsageError(paths.root.string() + ": holds another slice of this campaign");
-      return existing;
-    }
-    if (!fs::is_empty(paths.root))
+    if (!fs::exists(paths.lock()) && !fs::exists(paths.manifest()) && !holds_only({}))
       throw UsageError(paths.root.string() + ": exists, is not empty and is not a campaign directory");
   }
+  // The directory's lock before planning: of several commands started at once on one new directory, one plans
+  // and the others are told that another driver holds it.
+  fs::create_directories(paths.root);
+  auto lock = std::make_unique<DirectoryLock>(paths);
+  const auto keep = [&] {
+    if (keep_lock != nullptr) *keep_lock = std::move(lock);
+  };
+  if (fs::exists(paths.manifest())) {
+    const io::CampaignManifest existing = io::read_manifest(paths);
+    if (existing.campaign_sha256 != manifest.campaign_sha256 ||
+        existing.case_sha256 != manifest.case_sha256 || existing.dependencies != manifest.dependencies)
+      throw UsageError(paths.root.string() + ": holds a different campaign (planned from " +
+                       existing.campaign_file.string() + ", campaign SHA-256 " +
+                       existing.campaign_sha256.substr(0, 12) + "..., case SHA-256 " +
+                       existing.case_sha256.substr(0, 12) +
+                       "..., or other materials, meshes or tables); choose another output directory");
+    if (existing.first_run != manifest.first_run || existing.end_run != manifest.end_run ||
+        existing.only_runs != manifest.only_runs)
+      throw UsageError(paths.root.string() + ": holds another slice of this campaign");
+    keep();
+    return existing;
+  }
+  if (!holds_only({".lock"}))
+    throw UsageError(paths.root.string() + ": exists, is not empty and is not a campaign directory");
   fs::create_directories(paths.runs());
   fs::create_directories(paths.logs());
   io::write_text_atomically(paths.campaign_copy(), spec.source_text);
   io::write_text_atomically(paths.case_copy(), case_text);
   io::write_manifest(paths, manifest);
   io::merge_campaign(paths, version());
+  keep();
   return manifest;
 }
 

@@ -3,9 +3,11 @@
 // overrides.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <vector>
 
+#include "campaign/farm.hpp"
 #include "io/campaign_file.hpp"
 #include "io/campaign_store.hpp"
 #include "io/case_file.hpp"
@@ -32,9 +34,12 @@ struct PlanOptions {
 /// Plans `paths.root` for `campaign_file`: copies the campaign and case files, writes plan.toml (with both
 /// SHA-256) and an initial campaign.h5 holding /inputs and /inputs_standard with every run `missing`. A
 /// directory that already holds the same plan is accepted as it is. Bad input, or a directory holding
-/// something else, throws before anything is written.
+/// something else, throws before anything is written. Plans under the directory's lock (DirectoryLock:
+/// another driver holding it is a UsageError saying so), which is handed to `keep_lock` when given (to run
+/// under it), else released.
 io::CampaignManifest plan_directory(const std::filesystem::path& campaign_file,
-                                    const io::CampaignPaths& paths, const PlanOptions& options = {});
+                                    const io::CampaignPaths& paths, const PlanOptions& options = {},
+                                    std::unique_ptr<DirectoryLock>* keep_lock = nullptr);
 
 /// Refuses (InputError at the parameter's `distribution`) a scalar parameter whose draws reach a value the
 /// case's key does not take (density_factor from U(-0.5, 1.2)): each parameter's bounds, or where unbounded

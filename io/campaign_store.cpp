@@ -43,14 +43,35 @@ void write_text_atomically(const fs::path& target, const std::string& text) {
   const fs::path path = fs::absolute(target);
   const fs::path temporary =
       path.parent_path() / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
-  {
-    std::ofstream stream(temporary, std::ios::binary | std::ios::trunc);
-    stream << text;
-    if (!stream.flush())
-      throw fs::filesystem_error("write", temporary, std::make_error_code(std::errc::io_error));
+  try {
+    // POSIX write(2), so that a full disk is reported as ENOSPC (an ofstream only says it failed).
+    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (fd < 0) throw_errno("open", temporary);
+    std::size_t written = 0;
+    while (written < text.size()) {
+      const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        const int error = errno;
+        ::close(fd);
+        errno = error;
+        throw_errno("write", temporary);
+      }
+      written += static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) {
+      const int error = errno;
+      ::close(fd);
+      errno = error;
+      throw_errno("fsync", temporary);
+    }
+    ::close(fd);
+    fs::rename(temporary, path);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);  // the old file stays whole
+    throw;
   }
-  fsync_path(temporary, O_RDONLY);
-  fs::rename(temporary, path);
   fsync_path(path.parent_path(), O_RDONLY | O_DIRECTORY);
 }
 
@@ -444,11 +465,19 @@ Journal::~Journal() {
 
 void Journal::append(std::string line, bool sync) {
   line += '\n';
+  // A line is appended whole or not at all: a short write (a full disk) is cut back off, so that the next
+  // line does not continue a torn one.
+  const off_t before = ::lseek(fd_, 0, SEEK_END);
   std::size_t written = 0;
   while (written < line.size()) {
     const ssize_t n = ::write(fd_, line.data() + written, line.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
+      const int error = errno;
+      if (before >= 0 && ::ftruncate(fd_, before) != 0) {
+        // nothing more to do: the reader ignores a torn last line
+      }
+      errno = error;
       throw_errno("write journal", path_);
     }
     written += static_cast<std::size_t>(n);

@@ -49,6 +49,16 @@ void check(herr_t status, const Where& where, std::string_view action) {
   if (status < 0) fail(where, action);
 }
 
+/// HDF5 closes what is still open from an atexit handler; after a failed write (a full disk, a file-size
+/// limit) an object the library could not close is left half-closed, and that handler crashed (SIGSEGV after
+/// a clean error message). Every object here is closed by its RAII handle, so the handler is not needed: it
+/// is switched off before the library is first used (a static initializer of this file, the only HDF5
+/// caller).
+const bool kNoAtExit = [] {
+  H5dont_atexit();
+  return true;
+}();
+
 /// The error stack and its printing are per thread in a thread-safe HDF5 build: switch printing off on each
 /// entry.
 void silence_error_printing() {

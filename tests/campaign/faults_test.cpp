@@ -381,5 +381,138 @@ TEST(Faults, ExportVtkOfASingleBodyRunFromAnotherFolder) {
   EXPECT_TRUE(fs::exists(folder / "out/vtk_earth/surfaces_000020.vtp"));
 }
 
+// ---- row: a campaign on a nearly full disk: workers aborted and were counted crashed (three attempts burnt
+// per run), progress.json was left empty. The fault is a file-size limit (prlimit --fsize: no privileges
+// needed) below a run file's size but above the driver's files, and a write failure injected at the run
+// file's write.
+
+std::vector<std::int32_t> attempts_of(const fs::path& store) {
+  const hid_t handle = H5Fopen(store.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t dataset = H5Dopen2(handle, "/runs/attempts", H5P_DEFAULT);
+  const hid_t space = H5Dget_space(dataset);
+  std::vector<std::int32_t> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  H5Dread(dataset, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+  H5Sclose(space);
+  H5Dclose(dataset);
+  H5Fclose(handle);
+  return values;
+}
+
+TEST(Faults, AFullStorageStopsTheCampaignWithoutBurningAttempts) {
+  const fs::path campaign = write_campaign("faults_storage", 3);
+  const fs::path out = test::fresh_temp_dir("faults_storage_out") / "c";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + out.string()).code, 0);
+  // The planned store (3 runs, nothing run) is about 19 kB, a run file of this case about 27 kB.
+  const auto limit = static_cast<std::uintmax_t>(fs::file_size(out / "campaign.h5")) + 4096;
+  ASSERT_LT(limit, 27000u);
+  Result result =
+      breakup("resume " + out.string() + " --workers 2", "prlimit --fsize=" + std::to_string(limit) + " ");
+  EXPECT_EQ(result.code, 4) << result.output;
+  expect_clean_exit(result);
+  EXPECT_NE(result.output.find("error: campaign stopped: run "), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("the storage refused a write: File too large"), std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find("no attempt was counted"), std::string::npos) << result.output;
+  EXPECT_NE(read_text(out / "progress.json").find("\"state\": \"stopped_storage\""), std::string::npos)
+      << read_text(out / "progress.json");
+  EXPECT_EQ(read_text(out / "journal").find("end\t"), std::string::npos) << read_text(out / "journal");
+  EXPECT_NE(breakup("status " + out.string()).output.find("state     stopped_storage"), std::string::npos);
+  // ENOSPC injected at the run file's write (BREAKUP_INJECT_FAULTS=enospc): the same stop.
+  result = breakup("resume " + out.string() + " --workers 1", "BREAKUP_INJECT_FAULTS=enospc:1");
+  EXPECT_EQ(result.code, 4) << result.output;
+  EXPECT_NE(result.output.find("No space left on device"), std::string::npos) << result.output;
+  EXPECT_EQ(read_text(out / "journal").find("end\t1\t"), std::string::npos) << read_text(out / "journal");
+  // With room again every run completes on its first counted attempt.
+  result = breakup("resume " + out.string() + " --workers 2");
+  EXPECT_EQ(result.code, 0) << result.output;
+  EXPECT_EQ(attempts_of(out / "campaign.h5"), (std::vector<std::int32_t>{1, 1, 1}));
+  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0}));
+}
+
+TEST(Faults, AJournalOrProgressWriteThatFailsLeavesTheOldFileWhole) {
+  // A store whose merge cannot be written (the limit is below campaign.h5's size): the error is one line and
+  // the previous campaign.h5 stays, byte for byte.
+  const fs::path campaign = write_campaign("faults_merge_limit", 2);
+  const fs::path out = test::fresh_temp_dir("faults_merge_limit_out") / "c";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + out.string()).code, 0);
+  const std::string before = read_text(out / "campaign.h5");
+  const Result result = breakup("merge " + out.string(), "prlimit --fsize=8192 ");
+  EXPECT_EQ(result.code, 4) << result.output;
+  expect_clean_exit(result);
+  EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+  EXPECT_NE(result.output.find("the storage refused a write: File too large"), std::string::npos)
+      << result.output;
+  EXPECT_EQ(read_text(out / "campaign.h5"), before);
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+}
+
+// ---- row: five `campaign` commands at once on one new directory: "exists ... not a campaign directory", one
+// HDF5 abort.
+
+TEST(Faults, ConcurrentCampaignsOnOneNewDirectoryLeaveOneDriver) {
+  const fs::path campaign = write_campaign("faults_concurrent", 4);
+  const fs::path root = test::fresh_temp_dir("faults_concurrent_out");
+  const fs::path out = root / "c";
+  // Every run sleeps 250 ms first (BREAKUP_INJECT_FAULTS slow): the first driver is still running when the
+  // others start.
+  std::string command = "export BREAKUP_INJECT_FAULTS=slow:0,slow:1,slow:2,slow:3; ";
+  for (int i = 0; i < 5; ++i)
+    command += "( " + test::campaign_breakup_binary().string() + " campaign " + campaign.string() + " -o " +
+               out.string() + " --workers 1 > " + (root / ("log" + std::to_string(i))).string() +
+               " 2>&1; echo $? > " + (root / ("rc" + std::to_string(i))).string() + " ) & ";
+  command += "wait";
+  std::string ignored;
+  ASSERT_EQ(test::run_command(command, ignored), 0) << ignored;
+  int winners = 0;
+  for (int i = 0; i < 5; ++i) {
+    const std::string log = read_text(root / ("log" + std::to_string(i)));
+    const int code = std::stoi(read_text(root / ("rc" + std::to_string(i))));
+    EXPECT_TRUE(code == 0 || code == 2) << code << "\n" << log;
+    if (code == 0) ++winners;
+    if (code == 2) {
+      EXPECT_NE(log.find("another breakup driver holds this directory"), std::string::npos) << log;
+    }
+    EXPECT_EQ(log.find("not a campaign directory"), std::string::npos) << log;
+    EXPECT_EQ(log.find("H5"), std::string::npos) << log;
+  }
+  EXPECT_GE(winners, 1);
+  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0, 0}));
+}
+
+// ---- row `merge all cs cs2` with a shard of another campaign: rc 2, but all/ held copied run files; after a
+// merge `status` said "planned".
+
+TEST(Faults, MergeChecksEveryShardBeforeWritingAndStatusSaysWhatItHolds) {
+  const fs::path campaign = write_campaign("faults_merge_a", 4);
+  const fs::path other = write_campaign("faults_merge_b", 3);
+  const fs::path root = test::fresh_temp_dir("faults_merge_out");
+  ASSERT_EQ(
+      breakup("campaign " + campaign.string() + " -o " + (root / "s0").string() + " --shard 0/2 --workers 2")
+          .code,
+      0);
+  ASSERT_EQ(
+      breakup("campaign " + campaign.string() + " -o " + (root / "s1").string() + " --shard 1/2 --workers 2")
+          .code,
+      0);
+  ASSERT_EQ(breakup("campaign " + other.string() + " -o " + (root / "x").string() + " --workers 2").code, 0);
+  Result result = breakup("merge " + (root / "all").string() + " " + (root / "s0").string() + " " +
+                          (root / "x").string());
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_NE(result.output.find((root / "x").string() + ": a shard of another campaign than " +
+                               (root / "s0").string()),
+            std::string::npos)
+      << result.output;
+  EXPECT_FALSE(fs::exists(root / "all")) << "a refused merge writes nothing";
+  result = breakup("merge " + (root / "all").string() + " " + (root / "s0").string() + " " +
+                   (root / "s1").string());
+  ASSERT_EQ(result.code, 0) << result.output;
+  EXPECT_NE(result.output.find("4 valid run files merged"), std::string::npos) << result.output;
+  result = breakup("status " + (root / "all").string());
+  EXPECT_NE(result.output.find("state     merged: every run has a valid run file (no driver ran here)"),
+            std::string::npos)
+      << result.output;
+}
+
 }  // namespace
 }  // namespace breakup

@@ -8,12 +8,12 @@
 // (a zero-thickness wall is a single layer of triangles); contacts are two-sided.
 //
 // Protocol of one step (engine/contact_phase.hpp puts it together): find_contacts -> resolve ->
-// resting_forces -> time_of_impact -> move the bodies to that time; repeat until the step is used up. time_of_impact never lets the triangles
-// of two bodies meet before the contacts have been resolved, including a full pass through a thin wall
-// within one step and a fast rotation: it is conservative advancement with bounds on the closing speed of
-// every triangle pair, both in O and in the larger body's rotating frame (so that a capsule carried by a
-// tumbling host, or a round body spinning along a wall, is not stopped by motion that does not close the
-// gap), see collision.cpp.
+// resting_forces -> time_of_impact -> move the bodies to that time; repeat until the step is used up.
+// time_of_impact never lets the triangles of two bodies meet before the contacts have been resolved,
+// including a full pass through a thin wall within one step and a fast rotation: it is conservative
+// advancement with bounds on the closing speed of every triangle pair, both in O and in the larger body's
+// rotating frame (so that a capsule carried by a tumbling host, or a round body spinning along a wall, is not
+// stopped by motion that does not close the gap), see collision.cpp.
 //
 // Units SI; all poses in one local floating-origin frame O (metres near 0, e.g. centred on the largest
 // body), never in ECEF. One world per thread: the const queries use preallocated scratch buffers.

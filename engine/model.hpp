@@ -9,7 +9,9 @@
 
 #include "engine/assembly.hpp"
 #include "engine/atmosphere.hpp"
+#include "engine/body_vector.hpp"
 #include "engine/collision.hpp"
+#include "engine/contact_phase.hpp"
 #include "engine/frames.hpp"
 #include "engine/interpenetration.hpp"
 #include "engine/mesh.hpp"
@@ -91,8 +93,26 @@ struct BodyState {
   Vec3 contact_moment_F_Nm = Vec3::Zero();        ///< [N m]
   Vec3 contact_turn_rate_F_rad_s = Vec3::Zero();  ///< [rad/s] ECEF axes
   HeldWork contact_held;  ///< that wrench's work since the last resolve, which pays it (CollisionBody::held)
+  /// dopri5's last stage of the step that ended here: the rates at this state while
+  /// State::last_stage_is_now (first same as last), so the next step's first stage, and its accelerations
+  /// without the held contacts (what the next resolve pays against).
+  BodyVector last_stage_rates = BodyVector::Zero();
+  BodyAcceleration last_stage_contact_free;
 };
 
+/// Work counted over a run so far (copied into RunCounters at its end).
+struct StepCounters {
+  std::uint64_t steps_accepted = 0;       ///< integrator steps accepted (engine.max_steps bounds them)
+  std::uint64_t steps_rejected = 0;       ///< integrator steps rejected by the error control
+  std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations
+  std::uint64_t shadow_rays = 0;          ///< flow-shadowing rays cast
+  std::uint64_t first_stages_reused = 0;  ///< dopri5 steps that reused the last stage (first same as last)
+  CollisionCounters collisions;
+};
+
+/// The whole mutable state of a run (MuJoCo's mjData without the scratch): everything that changes its
+/// results or its counters from here on. A copy continued in a fresh Workspace is the same run
+/// (tests/engine/state_test.cpp); the Workspace holds only scratch and the phase timers.
 struct State {
   double t_s = 0.0;                ///< [s] flight time
   std::uint64_t output_index = 0;  ///< samples recorded so far; the next sample is at output_index * interval
@@ -100,7 +120,11 @@ struct State {
   std::vector<std::uint8_t> fired;  ///< per Assembly trigger: 1 once it has fired
   double dt_next_s = 0.0;           ///< [s] step the adaptive integrator proposes next
   std::uint64_t fixed_steps = 0;    ///< rk4: whole steps taken; the grid time is fixed_steps * dt_s exactly
+  /// BodyState::last_stage_rates are the rates at this state (dopri5, nothing but the integration changed it
+  /// since): the next step reuses them as its first stage.
+  bool last_stage_is_now = false;
   bool finished = false;
+  StepCounters counters;
 };
 
 /// Most bodies a run can have had: every split ends a body and starts at least two, and there are at most

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -19,32 +20,29 @@ namespace {
 
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
-// Flat ODE state of one body: r(3) v(3) q(4, wxyz) omega(3) T m (kBodyStateSize), then the held contact
-// wrench's work since the step's start [J], integrated with it (outside the error control) for the next
-// resolve to pay (CollisionBody::held).
-constexpr int kBodyStateSize = 15;
-constexpr int kHeldWork = kBodyStateSize;
-using BodyVector = Eigen::Matrix<double, kBodyStateSize + 1, 1>;
-
 BodyVector pack(const BodyState& body) {
   BodyVector y;
-  y.segment<3>(0) = body.r_BF_F_m;
-  y.segment<3>(3) = body.v_BF_F_m_s;
-  y.segment<4>(6) << body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z();
-  y.segment<3>(10) = body.omega_BI_B_rad_s;
-  y(13) = body.temperature_K;
-  y(14) = body.mass_kg;
-  y(kHeldWork) = 0.0;
+  y.segment<3>(slot::position) = body.r_BF_F_m;
+  y.segment<3>(slot::velocity) = body.v_BF_F_m_s;
+  y.segment<4>(slot::attitude) << body.q_FB.w(), body.q_FB.x(), body.q_FB.y(), body.q_FB.z();
+  y.segment<3>(slot::rate) = body.omega_BI_B_rad_s;
+  y(slot::temperature) = body.temperature_K;
+  y(slot::mass) = body.mass_kg;
+  y(slot::held_work) = 0.0;
   return y;
 }
 
+Quat attitude_of(const BodyVector& y) {
+  return Quat(y(slot::attitude), y(slot::attitude + 1), y(slot::attitude + 2), y(slot::attitude + 3));
+}
+
 void unpack(const BodyVector& y, BodyState& body) {
-  body.r_BF_F_m = y.segment<3>(0);
-  body.v_BF_F_m_s = y.segment<3>(3);
-  body.q_FB = Quat(y(6), y(7), y(8), y(9)).normalized();
-  body.omega_BI_B_rad_s = y.segment<3>(10);
-  body.temperature_K = y(13);
-  body.mass_kg = std::max(y(14), 0.0);
+  body.r_BF_F_m = y.segment<3>(slot::position);
+  body.v_BF_F_m_s = y.segment<3>(slot::velocity);
+  body.q_FB = attitude_of(y).normalized();
+  body.omega_BI_B_rad_s = y.segment<3>(slot::rate);
+  body.temperature_K = y(slot::temperature);
+  body.mass_kg = std::max(y(slot::mass), 0.0);
 }
 
 Vec3 earth_rate_F(const Model& model) {
@@ -74,7 +72,7 @@ class PhaseTimer {
 };
 
 BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyState& body,
-                    Workspace& workspace) {
+                    Workspace& workspace, StepCounters& counters) {
   const PhaseTimer timer(workspace.phase_times.aero_s);
   BodyLoads loads;
   loads.geodetic = ecef_to_geodetic(body.r_BF_F_m);
@@ -106,7 +104,7 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
                           .nose_radius_m = body_model.nose_radius_m,
                           .center_of_mass_B_m = Vec3::Zero()};
     evaluate_aerothermo(body_model.panels_B, body.shadowed, input, model.engine.aero, loads.aero);
-    ++workspace.aero_evaluations;
+    ++counters.aero_evaluations;
     force_B = loads.aero.force_B_N;
   }
   loads.force_F_N = body.q_FB * force_B;
@@ -117,7 +115,7 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
 // Whether a step starting at y0 may melt: only one that starts at or above the melt temperature. A step
 // starting below it keeps warming in every stage, and the onset is located (kMeltOnsetTolerance_K).
 bool step_may_melt(const BodyModel& body_model, const BodyVector& y0) {
-  return y0(13) >= body_model.material.melt_temperature_K;
+  return y0(slot::temperature) >= body_model.material.melt_temperature_K;
 }
 
 // The held resting-contact wrench `held_s` into the step (held_wrench_at): force (ECEF axes) and moment (body
@@ -133,74 +131,95 @@ std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) 
 // dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step (for the held contacts);
 // with `contact_free`, also the accelerations without the held contacts (BodyAcceleration's).
 BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
-                      bool melting_allowed, BodyState& scratch, Workspace& workspace, double held_s,
-                      BodyAcceleration* contact_free = nullptr) {
+                      bool melting_allowed, BodyState& scratch, Workspace& workspace, StepCounters& counters,
+                      double held_s, BodyAcceleration* contact_free = nullptr) {
   BodyVector dy = BodyVector::Zero();
   unpack(y, scratch);
   if (scratch.demised) return dy;
-  const BodyLoads loads = loads_for(model, body_model, scratch, workspace);
+  const BodyLoads loads = loads_for(model, body_model, scratch, workspace, counters);
   const auto [contact_force_F_N, contact_moment_B_Nm] = held_contact_wrench(scratch, held_s);
   const Vec3 omega_E_F = earth_rate_F(model);
   const Vec3& r = scratch.r_BF_F_m;
   const Vec3& v = scratch.v_BF_F_m_s;
   const double mass = std::max(scratch.mass_kg, 1e-12 * body_model.mass_kg);
 
-  dy.segment<3>(0) = v;
-  dy.segment<3>(3) = (loads.force_F_N + contact_force_F_N) / mass + gravity_F(r, model.environment) -
-                     2.0 * omega_E_F.cross(v) - omega_E_F.cross(omega_E_F.cross(r));
+  dy.segment<3>(slot::position) = v;
+  dy.segment<3>(slot::velocity) = (loads.force_F_N + contact_force_F_N) / mass +
+                                  gravity_F(r, model.environment) - 2.0 * omega_E_F.cross(v) -
+                                  omega_E_F.cross(omega_E_F.cross(r));
 
   // Attitude relative to ECEF: the body turns at omega_BI minus the Earth's rate, both in body axes.
   const Vec3& omega_BI_B = scratch.omega_BI_B_rad_s;
   const Vec3 omega_BF_B = omega_BI_B - scratch.q_FB.conjugate() * omega_E_F;
-  const Quat q(y(6), y(7), y(8), y(9));
-  const Quat q_dot = q * Quat(0.0, omega_BF_B.x(), omega_BF_B.y(), omega_BF_B.z());
-  dy.segment<4>(6) << 0.5 * q_dot.w(), 0.5 * q_dot.x(), 0.5 * q_dot.y(), 0.5 * q_dot.z();
+  const Quat q_dot = attitude_of(y) * Quat(0.0, omega_BF_B.x(), omega_BF_B.y(), omega_BF_B.z());
+  dy.segment<4>(slot::attitude) << 0.5 * q_dot.w(), 0.5 * q_dot.x(), 0.5 * q_dot.y(), 0.5 * q_dot.z();
 
   // Euler's equations; melting scales the inertia with the mass (shape kept, density reduced, as TITAN does).
   const Mat3 inertia = body_model.inertia_B_kg_m2 * (mass / body_model.mass_kg);
   const Eigen::LDLT<Mat3> inertia_solver(inertia);
-  dy.segment<3>(10) = inertia_solver.solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
-                                           omega_BI_B.cross(inertia * omega_BI_B));
+  dy.segment<3>(slot::rate) = inertia_solver.solve(loads.aero.moment_B_Nm + contact_moment_B_Nm -
+                                                   omega_BI_B.cross(inertia * omega_BI_B));
   // Its power in the collision world's frame (ECEF; the Earth's rate drops out of a pair's sum).
-  dy(kHeldWork) = contact_force_F_N.dot(v) + contact_moment_B_Nm.dot(omega_BF_B);
+  dy(slot::held_work) = contact_force_F_N.dot(v) + contact_moment_B_Nm.dot(omega_BF_B);
   if (contact_free != nullptr) {
-    contact_free->a_O_m_s2 = dy.segment<3>(3) - contact_force_F_N / mass;
+    contact_free->a_O_m_s2 = dy.segment<3>(slot::velocity) - contact_force_F_N / mass;
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    contact_free->alpha_B_rad_s2 = dy.segment<3>(10) - inertia_solver.solve(contact_moment_B_Nm);
+    contact_free->alpha_B_rad_s2 = dy.segment<3>(slot::rate) - inertia_solver.solve(contact_moment_B_Nm);
   }
 
   if (!body_model.point_mass) {
     const ThermalRates rates = lumped_thermal_rates(
         body_model.material, scratch.temperature_K, mass, loads.aero.heat_rate_W, body_model.surface_area_m2,
         model.engine.radiation_sink_temperature_K, melting_allowed);
-    dy(13) = rates.temperature_K_s;
-    dy(14) = rates.mass_kg_s;
+    dy(slot::temperature) = rates.temperature_K_s;
+    dy(slot::mass) = rates.mass_kg_s;
   }
   return dy;
 }
 
 }  // namespace
 
+/// Where an event's margin (event_margin) comes from.
+enum class EventKind {
+  termination,  ///< the lowest living body reaches the termination altitude
+  trigger,      ///< an altitude or temperature trigger is due
+  demise,       ///< a body melts to kDemiseMassFraction of its initial mass
+  melt_onset,   ///< a body warming below its melt temperature reaches it
+};
+
+/// An event a step may cross, located on the step length to within `tolerance` (the margin's unit).
+struct EventWatch {
+  EventKind kind = EventKind::termination;
+  std::size_t trigger = 0;  ///< EventKind::trigger: which
+  std::size_t body = 0;     ///< the body whose state the margin reads (not termination)
+  double tolerance = 0.0;
+};
+
+/// The earliest event crossed by a trial step, at step length time_s.
+struct StepEvent {
+  EventWatch watch;
+  double time_s = 0.0;
+};
+
 struct StageBuffers {
-  std::vector<std::array<BodyVector, 7>> k;               // per body, per stage
-  std::vector<BodyAcceleration> last_stage_contact_free;  // per body: k[.][6]'s accelerations, contacts out
+  std::vector<std::array<BodyVector, 7>> k;              // per body, per stage
+  std::vector<BodyAcceleration> stage_six_contact_free;  // per body: k[.][6]'s accelerations, contacts out
   std::vector<BodyVector> y0, y_new, y_err;
   std::vector<BodyState> scratch;
   std::vector<std::uint8_t> previous_flags;  // shadow flags before the update, one body at a time
   std::vector<std::size_t> group;            // partition of the components
   std::vector<std::size_t> body_of;          // living body holding each component
-  std::vector<std::size_t> due;              // triggers to fire
-  bool last_stage_is_first = false;          // k[.][6] = f(current state) (FSAL), flags unchanged
+  std::vector<EventWatch> watches;           // the events this step may cross (watch_events)
   StageBuffers(std::size_t bodies, std::size_t components, std::size_t triggers)
       : k(bodies),
-        last_stage_contact_free(bodies),
+        stage_six_contact_free(bodies),
         y0(bodies),
         y_new(bodies),
         y_err(bodies),
         scratch(bodies),
         group(components),
         body_of(components) {
-    due.reserve(triggers);
+    watches.reserve(1 + triggers + 2 * bodies);
   }
 };
 
@@ -271,18 +290,20 @@ constexpr std::array<double, 7> kDopriError{71.0 / 57600,      0,          -71.0
 
 // One trial step of size dt from buffers.y0 for every living body. Fills y_new (and y_err for dopri5).
 // k[0] must hold f(y0).
-void trial_step(const Model& model, const State& state, Workspace& workspace, StageBuffers& b, double dt) {
+void trial_step(const Model& model, State& state, Workspace& workspace, StageBuffers& b, double dt) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!state.bodies[i].alive) continue;
     const BodyModel& bm = *state.bodies[i].model;
     auto& k = b.k[i];
     const bool melting_allowed = step_may_melt(bm, b.y0[i]);
     if (model.engine.integrator == Integrator::rk4) {
+      StepCounters& counters = state.counters;
       k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], melting_allowed, b.scratch[i], workspace,
-                        0.5 * dt);
+                        counters, 0.5 * dt);
       k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], melting_allowed, b.scratch[i], workspace,
-                        0.5 * dt);
-      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace, dt);
+                        counters, 0.5 * dt);
+      k[3] =
+          derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace, counters, dt);
       b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
       b.y_err[i].setZero();
       continue;
@@ -293,8 +314,8 @@ void trial_step(const Model& model, const State& state, Workspace& workspace, St
         if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
       }
       if (stage == 6) b.y_new[i] = y;
-      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, dt * kDopriC[stage],
-                            stage == 6 ? &b.last_stage_contact_free[i] : nullptr);
+      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, state.counters,
+                            dt * kDopriC[stage], stage == 6 ? &b.stage_six_contact_free[i] : nullptr);
     }
     b.y_err[i].setZero();
     for (int j = 0; j < 7; ++j) b.y_err[i] += (dt * kDopriError[j]) * k[j];
@@ -306,7 +327,7 @@ double error_norm(const Model& model, const State& state, const StageBuffers& b)
   int count = 0;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!state.bodies[i].alive) continue;
-    for (int c = 0; c < kBodyStateSize; ++c) {
+    for (int c = 0; c < kControlledSlots; ++c) {
       const double scale =
           model.engine.atol + model.engine.rtol * std::max(std::abs(b.y0[i](c)), std::abs(b.y_new[i](c)));
       const double e = b.y_err[i](c) / scale;
@@ -323,13 +344,13 @@ std::string nonfinite_trial_state(const State& state, const StageBuffers& b) {
     if (!state.bodies[i].alive || b.y_new[i].allFinite()) continue;
     int c = 0;
     while (std::isfinite(b.y_new[i](c))) ++c;
-    const char* quantity = c < 3    ? "position"
-                           : c < 6  ? "velocity"
-                           : c < 10 ? "attitude"
-                           : c < 13 ? "angular velocity"
-                           : c < 14 ? "temperature"
-                           : c < 15 ? "mass"
-                                    : "held contact work";
+    const char* quantity = c < slot::velocity      ? "position"
+                           : c < slot::attitude    ? "velocity"
+                           : c < slot::rate        ? "attitude"
+                           : c < slot::temperature ? "angular velocity"
+                           : c < slot::mass        ? "temperature"
+                           : c < slot::held_work   ? "mass"
+                                                   : "held contact work";
     return "body '" + state.bodies[i].model->name + "' (" + quantity + ")";
   }
   return {};
@@ -338,19 +359,26 @@ std::string nonfinite_trial_state(const State& state, const StageBuffers& b) {
 double lowest_altitude_m(const State& state, const std::vector<BodyVector>& y) {
   double lowest = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (state.bodies[i].alive && y[i](14) > 0.0) {
-      lowest = std::min(lowest, ecef_to_geodetic(y[i].segment<3>(0)).height_m);
+    if (state.bodies[i].alive && y[i](slot::mass) > 0.0) {
+      lowest = std::min(lowest, ecef_to_geodetic(y[i].segment<3>(slot::position)).height_m);
     }
   }
   return lowest;
 }
 
-void commit(const StageBuffers& b, State& state) {
+// The trial step in the buffers becomes the state; with dopri5 its last stage is the rates there.
+void commit(const Model& model, const StageBuffers& b, State& state) {
+  const bool adaptive = model.engine.integrator == Integrator::dopri5;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (!state.bodies[i].alive) continue;
-    unpack(b.y_new[i], state.bodies[i]);
-    state.bodies[i].contact_held.work_J += b.y_new[i](kHeldWork);
+    BodyState& body = state.bodies[i];
+    unpack(b.y_new[i], body);
+    body.contact_held.work_J += b.y_new[i](slot::held_work);
+    if (!adaptive) continue;
+    body.last_stage_rates = b.k[i][6];
+    body.last_stage_contact_free = b.stage_six_contact_free[i];
   }
+  state.last_stage_is_now = adaptive;
 }
 
 void fail(RunRecord& record, RunStatus status, std::string message) {
@@ -385,9 +413,9 @@ std::size_t watched_body(const TriggerModel& trigger, const StageBuffers& b) {
 /// How far an altitude or temperature trigger is from firing: positive before, <= 0 once due.
 double margin(const TriggerModel& trigger, const BodyVector& y) {
   if (trigger.spec.quantity == TriggerSpec::Quantity::altitude) {
-    return ecef_to_geodetic(y.segment<3>(0)).height_m - trigger.spec.value;
+    return ecef_to_geodetic(y.segment<3>(slot::position)).height_m - trigger.spec.value;
   }
-  return trigger.spec.value - y(13);
+  return trigger.spec.value - y(slot::temperature);
 }
 
 double tolerance(const Model& model, const TriggerModel& trigger) {
@@ -406,7 +434,7 @@ BodyVector as_vector(const BodyState& body) {
 /// Finds the step length in (0, dt] at which margin(tau) crosses zero, by the Illinois method on trial
 /// steps (the buffers then hold the trial step of the returned length).
 template <typename Margin>
-double locate(const Model& model, const State& state, Workspace& workspace, StageBuffers& b, double dt,
+double locate(const Model& model, State& state, Workspace& workspace, StageBuffers& b, double dt,
               double f_start, double f_end, double tolerance_value, const Margin& margin_of) {
   double lo = 0.0, f_lo = f_start, hi = dt, f_hi = f_end;
   int side = 0;
@@ -430,10 +458,10 @@ double locate(const Model& model, const State& state, Workspace& workspace, Stag
 }
 
 /// One sample row of body `index` appended to the track of its name (created the first time).
-void record_body(const Model& model, const State& state, std::size_t index, Workspace& workspace,
+void record_body(const Model& model, State& state, std::size_t index, Workspace& workspace,
                  RunRecord& record) {
   const BodyState& body = state.bodies[index];
-  const BodyLoads loads = body_loads(model, state, index, workspace);
+  const BodyLoads loads = loads_for(model, *body.model, body, workspace, state.counters);
   auto track = std::find_if(record.bodies.begin(), record.bodies.end(),
                             [&](const BodyTrack& t) { return t.name == body.model->name; });
   if (track == record.bodies.end())
@@ -529,7 +557,7 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
   update_shadowing(model, state, workspace);
   for (std::size_t i = existing; i < state.bodies.size(); ++i)
     record_body(model, state, i, workspace, record);
-  b.last_stage_is_first = false;
+  state.last_stage_is_now = false;
   return splits;
 }
 
@@ -544,7 +572,7 @@ StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRe
   const double altitude_m = ecef_to_geodetic(body.r_BF_F_m).height_m;
   record.events.push_back(
       {state.t_s, altitude_m, "demise", body.model->name, "mass melted to 0.1 % of its initial mass"});
-  workspace.stages().last_stage_is_first = false;
+  state.last_stage_is_now = false;
   if (std::any_of(state.bodies.begin(), state.bodies.end(),
                   [](const BodyState& other) { return other.alive && !other.demised; })) {
     return StepOutcome::advanced;
@@ -555,9 +583,8 @@ StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRe
 }
 
 /// Ends the run when a collision capacity was too small.
-bool collision_capacity_exceeded(const Model& model, const State& state, const Workspace& workspace,
-                                 RunRecord& record) {
-  if (!workspace.collisions.overflow) return false;
+bool collision_capacity_exceeded(const Model& model, const State& state, RunRecord& record) {
+  if (!state.counters.collisions.overflow) return false;
   fail(record, RunStatus::failed_capacity,
        "more than collision.max_contacts = " + std::to_string(model.collision.contact.max_contacts) +
            " contacts (or collision.max_candidates = " +
@@ -568,7 +595,7 @@ bool collision_capacity_exceeded(const Model& model, const State& state, const W
 
 /// The step allowed by the collisions from the current state, whose derivative is in the stage buffers'
 /// first stage (ContactPhase::step_limit, with the accelerations of that stage).
-double collision_step_limit(const Model& model, const State& state, Workspace& workspace, double dt_s) {
+double collision_step_limit(const Model& model, State& state, Workspace& workspace, double dt_s) {
   if (colliding_bodies(model, state) < 2) return dt_s;
   workspace.sync(state);
   CollisionBuffers& buffers = workspace.collision_buffers();
@@ -576,14 +603,14 @@ double collision_step_limit(const Model& model, const State& state, Workspace& w
   fill_collision_bodies(model, state, buffers);
   const std::size_t n = state.bodies.size();
   for (std::size_t i = 0; i < n; ++i) {
-    buffers.accelerations[i].a_O_m_s2 = stages.k[i][0].segment<3>(3);
+    buffers.accelerations[i].a_O_m_s2 = stages.k[i][0].segment<3>(slot::velocity);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    buffers.accelerations[i].alpha_B_rad_s2 = stages.k[i][0].segment<3>(10);
+    buffers.accelerations[i].alpha_B_rad_s2 = stages.k[i][0].segment<3>(slot::rate);
   }
   return workspace.contact_phase()
       .step_limit(std::span<const CollisionBody>(buffers.bodies.data(), n),
                   std::span<const BodyAcceleration>(buffers.accelerations.data(), n), dt_s,
-                  model.engine.dt_min_s, workspace.collisions)
+                  model.engine.dt_min_s, state.counters.collisions)
       .dt_s;
 }
 
@@ -619,7 +646,8 @@ void Workspace::sync(const State& state) {
 }
 
 BodyLoads body_loads(const Model& model, const State& state, std::size_t index, Workspace& workspace) {
-  return loads_for(model, *state.bodies[index].model, state.bodies[index], workspace);
+  StepCounters uncounted;  // a query outside the run's steps
+  return loads_for(model, *state.bodies[index].model, state.bodies[index], workspace, uncounted);
 }
 
 bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
@@ -659,7 +687,7 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
     const ShadowRays rays = leeward_panels_loaded(knudsen, model.engine.aero) ? ShadowRays::all_panels
                                                                               : ShadowRays::windward_only;
     previous.assign(body.shadowed.begin(), body.shadowed.end());
-    workspace.shadow_rays +=
+    state.counters.shadow_rays +=
         scene.compute_shadowed(static_cast<int>(i), body.model->panels_B, flow_dir_B, body.shadowed, rays);
     changed = changed || previous != body.shadowed;
   }
@@ -667,13 +695,13 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
 }
 
 // The forces held over the last step end with it: each step's contacts are found and resolved afresh.
-void release_held_contacts(State& state, Workspace& workspace) {
+void release_held_contacts(State& state) {
   for (BodyState& body : state.bodies) {
     if (body.contact_force_F_N.isZero(0.0) && body.contact_moment_F_Nm.isZero(0.0)) continue;
     body.contact_force_F_N.setZero();
     body.contact_moment_F_Nm.setZero();
     body.contact_turn_rate_F_rad_s.setZero();
-    workspace.stages().last_stage_is_first = false;  // the derivative changes
+    state.last_stage_is_now = false;  // the derivative changes
   }
 }
 
@@ -682,7 +710,7 @@ void release_held_contacts(State& state, Workspace& workspace) {
 // held contacts where that stage is the derivative now (`last_stage_is_now`: dopri5, first same as last),
 // else the derivative evaluated now, whose aero loads count as aerodynamics, not as the collision phase the
 // call sits in. The resolve's projection is paid against them, and the resting forces hold against them.
-void fill_touching_accelerations(const Model& model, const State& state, Workspace& workspace,
+void fill_touching_accelerations(const Model& model, State& state, Workspace& workspace,
                                  bool last_stage_is_now, std::span<const std::uint8_t> touching,
                                  std::span<BodyAcceleration> out) {
   const auto start = std::chrono::steady_clock::now();
@@ -691,17 +719,17 @@ void fill_touching_accelerations(const Model& model, const State& state, Workspa
   for (std::size_t i = 0; i < touching.size(); ++i) {
     if (!touching[i] || !buffers.bodies[i].enabled) continue;
     if (last_stage_is_now) {
-      out[i] = b.last_stage_contact_free[i];
+      out[i] = state.bodies[i].last_stage_contact_free;
       continue;
     }
     const BodyState& body = state.bodies[i];
     b.scratch[i] = body;
     const BodyVector y = pack(body);
-    const BodyVector dy =
-        derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i], workspace, 0.0);
-    out[i].a_O_m_s2 = dy.segment<3>(3);
+    const BodyVector dy = derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i],
+                                     workspace, state.counters, 0.0);
+    out[i].a_O_m_s2 = dy.segment<3>(slot::velocity);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
-    out[i].alpha_B_rad_s2 = dy.segment<3>(10);
+    out[i].alpha_B_rad_s2 = dy.segment<3>(slot::rate);
   }
   // The caller's collision timer runs through this; the loads are in aero_s already.
   if (!last_stage_is_now) {
@@ -722,7 +750,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
       [&](std::span<const std::uint8_t> touching, std::span<BodyAcceleration> out) {
         fill_touching_accelerations(model, state, workspace, last_stage_is_now, touching, out);
       },
-      std::span<BodyWrench>(buffers.wrenches.data(), n), workspace.collisions);
+      std::span<BodyWrench>(buffers.wrenches.data(), n), state.counters.collisions);
   if (!report.resolved) return false;
   const Vec3 omega_E_F = earth_rate_F(model);
   for (std::size_t i = 0; i < n; ++i) {
@@ -738,7 +766,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     body.contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
     body.contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
   }
-  workspace.stages().last_stage_is_first = false;
+  state.last_stage_is_now = false;
   return true;
 }
 
@@ -791,7 +819,7 @@ bool check_interpenetration(const Model& model, const State& state, RunRecord& r
   return false;
 }
 
-void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
+void record_sample(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     if (state.bodies[i].alive && !state.bodies[i].demised) record_body(model, state, i, workspace, record);
   }
@@ -819,70 +847,236 @@ bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, R
   return true;
 }
 
-StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
+namespace {
+
+// Step-size control (Hairer, Norsett & Wanner, Solving ODEs I, II.4): the next step is the last times
+// kSafety err^(-1/5) (the embedded solution is of order 4), held within [kLeastGrowth, kMostGrowth].
+constexpr double kSafety = 0.9;
+constexpr double kErrorExponent = -0.2;
+constexpr double kLeastGrowth = 0.2;
+constexpr double kMostGrowth = 5.0;
+
+double step_growth(double error_norm) {
+  return error_norm > 0.0
+             ? std::clamp(kSafety * std::pow(error_norm, kErrorExponent), kLeastGrowth, kMostGrowth)
+             : kMostGrowth;
+}
+
+// The first living body that has melted away, or state.bodies.size().
+std::size_t melted_body(const State& state) {
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    const BodyState& body = state.bodies[i];
+    if (body.alive && !body.demised && body.mass_kg <= kDemiseMassFraction * body.model->mass_kg) return i;
+  }
+  return state.bodies.size();
+}
+
+// Stage 1: contacts first (they change velocities), then shadows, then the first stage of every living body
+// (the last step's last stage where dopri5's first same as last holds). False when a collision capacity was
+// exceeded (the run has failed).
+bool begin_step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
   const EngineSettings& settings = model.engine;
   StageBuffers& b = workspace.stages();
   const bool adaptive = settings.integrator == Integrator::dopri5;
-
-  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    const BodyState& body = state.bodies[i];
-    if (body.alive && !body.demised && body.mass_kg <= kDemiseMassFraction * body.model->mass_kg) {
-      return demise(model, state, workspace, record, i);
-    }
-  }
-  // Contacts first (they change velocities), then shadows, then the step. The last stage is the derivative
-  // now, with the held contacts in it, until they are released.
-  const bool last_stage_is_now = adaptive && b.last_stage_is_first;
-  release_held_contacts(state, workspace);
+  // The last stage is the derivative now, with the held contacts in it, until they are released.
+  const bool last_stage_is_now = adaptive && state.last_stage_is_now;
+  release_held_contacts(state);
   const double contact_dt_s =
       std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s);
   {
     const PhaseTimer timer(workspace.phase_times.collision_s);
     resolve_contacts(model, state, workspace, contact_dt_s, last_stage_is_now);
   }
-
-  if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
+  if (collision_capacity_exceeded(model, state, record)) return false;
   bool flags_changed = false;
   {
     const PhaseTimer timer(workspace.phase_times.shadow_s);
     flags_changed = update_shadowing(model, state, workspace);
   }
-  // FSAL: the last stage of the previous step is f(y0) when nothing but the integration changed the state.
-  const bool reuse = adaptive && b.last_stage_is_first && !flags_changed;
-  if (reuse) ++workspace.first_stages_reused;
+  const bool reuse = adaptive && state.last_stage_is_now && !flags_changed;
+  if (reuse) ++state.counters.first_stages_reused;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-    if (!state.bodies[i].alive) continue;
-    b.y0[i] = pack(state.bodies[i]);
-    b.scratch[i] = state.bodies[i];
-    b.k[i][0] =
-        reuse ? b.k[i][6]
-              : derivative(model, *state.bodies[i].model, b.y0[i],
-                           step_may_melt(*state.bodies[i].model, b.y0[i]), b.scratch[i], workspace, 0.0);
+    BodyState& body = state.bodies[i];
+    if (!body.alive) continue;
+    b.y0[i] = pack(body);
+    b.scratch[i] = body;
+    b.k[i][0] = reuse ? body.last_stage_rates
+                      : derivative(model, *body.model, b.y0[i], step_may_melt(*body.model, b.y0[i]),
+                                   b.scratch[i], workspace, state.counters, 0.0);
   }
   map_components(state, b);
+  return true;
+}
 
-  const double next_output_s = static_cast<double>(state.output_index) * model.output.interval_s;
-  double stop_time_s = std::min(next_output_s, model.termination.time_s);
+// [s] The next time a step must land on: an output time, the time limit or a live time trigger.
+double next_stop_time(const Model& model, const State& state, const StageBuffers& b) {
+  double stop_time_s =
+      std::min(static_cast<double>(state.output_index) * model.output.interval_s, model.termination.time_s);
   for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
     const TriggerModel& trigger = model.assembly.triggers[t];
-    if (trigger.spec.quantity == TriggerSpec::Quantity::time && is_live(model, state, b, t)) {
+    if (trigger.spec.quantity == TriggerSpec::Quantity::time && is_live(model, state, b, t))
       stop_time_s = std::min(stop_time_s, trigger.spec.value);
-    }
   }
-  // rk4 steps on the grid n * dt_s (exact times, no accumulated sum); dopri5 takes what the error control
-  // allows.
+  return stop_time_s;
+}
+
+// Stage 2: the step to try: what the error control wants (dopri5) or the rest of the rk4 grid step, cut to
+// land on the first contact (never integrate through an impact; a shortened rk4 step is finished by the next
+// step, which goes to the grid time).
+double propose_step(const Model& model, State& state, Workspace& workspace) {
+  const EngineSettings& settings = model.engine;
+  const bool adaptive = settings.integrator == Integrator::dopri5;
+  // rk4 steps on the grid n * dt_s (exact times, no accumulated sum).
   const double next_grid_s = static_cast<double>(state.fixed_steps + 1) * settings.dt_s;
   double proposal =
       adaptive ? (state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s) : next_grid_s - state.t_s;
   if (adaptive) proposal = std::min(proposal, settings.dt_max_s);
-  // Land on the first contact: never integrate through an impact (a shortened rk4 step is finished by
-  // the next step, which goes to the grid time).
-  {
-    const PhaseTimer timer(workspace.phase_times.collision_s);
-    proposal = std::min(proposal, collision_step_limit(model, state, workspace, proposal));
-  }
-  if (collision_capacity_exceeded(model, state, workspace, record)) return StepOutcome::failed;
+  const PhaseTimer timer(workspace.phase_times.collision_s);
+  return std::min(proposal, collision_step_limit(model, state, workspace, proposal));
+}
 
+// The events a step from the state in the buffers may cross, in the order ties are broken: termination,
+// altitude and temperature triggers, demise, melt onset.
+void watch_events(const Model& model, const State& state, StageBuffers& b) {
+  b.watches.clear();
+  b.watches.push_back({EventKind::termination, 0, 0, model.engine.event_tolerance_m});
+  for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
+    const TriggerModel& trigger = model.assembly.triggers[t];
+    if (!is_located(trigger.spec.quantity) || !is_live(model, state, b, t)) continue;
+    b.watches.push_back({EventKind::trigger, t, watched_body(trigger, b), tolerance(model, trigger)});
+  }
+  const auto melting = [](const BodyState& body) { return body.alive && !body.demised; };
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    if (melting(state.bodies[i]))
+      b.watches.push_back(
+          {EventKind::demise, 0, i, kDemiseLocationFraction * state.bodies[i].model->mass_kg});
+  }
+  for (std::size_t i = 0; i < state.bodies.size(); ++i) {
+    const BodyModel& bm = *state.bodies[i].model;
+    if (melting(state.bodies[i]) && !bm.point_mass && !step_may_melt(bm, b.y0[i]))
+      b.watches.push_back({EventKind::melt_onset, 0, i, kMeltOnsetTolerance_K});
+  }
+}
+
+// How far the event is at the body states y: positive before, <= 0 once reached (termination: < 0).
+double event_margin(const Model& model, const State& state, const EventWatch& watch,
+                    const std::vector<BodyVector>& y) {
+  switch (watch.kind) {
+    case EventKind::termination:
+      return lowest_altitude_m(state, y) - model.termination.altitude_m;
+    case EventKind::trigger:
+      return margin(model.assembly.triggers[watch.trigger], y[watch.body]);
+    case EventKind::demise:
+      return y[watch.body](slot::mass) - kDemiseMassFraction * state.bodies[watch.body].model->mass_kg;
+    case EventKind::melt_onset:
+      return state.bodies[watch.body].model->material.melt_temperature_K - y[watch.body](slot::temperature);
+  }
+  return 0.0;
+}
+
+bool is_crossed(const EventWatch& watch, double margin_value) {
+  return watch.kind == EventKind::termination ? margin_value < 0.0 : margin_value <= 0.0;
+}
+
+// Stage 4: every watched event the trial step of length dt crossed, located by the Illinois method on the
+// step length; the earliest (the first watched on a tie). The buffers hold the full trial step again after.
+std::optional<StepEvent> earliest_event(const Model& model, State& state, Workspace& workspace,
+                                        StageBuffers& b, double dt) {
+  std::optional<StepEvent> earliest;
+  for (const EventWatch& watch : b.watches) {
+    const auto margin_at_trial = [&] { return event_margin(model, state, watch, b.y_new); };
+    if (!is_crossed(watch, margin_at_trial())) continue;
+    const double tau = locate(model, state, workspace, b, dt, event_margin(model, state, watch, b.y0),
+                              margin_at_trial(), watch.tolerance, margin_at_trial);
+    trial_step(model, state, workspace, b, dt);
+    if (!earliest || tau < earliest->time_s) earliest = StepEvent{watch, tau};
+  }
+  return earliest;
+}
+
+// Stage 5a: the step ends at the event: the state there, then what the event does.
+StepOutcome end_at_event(const Model& model, State& state, Workspace& workspace, RunRecord& record,
+                         const StepEvent& event, double dt, double growth) {
+  StageBuffers& b = workspace.stages();
+  trial_step(model, state, workspace, b, event.time_s);
+  commit(model, b, state);
+  state.t_s += event.time_s;
+  state.dt_next_s = std::min(std::max(event.time_s, dt * growth), model.engine.dt_max_s);
+  switch (event.watch.kind) {
+    case EventKind::demise:
+      return demise(model, state, workspace, record, event.watch.body);
+    case EventKind::melt_onset:
+      state.bodies[event.watch.body].temperature_K =
+          state.bodies[event.watch.body].model->material.melt_temperature_K;
+      state.last_stage_is_now = false;  // the state moved (by at most kMeltOnsetTolerance_K)
+      return StepOutcome::advanced;
+    case EventKind::termination:
+      state.finished = true;
+      record.events.push_back(
+          {state.t_s, lowest_altitude_m(state, b.y_new), "termination", state.bodies.front().model->name,
+           "termination altitude " + std::to_string(model.termination.altitude_m / 1000.0) + " km reached"});
+      return StepOutcome::finished;
+    case EventKind::trigger:
+      break;
+  }
+  if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
+    return StepOutcome::failed;
+  return StepOutcome::advanced;
+}
+
+// Stage 5b: the whole trial step is taken: commit, and at a stop time record, end or fire what is due.
+StepOutcome end_at_step(const Model& model, State& state, Workspace& workspace, RunRecord& record, double dt,
+                        double growth, double proposal, double stop_time_s, bool lands_on_stop) {
+  const EngineSettings& settings = model.engine;
+  const bool adaptive = settings.integrator == Integrator::dopri5;
+  const double next_output_s = static_cast<double>(state.output_index) * model.output.interval_s;
+  const double next_grid_s = static_cast<double>(state.fixed_steps + 1) * settings.dt_s;
+  commit(model, workspace.stages(), state);
+  state.dt_next_s = std::min(dt * growth, settings.dt_max_s);
+  if (lands_on_stop) {
+    state.t_s = stop_time_s;  // exact: output and trigger times are landed on, not summed to
+    if (stop_time_s == next_output_s) {
+      record_sample(model, state, workspace, record);
+      ++state.output_index;
+      if (!check_interpenetration(model, state, record)) return StepOutcome::failed;
+    }
+    if (stop_time_s >= model.termination.time_s) {
+      state.finished = true;
+      record.events.push_back({state.t_s, lowest_altitude_m(state, workspace.stages().y_new), "termination",
+                               state.bodies.front().model->name,
+                               "time limit " + std::to_string(model.termination.time_s) + " s reached"});
+      return StepOutcome::finished;
+    }
+    if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
+      return StepOutcome::failed;
+    // Keep the step the error control wanted, not the one shortened to land on the stop time.
+    if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
+  } else if (adaptive) {
+    state.t_s += dt;
+  } else {
+    state.t_s = next_grid_s;
+  }
+  // A stop time that coincides with a grid time up to rounding completes that grid step.
+  if (!adaptive && std::abs(state.t_s - next_grid_s) <= 1e-9 * settings.dt_s) ++state.fixed_steps;
+  return StepOutcome::advanced;
+}
+
+}  // namespace
+
+StepOutcome step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
+  const EngineSettings& settings = model.engine;
+  StageBuffers& b = workspace.stages();
+  const bool adaptive = settings.integrator == Integrator::dopri5;
+
+  if (const std::size_t melted = melted_body(state); melted < state.bodies.size())
+    return demise(model, state, workspace, record, melted);
+  if (!begin_step(model, state, workspace, record)) return StepOutcome::failed;
+  const double stop_time_s = next_stop_time(model, state, b);
+  double proposal = propose_step(model, state, workspace);
+  if (collision_capacity_exceeded(model, state, record)) return StepOutcome::failed;
+  watch_events(model, state, b);
+
+  // Stage 3: trial steps until one passes the error control.
   for (;;) {
     const bool lands_on_stop = state.t_s + proposal >= stop_time_s;
     const double dt = lands_on_stop ? stop_time_s - state.t_s : proposal;
@@ -901,9 +1095,9 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
       // at the smallest step ratio; a NaN must not slip through the comparison below as a pass.
       double err = error_norm(model, state, b);
       if (!nonfinite.empty() || !std::isfinite(err)) err = std::numeric_limits<double>::infinity();
-      growth = err > 0.0 ? std::clamp(0.9 * std::pow(err, -0.2), 0.2, 5.0) : 5.0;
+      growth = step_growth(err);
       if (err > 1.0) {
-        ++record.counters.steps_rejected;
+        ++state.counters.steps_rejected;
         proposal = dt * growth;
         if (proposal < settings.dt_min_s && !nonfinite.empty()) {
           fail(record, RunStatus::failed_nonfinite,
@@ -920,143 +1114,30 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
         continue;
       }
     }
-    ++record.counters.steps_accepted;
-    if (record.counters.steps_accepted > settings.max_steps) {
+    ++state.counters.steps_accepted;
+    if (state.counters.steps_accepted > settings.max_steps) {
       fail(record, RunStatus::failed_capacity,
            "more than engine.max_steps = " + std::to_string(settings.max_steps) +
                " steps; raise engine.max_steps");
       return StepOutcome::failed;
     }
-
-    // Events inside the step: the termination altitude (lowest living body) and altitude and temperature
-    // triggers, each located by the Illinois method on the step length; the earliest one ends the step.
-    const double termination_m = model.termination.altitude_m;
-    const auto termination_margin = [&] { return lowest_altitude_m(state, b.y_new) - termination_m; };
-    double earliest = dt;
-    int first_event = -2;  // -2 none, -1 termination, -3 demise, -4 melt onset, else a trigger
-    if (termination_margin() < 0.0) {
-      earliest = locate(model, state, workspace, b, dt, lowest_altitude_m(state, b.y0) - termination_m,
-                        termination_margin(), settings.event_tolerance_m, termination_margin);
-      first_event = -1;
-      trial_step(model, state, workspace, b, dt);
-    }
-    for (std::size_t t = 0; t < model.assembly.triggers.size(); ++t) {
-      const TriggerModel& trigger = model.assembly.triggers[t];
-      if (!is_located(trigger.spec.quantity) || !is_live(model, state, b, t)) continue;
-      const std::size_t body = watched_body(trigger, b);
-      const auto trigger_margin = [&] { return margin(trigger, b.y_new[body]); };
-      if (!(trigger_margin() <= 0.0)) continue;
-      const double tau = locate(model, state, workspace, b, dt, margin(trigger, b.y0[body]), trigger_margin(),
-                                tolerance(model, trigger), trigger_margin);
-      trial_step(model, state, workspace, b, dt);
-      if (tau < earliest || first_event == -2) {
-        earliest = tau;
-        first_event = static_cast<int>(t);
-      }
-    }
-    // Demise: a body's mass melts to kDemiseMassFraction of its initial mass (located to
-    // kDemiseLocationFraction of it).
-    std::size_t demising = state.bodies.size();
-    for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-      const double initial_mass_kg = state.bodies[i].model->mass_kg;
-      const auto mass_margin = [&] { return b.y_new[i](14) - kDemiseMassFraction * initial_mass_kg; };
-      if (!state.bodies[i].alive || state.bodies[i].demised || !(mass_margin() <= 0.0)) continue;
-      const double tau =
-          locate(model, state, workspace, b, dt, b.y0[i](14) - kDemiseMassFraction * initial_mass_kg,
-                 mass_margin(), kDemiseLocationFraction * initial_mass_kg, mass_margin);
-      trial_step(model, state, workspace, b, dt);
-      if (tau < earliest || first_event == -2) {
-        earliest = tau;
-        first_event = -3;
-        demising = i;
-      }
-    }
-    // Melt onset: a step that began below the melt temperature warmed the body past it (every stage held
-    // the warming phase); located, and the body set to its melt temperature, so the next step melts.
-    std::size_t melting = state.bodies.size();
-    for (std::size_t i = 0; i < state.bodies.size(); ++i) {
-      const BodyModel& bm = *state.bodies[i].model;
-      if (!state.bodies[i].alive || state.bodies[i].demised || bm.point_mass || step_may_melt(bm, b.y0[i])) {
-        continue;
-      }
-      const double T_melt = bm.material.melt_temperature_K;
-      const auto melt_margin = [&] { return T_melt - b.y_new[i](13); };
-      if (!(melt_margin() <= 0.0)) continue;
-      const double tau = locate(model, state, workspace, b, dt, T_melt - b.y0[i](13), melt_margin(),
-                                kMeltOnsetTolerance_K, melt_margin);
-      trial_step(model, state, workspace, b, dt);
-      if (tau < earliest || first_event == -2) {
-        earliest = tau;
-        first_event = -4;
-        melting = i;
-      }
-    }
-    if (first_event != -2) {
-      trial_step(model, state, workspace, b, earliest);
-      commit(b, state);
-      state.t_s += earliest;
-      state.dt_next_s = std::min(std::max(earliest, dt * growth), settings.dt_max_s);
-      b.last_stage_is_first = adaptive;
-      if (first_event == -3) return demise(model, state, workspace, record, demising);
-      if (first_event == -4) {
-        state.bodies[melting].temperature_K = state.bodies[melting].model->material.melt_temperature_K;
-        b.last_stage_is_first = false;  // the state moved (by at most kMeltOnsetTolerance_K)
-        return StepOutcome::advanced;
-      }
-      if (first_event == -1) {
-        state.finished = true;
-        record.events.push_back(
-            {state.t_s, lowest_altitude_m(state, b.y_new), "termination", state.bodies.front().model->name,
-             "termination altitude " + std::to_string(termination_m / 1000.0) + " km reached"});
-        return StepOutcome::finished;
-      }
-      if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
-        return StepOutcome::failed;
-      return StepOutcome::advanced;
-    }
-
-    commit(b, state);
-    b.last_stage_is_first = adaptive;
-    state.dt_next_s = std::min(dt * growth, settings.dt_max_s);
-    if (lands_on_stop) {
-      state.t_s = stop_time_s;  // exact: output and trigger times are landed on, not summed to
-      if (stop_time_s == next_output_s) {
-        record_sample(model, state, workspace, record);
-        ++state.output_index;
-        if (!check_interpenetration(model, state, record)) return StepOutcome::failed;
-      }
-      if (stop_time_s >= model.termination.time_s) {
-        state.finished = true;
-        record.events.push_back({state.t_s, lowest_altitude_m(state, b.y_new), "termination",
-                                 state.bodies.front().model->name,
-                                 "time limit " + std::to_string(model.termination.time_s) + " s reached"});
-        return StepOutcome::finished;
-      }
-      if (fire_due_triggers(model, state, workspace, record) && !check_interpenetration(model, state, record))
-        return StepOutcome::failed;
-      // Keep the step the error control wanted, not the one shortened to land on the stop time.
-      if (adaptive) state.dt_next_s = std::max(state.dt_next_s, std::min(proposal, settings.dt_max_s));
-    } else if (adaptive) {
-      state.t_s += dt;
-    } else {
-      state.t_s = next_grid_s;
-    }
-    // A stop time that coincides with a grid time up to rounding completes that grid step.
-    if (!adaptive && std::abs(state.t_s - next_grid_s) <= 1e-9 * settings.dt_s) ++state.fixed_steps;
-    return StepOutcome::advanced;
+    if (const std::optional<StepEvent> event = earliest_event(model, state, workspace, b, dt))
+      return end_at_event(model, state, workspace, record, *event, dt, growth);
+    return end_at_step(model, state, workspace, record, dt, growth, proposal, stop_time_s, lands_on_stop);
   }
 }
 
-RunRecord run(const Model& model, State& state, Workspace& workspace) {
+RunRecord start_run(const Model& model, State& state, Workspace& workspace) {
   RunRecord record;
   workspace.sync(state);
   record_sample(model, state, workspace, record);
   ++state.output_index;
   fire_due_triggers(model, state, workspace, record);
-  bool monitored = check_interpenetration(model, state, record);
-  while (monitored && !state.finished) {
-    if (step(model, state, workspace, record) == StepOutcome::failed) break;
-  }
+  check_interpenetration(model, state, record);
+  return record;
+}
+
+void finish_run(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
   // The final state (termination between output times) is checked too.
   if (record.status == RunStatus::completed) check_interpenetration(model, state, record);
   // The final state, wherever the run ended, for every body whose last row is not already at that time.
@@ -1070,9 +1151,12 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
       record_body(model, state, i, workspace, record);
     }
   }
-  record.counters.aero_evaluations = workspace.aero_evaluations;
-  record.counters.shadow_rays = workspace.shadow_rays;
-  const CollisionCounters& collisions = workspace.collisions;
+  const StepCounters& counters = state.counters;
+  record.counters.steps_accepted = counters.steps_accepted;
+  record.counters.steps_rejected = counters.steps_rejected;
+  record.counters.aero_evaluations = counters.aero_evaluations;
+  record.counters.shadow_rays = counters.shadow_rays;
+  const CollisionCounters& collisions = counters.collisions;
   record.counters.contact_steps = collisions.contact_steps;
   record.counters.contacts = collisions.contacts;
   record.counters.pgs_iterations = collisions.pgs_iterations;
@@ -1084,6 +1168,14 @@ RunRecord run(const Model& model, State& state, Workspace& workspace) {
   record.counters.pgs_max_residual_m_s = collisions.pgs_max_residual_m_s;
   record.counters.max_penetration_m = collisions.max_penetration_m;
   record.phase_times = workspace.phase_times;
+}
+
+RunRecord run(const Model& model, State& state, Workspace& workspace) {
+  RunRecord record = start_run(model, state, workspace);
+  while (record.status == RunStatus::completed && !state.finished) {
+    if (step(model, state, workspace, record) == StepOutcome::failed) break;
+  }
+  finish_run(model, state, workspace, record);
   return record;
 }
 

@@ -17,7 +17,8 @@ struct CollisionBuffers;
 
 /// Per-run scratch space: the Embree scene (one geometry per body, instanced), the contact phase (one
 /// collision body per body) and the integrator buffers, sized once for body_capacity(model) bodies and
-/// reused every step.
+/// reused every step, and the phase timers. Nothing in it changes a result: a State continues the same
+/// in a fresh Workspace.
 class Workspace {
  public:
   explicit Workspace(const Model& model);
@@ -31,11 +32,7 @@ class Workspace {
 
   ShadowScene& shadow_scene() { return *shadow_scene_; }
   StageBuffers& stages() { return *stages_; }
-  std::uint64_t shadow_rays = 0;          ///< rays cast so far
-  std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations so far
-  std::uint64_t first_stages_reused = 0;  ///< Dormand-Prince steps that reused the last stage (FSAL)
-  CollisionCounters collisions;
-  PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far
+  PhaseTimes phase_times;  ///< [s] wall-clock time by phase so far (measurement, not a result)
 
   ContactPhase& contact_phase() { return *contact_phase_; }
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
@@ -91,12 +88,21 @@ StepOutcome step(const Model& model, State& state, Workspace& workspace, RunReco
 /// failed_interpenetration naming the pair, the time and the depth (returns false then).
 bool check_interpenetration(const Model& model, const State& state, RunRecord& record);
 
-/// Runs from `state` to termination, recording samples at every output interval.
+/// Runs from `state` to termination, recording samples at every output interval: start_run, step until the
+/// run finishes or fails, finish_run.
 RunRecord run(const Model& model, State& state, Workspace& workspace);
+
+/// The record of a run starting at `state`: its first sample, the triggers due at the start, the monitor's
+/// first check (status failed_interpenetration if that fails).
+RunRecord start_run(const Model& model, State& state, Workspace& workspace);
+
+/// Ends the record of a run: the monitor's check and a last row of every living body at the final state,
+/// the counters (State::counters) and the phase timers.
+void finish_run(const Model& model, State& state, Workspace& workspace, RunRecord& record);
 
 /// Appends one sample row for every living body that has not demised to its track (a new track for a new
 /// name).
-void record_sample(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
+void record_sample(const Model& model, State& state, Workspace& workspace, RunRecord& record);
 
 /// Fires every trigger that is due in `state` (altitude or temperature at or past its value, a time
 /// trigger at or before state.t_s) and splits the bodies concerned; returns whether any fired.

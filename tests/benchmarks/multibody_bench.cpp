@@ -30,22 +30,34 @@ void time_steps(benchmark::State& bench, const Model& model, const State& start)
   RunRecord record;
   double flight_s =
       0.0;  // [s] flown by the timed steps: the cost per flight second is Time / flight_s_per_step
+  // Counted over the timed steps: each restart's counts are added before the state goes back to `start`.
+  double resting_steps = 0.0, contact_steps = 0.0, toi_iterations = 0.0, shadow_rays = 0.0;
+  const auto add_counts = [&] {
+    const StepCounters& now = state.counters;
+    const StepCounters& before = start.counters;
+    resting_steps += static_cast<double>(now.collisions.resting_steps - before.collisions.resting_steps);
+    contact_steps += static_cast<double>(now.collisions.contact_steps - before.collisions.contact_steps);
+    toi_iterations += static_cast<double>(now.collisions.toi_iterations - before.collisions.toi_iterations);
+    shadow_rays += static_cast<double>(now.shadow_rays - before.shadow_rays);
+  };
   for (auto _ : bench) {
     const double t0_s = state.t_s;
     if (state.finished || step(model, state, workspace, record) != StepOutcome::advanced) {
+      add_counts();
       state = start;
       record = RunRecord{};
     } else {
       flight_s += state.t_s - t0_s;
     }
   }
+  add_counts();
   bench.counters["flight_s_per_step"] = benchmark::Counter(flight_s, benchmark::Counter::kAvgIterations);
-  bench.counters["resting_steps"] = static_cast<double>(workspace.collisions.resting_steps);
-  bench.counters["contact_steps"] = static_cast<double>(workspace.collisions.contact_steps);
-  bench.counters["toi_iterations_per_step"] = benchmark::Counter(
-      static_cast<double>(workspace.collisions.toi_iterations), benchmark::Counter::kAvgIterations);
+  bench.counters["resting_steps"] = resting_steps;
+  bench.counters["contact_steps"] = contact_steps;
+  bench.counters["toi_iterations_per_step"] =
+      benchmark::Counter(toi_iterations, benchmark::Counter::kAvgIterations);
   bench.counters["shadow_rays_per_step"] =
-      benchmark::Counter(static_cast<double>(workspace.shadow_rays), benchmark::Counter::kAvgIterations);
+      benchmark::Counter(shadow_rays, benchmark::Counter::kAvgIterations);
 }
 
 /// `mesh` with each triangle split into k x k similar ones (same surface, same winding). A point on an edge
@@ -147,11 +159,13 @@ void time_capsule_in_box(benchmark::State& bench, CaseSpec spec) {
     bench.ResumeTiming();
     while (step(model, state, workspace, record) == StepOutcome::advanced) steps += 1.0;
     flight_s += state.t_s - start.t_s;
-    contact_steps += static_cast<double>(workspace.collisions.contact_steps);
+    contact_steps += static_cast<double>(state.counters.collisions.contact_steps -
+                                         start.counters.collisions.contact_steps);
     phases.aero_s += workspace.phase_times.aero_s;
     phases.shadow_s += workspace.phase_times.shadow_s;
     phases.collision_s += workspace.phase_times.collision_s;
-    resting_steps += static_cast<double>(workspace.collisions.resting_steps);
+    resting_steps += static_cast<double>(state.counters.collisions.resting_steps -
+                                         start.counters.collisions.resting_steps);
   }
   using benchmark::Counter;
   bench.counters["s_per_step"] = Counter(steps, Counter::kIsRate | Counter::kInvert);

@@ -75,17 +75,17 @@ TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
   }
   // It did reach the wall (within the margin of the cavity's face).
   EXPECT_GT(deepest_m, kCavityHalf_m - model.collision.contact.margin_m);
-  EXPECT_GT(workspace.collisions.contact_steps, 0u);
-  EXPECT_GT(workspace.collisions.toi_limited_steps, 0u);
-  EXPECT_LE(workspace.collisions.max_penetration_m, 10.0 * slop_m);
+  EXPECT_GT(state.counters.collisions.contact_steps, 0u);
+  EXPECT_GT(state.counters.collisions.toi_limited_steps, 0u);
+  EXPECT_LE(state.counters.collisions.max_penetration_m, 10.0 * slop_m);
   std::printf(
       "  %llu steps, %llu with contacts, %llu landed on a contact, %llu ToI iterations, deepest %.6f m, "
       "max penetration %.2e m\n",
       static_cast<unsigned long long>(steps),
-      static_cast<unsigned long long>(workspace.collisions.contact_steps),
-      static_cast<unsigned long long>(workspace.collisions.toi_limited_steps),
-      static_cast<unsigned long long>(workspace.collisions.toi_iterations), deepest_m,
-      workspace.collisions.max_penetration_m);
+      static_cast<unsigned long long>(state.counters.collisions.contact_steps),
+      static_cast<unsigned long long>(state.counters.collisions.toi_limited_steps),
+      static_cast<unsigned long long>(state.counters.collisions.toi_iterations), deepest_m,
+      state.counters.collisions.max_penetration_m);
 }
 
 TEST(MultibodyCollision, TheCollisionSurfaceCollidesNotTheFlownOne) {
@@ -110,7 +110,7 @@ TEST(MultibodyCollision, TheCollisionSurfaceCollidesNotTheFlownOne) {
     ASSERT_LE(extent_m, kCollisionCavityHalf_m + slop_m) << "t = " << state.t_s;
   }
   EXPECT_GT(deepest_m, kCollisionCavityHalf_m - model.collision.contact.margin_m);
-  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+  EXPECT_GT(state.counters.collisions.contact_steps, 0u);
 }
 
 TEST(MultibodyCollision, PhaseTimesArePartsOfTheRunsWallTime) {
@@ -242,7 +242,7 @@ TEST(MultibodyCollision, ReleasedCapsuleStaysInTheClosedTumblingBoxUnloadedAndIs
   EXPECT_TRUE(lid_gone);
   EXPECT_GT(closed_steps, 0u);
   EXPECT_GT(loaded_after_lid_N, 0.0);
-  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+  EXPECT_GT(state.counters.collisions.contact_steps, 0u);
   // The recorded samples of the closed phase: capsule unloaded (drag and largest panel heat flux 0), and
   // its centre inside the box by the inradius.
   const auto track = [&](const std::string& name) {
@@ -265,10 +265,10 @@ TEST(MultibodyCollision, ReleasedCapsuleStaysInTheClosedTumblingBoxUnloadedAndIs
       "  %llu steps closed, %llu contact steps, %llu contacts, %llu ToI-limited, largest load after the "
       "lid %.3g N, max penetration %.2e m\n",
       static_cast<unsigned long long>(closed_steps),
-      static_cast<unsigned long long>(workspace.collisions.contact_steps),
-      static_cast<unsigned long long>(workspace.collisions.contacts),
-      static_cast<unsigned long long>(workspace.collisions.toi_limited_steps), loaded_after_lid_N,
-      workspace.collisions.max_penetration_m);
+      static_cast<unsigned long long>(state.counters.collisions.contact_steps),
+      static_cast<unsigned long long>(state.counters.collisions.contacts),
+      static_cast<unsigned long long>(state.counters.collisions.toi_limited_steps), loaded_after_lid_N,
+      state.counters.collisions.max_penetration_m);
 }
 
 }  // namespace

@@ -98,7 +98,7 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
       EXPECT_LE(gap_before_m, band_m + 1e-9);
     }
   }
-  EXPECT_GT(workspace.collisions.contact_steps, 0u);
+  EXPECT_GT(state.counters.collisions.contact_steps, 0u);
   EXPECT_LT(largest_velocity_change_m_s, 1e-9);  // rounding of the 7.6 km/s velocities
   EXPECT_GT(gap_at_parting_m, band_m);
 
@@ -108,12 +108,12 @@ TEST(MultibodyJointContact, SplitPartsDriftApartUntouchedThenCollideWhenDrivenTo
   const Vec3 normal_F = state.bodies[left].q_FB * Vec3::UnitX();
   state.bodies[left].v_BF_F_m_s += 0.5 * normal_F;
   state.bodies[right].v_BF_F_m_s -= 0.5 * normal_F;
-  const std::uint64_t contact_steps_apart = workspace.collisions.contact_steps;
+  const std::uint64_t contact_steps_apart = state.counters.collisions.contact_steps;
   bool collided = false;
   for (int i = 0; i < 100000 && !collided; ++i) {
     const State before = state;
     ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
-    collided = workspace.collisions.contact_steps > contact_steps_apart;
+    collided = state.counters.collisions.contact_steps > contact_steps_apart;
     if (!collided) continue;
     const State twin = step_without_collisions(spec, before, state.t_s - before.t_s);
     ASSERT_EQ(twin.t_s, state.t_s);

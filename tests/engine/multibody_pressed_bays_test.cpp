@@ -75,12 +75,12 @@ TEST(MultibodyPressedBays, WakePressedTumblingBaysNeverPassIntoEachOther) {
       "  %llu steps checked, deepest %.3g m; %llu steps holding resting forces, %llu contact steps; "
       "the centres at most %.3f m farther apart than at the split\n",
       static_cast<unsigned long long>(checked_steps), deepest_m,
-      static_cast<unsigned long long>(workspace.collisions.resting_steps),
-      static_cast<unsigned long long>(workspace.collisions.contact_steps), largest_gap_m);
+      static_cast<unsigned long long>(state.counters.collisions.resting_steps),
+      static_cast<unsigned long long>(state.counters.collisions.contact_steps), largest_gap_m);
   EXPECT_GT(checked_steps, 100u);
   EXPECT_LE(deepest_m, model.collision.contact.skin_m);
   // The case does what it is for: the bays are pressed together (resting forces held) through the tumble.
-  EXPECT_GT(workspace.collisions.resting_steps, 50u);
+  EXPECT_GT(state.counters.collisions.resting_steps, 50u);
   EXPECT_GE(state.t_s, 30.0);
 }
 

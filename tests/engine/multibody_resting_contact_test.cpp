@@ -79,8 +79,8 @@ PressedRun fly(const CaseSpec& spec) {
     mass_kg += body.mass_kg;
   }
   run.centre_of_mass_velocity_m_s /= mass_kg;
-  run.toi_limited_steps = workspace.collisions.toi_limited_steps;
-  run.resting_steps = workspace.collisions.resting_steps;
+  run.toi_limited_steps = state.counters.collisions.toi_limited_steps;
+  run.resting_steps = state.counters.collisions.resting_steps;
   return run;
 }
 
@@ -147,9 +147,9 @@ TEST(MultibodyRestingContact, HeldWorkIsTheHeldForceTimesTheDisplacement) {
     const Vec3 r0_shield = state.bodies[shield].r_BF_F_m;
     const Vec3 r0_box = state.bodies[box].r_BF_F_m;
     const double dv0_m_s = (state.bodies[box].v_BF_F_m_s - state.bodies[shield].v_BF_F_m_s).norm();
-    const std::uint64_t resting_before = workspace.collisions.resting_steps;
+    const std::uint64_t resting_before = state.counters.collisions.resting_steps;
     ASSERT_NE(step(model, state, workspace, record), StepOutcome::failed) << record.message;
-    if (workspace.collisions.resting_steps == resting_before) continue;
+    if (state.counters.collisions.resting_steps == resting_before) continue;
     const double dt_s = state.t_s - t0_s;
     const BodyState& s = state.bodies[shield];
     const BodyState& b = state.bodies[box];
@@ -243,11 +243,11 @@ TEST(MultibodyRestingContact, HeldForcesAddNoEnergyToACapsuleTumbledInAClosedBox
     }
     std::printf("  e %.1f: largest energy %.7f of the initial, final %.7f; %llu steps, %llu holding forces\n",
                 restitution, largest_J / initial_J, kinetic_energy_about_centre_J(state) / initial_J,
-                static_cast<unsigned long long>(record.counters.steps_accepted),
-                static_cast<unsigned long long>(workspace.collisions.resting_steps));
+                static_cast<unsigned long long>(state.counters.steps_accepted),
+                static_cast<unsigned long long>(state.counters.collisions.resting_steps));
     EXPECT_LE(largest_J, initial_J * (1.0 + 1e-5)) << "e " << restitution;
     if (restitution == 0.0) {
-      EXPECT_GT(workspace.collisions.resting_steps, 1000u);
+      EXPECT_GT(state.counters.collisions.resting_steps, 1000u);
     }
   }
 }

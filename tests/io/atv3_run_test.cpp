@@ -113,7 +113,7 @@ TEST(Atv3Run, RebrStaysInTheBayUntilItOpensAndLeavesOnlyThroughTheOpening) {
       if (loads.force_F_N.norm() != 0.0 || loads.aero.heat_rate_W != 0.0) ++loaded_while_closed;
     }
   }
-  const engine::CollisionCounters& collisions = workspace.collisions;
+  const engine::CollisionCounters& collisions = state.counters.collisions;
   std::printf(
       "steps %zu, released %.3f s, cap off %.3f s, escaped %.3f s (-1: stayed), contacts %llu in %llu "
       "contact steps, max penetration %.3g m, closest approach to a wall %.3g m, peak |omega| REBR "

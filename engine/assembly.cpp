@@ -5,6 +5,8 @@
 #include <limits>
 #include <map>
 
+#include "engine/collision_geometry.hpp"
+
 namespace breakup::engine {
 
 namespace {
@@ -30,28 +32,6 @@ bool ray_hits(const Vec3& p, const Vec3& d, const Vec3& a, const Vec3& b, const 
   const double v = d.dot(q) / det;
   if (v < 0.0 || u + v > 1.0) return false;
   return e2.dot(q) / det > 0.0;
-}
-
-// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection, 5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0.0 && d2 <= 0.0) return a;
-  const Vec3 bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0.0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + ab * (d1 / (d1 - d3));
-  const Vec3 cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0.0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + ac * (d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
-    return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  const double denominator = 1.0 / (va + vb + vc);
-  return a + ab * (vb * denominator) + ac * (vc * denominator);
 }
 
 }  // namespace
@@ -119,7 +99,8 @@ double overlap_depth_m(const TriangleMesh& a, const TriangleMesh& b) {
       const Vec3& v1 = b.vertices_m[t[1]];
       const Vec3& v2 = b.vertices_m[t[2]];
       if (ray_hits(p, direction, v0, v1, v2)) ++crossings;
-      distance = std::min(distance, (closest_on_triangle(p, v0, v1, v2) - p).norm());
+      distance =
+          std::min(distance, (collision_detail::closest_point_on_triangle(p, {v0, v1, v2}) - p).norm());
     }
     if (crossings % 2 == 1) depth = std::max(depth, distance);
   }

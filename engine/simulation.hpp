@@ -111,11 +111,10 @@ bool fire_due_triggers(const Model& model, State& state, Workspace& workspace, R
 /// [-] A body demises when its mass has melted to this fraction of its initial mass. The shape does not
 /// shrink as the body melts (density reduced, as TITAN does), so the last of the mass carries the full area:
 /// drag, torque and heat over a vanishing mass give accelerations and heating rates ~1/m that no step size
-/// resolves. An 8 kg ATV wing panel failed the step size at 7e-7 of its mass, and a 13 kg panel-and-hinge at
-/// 3.7e-6 (tumbling at 3e4 deg/s, its temperature swinging 906 -> 428 K between steps) when the threshold
-/// was 1e-6. At 1e-3 that panel's pitch frequency (~ f^-1/2) is about 400 rad/s and its thermal time
-/// constant m cp / (4 eps sigma T^3 A) about 13 ms: resolvable. Melting the last 0.1 % takes 0.1 % of the
-/// melt time.
+/// resolves (at 1e-6, ATV wing panels failed the step size; CHANGELOG 2026-12-20). At 1e-3 a 13 kg ATV
+/// panel-and-hinge pitches at about 400 rad/s (~ f^-1/2) and its thermal time constant
+/// m cp / (4 eps sigma T^3 A) is about 13 ms: resolvable. Melting the last 0.1 % takes 0.1 % of the melt
+/// time.
 inline constexpr double kDemiseMassFraction = 1e-3;
 
 /// [-] The demise is located to within this fraction of the body's initial mass.

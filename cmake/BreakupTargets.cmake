@@ -6,8 +6,13 @@ target_compile_options(breakup_warnings INTERFACE
   -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough -Werror)
 # GCC's manual (Instrumentation Options) warns that sanitizers raise the rate of false -Wmaybe-uninitialized
 # reports and advises against -Werror with them: g++ 12 flags std::regex's own internals under ASan.
-if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(breakup_warnings INTERFACE -Wno-error=maybe-uninitialized)
+endif()
+# The fuzz preset builds with clang, whose warnings differ from g++'s (the gate is the g++ build): shown, not
+# fatal.
+if(BREAKUP_BUILD_FUZZERS)
+  target_compile_options(breakup_warnings INTERFACE -Wno-error)
 endif()
 
 # Bitwise-reproducible floating point: no fused multiply-add contraction, no fast-math, no -march=native.

@@ -11,12 +11,16 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <limits>
 #include <optional>
+#include <sstream>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 namespace breakup::io {
@@ -95,7 +99,82 @@ bool has_stl_extension(const std::filesystem::path& path) {
   return extension == ".stl";
 }
 
+/// Refuses a PLY header without end_header, and a PLY or OFF header declaring more elements than the file has
+/// bytes (each element takes at least one).
+void check_declared_counts(const std::filesystem::path& path, const std::string& text) {
+  const auto starts_with = [&](std::string_view magic) {
+    if (text.size() < magic.size()) return false;
+    for (std::size_t i = 0; i < magic.size(); ++i)
+      if (std::tolower(static_cast<unsigned char>(text[i])) != magic[i]) return false;
+    return true;
+  };
+  const auto too_many = [&](long double count, const char* what) {
+    if (count > static_cast<long double>(text.size()))
+      fail(path, std::string("the ") + what + " header declares more elements than the file has bytes (" +
+                     std::to_string(static_cast<double>(count)) + " for " + std::to_string(text.size()) +
+                     "): a damaged file");
+  };
+  if (starts_with("ply")) {
+    // The header ends at a line that is end_header alone ("end_headerx" kept assimp reading forever too).
+    std::istringstream header(text);
+    long double total = 0.0L;
+    bool ended = false;
+    for (std::string line; !ended && std::getline(header, line);) {
+      line.erase(line.find_last_not_of(" \t\r") + 1);
+      ended = line == "end_header";
+      std::istringstream words(line);
+      std::string keyword, name, count;
+      words >> keyword >> name >> count;
+      if (keyword == "element" && !count.empty()) total += std::strtold(count.c_str(), nullptr);
+    }
+    if (!ended) fail(path, "the PLY header has no end_header line (a truncated or damaged file)");
+    too_many(total, "PLY");
+  } else if (starts_with("off") || starts_with("coff") || starts_with("noff") || starts_with("stoff")) {
+    std::istringstream lines(text);
+    std::string line;
+    std::getline(lines, line);  // the OFF keyword (counts may follow it on the same line)
+    std::istringstream rest(line);
+    std::string first;
+    rest >> first;  // the keyword
+    long double vertices = 0.0L, faces = 0.0L;
+    if (!(rest >> first)) {
+      while (std::getline(lines, line) &&
+             (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#')) {
+      }
+      rest.clear();
+      rest.str(line);
+      rest >> first;
+    }
+    std::string second;
+    rest >> second;
+    vertices = std::strtold(first.c_str(), nullptr);
+    faces = std::strtold(second.c_str(), nullptr);
+    too_many(std::fabs(vertices) + std::fabs(faces), "OFF");
+  }
+}
+
 }  // namespace
+
+}  // namespace breakup::io
+
+namespace Assimp {
+
+// Debian's assimp 5.2.5 is built with ASSIMP_BUILD_DEBUG, so a failed internal check (ai_assert) prints and
+// aborts the process: tests/fuzz found an OFF file whose triangulation did (TriangulateProcess.cpp:238,
+// before aiProcess_ValidateDataStructure refused its faces first: tests/io/mesh_file_test.cpp). This exported
+// definition interposes the library's own, which its internal calls reach through the PLT (that file gave
+// "assimp internal check failed: numOut != pMesh->mNumFaces" with it), and throws instead:
+// Importer::ReadFile catches it as a failed import, and load_mesh_file turns whatever escapes into a
+// MeshError.
+__attribute__((visibility("default"))) void aiAssertViolation(const char* failed_expression, const char* file,
+                                                              int line) {
+  throw std::runtime_error(std::string("assimp internal check failed: ") + failed_expression + " (" + file +
+                           ":" + std::to_string(line) + ")");
+}
+
+}  // namespace Assimp
+
+namespace breakup::io {
 
 engine::TriangleMesh load_mesh_file(const std::filesystem::path& path, double scale_m,
                                     std::vector<std::string>& repairs) {
@@ -110,6 +189,15 @@ engine::TriangleMesh load_mesh_file(const std::filesystem::path& path, double sc
   std::ifstream file(path, std::ios::binary);
   if (!file) fail(path, "cannot open the mesh file for reading");
 
+  // Headers that Debian's assimp 5.2.5 mishandles (found by tests/fuzz), refused before it reads them: a PLY
+  // header without end_header is read forever, and element counts in a PLY or OFF header are allocated as
+  // given (a count of 1e35 faces ran out of memory).
+  {
+    const std::string text{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+    check_declared_counts(path, text);
+    file.clear();
+    file.seekg(0);
+  }
   Assimp::Importer importer;
   // Only positions matter: without normals, texture coordinates and colours, JoinIdenticalVertices can
   // merge the corners that STL and flat-shaded exports duplicate per face.
@@ -119,15 +207,21 @@ engine::TriangleMesh load_mesh_file(const std::filesystem::path& path, double sc
                                   aiComponent_TEXTURES | aiComponent_LIGHTS | aiComponent_CAMERAS |
                                   aiComponent_MATERIALS);
   const unsigned flags = aiProcess_RemoveComponent | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_PreTransformVertices;
+                         aiProcess_PreTransformVertices | aiProcess_ValidateDataStructure;
   const aiScene* scene = nullptr;
-  if (has_stl_extension(path)) {
-    std::string bytes{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
-    if (!file.good() && !file.eof()) fail(path, "cannot read the mesh file");
-    if (const std::optional<std::string> repair = normalise_stl(path, bytes)) repairs.push_back(*repair);
-    scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, "stl");
-  } else {
-    scene = importer.ReadFile(path.string(), flags);
+  try {
+    if (has_stl_extension(path)) {
+      std::string bytes{std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>()};
+      if (!file.good() && !file.eof()) fail(path, "cannot read the mesh file");
+      if (const std::optional<std::string> repair = normalise_stl(path, bytes)) repairs.push_back(*repair);
+      scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, "stl");
+    } else {
+      scene = importer.ReadFile(path.string(), flags);
+    }
+  } catch (const MeshError&) {
+    throw;
+  } catch (const std::exception& failure) {  // an internal check of assimp's (aiAssertViolation below)
+    fail(path, std::string("cannot read the mesh: ") + failure.what());
   }
   if (scene == nullptr) {
     // assimp names a memory buffer with a placeholder; the file name is already in front.

@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -265,6 +269,102 @@ TEST(MeshFile, MissingGarbageAndOpenFilesNameTheFile) {
   std::vector<std::string> repairs;
   EXPECT_THROW(load_mesh_file(box, 0.0, repairs), MeshError);
   EXPECT_THROW(load_mesh_file(dir, 1.0, repairs), MeshError);
+}
+
+// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): an ASCII STL facet with one vertex in its loop. The
+// reader refuses it with a MeshError naming the file; assimp 5.2.5 leaks the partial mesh of the facet it
+// gave up on (a leak inside libassimp, not a crash: tests/fuzz/lsan.supp), so LeakSanitizer is paused around
+// the call.
+TEST(MeshFile, FuzzFoundFacetWithOneVertexIsAMeshError) {
+  std::string text = ascii_stl(-1);
+  const std::size_t loop = text.find("outer loop\n", text.find("endfacet")) + 11;
+  const std::size_t end = text.find("endloop", loop);
+  text.replace(loop, end - loop, "      vertex 1 0 0\n    ");
+  const auto file = test::write_file(test::fresh_temp_dir("mesh_fuzz") / "one_vertex.stl", text);
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_disable();
+#endif
+  const std::string error = load_error(file);
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_enable();
+#endif
+  EXPECT_EQ(error.rfind(file.string() + ": ", 0), 0U) << error;
+  EXPECT_NE(error, "no MeshError");
+}
+
+// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): OFF files with damaged face lines. Debian's
+// assimp 5.2.5 left faces without indices, which its triangulation then failed an internal check on (abort,
+// rc 134 from `breakup inspect`: the first file) or read through a null pointer (SIGSEGV: the second). Its
+// data-structure validation (aiProcess_ValidateDataStructure, run first) now refuses both; an internal check
+// that still fails throws (io/mesh_file.cpp aiAssertViolation) instead of aborting.
+TEST(MeshFile, FuzzFoundOffFacesWithoutIndicesAreAMeshError) {
+  const auto dir = test::fresh_temp_dir("mesh_fuzz");
+  const std::string cube = "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n";
+  const auto aborted =
+      test::write_file(dir / "garbage_count.off",
+                       cube +
+                           "3 0 2 1\n3 0 3 2\n3 4 5 6\n3 "
+                           "\xff\xff\xff\xff\xff\xff\xff"
+                           "B0 1 5\n3 0 5 4\n3 1 2 6\n3 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n3 3 4 7\n");
+  const auto crashed = test::write_file(
+      dir / "short_face.off",
+      "OFF\n8 12 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0  3 2\n3 4 5 6\n3 4 6 7\n3 0 1 5\n3 0 5 4\n3 1 2 6\n"
+      "\xcc"
+      " 1 6 5\n3 2 3 7\n3 2 7 6\n3 3 0 4\n0 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3( 1 1"
+      "\xb5"
+      " 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 0 1\nf 1 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 3 3 "
+      "4 7\n");
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_disable();
+#endif
+  const std::string aborted_error = load_error(aborted), crashed_error = load_error(crashed);
+#if defined(__SANITIZE_ADDRESS__)
+  __lsan_enable();
+#endif
+  EXPECT_EQ(
+      aborted_error,
+      aborted.string() + ": cannot read the mesh: Validation failed: aiMesh::mFaces[11].mIndices is nullptr");
+  EXPECT_EQ(
+      crashed_error,
+      crashed.string() + ": cannot read the mesh: Validation failed: aiMesh::mFaces[5].mIndices is nullptr");
+}
+
+// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): a PLY file whose header never ends (end_header damaged
+// or cut off). Debian's assimp 5.2.5 read it forever: `breakup inspect` hung; it is refused before assimp
+// sees it.
+TEST(MeshFile, FuzzFoundPlyWithoutEndHeaderIsRefusedNotReadForever) {
+  const auto dir = test::fresh_temp_dir("mesh_fuzz");
+  const auto cut =
+      test::write_file(dir / "cut.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
+  EXPECT_EQ(load_error(cut),
+            cut.string() + ": the PLY header has no end_header line (a truncated or damaged file)");
+  const auto damaged =
+      test::write_file(dir / "damaged.ply", "ply\nformat ascii 1.0\nelement vertex 8\nend_hred0ea\n0 0 0\n");
+  EXPECT_EQ(load_error(damaged),
+            damaged.string() + ": the PLY header has no end_header line (a truncated or damaged file)");
+  const auto glued = test::write_file(
+      dir / "glued.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_headerx0\n");
+  EXPECT_EQ(load_error(glued),
+            glued.string() + ": the PLY header has no end_header line (a truncated or damaged file)");
+}
+
+// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): an OFF header declaring 1.2e35 faces. Debian's assimp
+// allocated them as declared and ran out of memory; counts beyond the file's size are refused first.
+TEST(MeshFile, FuzzFoundHeaderCountsBeyondTheFileAreRefused) {
+  const auto dir = test::fresh_temp_dir("mesh_fuzz");
+  const auto off =
+      test::write_file(dir / "huge.off", "OFF\n8 124444444444444444444444444444444444 0\n0 0 0\n1 0 0\n");
+  EXPECT_EQ(load_error(off).rfind(
+                off.string() + ": the OFF header declares more elements than the file has bytes (", 0),
+            0U)
+      << load_error(off);
+  const auto ply = test::write_file(dir / "huge.ply",
+                                    "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n0 0 0\n");
+  EXPECT_EQ(load_error(ply).rfind(
+                ply.string() + ": the PLY header declares more elements than the file has bytes (", 0),
+            0U)
+      << load_error(ply);
 }
 
 }  // namespace

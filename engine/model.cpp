@@ -130,9 +130,21 @@ State initial_state(const Model& model) {
     body.temperature_K = initial.temperature_K;
     body.mass_kg = body_model.mass_kg;
     body.shadowed.assign(body_model.panels_B.area_m2.size(), 0);
+    const KineticEnergy energy = kinetic_energy(body);
+    body.budget.translation.created_J = energy.translation_J;
+    body.budget.rotation.created_J = energy.rotation_J;
     state.bodies.push_back(std::move(body));
   }
   return state;
+}
+
+KineticEnergy kinetic_energy(const BodyState& body) {
+  const BodyModel& model = *body.model;
+  const double mass_kg = body.mass_kg;
+  if (!(mass_kg > 0.0)) return {};
+  const Mat3 inertia = model.inertia_B_kg_m2 * (mass_kg / model.mass_kg);
+  return {0.5 * mass_kg * body.v_BF_F_m_s.squaredNorm(),
+          0.5 * body.omega_BI_B_rad_s.dot(inertia * body.omega_BI_B_rad_s)};
 }
 
 }  // namespace breakup::engine

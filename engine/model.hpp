@@ -75,6 +75,40 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
 /// Stable name of the body made of `components` (docs/config.md "Body names").
 std::string body_name(const Model& model, std::span<const std::size_t> components);
 
+/// [J] A body's kinetic energy by source, since the body came into being (entry or split), in two parts:
+/// translation relative to the Earth, m v^2 / 2, and rotation at the inertial rate, omega_BI . I(m) omega_BI
+/// / 2 (inertia scaled by the mass left, as the equations of motion have it). Each part less its created_*
+/// and its sources is what no source explains, the budget's residual (integration error). Works are
+/// integrated with the body over each step; the contact terms are the changes at the resolves (impulses,
+/// split-impulse and held-work payments).
+struct EnergyBudget {
+  struct Part {
+    double created_J = 0.0;    ///< when the body came into being
+    double held_J = 0.0;       ///< held resting-contact force . v, or its moment . omega_BI
+    double contacts_J = 0.0;   ///< changes at the contact resolves
+    double mass_loss_J = 0.0;  ///< carried off by melted mass (all that is left at demise)
+  };
+  Part translation;
+  Part rotation;
+  double aero_force_J = 0.0;   ///< aerodynamic force . v
+  double gravity_J = 0.0;      ///< m g . v
+  double frame_J = 0.0;        ///< the Earth-fixed frame's centrifugal force . v (Coriolis does no work)
+  double aero_moment_J = 0.0;  ///< aerodynamic moment . omega_BI (Euler's gyroscopic term does none)
+  double explained_translation_J() const {
+    return translation.created_J + translation.held_J + translation.contacts_J + translation.mass_loss_J +
+           aero_force_J + gravity_J + frame_J;
+  }
+  double explained_rotation_J() const {
+    return rotation.created_J + rotation.held_J + rotation.contacts_J + rotation.mass_loss_J + aero_moment_J;
+  }
+};
+
+/// [J] The two parts of a body's kinetic energy (EnergyBudget).
+struct KineticEnergy {
+  double translation_J = 0.0;
+  double rotation_J = 0.0;
+};
+
 /// Dynamic state of one body.
 struct BodyState {
   std::shared_ptr<const BodyModel> model;  ///< what the body is made of (shared by copies of the State)
@@ -98,7 +132,11 @@ struct BodyState {
   /// without the held contacts (what the next resolve pays against).
   BodyVector last_stage_rates = BodyVector::Zero();
   BodyAcceleration last_stage_contact_free;
+  EnergyBudget budget;  ///< where its kinetic energy came from since it came into being
 };
+
+/// [J] A body's kinetic energy in the budget's two parts.
+KineticEnergy kinetic_energy(const BodyState& body);
 
 /// Work counted over a run so far (copied into RunCounters at its end).
 struct StepCounters {

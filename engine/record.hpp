@@ -18,7 +18,7 @@ struct SampleField {
 };
 
 /// The body sample layout, in row order.
-inline constexpr std::array<SampleField, 18> kBodySampleFields{{
+inline constexpr std::array<SampleField, 34> kBodySampleFields{{
     {"t_s", 1, "s", "flight time since the entry interface"},
     {"altitude_m", 1, "m", "WGS-84 geodetic height of the centre of mass"},
     {"latitude_deg", 1, "deg", "WGS-84 geodetic latitude"},
@@ -37,6 +37,22 @@ inline constexpr std::array<SampleField, 18> kBodySampleFields{{
     {"temperature_K", 1, "K", "lumped body temperature"},
     {"mass_kg", 1, "kg", "body mass"},
     {"shadowed_fraction", 1, "1", "fraction of windward panel area shadowed from the flow"},
+    {"energy_translation_J", 1, "J", "translational kinetic energy m v^2 / 2, v relative to the Earth"},
+    {"energy_translation_created_J", 1, "J", "it when the body came into being (entry or split)"},
+    {"work_aero_force_J", 1, "J", "work of the aerodynamic force since then"},
+    {"work_gravity_J", 1, "J", "work of gravity"},
+    {"work_frame_J", 1, "J", "work of the Earth-fixed frame's centrifugal force (Coriolis does none)"},
+    {"work_held_force_J", 1, "J", "work of the held resting-contact forces"},
+    {"energy_contacts_translation_J", 1, "J", "its changes at the contact resolves"},
+    {"energy_mass_loss_translation_J", 1, "J", "carried off by melted mass"},
+    {"energy_translation_residual_J", 1, "J", "translational energy less the seven above: integration error"},
+    {"energy_rotation_J", 1, "J", "rotational kinetic energy omega_BI . I omega_BI / 2, inertial rate"},
+    {"energy_rotation_created_J", 1, "J", "it when the body came into being (entry or split)"},
+    {"work_aero_moment_J", 1, "J", "work of the aerodynamic moment since then"},
+    {"work_held_moment_J", 1, "J", "work of the held resting-contact moments"},
+    {"energy_contacts_rotation_J", 1, "J", "its changes at the contact resolves"},
+    {"energy_mass_loss_rotation_J", 1, "J", "carried off by melted mass"},
+    {"energy_rotation_residual_J", 1, "J", "rotational energy less the five above: integration error"},
 }};
 
 /// Number of doubles in one sample row.

@@ -28,7 +28,7 @@ BodyVector pack(const BodyState& body) {
   y.segment<3>(slot::rate) = body.omega_BI_B_rad_s;
   y(slot::temperature) = body.temperature_K;
   y(slot::mass) = body.mass_kg;
-  y(slot::held_work) = 0.0;
+  y.tail<slot::count - slot::held_work>().setZero();  // held work and budget works, from the step's start
   return y;
 }
 
@@ -143,10 +143,11 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
   const Vec3& v = scratch.v_BF_F_m_s;
   const double mass = std::max(scratch.mass_kg, 1e-12 * body_model.mass_kg);
 
+  const Vec3 gravity_F_m_s2 = gravity_F(r, model.environment);
+  const Vec3 centripetal_F_m_s2 = omega_E_F.cross(omega_E_F.cross(r));
   dy.segment<3>(slot::position) = v;
-  dy.segment<3>(slot::velocity) = (loads.force_F_N + contact_force_F_N) / mass +
-                                  gravity_F(r, model.environment) - 2.0 * omega_E_F.cross(v) -
-                                  omega_E_F.cross(omega_E_F.cross(r));
+  dy.segment<3>(slot::velocity) = (loads.force_F_N + contact_force_F_N) / mass + gravity_F_m_s2 -
+                                  2.0 * omega_E_F.cross(v) - centripetal_F_m_s2;
 
   // Attitude relative to ECEF: the body turns at omega_BI minus the Earth's rate, both in body axes.
   const Vec3& omega_BI_B = scratch.omega_BI_B_rad_s;
@@ -174,6 +175,16 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
     dy(slot::temperature) = rates.temperature_K_s;
     dy(slot::mass) = rates.mass_kg_s;
   }
+  // The energy budget's powers [W] (EnergyBudget): d(m v^2 / 2)/dt and d(omega_BI . I(m) omega_BI / 2)/dt
+  // are their sums (the Coriolis force and Euler's gyroscopic term do no work; I scales with m).
+  dy(slot::work_aero_force) = loads.force_F_N.dot(v);
+  dy(slot::work_gravity) = mass * gravity_F_m_s2.dot(v);
+  dy(slot::work_frame) = -mass * centripetal_F_m_s2.dot(v);
+  dy(slot::work_held_force) = contact_force_F_N.dot(v);
+  dy(slot::mass_loss_translation) = 0.5 * dy(slot::mass) * v.squaredNorm();
+  dy(slot::work_aero_moment) = loads.aero.moment_B_Nm.dot(omega_BI_B);
+  dy(slot::work_held_moment) = contact_moment_B_Nm.dot(omega_BI_B);
+  dy(slot::mass_loss_rotation) = 0.5 * dy(slot::mass) / mass * omega_BI_B.dot(inertia * omega_BI_B);
   return dy;
 }
 
@@ -344,13 +355,14 @@ std::string nonfinite_trial_state(const State& state, const StageBuffers& b) {
     if (!state.bodies[i].alive || b.y_new[i].allFinite()) continue;
     int c = 0;
     while (std::isfinite(b.y_new[i](c))) ++c;
-    const char* quantity = c < slot::velocity      ? "position"
-                           : c < slot::attitude    ? "velocity"
-                           : c < slot::rate        ? "attitude"
-                           : c < slot::temperature ? "angular velocity"
-                           : c < slot::mass        ? "temperature"
-                           : c < slot::held_work   ? "mass"
-                                                   : "held contact work";
+    const char* quantity = c < slot::velocity          ? "position"
+                           : c < slot::attitude        ? "velocity"
+                           : c < slot::rate            ? "attitude"
+                           : c < slot::temperature     ? "angular velocity"
+                           : c < slot::mass            ? "temperature"
+                           : c < slot::held_work       ? "mass"
+                           : c < slot::work_aero_force ? "held contact work"
+                                                       : "energy budget";
     return "body '" + state.bodies[i].model->name + "' (" + quantity + ")";
   }
   return {};
@@ -374,6 +386,16 @@ void commit(const Model& model, const StageBuffers& b, State& state) {
     BodyState& body = state.bodies[i];
     unpack(b.y_new[i], body);
     body.contact_held.work_J += b.y_new[i](slot::held_work);
+    EnergyBudget& budget = body.budget;
+    const BodyVector& y = b.y_new[i];
+    budget.aero_force_J += y(slot::work_aero_force);
+    budget.gravity_J += y(slot::work_gravity);
+    budget.frame_J += y(slot::work_frame);
+    budget.translation.held_J += y(slot::work_held_force);
+    budget.translation.mass_loss_J += y(slot::mass_loss_translation);
+    budget.aero_moment_J += y(slot::work_aero_moment);
+    budget.rotation.held_J += y(slot::work_held_moment);
+    budget.rotation.mass_loss_J += y(slot::mass_loss_rotation);
     if (!adaptive) continue;
     body.last_stage_rates = b.k[i][6];
     body.last_stage_contact_free = b.stage_six_contact_free[i];
@@ -500,6 +522,24 @@ void record_body(const Model& model, State& state, std::size_t index, Workspace&
   put("temperature_K", {body.temperature_K});
   put("mass_kg", {body.mass_kg});
   put("shadowed_fraction", {windward_area > 0.0 ? loads.aero.shadowed_area_m2 / windward_area : 0.0});
+  const EnergyBudget& budget = body.budget;
+  const KineticEnergy energy = kinetic_energy(body);
+  put("energy_translation_J", {energy.translation_J});
+  put("energy_translation_created_J", {budget.translation.created_J});
+  put("work_aero_force_J", {budget.aero_force_J});
+  put("work_gravity_J", {budget.gravity_J});
+  put("work_frame_J", {budget.frame_J});
+  put("work_held_force_J", {budget.translation.held_J});
+  put("energy_contacts_translation_J", {budget.translation.contacts_J});
+  put("energy_mass_loss_translation_J", {budget.translation.mass_loss_J});
+  put("energy_translation_residual_J", {energy.translation_J - budget.explained_translation_J()});
+  put("energy_rotation_J", {energy.rotation_J});
+  put("energy_rotation_created_J", {budget.rotation.created_J});
+  put("work_aero_moment_J", {budget.aero_moment_J});
+  put("work_held_moment_J", {budget.rotation.held_J});
+  put("energy_contacts_rotation_J", {budget.rotation.contacts_J});
+  put("energy_mass_loss_rotation_J", {budget.rotation.mass_loss_J});
+  put("energy_rotation_residual_J", {energy.rotation_J - budget.explained_rotation_J()});
 }
 
 /// Splits every living body whose components no longer form one group under state.fired. Returns the
@@ -546,6 +586,9 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
       child.temperature_K = parent.temperature_K;
       child.mass_kg = child.model->mass_kg * mass_fraction;
       child.shadowed.assign(child.model->panels_B.area_m2.size(), 0);
+      const KineticEnergy energy = kinetic_energy(child);
+      child.budget.translation.created_J = energy.translation_J;
+      child.budget.rotation.created_J = energy.rotation_J;
       children += (children.empty() ? "" : ", ") + child.model->name;
       state.bodies.push_back(std::move(child));
     }
@@ -566,6 +609,9 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
 StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRecord& record,
                    std::size_t index) {
   BodyState& body = state.bodies[index];
+  const KineticEnergy left = kinetic_energy(body);  // the last of the mass melts away with its energy
+  body.budget.translation.mass_loss_J -= left.translation_J;
+  body.budget.rotation.mass_loss_J -= left.rotation_J;
   body.mass_kg = 0.0;
   body.demised = true;
   record_body(model, state, index, workspace, record);
@@ -757,6 +803,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     const CollisionBody& solved = buffers.bodies[i];
     if (!solved.enabled) continue;
     BodyState& body = state.bodies[i];
+    const KineticEnergy before = kinetic_energy(body);
     body.r_BF_F_m = buffers.origin_F_m + solved.r_BO_O_m;
     body.q_FB = solved.q_OB.normalized();
     body.v_BF_F_m_s = solved.v_BO_O_m_s;
@@ -765,6 +812,9 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     body.contact_force_F_N = buffers.wrenches[i].force_O_N;
     body.contact_moment_F_Nm = buffers.wrenches[i].moment_O_Nm;
     body.contact_turn_rate_F_rad_s = buffers.wrenches[i].turn_rate_O_rad_s;
+    const KineticEnergy after = kinetic_energy(body);
+    body.budget.translation.contacts_J += after.translation_J - before.translation_J;
+    body.budget.rotation.contacts_J += after.rotation_J - before.rotation_J;
   }
   state.last_stage_is_now = false;
   return true;

@@ -161,6 +161,10 @@ void write_synthetic_campaign(const fs::path& directory, std::size_t runs, doubl
                                                      {0.0}};
           for (std::size_t f = 0; f < row.size(); ++f)
             columns[f].insert(columns[f].end(), row[f].begin(), row[f].end());
+          // The energy budget's columns, which these statistics do not read: zero.
+          for (std::size_t f = row.size(); f < engine::kBodySampleFields.size(); ++f)
+            columns[f].insert(columns[f].end(), static_cast<std::size_t>(engine::kBodySampleFields[f].width),
+                              0.0);
         }
         offsets.push_back(offsets.back() + samples);
       }

@@ -69,8 +69,14 @@ std::uint64_t final_state_hash(const CaseSpec& spec, RunRecord* record_out = nul
     fnv.add(body.temperature_K);
     fnv.add(body.mass_kg);
   }
+  // The sample fields of the motion, loads and heating (the energy budget's, which follow from them, are
+  // pinned with every other run.h5 column by tests/regression/run_digests.txt).
+  const std::size_t width = body_sample_width();
+  const std::size_t motion_fields = body_sample_offset("energy_translation_J");
   for (const BodyTrack& track : record.bodies) {
-    for (double value : track.rows) fnv.add(value);
+    for (std::size_t row = 0; row < track.sample_count(); ++row) {
+      for (std::size_t k = 0; k < motion_fields; ++k) fnv.add(track.rows[row * width + k]);
+    }
   }
   if (record_out != nullptr) *record_out = std::move(record);
   return fnv.hash;

@@ -106,6 +106,14 @@ TEST(Dynamics, TorqueFreeAsymmetricBodyConservesEnergyAndAngularMomentum) {
   EXPECT_LT((momentum_I(state.bodies[0], state.t_s) - momentum0).norm() / momentum0.norm(), 1e-9);
   // It did tumble: the body-axis rate changed a lot.
   EXPECT_GT((state.bodies[0].omega_BI_B_rad_s - spec.initial.omega_BI_B_rad_s).norm(), 0.1);
+  // Its energy budget (EnergyBudget): no source acts on the rotation, and the rotational energy is what it
+  // was created with, to the integrator's 1e-9.
+  const EnergyBudget& budget = state.bodies[0].budget;
+  EXPECT_EQ(budget.aero_moment_J, 0.0);
+  EXPECT_EQ(budget.rotation.held_J, 0.0);
+  EXPECT_EQ(budget.rotation.contacts_J, 0.0);
+  EXPECT_EQ(budget.rotation.created_J, energy0);
+  EXPECT_NEAR(kinetic_energy(state.bodies[0]).rotation_J / budget.explained_rotation_J() - 1.0, 0.0, 1e-9);
 }
 
 TEST(Dynamics, DragFreeKeplerOrbitKeepsEnergyAndPeriod) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -47,6 +48,52 @@ double capsule_extent_in_box(const State& state) {
     extent_m = std::max(extent_m, in_box.cwiseAbs().maxCoeff());
   }
   return extent_m;
+}
+
+// The energy budget (EnergyBudget) explains both bodies' energy at every sample of a run with impacts and
+// resting contact: each part's residual (what no source explains) is within 1e-9 of the largest term of its
+// budget, while the contact changes it must explain are far larger than that. The box barely turns (its
+// rotational energy ~1e-31 J): below 1e-12 J the rotational terms are rounding (rates from the impulses of
+// 7 km/s velocities held to 1e-16 of themselves), so that is the least scale.
+TEST(MultibodyCollision, EnergyBudgetExplainsTheKineticEnergyAtEverySample) {
+  const Model model = build_model(capsule_in_closed_box());
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const RunRecord record = run(model, state, workspace);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  ASSERT_GT(state.counters.collisions.contact_steps, 0u);
+  const std::size_t width = body_sample_width();
+  const auto column = [&](const BodyTrack& track, std::size_t row, std::string_view name) {
+    return track.rows[row * width + body_sample_offset(name)];
+  };
+  const std::array<std::string_view, 7> translation{"energy_translation_J",
+                                                    "energy_translation_created_J",
+                                                    "work_aero_force_J",
+                                                    "work_gravity_J",
+                                                    "work_frame_J",
+                                                    "work_held_force_J",
+                                                    "energy_contacts_translation_J"};
+  const std::array<std::string_view, 5> rotation{"energy_rotation_J", "energy_rotation_created_J",
+                                                 "work_aero_moment_J", "work_held_moment_J",
+                                                 "energy_contacts_rotation_J"};
+  double contacts_J = 0.0;
+  for (const BodyTrack& track : record.bodies) {
+    for (std::size_t row = 0; row < track.sample_count(); ++row) {
+      double scale_translation_J = 0.0, scale_rotation_J = 1e-12;
+      for (const auto name : translation)
+        scale_translation_J = std::max(scale_translation_J, std::abs(column(track, row, name)));
+      for (const auto name : rotation)
+        scale_rotation_J = std::max(scale_rotation_J, std::abs(column(track, row, name)));
+      EXPECT_LE(std::abs(column(track, row, "energy_translation_residual_J")), 1e-9 * scale_translation_J)
+          << track.name << " row " << row;
+      EXPECT_LE(std::abs(column(track, row, "energy_rotation_residual_J")), 1e-9 * scale_rotation_J)
+          << track.name << " row " << row;
+    }
+    const std::size_t last = track.sample_count() - 1;
+    contacts_J += std::abs(column(track, last, "energy_contacts_translation_J")) +
+                  std::abs(column(track, last, "energy_contacts_rotation_J"));
+  }
+  EXPECT_GT(contacts_J, 1.0);  // [J] the contacts changed the energies by far more than the residuals
 }
 
 TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {

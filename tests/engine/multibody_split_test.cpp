@@ -105,6 +105,30 @@ TEST(MultibodySplit, ConservesMassMomentumAndAngularMomentum) {
   EXPECT_EQ(record.bodies[1].name, "core");
 }
 
+// A rigid split hands the parent's kinetic energy to its children (EnergyBudget::*.created_J): the sum
+// of the children's equals the parent's at the split, to rounding, without the Earth's rotation. (With it,
+// the children's velocities carry the parent's Earth-relative rate and their rotation its inertial rate,
+// and the sum differs by sum m |(omega_BF x d)|^2 - |(omega_BI x d)|^2 / 2 over the offsets d.)
+TEST(MultibodySplit, ChildrenStartWithTheParentsKineticEnergy) {
+  CaseSpec spec = three_parts();
+  spec.environment.earth_rate_rad_s = 0.0;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  const KineticEnergy parent = kinetic_energy(state.bodies.front());
+  EXPECT_EQ(state.bodies.front().budget.translation.created_J, parent.translation_J);
+  EXPECT_EQ(state.bodies.front().budget.rotation.created_J, parent.rotation_J);
+  state.t_s = 2.0;
+  ASSERT_TRUE(fire_due_triggers(model, state, workspace, record));
+  double children_J = 0.0;
+  for (const BodyState& body : state.bodies) {
+    if (body.alive) children_J += body.budget.translation.created_J + body.budget.rotation.created_J;
+  }
+  const double parent_J = parent.translation_J + parent.rotation_J;
+  EXPECT_NEAR(children_J / parent_J - 1.0, 0.0, 1e-13);
+}
+
 TEST(MultibodySplit, TriggersFireAtTheirTimeAndAltitude) {
   CaseSpec spec = three_parts();
   spec.joints[1].trigger = {TriggerSpec::Quantity::altitude, 199.5e3, 0};

@@ -37,13 +37,12 @@ engine::CaseSpec stored_case(const io::RunFileMetadata& meta, const fs::path& ru
   }
   const fs::path folder = case_path.has_parent_path() ? case_path.parent_path() : fs::path(".");
   if (!fs::is_directory(folder, error)) {
-    throw UsageError(
-        run_file.string() + ": the case's folder " + folder.string() +
-        " (for its materials and meshes) does not exist" +
-        (case_path.is_relative()
-             ? "; the file stores the case path as typed (written before 2026-12-24): run export-vtk "
-               "from the folder the run was started in"
-             : ""));
+    throw UsageError(run_file.string() + ": the case's folder " + folder.string() +
+                     " (for its materials and meshes) does not exist" +
+                     (case_path.is_relative()
+                          ? "; the file stores the case path as typed (an older run file): run export-vtk "
+                            "from the folder the run was started in"
+                          : ""));
   }
   const fs::path copy = folder / (".export-vtk-" + std::to_string(::getpid()) + ".toml");
   io::write_text_file_atomically(copy, meta.case_text);

@@ -115,9 +115,8 @@ inline constexpr std::string_view kContentDigestAttribute = "content_sha256";
 /// object addresses), so equal results give equal digests. Throws InputError naming the file and object.
 std::string run_file_digest(const std::filesystem::path& path);
 
-/// Empty when `path`'s stored content_sha256 equals its run_file_digest (or when it has none: files written
-/// before 2026-12-24), else what differs: a value changed after the file was written (a flipped bit, an
-/// edit).
+/// Empty when `path`'s stored content_sha256 equals its run_file_digest (or when it has none, as older
+/// files), else what differs: a value changed after the file was written (a flipped bit, an edit).
 std::string verify_run_file_digest(const std::filesystem::path& path);
 
 }  // namespace breakup::io

@@ -146,18 +146,34 @@ TEST(Faults, UnwritableOutputPathsAreOneLineNamingThePath) {
   }
 }
 
+// A read-only output directory: mode 0555 for a user; root writes into that, so for root a read-only tmpfs
+// mounted over the directory in a private mount namespace (unshare -m), the same refusal with the file
+// system's reason.
 TEST(Faults, ReadOnlyOutputDirectoryIsRefusedBeforeTheRun) {
-  if (::geteuid() == 0) GTEST_SKIP() << "root writes into a mode-0555 directory";
   const fs::path root = test::fresh_temp_dir("faults_readonly");
   const fs::path locked = root / "locked";
   fs::create_directories(locked);
-  ::chmod(locked.c_str(), 0555);
   const fs::path case_file = test::source_dir() / "configs/examples/point_mass_short.toml";
-  const Result result = breakup("run " + case_file.string() + " -o " + (locked / "out").string());
-  ::chmod(locked.c_str(), 0755);
+  const std::string run = test::campaign_breakup_binary().string() + " run " + case_file.string() + " -o " +
+                          (locked / "out").string();
+  Result result;
+  std::string reason = "Permission denied";
+  if (::geteuid() != 0) {
+    ::chmod(locked.c_str(), 0555);
+    result.code = test::run_command(run, result.output);
+    ::chmod(locked.c_str(), 0755);
+  } else {
+    const std::string mount = "mount -t tmpfs -o ro breakup_ro " + locked.string();
+    std::string probe;
+    if (test::run_command("unshare -m sh -c '" + mount + "'", probe) != 0)
+      GTEST_SKIP() << "as root, a read-only directory needs a private read-only mount, refused here: "
+                   << probe;
+    result.code = test::run_command("unshare -m sh -c '" + mount + " && exec " + run + "'", result.output);
+    reason = "Read-only file system";
+  }
   EXPECT_EQ(result.code, 2) << result.output;
   expect_clean_exit(result);
-  EXPECT_NE(result.output.find("Permission denied"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find(reason), std::string::npos) << result.output;
   EXPECT_FALSE(fs::exists(locked / "out"));
 }
 
@@ -286,9 +302,10 @@ void set_value(const fs::path& file, const std::string& path, std::size_t index,
   H5Fclose(handle);
 }
 
-std::vector<std::int32_t> statuses(const fs::path& store) {
+// One int32 column of campaign.h5's /runs table (`name`: status, attempts).
+std::vector<std::int32_t> runs_column(const fs::path& store, const std::string& name) {
   const hid_t handle = H5Fopen(store.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(handle, "/runs/status", H5P_DEFAULT);
+  const hid_t dataset = H5Dopen2(handle, ("/runs/" + name).c_str(), H5P_DEFAULT);
   const hid_t space = H5Dget_space(dataset);
   std::vector<std::int32_t> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
   H5Dread(dataset, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
@@ -322,7 +339,7 @@ TEST(Faults, ChangedRunFilesAreFoundByTheirDigestNamedByMergeAndRunAgainByResume
   EXPECT_NE(result.output.find("1 valid run files merged, 3 invalid ones dropped"), std::string::npos)
       << result.output;
   // invalid_file = 13 (docs/campaign.md /runs/status).
-  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 13, 13, 13}));
+  EXPECT_EQ(runs_column(out / "campaign.h5", "status"), (std::vector<std::int32_t>{0, 13, 13, 13}));
   // Resume removes them (named), runs them again, and the store is whole.
   result = breakup("resume " + out.string() + " --workers 2");
   EXPECT_EQ(result.code, 0) << result.output;
@@ -331,7 +348,7 @@ TEST(Faults, ChangedRunFilesAreFoundByTheirDigestNamedByMergeAndRunAgainByResume
               std::string::npos)
         << k << "\n"
         << result.output;
-  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0, 0}));
+  EXPECT_EQ(runs_column(out / "campaign.h5", "status"), (std::vector<std::int32_t>{0, 0, 0, 0}));
 }
 
 // ---- row `extend cs --runs 10` then `rerun cs --runs 9`: "run 9 is not part of the campaign (runs 0..7)".
@@ -381,22 +398,9 @@ TEST(Faults, ExportVtkOfASingleBodyRunFromAnotherFolder) {
   EXPECT_TRUE(fs::exists(folder / "out/vtk_earth/surfaces_000020.vtp"));
 }
 
-// ---- row: a campaign on a nearly full disk: workers aborted and were counted crashed (three attempts burnt
-// per run), progress.json was left empty. The fault is a file-size limit (prlimit --fsize: no privileges
-// needed) below a run file's size but above the driver's files, and a write failure injected at the run
-// file's write.
-
-std::vector<std::int32_t> attempts_of(const fs::path& store) {
-  const hid_t handle = H5Fopen(store.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(handle, "/runs/attempts", H5P_DEFAULT);
-  const hid_t space = H5Dget_space(dataset);
-  std::vector<std::int32_t> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  H5Dread(dataset, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
-  H5Sclose(space);
-  H5Dclose(dataset);
-  H5Fclose(handle);
-  return values;
-}
+// ---- row: a campaign on a nearly full disk stops without counting attempts and leaves progress.json whole.
+// The fault is a file-size limit (prlimit --fsize: no privileges needed) below a run file's size but above
+// the driver's files, and a write failure injected at the run file's write.
 
 TEST(Faults, AFullStorageStopsTheCampaignWithoutBurningAttempts) {
   const fs::path campaign = write_campaign("faults_storage", 3);
@@ -425,8 +429,8 @@ TEST(Faults, AFullStorageStopsTheCampaignWithoutBurningAttempts) {
   // With room again every run completes on its first counted attempt.
   result = breakup("resume " + out.string() + " --workers 2");
   EXPECT_EQ(result.code, 0) << result.output;
-  EXPECT_EQ(attempts_of(out / "campaign.h5"), (std::vector<std::int32_t>{1, 1, 1}));
-  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0}));
+  EXPECT_EQ(runs_column(out / "campaign.h5", "attempts"), (std::vector<std::int32_t>{1, 1, 1}));
+  EXPECT_EQ(runs_column(out / "campaign.h5", "status"), (std::vector<std::int32_t>{0, 0, 0}));
 }
 
 TEST(Faults, AJournalOrProgressWriteThatFailsLeavesTheOldFileWhole) {
@@ -477,7 +481,7 @@ TEST(Faults, ConcurrentCampaignsOnOneNewDirectoryLeaveOneDriver) {
     EXPECT_EQ(log.find("H5"), std::string::npos) << log;
   }
   EXPECT_GE(winners, 1);
-  EXPECT_EQ(statuses(out / "campaign.h5"), (std::vector<std::int32_t>{0, 0, 0, 0}));
+  EXPECT_EQ(runs_column(out / "campaign.h5", "status"), (std::vector<std::int32_t>{0, 0, 0, 0}));
 }
 
 // ---- row `merge all cs cs2` with a shard of another campaign: rc 2, but all/ held copied run files; after a

@@ -271,7 +271,7 @@ TEST(MeshFile, MissingGarbageAndOpenFilesNameTheFile) {
   EXPECT_THROW(load_mesh_file(dir, 1.0, repairs), MeshError);
 }
 
-// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): an ASCII STL facet with one vertex in its loop. The
+// Found by tests/fuzz (fuzz_mesh_loader): an ASCII STL facet with one vertex in its loop. The
 // reader refuses it with a MeshError naming the file; assimp 5.2.5 leaks the partial mesh of the facet it
 // gave up on (a leak inside libassimp, not a crash: tests/fuzz/lsan.supp), so LeakSanitizer is paused around
 // the call.
@@ -292,7 +292,7 @@ TEST(MeshFile, FuzzFoundFacetWithOneVertexIsAMeshError) {
   EXPECT_NE(error, "no MeshError");
 }
 
-// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): OFF files with damaged face lines. Debian's
+// Found by tests/fuzz (fuzz_mesh_loader): OFF files with damaged face lines. Debian's
 // assimp 5.2.5 left faces without indices, which its triangulation then failed an internal check on (abort,
 // rc 134 from `breakup inspect`: the first file) or read through a null pointer (SIGSEGV: the second). Its
 // data-structure validation (aiProcess_ValidateDataStructure, run first) now refuses both; an internal check
@@ -329,7 +329,7 @@ TEST(MeshFile, FuzzFoundOffFacesWithoutIndicesAreAMeshError) {
       crashed.string() + ": cannot read the mesh: Validation failed: aiMesh::mFaces[5].mIndices is nullptr");
 }
 
-// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): a PLY file whose header never ends (end_header damaged
+// Found by tests/fuzz (fuzz_mesh_loader): a PLY file whose header never ends (end_header damaged
 // or cut off). Debian's assimp 5.2.5 read it forever: `breakup inspect` hung; it is refused before assimp
 // sees it.
 TEST(MeshFile, FuzzFoundPlyWithoutEndHeaderIsRefusedNotReadForever) {
@@ -348,7 +348,7 @@ TEST(MeshFile, FuzzFoundPlyWithoutEndHeaderIsRefusedNotReadForever) {
             glued.string() + ": the PLY header has no end_header line (a truncated or damaged file)");
 }
 
-// Found by tests/fuzz (fuzz_mesh_loader, 2026-12-24): an OFF header declaring 1.2e35 faces. Debian's assimp
+// Found by tests/fuzz (fuzz_mesh_loader): an OFF header declaring 1.2e35 faces. Debian's assimp
 // allocated them as declared and ran out of memory; counts beyond the file's size are refused first.
 TEST(MeshFile, FuzzFoundHeaderCountsBeyondTheFileAreRefused) {
   const auto dir = test::fresh_temp_dir("mesh_fuzz");

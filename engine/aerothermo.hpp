@@ -51,6 +51,8 @@ struct AeroInput {
   double reference_length_m = 1.0;         ///< [m] Knudsen length: largest bounding-box extent of the body
   double nose_radius_m = 1.0;              ///< [m] stagnation heat-flux radius
   Vec3 center_of_mass_B_m = Vec3::Zero();  ///< [m] moment reference point, body axes
+  Vec3 omega_air_B_rad_s = Vec3::Zero();   ///< [rad/s] body's rate relative to the air, body axes (used
+                                           ///< with AeroSettings::rotational_damping)
 };
 
 struct AeroResult {

@@ -97,12 +97,16 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
         stagnation_heat_flux_continuum(model.engine.aero.heat_flux_model, loads.gas, speed,
                                        body_model.nose_radius_m, body.temperature_K, model.engine.aero);
   } else {
-    const AeroInput input{.gas = loads.gas,
-                          .v_air_B_m_s = v_air_B,
-                          .wall_temperature_K = body.temperature_K,
-                          .reference_length_m = body_model.reference_length_m,
-                          .nose_radius_m = body_model.nose_radius_m,
-                          .center_of_mass_B_m = Vec3::Zero()};
+    const AeroInput input{
+        .gas = loads.gas,
+        .v_air_B_m_s = v_air_B,
+        .wall_temperature_K = body.temperature_K,
+        .reference_length_m = body_model.reference_length_m,
+        .nose_radius_m = body_model.nose_radius_m,
+        .center_of_mass_B_m = Vec3::Zero(),
+        .omega_air_B_rad_s = model.engine.aero.rotational_damping
+                                 ? Vec3(body.omega_BI_B_rad_s - body.q_FB.conjugate() * earth_rate_F(model))
+                                 : Vec3::Zero()};
     evaluate_aerothermo(body_model.panels_B, body.shadowed, input, model.engine.aero, loads.aero);
     ++counters.aero_evaluations;
     force_B = loads.aero.force_B_N;

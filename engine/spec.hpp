@@ -90,7 +90,10 @@ struct AeroSettings {
   double accommodation_thermal = 1.0;     ///< [-] free-molecular energy accommodation alpha
   double lees_floor = 0.1;                ///< [-] K in q = q_stag (K + (1 - K) sin theta)
   HeatFluxModel heat_flux_model = HeatFluxModel::van_driest;
-  bool shadowing = true;               ///< cast occlusion rays upstream from windward panels
+  bool shadowing = true;  ///< cast occlusion rays upstream from windward panels
+  /// Panel loads see the local air velocity v_air - omega_BF x r (r from the centre of mass), so a
+  /// rotating body feels the damping moment; false: every panel sees the freestream (as the study's code).
+  bool rotational_damping = false;
   double sutton_graves_k = 1.7415e-4;  ///< [kg^0.5/m] Sutton-Graves constant for Earth air
 };
 

@@ -394,6 +394,7 @@ EngineInput read_engine(const std::optional<ConfigTable>& table, const fs::path&
   aero.accommodation_thermal = table->number_or("accommodation_thermal", aero.accommodation_thermal, unit);
   aero.lees_floor = table->number_or("lees_floor", aero.lees_floor, unit);
   aero.shadowing = table->boolean_or("shadowing", aero.shadowing);
+  aero.rotational_damping = table->boolean_or("rotational_damping", aero.rotational_damping);
   settings.nose_radius_m = table->optional_number("nose_radius_m", positive);
 
   if (const auto point_mass = table->optional_table("point_mass")) {
@@ -719,6 +720,7 @@ bool is_non_numeric_key(std::string_view schema) {
                                                        "engine.integrator",
                                                        "engine.heat_flux_model",
                                                        "engine.shadowing",
+                                                       "engine.rotational_damping",
                                                        "engine.point_mass",
                                                        "engine.point_mass.cd_table",
                                                        "engine.point_mass.table_variable",
@@ -1333,6 +1335,7 @@ std::vector<std::string> case_keys() {
       "engine.accommodation_thermal",
       "engine.lees_floor",
       "engine.shadowing",
+      "engine.rotational_damping",
       "engine.nose_radius_m",
       "engine.point_mass",
       "engine.point_mass.reference_area_m2",

@@ -670,6 +670,103 @@ TEST(Moments, OffCentreSphereGetsRCrossF) {
               0.0, 1e-12 * 3.0 * about_origin.force_B_N.norm());
 }
 
+// ---- Rotational damping -----------------------------------------------------------------------------------
+
+/// A flat plate in the z = 0 plane, normal +z, length `length_m` along x in `strips` strips of width
+/// `span_m` along y, centred on the origin (one panel per strip at its centroid).
+PanelSet strip_plate(double length_m, double span_m, int strips) {
+  PanelSet p;
+  const double dx = length_m / strips;
+  for (int k = 0; k < strips; ++k) {
+    p.centroid_m.push_back(Vec3(-0.5 * length_m + (k + 0.5) * dx, 0.0, 0.0));
+    p.normal.push_back(Vec3(0.0, 0.0, 1.0));
+    p.area_m2.push_back(dx * span_m);
+  }
+  return p;
+}
+
+TEST(RotationalDamping, NewtonianPlatePitchingMatchesStripTheory) {
+  // Newtonian strip theory (physics.md §2.3, p = Cp_max rho (V_loc . n)^2 / 2 with the local air velocity
+  // V_loc = V_air - omega x r): a plate broadside to the flow, pitching at q about its span axis through its
+  // centre. At x the air meets it at V - q x, so M_y = -Cp_max rho V q sum(x_k^2 A_k): the damping moment.
+  // The panels sit at the strip midpoints, so the sum is the midpoint rule of the integral w int x^2 dx over
+  // [-L/2, L/2]: w L^3 (1 - 1/N^2) / 12 exactly (the sum of squares of the midpoints).
+  const double length = 4.0, span = 1.5, speed = 7500.0, pitch_rate = 0.8;  // m, m, m/s, rad/s
+  const int strips = 64;
+  const PanelSet plate = strip_plate(length, span, strips);
+  AeroInput in = input_at_knudsen(ussa70km(), speed, 1e-5);
+  in.reference_length_m = length;
+  in.gas.mean_free_path_m = 1e-5 * length;  // continuum: Kn = 1e-5
+  in.omega_air_B_rad_s = Vec3(0.0, pitch_rate, 0.0);
+  AeroSettings damped;
+  damped.rotational_damping = true;
+  AeroResult r;
+  evaluate_aerothermo(plate, {}, in, damped, r);
+  const double cp_max = cp_max_rayleigh(speed / in.gas.speed_of_sound_m_s, 1.4);
+  const double rho = in.gas.density_kg_m3;
+  const double n2 = static_cast<double>(strips) * strips;
+  const double second_moment = span * length * length * length * (1.0 - 1.0 / n2) / 12.0;  // m^4
+  const double expected_my = -cp_max * rho * speed * pitch_rate * second_moment;
+  EXPECT_NEAR(r.moment_B_Nm.y(), expected_my, 1e-12 * std::abs(expected_my));
+  EXPECT_NEAR(r.moment_B_Nm.x(), 0.0, 1e-12 * std::abs(expected_my));
+  EXPECT_NEAR(r.moment_B_Nm.z(), 0.0, 1e-12 * std::abs(expected_my));
+  // The normal force gains the q^2 x^2 term: F_z = -Cp_max rho/2 (V^2 L w + q^2 sum(x^2 A)).
+  const double expected_fz =
+      -cp_max * 0.5 * rho * (speed * speed * length * span + pitch_rate * pitch_rate * second_moment);
+  EXPECT_NEAR(r.force_B_N.z(), expected_fz, 1e-12 * std::abs(expected_fz));
+  // Dissipative: the moment's power M . omega is negative.
+  EXPECT_LT(r.moment_B_Nm.dot(in.omega_air_B_rad_s), 0.0);
+
+  // Off (the default, as the study's code): the plate feels no moment at all, whatever it turns at.
+  AeroResult undamped;
+  evaluate_aerothermo(plate, {}, in, AeroSettings{}, undamped);
+  EXPECT_NEAR(undamped.moment_B_Nm.norm(), 0.0, 1e-12 * std::abs(expected_my));
+}
+
+TEST(RotationalDamping, OffOrStillIsBitIdenticalToTheFreestreamEvaluation) {
+  // With the option off, or on with omega = 0, every panel sees the freestream: the same bits as an input
+  // without a rate, in every regime (the arithmetic reduces to the freestream path's exactly).
+  const PanelSet body = compute_panels(make_box(Vec3(1.0, 0.6, 0.3)));
+  for (const double kn : {1e-4, 1e-2, 1.0, 1e3}) {
+    AeroInput in = input_at_knudsen(ussa70km(), 7500.0, kn);
+    in.v_air_B_m_s = Vec3(1200.0, -300.0, -7000.0);
+    in.center_of_mass_B_m = Vec3(0.1, 0.05, -0.02);
+    AeroResult reference;
+    evaluate_aerothermo(body, {}, in, AeroSettings{}, reference);
+    AeroSettings damped;
+    damped.rotational_damping = true;
+    AeroResult still;
+    evaluate_aerothermo(body, {}, in, damped, still);
+    in.omega_air_B_rad_s = Vec3(0.4, -1.0, 2.0);
+    AeroResult off;
+    evaluate_aerothermo(body, {}, in, AeroSettings{}, off);
+    for (const AeroResult* r : {&still, &off}) {
+      EXPECT_EQ(r->force_B_N, reference.force_B_N) << kn;
+      EXPECT_EQ(r->moment_B_Nm, reference.moment_B_Nm) << kn;
+      EXPECT_EQ(r->heat_rate_W, reference.heat_rate_W) << kn;
+    }
+  }
+}
+
+TEST(RotationalDamping, ShearDampsASphereSpinningAboutTheFlowAxis) {
+  // A sphere spinning about its centre: omega x r is tangent to the surface, so in transitional and
+  // free-molecular flow the shear along the surface's motion opposes the spin (M . omega < 0). The
+  // icosphere's two-fold axis z is the flow and the spin axis, so the moment is along z.
+  const PanelSet sphere = compute_panels(make_sphere(1.0, 4));
+  AeroSettings damped;
+  damped.rotational_damping = true;
+  const Vec3 spin(0.0, 0.0, 3.0);  // rad/s, about the flow axis
+  AeroInput in;
+  AeroResult r;
+  for (const double kn : {1.0, 1e3}) {
+    in = input_at_knudsen(ussa70km(), 7500.0, kn);
+    in.omega_air_B_rad_s = spin;
+    evaluate_aerothermo(sphere, {}, in, damped, r);
+    EXPECT_LT(r.moment_B_Nm.dot(spin), 0.0) << kn;
+    EXPECT_LT(r.moment_B_Nm.head<2>().norm(), 1e-9 * std::abs(r.moment_B_Nm.z())) << kn;
+  }
+}
+
 // ---- Contract ---------------------------------------------------------------------------------------------
 
 TEST(Contract, NoAllocationWithoutFieldAndZeroForVacuum) {

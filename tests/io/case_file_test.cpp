@@ -150,6 +150,7 @@ TEST(CaseFile, SphereExampleGivesSiValues) {
   EXPECT_EQ(spec.engine.rtol, 1e-8);
   EXPECT_EQ(spec.engine.dt_max_s, 0.5);
   EXPECT_EQ(spec.engine.aero.heat_flux_model, engine::HeatFluxModel::van_driest);
+  EXPECT_FALSE(spec.engine.aero.rotational_damping);  // docs/config.md: off unless asked for
   EXPECT_FALSE(spec.engine.point_mass.has_value());
   EXPECT_DOUBLE_EQ(spec.termination.altitude_m, 63000.0);
   EXPECT_EQ(spec.termination.time_s, 365.0);
@@ -205,6 +206,12 @@ TEST(CaseFile, MultiBodyExamplesLoad) {
 
 // Oracle: docs/config.md, collision.max_interpenetration_m: default 4 x collision.skin_m (a power-of-two
 // factor, so the products below are exact), an explicit value as written.
+TEST(CaseFile, RotationalDampingIsReadFromTheEngineTable) {
+  EXPECT_FALSE(load_case(write_case(kBase)).engine.aero.rotational_damping);
+  EXPECT_TRUE(
+      load_case(write_case(kBase + "[engine]\nrotational_damping = true\n")).engine.aero.rotational_damping);
+}
+
 TEST(CaseFile, MaxInterpenetrationDefaultsToFourSkins) {
   EXPECT_EQ(load_case(write_case(kBase)).collision.max_interpenetration_m, 2e-3);  // default skin 5e-4 m
   EXPECT_EQ(
@@ -509,6 +516,8 @@ TEST(CaseFileErrors, WrongTypes) {
   expect_error(replaced(kBase, "name = \"ball\"", "name = 3"), "name = 3", "component[0].name",
                "expected a string");
   expect_error(kBase + "[engine]\nshadowing = 1\n", "shadowing", "engine.shadowing", "expected a boolean");
+  expect_error(kBase + "[engine]\nrotational_damping = \"on\"\n", "rotational_damping",
+               "engine.rotational_damping", "expected a boolean");
   expect_error(
       replaced(kBase, "heading_deg = 90.0", "heading_deg = 90.0\nangular_velocity_deg_s = [1.0, 2.0]"),
       "angular_velocity_deg_s", "initial.angular_velocity_deg_s", "expected 3 numbers, got 2");

@@ -98,6 +98,16 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
         last_of(track, "t_s"), last_of(track, "altitude_m") / 1000.0, last_of(track, "latitude_deg"),
         last_of(track, "longitude_deg"), last_of(track, "speed_m_s"), last_of(track, "mach"),
         last_of(track, "temperature_K"));
+    // The budgets' largest residual (docs/output.md): what no source explains, relative to the terms.
+    const engine::TrackBudgetCheck budgets = engine::check_budgets(track);
+    const auto [part, worst] = budgets.worst();
+    std::printf(
+        "    budget residual: translation %.1e, rotation %.1e, angular momentum %.1e; largest (%.*s) at "
+        "t %.3f s%s%.*s\n",
+        budgets.translation.relative, budgets.rotation.relative, budgets.angular_momentum.relative,
+        static_cast<int>(part.size()), part.data(), worst->t_s,
+        worst->source.empty() ? "" : ", most changed: ", static_cast<int>(worst->source.size()),
+        worst->source.data());
   }
   std::printf("output    %s\n", (output / "run.h5").c_str());
 }

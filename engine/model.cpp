@@ -130,9 +130,7 @@ State initial_state(const Model& model) {
     body.temperature_K = initial.temperature_K;
     body.mass_kg = body_model.mass_kg;
     body.shadowed.assign(body_model.panels_B.area_m2.size(), 0);
-    const KineticEnergy energy = kinetic_energy(body);
-    body.budget.translation.created_J = energy.translation_J;
-    body.budget.rotation.created_J = energy.rotation_J;
+    start_budgets(body, Quat::Identity());  // t = 0: the inertial axes are the Earth-fixed ones
     state.bodies.push_back(std::move(body));
   }
   return state;
@@ -145,6 +143,26 @@ KineticEnergy kinetic_energy(const BodyState& body) {
   const Mat3 inertia = model.inertia_B_kg_m2 * (mass_kg / model.mass_kg);
   return {0.5 * mass_kg * body.v_BF_F_m_s.squaredNorm(),
           0.5 * body.omega_BI_B_rad_s.dot(inertia * body.omega_BI_B_rad_s)};
+}
+
+Quat rotation_IF(double earth_rate_rad_s, double t_s) {
+  return Quat(Eigen::AngleAxisd(earth_rate_rad_s * t_s, Vec3::UnitZ()));
+}
+
+Vec3 angular_momentum_I(const BodyState& body, const Quat& q_IF) {
+  const BodyModel& model = *body.model;
+  if (!(body.mass_kg > 0.0)) return Vec3::Zero();
+  const Mat3 inertia = model.inertia_B_kg_m2 * (body.mass_kg / model.mass_kg);
+  return q_IF * (body.q_FB * (inertia * body.omega_BI_B_rad_s));
+}
+
+void start_budgets(BodyState& body, const Quat& q_IF) {
+  const KineticEnergy energy = kinetic_energy(body);
+  body.budget = EnergyBudget{};
+  body.budget.translation.created_J = energy.translation_J;
+  body.budget.rotation.created_J = energy.rotation_J;
+  body.momentum_budget = AngularMomentumBudget{};
+  body.momentum_budget.created_I_N_m_s = angular_momentum_I(body, q_IF);
 }
 
 }  // namespace breakup::engine

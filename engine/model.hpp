@@ -103,6 +103,21 @@ struct EnergyBudget {
   }
 };
 
+/// [N m s] A body's angular momentum about its centre of mass by source, since the body came into being, in
+/// the inertial axes I (the Earth-fixed axes at t = 0, not turning): H_I = R_IB I(m) omega_BI. Point gravity
+/// makes no moment about the centre of mass and omega_BI is inertial, so these are all the sources; H_I less
+/// them is the residual (integration error). Impulses are integrated with the body over each step.
+struct AngularMomentumBudget {
+  Vec3 created_I_N_m_s = Vec3::Zero();    ///< when the body came into being
+  Vec3 aero_I_N_m_s = Vec3::Zero();       ///< angular impulse of the aerodynamic moment
+  Vec3 held_I_N_m_s = Vec3::Zero();       ///< angular impulse of the held resting-contact moments
+  Vec3 contacts_I_N_m_s = Vec3::Zero();   ///< changes at the contact resolves
+  Vec3 mass_loss_I_N_m_s = Vec3::Zero();  ///< carried off by melted mass (I scales with m: dI/dt omega)
+  Vec3 explained_I_N_m_s() const {
+    return created_I_N_m_s + aero_I_N_m_s + held_I_N_m_s + contacts_I_N_m_s + mass_loss_I_N_m_s;
+  }
+};
+
 /// [J] The two parts of a body's kinetic energy (EnergyBudget).
 struct KineticEnergy {
   double translation_J = 0.0;
@@ -132,11 +147,23 @@ struct BodyState {
   /// without the held contacts (what the next resolve pays against).
   BodyVector last_stage_rates = BodyVector::Zero();
   BodyAcceleration last_stage_contact_free;
-  EnergyBudget budget;  ///< where its kinetic energy came from since it came into being
+  EnergyBudget budget;                    ///< where its kinetic energy came from since it came into being
+  AngularMomentumBudget momentum_budget;  ///< where its angular momentum came from
 };
 
 /// [J] A body's kinetic energy in the budget's two parts.
 KineticEnergy kinetic_energy(const BodyState& body);
+
+/// The rotation from Earth-fixed (F) to inertial (I) components at flight time `t_s`: the Earth has turned by
+/// earth_rate t about z since t = 0, when the two coincide.
+Quat rotation_IF(double earth_rate_rad_s, double t_s);
+
+/// [N m s] A body's angular momentum about its centre of mass, R_IB I(m) omega_BI, in inertial axes.
+Vec3 angular_momentum_I(const BodyState& body, const Quat& q_IF);
+
+/// Sets what the body has when it comes into being (entry or split) at `q_IF`: the energy and momentum
+/// budgets' created terms, every source zero.
+void start_budgets(BodyState& body, const Quat& q_IF);
 
 /// Work counted over a run so far (copied into RunCounters at its end).
 struct StepCounters {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace breakup::engine {
@@ -18,7 +19,7 @@ struct SampleField {
 };
 
 /// The body sample layout, in row order.
-inline constexpr std::array<SampleField, 34> kBodySampleFields{{
+inline constexpr std::array<SampleField, 41> kBodySampleFields{{
     {"t_s", 1, "s", "flight time since the entry interface"},
     {"altitude_m", 1, "m", "WGS-84 geodetic height of the centre of mass"},
     {"latitude_deg", 1, "deg", "WGS-84 geodetic latitude"},
@@ -53,6 +54,15 @@ inline constexpr std::array<SampleField, 34> kBodySampleFields{{
     {"energy_contacts_rotation_J", 1, "J", "its changes at the contact resolves"},
     {"energy_mass_loss_rotation_J", 1, "J", "carried off by melted mass"},
     {"energy_rotation_residual_J", 1, "J", "rotational energy less the five above: integration error"},
+    {"angular_momentum_I_N_m_s", 3, "N*m*s",
+     "angular momentum about the centre of mass R_IB I omega_BI, inertial axes (Earth-fixed axes at t = 0)"},
+    {"angular_momentum_created_I_N_m_s", 3, "N*m*s", "it when the body came into being (entry or split)"},
+    {"angular_impulse_aero_I_N_m_s", 3, "N*m*s", "angular impulse of the aerodynamic moment since then"},
+    {"angular_impulse_held_I_N_m_s", 3, "N*m*s", "angular impulse of the held resting-contact moments"},
+    {"angular_momentum_contacts_I_N_m_s", 3, "N*m*s", "its changes at the contact resolves"},
+    {"angular_momentum_mass_loss_I_N_m_s", 3, "N*m*s", "carried off by melted mass"},
+    {"angular_momentum_residual_I_N_m_s", 3, "N*m*s",
+     "angular momentum less the five above: integration error"},
 }};
 
 /// Number of doubles in one sample row.
@@ -88,6 +98,26 @@ struct BodyTrack {
   std::vector<TrackSegment> segments;  ///< what the track's rows are of, in time order
   std::size_t sample_count() const { return rows.size() / body_sample_width(); }
 };
+
+/// The largest residual of one budget over a track: |residual| / (|created| + sum |source|) at the worst
+/// sample, the scale at least kBudgetScaleFloor (a body that barely moves is judged against that).
+struct BudgetResidual {
+  double relative = 0.0;    ///< [-] largest relative residual
+  double t_s = 0.0;         ///< [s] flight time of that sample
+  std::string_view source;  ///< the source term that changed most since the sample before it
+};
+/// [J] or [N m s]: the least scale of a relative budget residual.
+inline constexpr double kBudgetScaleFloor = 1e-9;
+
+/// A track's three budgets (docs/output.md): translational and rotational energy, angular momentum.
+struct TrackBudgetCheck {
+  BudgetResidual translation;
+  BudgetResidual rotation;
+  BudgetResidual angular_momentum;
+  /// The largest of the three and its name ("translation", "rotation", "angular momentum").
+  std::pair<std::string_view, const BudgetResidual*> worst() const;
+};
+TrackBudgetCheck check_budgets(const BodyTrack& track);
 
 /// Two bodies found inside each other by the interpenetration monitor (engine/interpenetration.hpp), which
 /// tests every vertex of each body's collision surface against the other's closed collision solids,

@@ -132,11 +132,12 @@ std::pair<Vec3, Vec3> held_contact_wrench(const BodyState& body, double held_s) 
   return {force_F, body.q_FB.conjugate() * moment_F};
 }
 
-// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step (for the held contacts);
-// with `contact_free`, also the accelerations without the held contacts (BodyAcceleration's).
+// dy/dt of one body (physics.md §4.2-4.3; thermal §3.5), `held_s` into the step that starts at flight time
+// `step_start_s` (for the held contacts and the inertial axes of the momentum budget); with `contact_free`,
+// also the accelerations without the held contacts (BodyAcceleration's).
 BodyVector derivative(const Model& model, const BodyModel& body_model, const BodyVector& y,
                       bool melting_allowed, BodyState& scratch, Workspace& workspace, StepCounters& counters,
-                      double held_s, BodyAcceleration* contact_free = nullptr) {
+                      double step_start_s, double held_s, BodyAcceleration* contact_free = nullptr) {
   BodyVector dy = BodyVector::Zero();
   unpack(y, scratch);
   if (scratch.demised) return dy;
@@ -189,6 +190,12 @@ BodyVector derivative(const Model& model, const BodyModel& body_model, const Bod
   dy(slot::work_aero_moment) = loads.aero.moment_B_Nm.dot(omega_BI_B);
   dy(slot::work_held_moment) = contact_moment_B_Nm.dot(omega_BI_B);
   dy(slot::mass_loss_rotation) = 0.5 * dy(slot::mass) / mass * omega_BI_B.dot(inertia * omega_BI_B);
+  // The momentum budget's rates [N m]: d(R_IB I(m) omega_BI)/dt is their sum (inertial axes, which makes a
+  // stage's rates the same whichever step evaluates them, as the first-same-as-last reuse needs).
+  const Quat q_IB = rotation_IF(model.environment.earth_rate_rad_s, step_start_s + held_s) * scratch.q_FB;
+  dy.segment<3>(slot::impulse_aero_moment) = q_IB * loads.aero.moment_B_Nm;
+  dy.segment<3>(slot::impulse_held_moment) = q_IB * contact_moment_B_Nm;
+  dy.segment<3>(slot::momentum_mass_loss) = q_IB * ((dy(slot::mass) / mass) * (inertia * omega_BI_B));
   return dy;
 }
 
@@ -314,11 +321,11 @@ void trial_step(const Model& model, State& state, Workspace& workspace, StageBuf
     if (model.engine.integrator == Integrator::rk4) {
       StepCounters& counters = state.counters;
       k[1] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[0], melting_allowed, b.scratch[i], workspace,
-                        counters, 0.5 * dt);
+                        counters, state.t_s, 0.5 * dt);
       k[2] = derivative(model, bm, b.y0[i] + 0.5 * dt * k[1], melting_allowed, b.scratch[i], workspace,
-                        counters, 0.5 * dt);
-      k[3] =
-          derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace, counters, dt);
+                        counters, state.t_s, 0.5 * dt);
+      k[3] = derivative(model, bm, b.y0[i] + dt * k[2], melting_allowed, b.scratch[i], workspace, counters,
+                        state.t_s, dt);
       b.y_new[i] = b.y0[i] + (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3]);
       b.y_err[i].setZero();
       continue;
@@ -329,7 +336,7 @@ void trial_step(const Model& model, State& state, Workspace& workspace, StageBuf
         if (kDopriA[stage][j] != 0.0) y += (dt * kDopriA[stage][j]) * k[j];
       }
       if (stage == 6) b.y_new[i] = y;
-      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, state.counters,
+      k[stage] = derivative(model, bm, y, melting_allowed, b.scratch[i], workspace, state.counters, state.t_s,
                             dt * kDopriC[stage], stage == 6 ? &b.stage_six_contact_free[i] : nullptr);
     }
     b.y_err[i].setZero();
@@ -400,6 +407,10 @@ void commit(const Model& model, const StageBuffers& b, State& state) {
     budget.aero_moment_J += y(slot::work_aero_moment);
     budget.rotation.held_J += y(slot::work_held_moment);
     budget.rotation.mass_loss_J += y(slot::mass_loss_rotation);
+    AngularMomentumBudget& momentum = body.momentum_budget;
+    momentum.aero_I_N_m_s += y.segment<3>(slot::impulse_aero_moment);
+    momentum.held_I_N_m_s += y.segment<3>(slot::impulse_held_moment);
+    momentum.mass_loss_I_N_m_s += y.segment<3>(slot::momentum_mass_loss);
     if (!adaptive) continue;
     body.last_stage_rates = b.k[i][6];
     body.last_stage_contact_free = b.stage_six_contact_free[i];
@@ -544,6 +555,17 @@ void record_body(const Model& model, State& state, std::size_t index, Workspace&
   put("energy_contacts_rotation_J", {budget.rotation.contacts_J});
   put("energy_mass_loss_rotation_J", {budget.rotation.mass_loss_J});
   put("energy_rotation_residual_J", {energy.rotation_J - budget.explained_rotation_J()});
+  const AngularMomentumBudget& momentum = body.momentum_budget;
+  const Vec3 momentum_I =
+      angular_momentum_I(body, rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
+  const auto put_vector = [&](std::string_view name, const Vec3& v) { put(name, {v.x(), v.y(), v.z()}); };
+  put_vector("angular_momentum_I_N_m_s", momentum_I);
+  put_vector("angular_momentum_created_I_N_m_s", momentum.created_I_N_m_s);
+  put_vector("angular_impulse_aero_I_N_m_s", momentum.aero_I_N_m_s);
+  put_vector("angular_impulse_held_I_N_m_s", momentum.held_I_N_m_s);
+  put_vector("angular_momentum_contacts_I_N_m_s", momentum.contacts_I_N_m_s);
+  put_vector("angular_momentum_mass_loss_I_N_m_s", momentum.mass_loss_I_N_m_s);
+  put_vector("angular_momentum_residual_I_N_m_s", momentum_I - momentum.explained_I_N_m_s());
 }
 
 /// Splits every living body whose components no longer form one group under state.fired. Returns the
@@ -590,9 +612,7 @@ std::size_t split_bodies(const Model& model, State& state, Workspace& workspace,
       child.temperature_K = parent.temperature_K;
       child.mass_kg = child.model->mass_kg * mass_fraction;
       child.shadowed.assign(child.model->panels_B.area_m2.size(), 0);
-      const KineticEnergy energy = kinetic_energy(child);
-      child.budget.translation.created_J = energy.translation_J;
-      child.budget.rotation.created_J = energy.rotation_J;
+      start_budgets(child, rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
       children += (children.empty() ? "" : ", ") + child.model->name;
       state.bodies.push_back(std::move(child));
     }
@@ -616,6 +636,8 @@ StepOutcome demise(const Model& model, State& state, Workspace& workspace, RunRe
   const KineticEnergy left = kinetic_energy(body);  // the last of the mass melts away with its energy
   body.budget.translation.mass_loss_J -= left.translation_J;
   body.budget.rotation.mass_loss_J -= left.rotation_J;
+  body.momentum_budget.mass_loss_I_N_m_s -=
+      angular_momentum_I(body, rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
   body.mass_kg = 0.0;
   body.demised = true;
   record_body(model, state, index, workspace, record);
@@ -776,7 +798,7 @@ void fill_touching_accelerations(const Model& model, State& state, Workspace& wo
     b.scratch[i] = body;
     const BodyVector y = pack(body);
     const BodyVector dy = derivative(model, *body.model, y, step_may_melt(*body.model, y), b.scratch[i],
-                                     workspace, state.counters, 0.0);
+                                     workspace, state.counters, state.t_s, 0.0);
     out[i].a_O_m_s2 = dy.segment<3>(slot::velocity);
     // d(omega_BI)/dt; that of omega_BF differs by omega_BF x (R_BF omega_E), ~1e-4 of omega^2: left out.
     out[i].alpha_B_rad_s2 = dy.segment<3>(slot::rate);
@@ -803,11 +825,13 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
       std::span<BodyWrench>(buffers.wrenches.data(), n), state.counters.collisions);
   if (!report.resolved) return false;
   const Vec3 omega_E_F = earth_rate_F(model);
+  const Quat q_IF = rotation_IF(model.environment.earth_rate_rad_s, state.t_s);
   for (std::size_t i = 0; i < n; ++i) {
     const CollisionBody& solved = buffers.bodies[i];
     if (!solved.enabled) continue;
     BodyState& body = state.bodies[i];
     const KineticEnergy before = kinetic_energy(body);
+    const Vec3 momentum_before_I = angular_momentum_I(body, q_IF);
     body.r_BF_F_m = buffers.origin_F_m + solved.r_BO_O_m;
     body.q_FB = solved.q_OB.normalized();
     body.v_BF_F_m_s = solved.v_BO_O_m_s;
@@ -819,6 +843,7 @@ bool resolve_contacts(const Model& model, State& state, Workspace& workspace, do
     const KineticEnergy after = kinetic_energy(body);
     body.budget.translation.contacts_J += after.translation_J - before.translation_J;
     body.budget.rotation.contacts_J += after.rotation_J - before.rotation_J;
+    body.momentum_budget.contacts_I_N_m_s += angular_momentum_I(body, q_IF) - momentum_before_I;
   }
   state.last_stage_is_now = false;
   return true;
@@ -956,7 +981,7 @@ bool begin_step(const Model& model, State& state, Workspace& workspace, RunRecor
     b.scratch[i] = body;
     b.k[i][0] = reuse ? body.last_stage_rates
                       : derivative(model, *body.model, b.y0[i], step_may_melt(*body.model, b.y0[i]),
-                                   b.scratch[i], workspace, state.counters, 0.0);
+                                   b.scratch[i], workspace, state.counters, state.t_s, 0.0);
   }
   map_components(state, b);
   return true;

@@ -18,7 +18,7 @@
 namespace breakup::io {
 
 /// Version of the run.h5 layout, stored in the root attribute `schema_version`.
-inline constexpr std::int32_t kRunFileSchemaVersion = 3;  // 3: the energy budget columns
+inline constexpr std::int32_t kRunFileSchemaVersion = 4;  // 3: the energy budget, 4: the angular momentum
 
 /// Provenance stored with a run's results.
 struct RunFileMetadata {

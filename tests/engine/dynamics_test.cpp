@@ -114,6 +114,18 @@ TEST(Dynamics, TorqueFreeAsymmetricBodyConservesEnergyAndAngularMomentum) {
   EXPECT_EQ(budget.rotation.contacts_J, 0.0);
   EXPECT_EQ(budget.rotation.created_J, energy0);
   EXPECT_NEAR(kinetic_energy(state.bodies[0]).rotation_J / budget.explained_rotation_J() - 1.0, 0.0, 1e-9);
+  // Its angular-momentum budget (AngularMomentumBudget): no source either, the engine's H_I is the one
+  // computed here, and it is what the body was created with, to the integrator's 1e-9.
+  const AngularMomentumBudget& momentum = state.bodies[0].momentum_budget;
+  EXPECT_EQ(momentum.aero_I_N_m_s, Vec3::Zero());
+  EXPECT_EQ(momentum.held_I_N_m_s, Vec3::Zero());
+  EXPECT_EQ(momentum.contacts_I_N_m_s, Vec3::Zero());
+  EXPECT_EQ(momentum.mass_loss_I_N_m_s, Vec3::Zero());
+  EXPECT_LT((momentum.created_I_N_m_s - momentum0).norm(), 1e-15 * momentum0.norm());
+  const Vec3 engine_momentum_I =
+      angular_momentum_I(state.bodies[0], rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
+  EXPECT_LT((engine_momentum_I - momentum_I(state.bodies[0], state.t_s)).norm(), 1e-13 * momentum0.norm());
+  EXPECT_LT((engine_momentum_I - momentum.explained_I_N_m_s()).norm(), 1e-9 * momentum0.norm());
 }
 
 TEST(Dynamics, DragFreeKeplerOrbitKeepsEnergyAndPeriod) {

@@ -96,6 +96,39 @@ TEST(MultibodyCollision, EnergyBudgetExplainsTheKineticEnergyAtEverySample) {
   EXPECT_GT(contacts_J, 1.0);  // [J] the contacts changed the energies by far more than the residuals
 }
 
+// The angular-momentum budget (AngularMomentumBudget) likewise: each body's residual vector is within 1e-9 of
+// the largest term of its budget at every sample, while the contacts changed the momenta by far more.
+TEST(MultibodyCollision, AngularMomentumBudgetExplainsTheMomentumAtEverySample) {
+  const Model model = build_model(capsule_in_closed_box());
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const RunRecord record = run(model, state, workspace);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  const std::size_t width = body_sample_width();
+  const auto vector = [&](const BodyTrack& track, std::size_t row, std::string_view name) {
+    const double* v = &track.rows[row * width + body_sample_offset(name)];
+    return Vec3(v[0], v[1], v[2]);
+  };
+  const std::array<std::string_view, 6> terms{
+      "angular_momentum_I_N_m_s",          "angular_momentum_created_I_N_m_s",
+      "angular_impulse_aero_I_N_m_s",      "angular_impulse_held_I_N_m_s",
+      "angular_momentum_contacts_I_N_m_s", "angular_momentum_mass_loss_I_N_m_s"};
+  double contacts_N_m_s = 0.0;
+  double largest_ratio = 0.0;
+  for (const BodyTrack& track : record.bodies) {
+    for (std::size_t row = 0; row < track.sample_count(); ++row) {
+      double scale = 0.0;
+      for (const auto name : terms) scale = std::max(scale, vector(track, row, name).norm());
+      const double residual = vector(track, row, "angular_momentum_residual_I_N_m_s").norm();
+      EXPECT_LE(residual, 1e-9 * scale) << track.name << " row " << row;
+      if (scale > 0.0) largest_ratio = std::max(largest_ratio, residual / scale);
+    }
+    contacts_N_m_s += vector(track, track.sample_count() - 1, "angular_momentum_contacts_I_N_m_s").norm();
+  }
+  EXPECT_GT(contacts_N_m_s, 1e-3);
+  RecordProperty("largest_relative_residual", std::to_string(largest_ratio));
+}
+
 TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {
   const CaseSpec spec = capsule_in_closed_box();
   const Model model = build_model(spec);

@@ -129,6 +129,38 @@ TEST(MultibodySplit, ChildrenStartWithTheParentsKineticEnergy) {
   EXPECT_NEAR(children_J / parent_J - 1.0, 0.0, 1e-13);
 }
 
+// ... and its angular momentum about its centre of mass (AngularMomentumBudget::created_I_N_m_s): the
+// children's created momenta plus their orbital parts m d x (v_i - v_parent) (inertial velocities, so with
+// the Earth's rate omega_E x d added to the Earth-relative difference) sum to the parent's at the split. The
+// parallel-axis theorem makes that exact for rigid children; rounding of 7.5 km/s velocities leaves ~1e-12.
+TEST(MultibodySplit, ChildrenStartWithTheParentsAngularMomentum) {
+  CaseSpec spec = three_parts();
+  spec.initial.omega_BI_B_rad_s = Vec3(0.5, -0.3, 0.7);
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record;
+  const BodyState parent = state.bodies.front();
+  EXPECT_EQ(parent.momentum_budget.created_I_N_m_s, angular_momentum_I(parent, Quat::Identity()));
+  state.t_s = 2.0;
+  const Quat q_IF = rotation_IF(model.environment.earth_rate_rad_s, state.t_s);
+  const Vec3 parent_I = angular_momentum_I(parent, q_IF);
+  ASSERT_TRUE(fire_due_triggers(model, state, workspace, record));
+  const Vec3 omega_E_F(0.0, 0.0, model.environment.earth_rate_rad_s);
+  Vec3 children_I = Vec3::Zero();
+  int children = 0;
+  for (const BodyState& body : state.bodies) {
+    if (!body.alive) continue;
+    ++children;
+    const Vec3 d_F = body.r_BF_F_m - parent.r_BF_F_m;
+    const Vec3 v_relative_F = body.v_BF_F_m_s - parent.v_BF_F_m_s + omega_E_F.cross(d_F);
+    children_I += body.momentum_budget.created_I_N_m_s + q_IF * (body.mass_kg * d_F.cross(v_relative_F));
+    EXPECT_EQ(body.momentum_budget.created_I_N_m_s, angular_momentum_I(body, q_IF));
+  }
+  EXPECT_EQ(children, 3);
+  EXPECT_LT((children_I - parent_I).norm(), 1e-9 * parent_I.norm());
+}
+
 TEST(MultibodySplit, TriggersFireAtTheirTimeAndAltitude) {
   CaseSpec spec = three_parts();
   spec.joints[1].trigger = {TriggerSpec::Quantity::altitude, 199.5e3, 0};

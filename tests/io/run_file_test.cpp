@@ -205,7 +205,7 @@ TEST(RunFile, StoresAttributesAndFieldLayout) {
   write_run_file(path, synthetic_record(1000, 5), synthetic_metadata());
   const H5File file = H5File::open_read(path);
   const H5Group root = file.root();
-  EXPECT_EQ(root.read_attribute<std::int32_t>("schema_version"), 3);
+  EXPECT_EQ(root.read_attribute<std::int32_t>("schema_version"), 4);
   EXPECT_EQ(root.read_attribute<std::string>("status"), "failed_step_size");
   EXPECT_EQ(root.read_attribute<std::int32_t>("status_code"), 2);
   EXPECT_EQ(root.read_attribute<std::string>("code_version"), "0.1.0+3f2a9c1");
@@ -383,7 +383,7 @@ TEST(RunFile, OtherSchemaVersionIsAnInputError) {
   } catch (const InputError& error) {
     EXPECT_EQ(error.file, path.string());
     EXPECT_EQ(error.key, "/@schema_version");
-    EXPECT_EQ(error.message, "schema version 1, this program reads version 3");
+    EXPECT_EQ(error.message, "schema version 1, this program reads version 4");
   }
 }
 

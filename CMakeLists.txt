@@ -24,7 +24,9 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(engine)
 add_subdirectory(samplers)
+# The dependency direction: engine and samplers <- io <- statistics <- campaign (docs/architecture.md).
 add_subdirectory(io)
+add_subdirectory(statistics)
 add_subdirectory(campaign)
 
 if(BREAKUP_BUILD_TESTS)

@@ -1,7 +1,8 @@
-# breakup::campaign: the command line, the campaign driver and its worker processes.
-# OpenMPI's C API for the MPI backend (campaign/mpi_backend.cpp); no other module links MPI.
+# breakup::campaign: the command line, the campaign driver (the farm) and its worker processes, and the run of
+# scripts/report.py. OpenMPI's C API for the MPI backend (campaign/mpi_backend.cpp); no other module links MPI.
 find_package(MPI REQUIRED COMPONENTS C)
-breakup_module(campaign DEPS breakup::io Boost::program_options Boost::filesystem Threads::Threads MPI::MPI_C)
+breakup_module(campaign DEPS breakup::statistics breakup::io Boost::program_options Boost::filesystem
+                             Threads::Threads MPI::MPI_C)
 
 # The version stored with every result: project version plus the commit the build came from, stamped at
 # every build (cmake/write_version.cmake), not once at configure time.

@@ -1,5 +1,6 @@
 #pragma once
-// breakup::campaign: the `breakup` command line and (later) the campaign driver.
+// breakup::campaign: the `breakup` command line, the campaign driver (campaign/farm.hpp) with its local and
+// MPI backends, and the run of scripts/report.py.
 #include <string>
 
 namespace breakup::campaign {

@@ -18,6 +18,7 @@
 #include "breakup_version.hpp"  // generated at build time: BREAKUP_VERSION
 #include "campaign/campaign.hpp"
 #include "campaign/cli_common.hpp"
+#include "campaign/farm.hpp"
 #include "io/hdf5.hpp"
 #include "io/io.hpp"
 
@@ -153,17 +154,6 @@ std::string shown(double value) {
   return std::string(text, result.ptr);
 }
 
-std::string storage_reason(const std::string& text) {
-  for (const char* reason : {"No space left on device", "Disk quota exceeded", "Input/output error",
-                             "File too large", "Read-only file system"})
-    if (text.find(reason) != std::string::npos) return reason;
-  return {};
-}
-
-bool is_storage_failure(const std::string& text) {
-  return !storage_reason(text).empty();
-}
-
 std::string filesystem_message(const fs::filesystem_error& error) {
   // libstdc++: "filesystem error: cannot create directories: Read-only file system [/x/y]"
   std::string what = error.what();
@@ -211,6 +201,9 @@ int main(int argc, char** argv) {
   } catch (const UsageError& error) {
     std::cerr << "error: " << error.what() << "\n";
     return kExitBadInput;
+  } catch (const FarmError& error) {
+    std::cerr << "error: " << error.what() << "\n";
+    return kExitBadInput;
   } catch (const fs::filesystem_error& error) {
     // A directory that cannot be created or written (read-only, below a regular file, /proc, a full
     // disk): one line naming the path and the reason.
@@ -218,7 +211,7 @@ int main(int argc, char** argv) {
     return kExitStorage;
   } catch (const io::H5Error& error) {
     // A refused write is one line (the library's stack repeats the reason a dozen times); bad input in full.
-    const std::string storage = storage_reason(error.what());
+    const std::string storage = io::storage_reason(error.what());
     if (!storage.empty()) {
       std::cerr << "error: " << error.file << ": the storage refused a write: " << storage << "\n";
       return kExitStorage;

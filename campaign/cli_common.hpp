@@ -18,6 +18,8 @@ inline constexpr int kExitOutOfMemory = 3;  ///< an allocation failed
 /// file): the message names the path and the reason.
 inline constexpr int kExitStorage = 4;
 inline constexpr int kExitInternal = 70;  ///< an unexpected exception (a bug): its message is printed
+/// An interrupted campaign command (SIGINT/SIGTERM): the directory is resumable.
+inline constexpr int kExitInterrupted = 130;
 inline constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
 /// Bad command-line usage: printed like bad input, exit code 2.
@@ -34,13 +36,6 @@ bool parse_options(const std::string& name, const std::string& usage,
 
 /// `value` in its shortest round-trip form (0.05, not 0.050000000000000003): --help defaults and messages.
 std::string shown(double value);
-
-/// The text of an error (an HDF5 or file-system reason) says the storage failed: a full disk, a quota, an I/O
-/// error, a file-size limit or a read-only file system.
-bool is_storage_failure(const std::string& text);
-
-/// Which of those reasons `text` names ("No space left on device", ...), empty when none.
-std::string storage_reason(const std::string& text);
 
 /// "PATH: what failed: reason" of a file-system error (libstdc++'s what() without its prefix).
 std::string filesystem_message(const std::filesystem::filesystem_error& error);
@@ -59,7 +54,8 @@ void check_output_directory(const std::filesystem::path& directory, bool force);
 /// overwritten only with `force` (UsageError naming the file otherwise).
 void check_output_file(const std::filesystem::path& file, bool force);
 
-// The subcommands (one file each).
+// The subcommands: command_<name>.cpp each, except the eight on a campaign directory (plan, campaign, resume,
+// status, merge, export, rerun, extend), which share command_campaign.cpp.
 int command_run(const std::vector<std::string>& args);
 int command_export_vtk(const std::vector<std::string>& args);
 int command_inspect(const std::vector<std::string>& args);

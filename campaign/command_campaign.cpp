@@ -19,6 +19,7 @@
 #include "campaign/plan.hpp"
 #include "io/hdf5.hpp"
 #include "io/io.hpp"
+#include "io/parse_integer.hpp"
 
 namespace breakup::campaign {
 
@@ -95,19 +96,41 @@ io::CampaignPaths paths_of(const std::string& directory) {
   return io::CampaignPaths{fs::absolute(directory).lexically_normal()};
 }
 
+/// The exit code of a farm session: 0 completed, 1 runs failed or halted, 2 aborted on bad input, 4 the
+/// storage refused a write, 130 interrupted.
+int exit_code(FarmResult result) {
+  switch (result) {
+    case FarmResult::completed:
+      return kExitOk;
+    case FarmResult::runs_failed:
+      return kExitRunFailed;
+    case FarmResult::aborted:
+      return kExitBadInput;
+    case FarmResult::storage_failed:
+      return kExitStorage;
+    case FarmResult::interrupted:
+      return kExitInterrupted;
+  }
+  return kExitInternal;
+}
+
 /// Runs `work` where the options say: on the local backend, or under --backend mpi on rank 0 (which plans
-/// and schedules) while every other rank serves attempts until rank 0 is done or fails.
-int on_backend(const FarmOptions& farm, const std::function<int(Backend&)>& work) {
+/// and schedules) while every other rank serves attempts until rank 0 is done or fails. Returns the exit code
+/// of its session.
+int on_backend(const FarmOptions& farm, const std::function<FarmResult(Backend&)>& work) {
   if (farm.backend == "local") {
     const std::unique_ptr<Backend> backend = make_local_backend();
-    return work(*backend);
+    return exit_code(work(*backend));
   }
   MpiSession session;
-  if (session.rank() != 0) return serve_attempts(session);
+  if (session.rank() != 0) {
+    serve_attempts(session);
+    return kExitOk;
+  }
   const std::unique_ptr<Backend> backend = make_mpi_backend(session);
-  const int code = work(*backend);
+  const FarmResult result = work(*backend);
   session.release_serving_ranks();
-  return code;
+  return exit_code(result);
 }
 
 std::vector<std::uint64_t> parse_run_list(const std::string& text) {
@@ -115,13 +138,9 @@ std::vector<std::uint64_t> parse_run_list(const std::string& text) {
   std::stringstream stream(text);
   std::string item;
   while (std::getline(stream, item, ',')) {
-    std::size_t used = 0;
-    try {
-      runs.push_back(std::stoull(item, &used));
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size()) throw UsageError("--runs " + text + ": expected ids like 12,57");
+    const std::optional<std::uint64_t> run = io::parse_whole_number<std::uint64_t>(item);
+    if (!run) throw UsageError("--runs " + text + ": expected ids like 12,57");
+    runs.push_back(*run);
   }
   if (runs.empty()) throw UsageError("--runs: no run ids given");
   return runs;
@@ -423,7 +442,7 @@ int command_export(const std::vector<std::string>& args) {
   try {
     io::export_csv(paths, target);
   } catch (const io::H5Error& error) {
-    if (is_storage_failure(error.what())) throw;
+    if (io::is_storage_failure(error.what())) throw;
     throw UsageError(error.what() +
                      std::string("; campaign.h5 is unreadable or incomplete: run `breakup merge ") +
                      paths.root.string() + "` to rebuild it from the run files");

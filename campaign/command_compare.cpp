@@ -4,26 +4,20 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "campaign/cli_common.hpp"
-#include "campaign/report.hpp"
+#include "io/campaign_layout.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
+#include "statistics/measured.hpp"
 
 namespace breakup::campaign {
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
-
-namespace {
-
-/// [1] below this |ln L_A - ln L_B| (nats) neither campaign explains the data better: a likelihood ratio
-/// under e, 2 ln B < 2 on the scale of Kass & Raftery (1995), "not worth more than a bare mention".
-constexpr double kIndistinguishableNats = 1.0;
-
-}  // namespace
 
 int command_compare(const std::vector<std::string>& args) {
   po::options_description options("breakup compare options");
@@ -43,63 +37,58 @@ int command_compare(const std::vector<std::string>& args) {
   }
   const std::optional<double> limit =
       values.count("saturation-limit") ? std::optional<double>(saturation_limit) : std::nullopt;
-  const std::vector<MeasuredSeries> series = read_measured_csv(measured);
-  std::vector<MeasuredEvaluation> a, b;
+  const std::vector<statistics::MeasuredSeries> series = statistics::read_measured_csv(measured);
+  std::vector<statistics::MeasuredEvaluation> a, b;
   try {
-    a = evaluate_measurements(fs::path(directory_a) / "campaign.h5", series, limit);
-    b = evaluate_measurements(fs::path(directory_b) / "campaign.h5", series, limit);
+    a = statistics::evaluate_measurements(fs::path(directory_a) / io::campaign_layout::kFileName, series,
+                                          limit);
+    b = statistics::evaluate_measurements(fs::path(directory_b) / io::campaign_layout::kFileName, series,
+                                          limit);
   } catch (const io::H5Error& error) {
     throw io::InputError(error.file, 0, 0, error.object, error.reason);
   }
+  const statistics::Comparison comparison = statistics::compare_evaluations(a, b);
   std::printf(
       "score: sum over measured points of ln p(value), p the Gaussian kernel density of the runs at that\n"
       "       abscissa (Silverman bandwidth); a saturated point contributes ln P(Y >= limit)\n");
-  double total_a = 0.0, total_b = 0.0;
-  std::int64_t common_total = 0;
   for (std::size_t s = 0; s < series.size(); ++s) {
-    // compare on the points both campaigns can score
-    double score_a = 0.0, score_b = 0.0;
-    std::int64_t common = 0;
-    for (std::size_t i = 0; i < a[s].points.size(); ++i) {
-      if (a[s].points[i].band.live < 2 || b[s].points[i].band.live < 2) continue;
-      ++common;
-      score_a += a[s].points[i].log_score;
-      score_b += b[s].points[i].log_score;
-    }
+    const statistics::SeriesComparison& scored = comparison.series[s];
     std::printf("\n%s (%zu points, %lld scored by both)\n", series[s].column.c_str(), series[s].values.size(),
-                static_cast<long long>(common));
+                static_cast<long long>(scored.common));
     std::printf("  %-2s %-40s %8s %8s %8s %8s %8s %8s %14s\n", "", "campaign", "in 1sd", "in 2sd", "in 3sd",
                 "in P1", "in P2", "in P3", "ln L (common)");
-    const auto row = [&](const char* label, const std::string& directory, const MeasuredEvaluation& e,
-                         double score) {
+    const auto row = [&](const char* label, const std::string& directory,
+                         const statistics::MeasuredEvaluation& e, double score) {
       std::printf("  %-2s %-40s %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f %14.6g\n", label, directory.c_str(),
                   e.inside_sigma[0], e.inside_sigma[1], e.inside_sigma[2], e.inside_percentile[0],
                   e.inside_percentile[1], e.inside_percentile[2], score);
     };
-    row("A", directory_a, a[s], score_a);
-    row("B", directory_b, b[s], score_b);
-    total_a += score_a;
-    total_b += score_b;
-    common_total += common;
+    row("A", directory_a, a[s], scored.score_a);
+    row("B", directory_b, b[s], scored.score_b);
   }
-  const double difference = total_a - total_b;
-  if (common_total == 0) {
-    std::printf("\nno measured point is covered by at least 2 live runs of both campaigns: no verdict\n");
-    return kExitOk;
-  }
-  if (std::abs(difference) < kIndistinguishableNats) {
-    std::printf(
-        "\nverdict: indistinguishable: |ln L_A - ln L_B| = %.3g < %g over %lld points (a likelihood ratio "
-        "below "
-        "e: Kass & Raftery's 'not worth more than a bare mention')\n",
-        std::abs(difference), kIndistinguishableNats, static_cast<long long>(common_total));
-    return kExitOk;
+  const double difference = comparison.difference;
+  switch (comparison.verdict) {
+    case statistics::Verdict::no_verdict:
+      std::printf("\nno measured point is covered by at least 2 live runs of both campaigns: no verdict\n");
+      return kExitOk;
+    case statistics::Verdict::indistinguishable:
+      std::printf(
+          "\nverdict: indistinguishable: |ln L_A - ln L_B| = %.3g < %g over %lld points (a likelihood ratio "
+          "below "
+          "e: Kass & Raftery's 'not worth more than a bare mention')\n",
+          std::abs(difference), statistics::kIndistinguishableNats,
+          static_cast<long long>(comparison.common));
+      return kExitOk;
+    case statistics::Verdict::a_better:
+    case statistics::Verdict::b_better:
+      break;
   }
   std::printf(
       "\nverdict: %s explains the measurements better: ln L_A - ln L_B = %.6g over %lld points "
       "(%.4g per point; likelihood ratio exp(%.4g))\n",
-      difference >= 0.0 ? "A" : "B", difference, static_cast<long long>(common_total),
-      difference / static_cast<double>(common_total), std::abs(difference));
+      comparison.verdict == statistics::Verdict::a_better ? "A" : "B", difference,
+      static_cast<long long>(comparison.common), difference / static_cast<double>(comparison.common),
+      std::abs(difference));
   return kExitOk;
 }
 

@@ -4,14 +4,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "campaign/cli_common.hpp"
-#include "campaign/report.hpp"
+#include "campaign/report_script.hpp"
+#include "io/campaign_layout.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
+#include "statistics/report.hpp"
 
 namespace breakup::campaign {
 
@@ -36,7 +39,7 @@ int command_report(const std::vector<std::string>& args) {
   std::string directory, measured, bodies, script;
   double saturation_limit = 0.0;
   bool no_figures = false;
-  ReportOptions report;
+  statistics::ReportOptions report;
   options.add_options()("directory", po::value(&directory)->required(),
                         "campaign directory (campaign.h5) or run directory (run.h5)")(
       "measured", po::value(&measured),
@@ -61,19 +64,18 @@ int command_report(const std::vector<std::string>& args) {
   if (values.count("saturation-limit")) report.saturation_limit = saturation_limit;
   report.figure_bodies = split_list(bodies);
   report.memory_budget_bytes = values["memory-mb"].as<std::size_t>() << 20;
-  if (!script.empty()) report.script = script;
-  report.draw_figures = !no_figures;
 
-  const bool campaign = fs::exists(report.directory / "campaign.h5");
+  const fs::path store = report.directory / io::campaign_layout::kFileName;
+  const bool campaign = fs::exists(store);
   if (!campaign && !fs::exists(report.directory / "run.h5")) {
     throw UsageError(directory + ": holds neither campaign.h5 nor run.h5");
   }
   if (campaign) {
     try {
-      const ReportSummary summary = compute_statistics(report);
+      const statistics::ReportSummary summary = statistics::compute_statistics(report);
       std::printf("statistics  %lld runs (%lld completed), %zu bodies, %zu scalars -> %s /stats, %s\n",
                   static_cast<long long>(summary.runs), static_cast<long long>(summary.completed),
-                  summary.bodies, summary.scalars, (report.directory / "campaign.h5").c_str(),
+                  summary.bodies, summary.scalars, store.c_str(),
                   (report.directory / "report" / "csv").c_str());
       if (summary.deepest_run >= 0) {
         std::printf(
@@ -95,6 +97,8 @@ int command_report(const std::vector<std::string>& args) {
       }
     } catch (const io::H5Error& error) {
       throw io::InputError(error.file, 0, 0, error.object, error.reason);
+    } catch (const statistics::RequestError& error) {
+      throw UsageError(error.what());
     }
   } else if (report.measured_csv) {
     throw UsageError(directory + ": --measured needs a campaign directory (campaign.h5)");
@@ -116,12 +120,14 @@ int command_report(const std::vector<std::string>& args) {
       });
       if (!found)
         throw UsageError("--bodies " + wanted + ": no body of that name in " +
-                         (report.directory / "run.h5").string() + "; its bodies are: " + joined(names));
+                         (report.directory / "run.h5").string() +
+                         "; its bodies are: " + statistics::joined(names));
     }
-    clear_report_folder(report.directory / "report");
+    statistics::clear_report_folder(report.directory / "report");
   }
-  if (!report.draw_figures) return kExitOk;
-  const int status = run_report_script(report);
+  if (no_figures) return kExitOk;
+  const int status = run_report_script({report.directory, report.figure_bodies, report.saturation_limit,
+                                        script.empty() ? std::nullopt : std::optional<fs::path>(script)});
   if (status != 0) {
     std::cerr << "error: report.py exited with status " << status << "\n";
     return kExitBadInput;

@@ -29,6 +29,7 @@
 #include "engine/engine.hpp"
 #include "io/hdf5.hpp"
 #include "io/io.hpp"
+#include "io/parse_integer.hpp"
 
 namespace breakup::campaign {
 
@@ -50,13 +51,11 @@ std::string injected_fault(std::uint64_t run_id, int attempt) {
     const std::size_t first = item.find(':');
     if (first == std::string::npos) continue;
     const std::size_t second = item.find(':', first + 1);
-    try {
-      const std::uint64_t run = std::stoull(item.substr(first + 1, second - first - 1));
-      const int up_to = second == std::string::npos ? 1 << 30 : std::stoi(item.substr(second + 1));
-      if (run == run_id && attempt <= up_to) return item.substr(0, first);
-    } catch (const std::exception&) {
-      continue;
-    }
+    const std::optional<std::uint64_t> run =
+        io::parse_whole_number<std::uint64_t>(item.substr(first + 1, second - first - 1));
+    const std::optional<int> up_to =
+        second == std::string::npos ? 1 << 30 : io::parse_whole_number<int>(item.substr(second + 1));
+    if (run && up_to && *run == run_id && attempt <= *up_to) return item.substr(0, first);
   }
   return {};
 }
@@ -160,7 +159,7 @@ int command_worker(const std::vector<std::string>& args) {
     std::cerr << "error: run " << run_id << ": " << filesystem_message(error) << "\n";
     return storage ? kWorkerStorageFailed : kExitInternal;
   } catch (const io::H5Error& error) {
-    const std::string storage = storage_reason(error.what());
+    const std::string storage = io::storage_reason(error.what());
     std::cerr << "error: run " << run_id << ": "
               << (storage.empty() ? std::string(error.what())
                                   : error.file + ": the storage refused a write: " + storage)

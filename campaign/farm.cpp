@@ -22,8 +22,8 @@
 #include <sys/file.h>
 
 #include "campaign/campaign.hpp"
-#include "campaign/cli_common.hpp"
 #include "io/config_reader.hpp"
+#include "io/errors.hpp"
 
 namespace breakup::campaign {
 
@@ -613,11 +613,10 @@ DirectoryLock::DirectoryLock(const io::CampaignPaths& paths) {
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     ::close(fd_);
     fd_ = -1;
-    throw UsageError(
-        paths.root.string() +
-        ": another breakup driver holds this directory (DIR/.lock); wait for it, or see `breakup "
-        "status " +
-        paths.root.string() + "`");
+    throw FarmError(paths.root.string() +
+                    ": another breakup driver holds this directory (DIR/.lock); wait for it, or see `breakup "
+                    "status " +
+                    paths.root.string() + "`");
   }
 }
 
@@ -627,8 +626,8 @@ DirectoryLock::~DirectoryLock() {
 
 namespace {}  // namespace
 
-int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& requested, Backend& backend,
-                           std::unique_ptr<DirectoryLock> lock) {
+FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& requested,
+                                  Backend& backend, std::unique_ptr<DirectoryLock> lock) {
   if (!lock) lock = std::make_unique<DirectoryLock>(paths);
   const io::CampaignManifest manifest = io::read_manifest(paths);
   verify_sources(paths, manifest);
@@ -655,7 +654,7 @@ int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& r
     io::merge_campaign(paths, version());
   } catch (const std::exception& error) {
     // The merge writes a temporary and renames it: the previous campaign.h5 stays whole.
-    if (!is_storage_failure(error.what()) && dynamic_cast<const fs::filesystem_error*>(&error) == nullptr)
+    if (!io::is_storage_failure(error.what()) && dynamic_cast<const fs::filesystem_error*>(&error) == nullptr)
       throw;
     std::fprintf(
         stderr,
@@ -663,7 +662,7 @@ int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& r
         "and run `breakup resume %s`\n",
         paths.store().c_str(), error.what(), static_cast<unsigned long long>(counts.ended),
         static_cast<unsigned long long>(counts.total), paths.root.c_str());
-    return kExitStorage;
+    return FarmResult::storage_failed;
   }
   std::printf("campaign %s: %llu of %llu runs ended, %llu completed, %llu failed; %s written\n",
               paths.root.c_str(), static_cast<unsigned long long>(counts.ended),
@@ -676,19 +675,19 @@ int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& r
         stderr,
         "error: campaign stopped: %s; no attempt was counted: free space and run `breakup resume %s`\n",
         dispatcher.stop_reason().c_str(), paths.root.c_str());
-    return kExitStorage;
+    return FarmResult::storage_failed;
   }
   if (dispatcher.aborted()) {
     std::fprintf(stderr, "error: campaign aborted: %s\n", dispatcher.stop_reason().c_str());
-    return kExitBadInput;
+    return FarmResult::aborted;
   }
   if (dispatcher.interrupted()) {
     std::fprintf(stderr, "interrupted (%s): the directory is resumable: breakup resume %s\n",
                  dispatcher.stop_reason().c_str(), paths.root.c_str());
-    return kExitInterrupted;
+    return FarmResult::interrupted;
   }
   if (dispatcher.halted()) std::fprintf(stderr, "halted: %s\n", dispatcher.stop_reason().c_str());
-  return counts.failed > 0 || dispatcher.halted() ? kExitRunFailed : kExitOk;
+  return counts.failed > 0 || dispatcher.halted() ? FarmResult::runs_failed : FarmResult::completed;
 }
 
 }  // namespace breakup::campaign

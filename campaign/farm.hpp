@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,22 @@ inline constexpr int kWorkerSimulationFailed = 1;  ///< run file committed with 
 inline constexpr int kWorkerBadInput = 2;          ///< configuration error: the campaign stops
 inline constexpr int kWorkerOutOfMemory = 3;       ///< allocation failed under the memory limit: retried
 /// The storage refused a write (full disk, quota, I/O error, file-size limit): the campaign stops dispatching
-/// and the attempt does not count (campaign/cli_common.hpp kExitStorage).
+/// and the attempt does not count.
 inline constexpr int kWorkerStorageFailed = 4;
-/// Exit code of an interrupted campaign command (SIGINT/SIGTERM): the directory is resumable.
-inline constexpr int kExitInterrupted = 130;
+
+/// The farm cannot run a directory as asked (another driver holds it, too few MPI ranks): nothing was run.
+struct FarmError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// How a campaign directory's session ended (the command line maps it to an exit code).
+enum class FarmResult {
+  completed,       ///< every run of the session completed
+  runs_failed,     ///< some runs failed, or dispatch halted on too many failures
+  aborted,         ///< a worker reported bad input: the campaign stopped
+  storage_failed,  ///< the storage refused a write (the run files or campaign.h5): stopped, resumable
+  interrupted,     ///< stopped by SIGINT/SIGTERM: resumable
+};
 
 /// How the farm runs attempts.
 struct FarmSettings {
@@ -184,7 +197,7 @@ void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& 
 void remove_temporaries(const io::CampaignPaths& paths);
 
 /// An exclusive flock on DIR/.lock (created, DIR must exist): one driver per directory, from before planning
-/// to the end of the run. Throws UsageError saying that another breakup driver holds it.
+/// to the end of the run. Throws FarmError saying that another breakup driver holds it.
 class DirectoryLock {
  public:
   explicit DirectoryLock(const io::CampaignPaths& paths);
@@ -196,11 +209,10 @@ class DirectoryLock {
   int fd_ = -1;
 };
 
-/// Runs the directory's remaining attempts through `backend`, then merges campaign.h5. Returns the exit code:
-/// 0 all runs completed, 1 some failed, 2 aborted on bad input, 4 stopped because the storage refused a
-/// write, kExitInterrupted when stopped by a signal. `lock`: the directory's lock when the caller
+/// Runs the directory's remaining attempts through `backend`, then merges campaign.h5, and says how the
+/// session ended (the reason printed on stderr). `lock`: the directory's lock when the caller
 /// (plan_directory) already holds it; else it is taken here.
-int run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& settings, Backend& backend,
-                           std::unique_ptr<DirectoryLock> lock = nullptr);
+FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSettings& settings,
+                                  Backend& backend, std::unique_ptr<DirectoryLock> lock = nullptr);
 
 }  // namespace breakup::campaign

@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include "campaign/cli_common.hpp"
-
 namespace breakup::campaign {
 
 namespace fs = std::filesystem;
@@ -268,13 +266,13 @@ MpiSession::~MpiSession() {
 
 std::unique_ptr<Backend> make_mpi_backend(MpiSession& session) {
   if (session.size() < 2)
-    throw UsageError(
+    throw FarmError(
         "--backend mpi needs at least 2 MPI ranks (rank 0 schedules, the others run): mpirun -np K "
         "with K >= 2");
   return std::make_unique<MpiBackend>(session);
 }
 
-int serve_attempts(MpiSession& session) {
+void serve_attempts(MpiSession& session) {
   const std::uint64_t node_memory_limit =
       default_memory_limit(static_cast<std::size_t>(session.ranks_on_node()));
   const fs::path executable = fs::read_symlink("/proc/self/exe");
@@ -286,7 +284,7 @@ int serve_attempts(MpiSession& session) {
       pause_one_tick();
       continue;
     }
-    if (status->MPI_TAG == kTagStop) return kExitOk;
+    if (status->MPI_TAG == kTagStop) return;
     if (status->MPI_TAG != kTagWork) continue;  // a kill that crossed the attempt's done message
     const WorkHeader header = decode<WorkHeader>(bytes);
     const io::CampaignPaths paths{std::string(bytes.begin() + sizeof header, bytes.end())};
@@ -323,7 +321,7 @@ int serve_attempts(MpiSession& session) {
       }
       pause_one_tick();
     }
-    if (stop) return kExitOk;
+    if (stop) return;
     MPI_Send(&done, static_cast<int>(sizeof done), MPI_BYTE, 0, kTagDone, MPI_COMM_WORLD);
   }
 }

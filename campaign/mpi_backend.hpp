@@ -33,10 +33,10 @@ class MpiSession {
 };
 
 /// Rank 0's backend: one attempt in flight per rank 1..K-1, timeouts and SIGINT/SIGTERM handled here (a kill
-/// message makes the rank kill its child's process group). UsageError with fewer than 2 ranks.
+/// message makes the rank kill its child's process group). FarmError with fewer than 2 ranks.
 std::unique_ptr<Backend> make_mpi_backend(MpiSession& session);
 
-/// Ranks 1..K-1: runs the attempts rank 0 sends until it releases them. Returns the exit code (0).
-int serve_attempts(MpiSession& session);
+/// Ranks 1..K-1: runs the attempts rank 0 sends until it releases them.
+void serve_attempts(MpiSession& session);
 
 }  // namespace breakup::campaign

@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 
@@ -13,6 +14,7 @@
 #include "campaign/cli_common.hpp"
 #include "campaign/farm.hpp"
 #include "io/config_reader.hpp"
+#include "io/parse_integer.hpp"
 
 namespace breakup::campaign {
 
@@ -20,16 +22,10 @@ namespace fs = std::filesystem;
 
 Shard parse_shard(const std::string& text) {
   const std::size_t slash = text.find('/');
-  try {
-    if (slash != std::string::npos) {
-      std::size_t used_index = 0, used_count = 0;
-      const std::string index_text = text.substr(0, slash), count_text = text.substr(slash + 1);
-      const unsigned long long index = std::stoull(index_text, &used_index);
-      const unsigned long long count = std::stoull(count_text, &used_count);
-      if (used_index == index_text.size() && used_count == count_text.size() && count > 0 && index < count)
-        return Shard{index, count};
-    }
-  } catch (const std::exception&) {
+  if (slash != std::string::npos) {
+    const auto index = io::parse_whole_number<std::uint64_t>(std::string_view(text).substr(0, slash));
+    const auto count = io::parse_whole_number<std::uint64_t>(std::string_view(text).substr(slash + 1));
+    if (index && count && *count > 0 && *index < *count) return Shard{*index, *count};
   }
   throw UsageError("--shard " + text + ": expected i/S with 0 <= i < S, e.g. 3/100");
 }

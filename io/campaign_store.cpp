@@ -15,14 +15,17 @@
 #include <toml++/toml.h>
 
 #include "engine/record.hpp"
+#include "io/campaign_layout.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
+#include "io/parse_integer.hpp"
 #include "io/run_file.hpp"
 
 namespace breakup::io {
 namespace {
 
 namespace fs = std::filesystem;
+namespace layout = campaign_layout;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 [[noreturn]] void throw_errno(const char* what, const fs::path& path) {
@@ -439,10 +442,13 @@ std::map<std::uint64_t, FailureHistory> read_failures(const fs::path& journal) {
     const std::vector<std::string> fields = split_tabs(content.substr(begin, newline - begin));
     begin = newline + 1;
     if (fields.size() < 7 || fields[0] != "end") continue;
+    const std::optional<std::int32_t> code = parse_whole_number<std::int32_t>(fields[3]);
+    const std::optional<std::uint64_t> run = parse_whole_number<std::uint64_t>(fields[1]);
+    if (!code || !run) continue;  // a garbled line: the journal is history, the run files are the truth
     try {
-      const auto outcome = static_cast<RunOutcome>(std::stoi(fields[3]));
+      const auto outcome = static_cast<RunOutcome>(*code);
       if (!is_transient(outcome)) continue;
-      FailureHistory& history = failures[std::stoull(fields[1])];
+      FailureHistory& history = failures[*run];
       ++history.attempts;
       history.last = outcome;
       history.wall_s = std::stod(fields[4]);
@@ -512,23 +518,24 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
   const std::string campaign_text = read_text_file(paths.campaign_copy());
   const std::string case_text = read_text_file(paths.case_copy());
 
-  const fs::path temporary = paths.root / (".campaign.h5.tmp-" + std::to_string(::getpid()));
+  const fs::path temporary =
+      paths.root / ("." + std::string(layout::kFileName) + ".tmp-" + std::to_string(::getpid()));
   std::uint64_t valid_runs = 0;
   try {
     H5File file = H5File::create(temporary);
     {
       const H5Group root = file.root();
-      root.write_attribute("schema_version", kCampaignSchemaVersion);
-      root.write_attribute("seed", spec.seed);
-      root.write_attribute("rng", "philox4x32-10");
-      root.write_attribute("design", design_name(spec.design));
-      root.write_attribute("run_count", static_cast<std::int64_t>(n));
-      root.write_attribute("campaign_text", campaign_text);
-      root.write_attribute("campaign_sha256", manifest.campaign_sha256);
-      root.write_attribute("case_text", case_text);
-      root.write_attribute("case_sha256", manifest.case_sha256);
-      root.write_attribute("code_version", code_version);
-      root.write_attribute("campaign_name", spec.name);
+      root.write_attribute(layout::root::kSchemaVersion, kCampaignSchemaVersion);
+      root.write_attribute(layout::root::kSeed, spec.seed);
+      root.write_attribute(layout::root::kRng, "philox4x32-10");
+      root.write_attribute(layout::root::kDesign, design_name(spec.design));
+      root.write_attribute(layout::root::kRunCount, static_cast<std::int64_t>(n));
+      root.write_attribute(layout::root::kCampaignText, campaign_text);
+      root.write_attribute(layout::root::kCampaignSha256, manifest.campaign_sha256);
+      root.write_attribute(layout::root::kCaseText, case_text);
+      root.write_attribute(layout::root::kCaseSha256, manifest.case_sha256);
+      root.write_attribute(layout::root::kCodeVersion, code_version);
+      root.write_attribute(layout::root::kCampaignName, spec.name);
 
       std::vector<std::int64_t> run_id(n);
       std::vector<std::int32_t> status(n), attempts(n);
@@ -543,7 +550,7 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
         standard[p].reserve(n * static_cast<std::size_t>(samplers::dimension(parameters[p].distribution)));
       }
       std::map<std::string, std::vector<double>> scalars;
-      const H5Group bodies_group = root.create_group("bodies");
+      const H5Group bodies_group = root.create_group(layout::bodies::kGroup);
       std::vector<std::pair<std::string, BodyColumns>> bodies;  // in order of first appearance
       std::vector<std::int64_t> event_run;
       std::vector<double> event_t, event_altitude;
@@ -617,54 +624,56 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
           columns.run_offset[k + 1] = static_cast<std::int64_t>(columns.fields.front().rows());
       }
 
-      const H5Group runs = root.create_group("runs");
-      runs.write_dataset("run_id", run_id, H5Extent{n, 0});
-      runs.write_dataset("status", status, H5Extent{n, 0}).write_attribute("codes", run_outcome_codes());
-      runs.write_dataset("attempts", attempts, H5Extent{n, 0});
-      runs.write_dataset("wall_s", wall_s, H5Extent{n, 0}).write_attribute("unit", "s");
-      runs.write_strings("message", message);
-      runs.write_dataset("max_interpenetration_m", deepest_depth, H5Extent{n, 0})
-          .write_attribute("unit", "m");
-      runs.write_dataset("deepest_interpenetration_t_s", deepest_t, H5Extent{n, 0})
-          .write_attribute("unit", "s");
-      runs.write_strings("deepest_interpenetration_body_inside", deepest_inside);
-      runs.write_strings("deepest_interpenetration_body_solid", deepest_solid);
+      const H5Group runs = root.create_group(layout::runs::kGroup);
+      runs.write_dataset(layout::runs::kRunId, run_id, H5Extent{n, 0});
+      runs.write_dataset(layout::runs::kStatus, status, H5Extent{n, 0})
+          .write_attribute(layout::runs::kStatusCodes, run_outcome_codes());
+      runs.write_dataset(layout::runs::kAttempts, attempts, H5Extent{n, 0});
+      runs.write_dataset(layout::runs::kWallTime, wall_s, H5Extent{n, 0}).write_attribute(layout::kUnit, "s");
+      runs.write_strings(layout::runs::kMessage, message);
+      runs.write_dataset(layout::runs::kMaxInterpenetration, deepest_depth, H5Extent{n, 0})
+          .write_attribute(layout::kUnit, "m");
+      runs.write_dataset(layout::runs::kDeepestTime, deepest_t, H5Extent{n, 0})
+          .write_attribute(layout::kUnit, "s");
+      runs.write_strings(layout::runs::kDeepestBodyInside, deepest_inside);
+      runs.write_strings(layout::runs::kDeepestBodySolid, deepest_solid);
 
-      const H5Group inputs_group = root.create_group("inputs");
-      const H5Group standard_group = root.create_group("inputs_standard");
+      const H5Group inputs_group = root.create_group(layout::inputs::kGroup);
+      const H5Group standard_group = root.create_group(layout::inputs::kStandardGroup);
       for (std::size_t p = 0; p < parameters.size(); ++p) {
         const auto width = static_cast<std::size_t>(samplers::value_width(parameters[p].distribution));
         const auto dimension = static_cast<std::size_t>(samplers::dimension(parameters[p].distribution));
         const H5Dataset physical =
             inputs_group.write_dataset(parameters[p].name, inputs[p], H5Extent{n, width == 1 ? 0 : width});
-        physical.write_attribute("unit", spec.parameters[p].unit);
-        physical.write_attribute("target", spec.parameters[p].target);
+        physical.write_attribute(layout::kUnit, spec.parameters[p].unit);
+        physical.write_attribute(layout::inputs::kTarget, spec.parameters[p].target);
         standard_group
             .write_dataset(parameters[p].name, standard[p], H5Extent{n, dimension == 1 ? 0 : dimension})
-            .write_attribute("unit", "1");
+            .write_attribute(layout::kUnit, "1");
       }
 
       for (auto& [name, columns] : bodies) {
         const H5Group group = bodies_group.open_group(name);
         for (const auto& field : engine::kBodySampleFields) {
           const H5Dataset dataset = group.open_dataset(field.name);
-          dataset.write_attribute("unit", field.unit);
-          dataset.write_attribute("description", field.description);
+          dataset.write_attribute(layout::kUnit, field.unit);
+          dataset.write_attribute(layout::bodies::kDescription, field.description);
         }
         columns.fields.clear();
-        group.write_dataset("run_offset", columns.run_offset, H5Extent{n + 1, 0});
+        group.write_dataset(layout::bodies::kRunOffset, columns.run_offset, H5Extent{n + 1, 0});
       }
 
-      const H5Group events = root.create_group("events");
-      events.write_dataset("run_id", event_run, H5Extent{event_run.size(), 0});
-      events.write_dataset("t_s", event_t, H5Extent{event_t.size(), 0}).write_attribute("unit", "s");
-      events.write_dataset("altitude_m", event_altitude, H5Extent{event_altitude.size(), 0})
-          .write_attribute("unit", "m");
-      events.write_strings("kind", event_kind);
-      events.write_strings("body", event_body);
-      events.write_strings("detail", event_detail);
+      const H5Group events = root.create_group(layout::events::kGroup);
+      events.write_dataset(layout::events::kRunId, event_run, H5Extent{event_run.size(), 0});
+      events.write_dataset(layout::events::kTime, event_t, H5Extent{event_t.size(), 0})
+          .write_attribute(layout::kUnit, "s");
+      events.write_dataset(layout::events::kAltitude, event_altitude, H5Extent{event_altitude.size(), 0})
+          .write_attribute(layout::kUnit, "m");
+      events.write_strings(layout::events::kKind, event_kind);
+      events.write_strings(layout::events::kBody, event_body);
+      events.write_strings(layout::events::kDetail, event_detail);
 
-      const H5Group scalars_group = root.create_group("scalars");
+      const H5Group scalars_group = root.create_group(layout::scalars::kGroup);
       for (const auto& [name, values] : scalars) scalars_group.write_dataset(name, values, H5Extent{n, 0});
     }
     file.close();
@@ -682,17 +691,17 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
 void export_csv(const CampaignPaths& paths, const fs::path& output) {
   const H5File file = H5File::open_read(paths.store());
   const H5Group root = file.root();
-  const H5Group runs = root.open_group("runs");
-  const std::vector<std::int64_t> run_id = runs.open_dataset("run_id").read_int64();
-  const std::vector<std::int32_t> status = runs.open_dataset("status").read_int32();
-  const std::vector<std::int32_t> attempts = runs.open_dataset("attempts").read_int32();
+  const H5Group runs = root.open_group(layout::runs::kGroup);
+  const std::vector<std::int64_t> run_id = runs.open_dataset(layout::runs::kRunId).read_int64();
+  const std::vector<std::int32_t> status = runs.open_dataset(layout::runs::kStatus).read_int32();
+  const std::vector<std::int32_t> attempts = runs.open_dataset(layout::runs::kAttempts).read_int32();
   struct Column {
     std::string header;
     std::vector<double> values;
     std::size_t width;
   };
   std::vector<Column> columns;
-  for (const char* group_name : {"inputs", "scalars"}) {
+  for (const std::string_view group_name : {layout::inputs::kGroup, layout::scalars::kGroup}) {
     if (!root.contains(group_name)) continue;
     const H5Group group = root.open_group(group_name);
     for (const std::string& name : group.child_names()) {
@@ -704,7 +713,7 @@ void export_csv(const CampaignPaths& paths, const fs::path& output) {
   // A damaged store (bit flips, a truncated copy) must not be read past its ends.
   const std::string store = paths.store().string();
   if (status.size() != run_id.size() || attempts.size() != run_id.size())
-    throw H5Error(store, "/runs",
+    throw H5Error(store, "/" + std::string(layout::runs::kGroup),
                   "status and attempts have " + std::to_string(status.size()) + " and " +
                       std::to_string(attempts.size()) + " rows for " + std::to_string(run_id.size()) +
                       " run ids");

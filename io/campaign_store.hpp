@@ -12,6 +12,7 @@
 
 #include "engine/record.hpp"
 #include "io/campaign_file.hpp"
+#include "io/campaign_layout.hpp"
 
 namespace breakup::io {
 
@@ -67,7 +68,7 @@ struct CampaignPaths {
   std::filesystem::path manifest() const { return root / "plan.toml"; }
   std::filesystem::path campaign_copy() const { return root / "campaign.toml"; }
   std::filesystem::path case_copy() const { return root / "case.toml"; }
-  std::filesystem::path store() const { return root / "campaign.h5"; }
+  std::filesystem::path store() const { return root / campaign_layout::kFileName; }
   std::filesystem::path journal() const { return root / "journal"; }
   std::filesystem::path progress() const { return root / "progress.json"; }
   std::filesystem::path lock() const { return root / ".lock"; }

@@ -2,6 +2,7 @@
 // The error type of bad input: everything a user can get wrong in a file ends here, naming where.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace breakup::io {
@@ -37,5 +38,19 @@ struct InputError : std::runtime_error {
     return text + message;
   }
 };
+
+/// Which storage failure the text of an error (an HDF5 or file-system reason) names: a full disk, a quota, an
+/// I/O error, a file-size limit or a read-only file system ("No space left on device", ...); empty when none.
+inline std::string storage_reason(std::string_view text) {
+  for (const char* reason : {"No space left on device", "Disk quota exceeded", "Input/output error",
+                             "File too large", "Read-only file system"})
+    if (text.find(reason) != std::string_view::npos) return reason;
+  return {};
+}
+
+/// The text of an error says the storage failed (storage_reason is not empty).
+inline bool is_storage_failure(std::string_view text) {
+  return !storage_reason(text).empty();
+}
 
 }  // namespace breakup::io

@@ -11,6 +11,7 @@ target_link_libraries(breakup_test_support PUBLIC breakup::engine GTest::gtest P
 add_subdirectory(engine)
 add_subdirectory(samplers)
 add_subdirectory(io)
+add_subdirectory(statistics)
 add_subdirectory(campaign)
 
 if(BREAKUP_BUILD_BENCHMARKS)

@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "campaign/report.hpp"
 #include "engine/record.hpp"
 #include "io/hdf5.hpp"
 #include "samplers/samplers.hpp"
+#include "statistics/report.hpp"
 
 namespace {
 
@@ -132,11 +132,10 @@ fs::path build_campaign(std::size_t run_count) {
 
 void ReportStatistics1000Runs(benchmark::State& state) {
   static const fs::path directory = build_campaign(1000);
-  breakup::campaign::ReportOptions options;
+  breakup::statistics::ReportOptions options;
   options.directory = directory;
-  options.draw_figures = false;
   for (auto _ : state) {
-    const auto summary = breakup::campaign::compute_statistics(options);
+    const auto summary = breakup::statistics::compute_statistics(options);
     benchmark::DoNotOptimize(summary.bodies);
   }
   rusage usage{};

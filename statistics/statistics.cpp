@@ -1,4 +1,4 @@
-#include "campaign/statistics.hpp"
+#include "statistics/statistics.hpp"
 
 #include <boost/math/distributions/chi_squared.hpp>
 #include <boost/math/distributions/students_t.hpp>
@@ -11,7 +11,7 @@
 
 #include "samplers/samplers.hpp"
 
-namespace breakup::campaign {
+namespace breakup::statistics {
 
 namespace {
 
@@ -774,4 +774,4 @@ double pair_quantity_at(const TrackView& a, const TrackView& b, PairQuantity qua
   return norm3({va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]});
 }
 
-}  // namespace breakup::campaign
+}  // namespace breakup::statistics

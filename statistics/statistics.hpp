@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-namespace breakup::campaign {
+namespace breakup::statistics {
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -225,6 +225,22 @@ enum class BodyQuantity : int {
   mass_kg,
 };
 inline constexpr std::size_t kBodyQuantityCount = 14;
+/// Every body quantity, in BodyQuantity order.
+inline constexpr std::array<BodyQuantity, kBodyQuantityCount> kAllBodyQuantities{
+    BodyQuantity::omega_norm_deg_s,
+    BodyQuantity::omega_x_deg_s,
+    BodyQuantity::omega_y_deg_s,
+    BodyQuantity::omega_z_deg_s,
+    BodyQuantity::roll_deg,
+    BodyQuantity::pitch_deg,
+    BodyQuantity::yaw_deg,
+    BodyQuantity::speed_m_s,
+    BodyQuantity::altitude_km,
+    BodyQuantity::temperature_K,
+    BodyQuantity::heat_flux_max_W_m2,
+    BodyQuantity::heat_flux_stag_W_m2,
+    BodyQuantity::drag_N,
+    BodyQuantity::mass_kg};
 std::string_view name_of(BodyQuantity quantity);
 std::string_view unit_of(BodyQuantity quantity);
 
@@ -269,4 +285,4 @@ void body_quantities_at(const TrackView& track, const GridLocation& location,
 /// Relative speed |v_A - v_B| or distance |r_A - r_B| at time t (NaN unless both tracks are live at t).
 double pair_quantity_at(const TrackView& a, const TrackView& b, PairQuantity quantity, double t_s);
 
-}  // namespace breakup::campaign
+}  // namespace breakup::statistics

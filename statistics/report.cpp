@@ -1,17 +1,11 @@
-#include "campaign/report.hpp"
-
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include "statistics/report.hpp"
 
 #include <toml++/toml.h>
 
 #include <algorithm>
 #include <atomic>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <map>
 #include <mutex>
@@ -19,24 +13,27 @@
 #include <sstream>
 #include <thread>
 
-#include "campaign/cli_common.hpp"
+#include "io/campaign_layout.hpp"
+#include "io/campaign_store.hpp"
 #include "io/csv.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
 #include "samplers/samplers.hpp"
+#include "statistics/campaign_data.hpp"
 
-extern char** environ;
-
-namespace breakup::campaign {
+namespace breakup::statistics {
 
 namespace fs = std::filesystem;
+namespace layout = io::campaign_layout;
+namespace stats_layout = io::campaign_layout::stats;
 
 namespace {
 
 constexpr std::int32_t kStatsSchemaVersion = 1;
-constexpr std::int32_t kStatusCompleted = 0;
-constexpr std::int32_t kStatusMissing = 14;
-constexpr std::int32_t kStatusFailedInterpenetration = 4;  // io::RunOutcome::failed_interpenetration
+constexpr auto kStatusCompleted = static_cast<std::int32_t>(io::RunOutcome::completed);
+constexpr auto kStatusMissing = static_cast<std::int32_t>(io::RunOutcome::missing);
+constexpr auto kStatusFailedInterpenetration =
+    static_cast<std::int32_t>(io::RunOutcome::failed_interpenetration);
 
 // ---------------------------------------------------------------------------------------------------------------
 // Configuration
@@ -73,167 +70,6 @@ std::vector<double> default_grid(double start, double stop, double step, double 
   std::vector<double> grid(count);
   for (std::size_t i = 0; i < count; ++i) grid[i] = (start + static_cast<double>(i) * step) * scale;
   return grid;
-}
-
-// ---------------------------------------------------------------------------------------------------------------
-// Reading campaign.h5
-// ---------------------------------------------------------------------------------------------------------------
-
-/// The recorded columns of one body, streamed a batch of runs at a time by hyperslab reads (the rows of run k
-/// are offsets[k] .. offsets[k+1]-1); memory holds one batch, whatever the number of runs. Not thread-safe:
-/// the caller serialises every HDF5 call, including construction and destruction.
-class BodyReader {
- public:
-  BodyReader(const io::H5Group& bodies, const std::string& name, std::size_t runs, bool with_vectors)
-      : group_(bodies.open_group(name)) {
-    offsets_ = group_.open_dataset("run_offset").read_int64();
-    if (offsets_.size() != runs + 1) {
-      throw io::H5Error(
-          group_.file(), group_.path() + "/run_offset",
-          "expected " + std::to_string(runs + 1) + " entries, found " + std::to_string(offsets_.size()));
-    }
-    const auto rows = static_cast<std::size_t>(offsets_.back());
-    for (std::size_t f = 0; f < kFields.size(); ++f) {
-      if (kFields[f].vector && !with_vectors) continue;
-      io::H5Dataset dataset = group_.open_dataset(kFields[f].name);
-      if (dataset.extent().size() != rows * kFields[f].width) {
-        throw io::H5Error(group_.file(), dataset.path(),
-                          "expected " + std::to_string(rows * kFields[f].width) +
-                              " values (run_offset), found " + std::to_string(dataset.extent().size()));
-      }
-      columns_[f].dataset.emplace(std::move(dataset));
-    }
-  }
-
-  /// The first run after `first` whose batch [first, end) stays within `budget_rows` rows (at least one run).
-  std::size_t batch_end(std::size_t first, std::size_t budget_rows) const {
-    std::size_t end = first + 1;
-    while (end + 1 < offsets_.size() &&
-           static_cast<std::size_t>(offsets_[end + 1] - offsets_[first]) <= budget_rows)
-      ++end;
-    return end;
-  }
-
-  /// Reads runs first .. end - 1 into the batch buffers.
-  void load(std::size_t first, std::size_t end) {
-    first_row_ = static_cast<std::size_t>(offsets_[first]);
-    const auto rows = static_cast<std::size_t>(offsets_[end]) - first_row_;
-    for (std::size_t f = 0; f < kFields.size(); ++f) {
-      Column& column = columns_[f];
-      if (!column.dataset) continue;
-      column.values.resize(rows * kFields[f].width);
-      column.dataset->read_rows(first_row_, rows, column.values);
-    }
-  }
-
-  /// The track of a run of the loaded batch.
-  TrackView view(std::size_t run) const {
-    const auto first = static_cast<std::size_t>(offsets_[run]) - first_row_;
-    TrackView track;
-    track.samples = static_cast<std::size_t>(offsets_[run + 1] - offsets_[run]);
-    auto at = [&](Field field) {
-      const Column& column = columns_[static_cast<std::size_t>(field)];
-      return column.dataset ? column.values.data() + first * kFields[static_cast<std::size_t>(field)].width
-                            : nullptr;
-    };
-    track.t_s = at(Field::t_s);
-    track.altitude_m = at(Field::altitude_m);
-    track.latitude_deg = at(Field::latitude_deg);
-    track.longitude_deg = at(Field::longitude_deg);
-    track.speed_m_s = at(Field::speed_m_s);
-    track.r_BF_F_m = at(Field::r_BF_F_m);
-    track.v_BF_F_m_s = at(Field::v_BF_F_m_s);
-    track.q_FB_wxyz = at(Field::q_FB_wxyz);
-    track.omega_B_rad_s = at(Field::omega_B_rad_s);
-    track.drag_N = at(Field::drag_N);
-    track.heat_flux_stag_W_m2 = at(Field::heat_flux_stag_W_m2);
-    track.heat_flux_max_W_m2 = at(Field::heat_flux_max_W_m2);
-    track.temperature_K = at(Field::temperature_K);
-    track.mass_kg = at(Field::mass_kg);
-    return track;
-  }
-
-  /// [1] doubles per sample of the columns read
-  std::size_t row_width() const {
-    std::size_t width = 0;
-    for (std::size_t f = 0; f < kFields.size(); ++f) width += columns_[f].dataset ? kFields[f].width : 0;
-    return width;
-  }
-
- private:
-  enum class Field : std::size_t {
-    t_s,
-    altitude_m,
-    latitude_deg,
-    longitude_deg,
-    speed_m_s,
-    r_BF_F_m,
-    v_BF_F_m_s,
-    q_FB_wxyz,
-    omega_B_rad_s,
-    drag_N,
-    heat_flux_stag_W_m2,
-    heat_flux_max_W_m2,
-    temperature_K,
-    mass_kg,
-  };
-  struct FieldSpec {
-    const char* name;
-    std::size_t width;
-    bool vector;  // read only for the pair quantities
-  };
-  static constexpr std::array<FieldSpec, 14> kFields{{{"t_s", 1, false},
-                                                      {"altitude_m", 1, false},
-                                                      {"latitude_deg", 1, false},
-                                                      {"longitude_deg", 1, false},
-                                                      {"speed_m_s", 1, false},
-                                                      {"r_BF_F_m", 3, true},
-                                                      {"v_BF_F_m_s", 3, true},
-                                                      {"q_FB_wxyz", 4, false},
-                                                      {"omega_B_rad_s", 3, false},
-                                                      {"drag_N", 1, false},
-                                                      {"heat_flux_stag_W_m2", 1, false},
-                                                      {"heat_flux_max_W_m2", 1, false},
-                                                      {"temperature_K", 1, false},
-                                                      {"mass_kg", 1, false}}};
-  struct Column {
-    std::optional<io::H5Dataset> dataset;
-    std::vector<double> values;
-  };
-  io::H5Group group_;
-  std::vector<std::int64_t> offsets_;
-  std::array<Column, kFields.size()> columns_;
-  std::size_t first_row_ = 0;
-};
-
-/// Rows of a body's read batch: an eighth of the memory budget of the pass (the rest holds band values).
-std::size_t batch_rows(const BodyReader& body, std::size_t budget_bytes) {
-  return std::max<std::size_t>(1, budget_bytes / 8 / (sizeof(double) * body.row_width()));
-}
-
-struct CampaignData {
-  io::H5File file;
-  std::size_t runs = 0;
-  std::uint64_t seed = 0;
-  std::string campaign_text;
-  std::vector<std::int32_t> status;
-  std::vector<std::string> bodies;
-};
-
-CampaignData open_campaign(const fs::path& path, bool writable) {
-  CampaignData data{
-      writable ? io::H5File::open_read_write(path) : io::H5File::open_read(path), 0, 0, {}, {}, {}};
-  const io::H5Group root = data.file.root();
-  data.runs = static_cast<std::size_t>(root.read_attribute<std::int64_t>("run_count"));
-  data.seed = root.read_attribute<std::uint64_t>("seed");
-  data.campaign_text = root.read_attribute<std::string>("campaign_text");
-  data.status = root.open_group("runs").open_dataset("status").read_int32();
-  if (data.status.size() != data.runs) {
-    throw io::H5Error(path.string(), "/runs/status",
-                      "expected run_count = " + std::to_string(data.runs) + " entries");
-  }
-  if (root.contains("bodies")) data.bodies = root.open_group("bodies").child_names();
-  return data;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -323,21 +159,6 @@ std::vector<BandSeries> band_pass(std::span<const double> grid, std::size_t runs
   }
   return series;
 }
-
-constexpr std::array<BodyQuantity, kBodyQuantityCount> kAllBodyQuantities{BodyQuantity::omega_norm_deg_s,
-                                                                          BodyQuantity::omega_x_deg_s,
-                                                                          BodyQuantity::omega_y_deg_s,
-                                                                          BodyQuantity::omega_z_deg_s,
-                                                                          BodyQuantity::roll_deg,
-                                                                          BodyQuantity::pitch_deg,
-                                                                          BodyQuantity::yaw_deg,
-                                                                          BodyQuantity::speed_m_s,
-                                                                          BodyQuantity::altitude_km,
-                                                                          BodyQuantity::temperature_K,
-                                                                          BodyQuantity::heat_flux_max_W_m2,
-                                                                          BodyQuantity::heat_flux_stag_W_m2,
-                                                                          BodyQuantity::drag_N,
-                                                                          BodyQuantity::mass_kg};
 
 /// Quantities of the altitude axis: all but altitude itself.
 std::vector<BodyQuantity> altitude_quantities() {
@@ -532,21 +353,18 @@ void write_int64(const io::H5Group& group, std::string_view name, const std::vec
 void write_series(const io::H5Group& parent, std::string_view name, const BandSeries& series,
                   std::string_view unit) {
   const io::H5Group group = parent.create_group(name);
-  group.write_attribute("unit", unit);
-  write_int64(group, "live", series.live);
-  group.write_dataset("support", series.support, {series.support.size(), 0});
-  write_doubles(group, "mean", series.mean);
-  write_doubles(group, "std", series.std);
-  write_doubles(group, "min", series.min);
-  write_doubles(group, "max", series.max);
-  write_doubles(group, "percentiles", series.percentiles, kBandProbabilities.size());
+  group.write_attribute(layout::kUnit, unit);
+  write_int64(group, stats_layout::band::kLive, series.live);
+  group.write_dataset(stats_layout::band::kSupport, series.support, {series.support.size(), 0});
+  write_doubles(group, stats_layout::band::kMean, series.mean);
+  write_doubles(group, stats_layout::band::kStd, series.std);
+  write_doubles(group, stats_layout::band::kMin, series.min);
+  write_doubles(group, stats_layout::band::kMax, series.max);
+  write_doubles(group, stats_layout::band::kPercentiles, series.percentiles, kBandProbabilities.size());
 }
 
 std::string number(double value) {
-  if (std::isnan(value)) return "nan";
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", value);
-  return buffer;
+  return exact_text(value);
 }
 
 constexpr std::array<std::string_view, 7> kPercentileLabels{"p00135", "p02275", "p15866", "p50",
@@ -609,8 +427,8 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
   const io::H5Group root = data.file.root();
   std::vector<std::string> names;
   std::vector<std::vector<double>> scalars;
-  if (root.contains("scalars")) {
-    const io::H5Group group = root.open_group("scalars");
+  if (root.contains(layout::scalars::kGroup)) {
+    const io::H5Group group = root.open_group(layout::scalars::kGroup);
     for (const std::string& name : group.child_names()) {
       std::vector<double> values = group.open_dataset(name).read_doubles();
       if (values.size() != data.runs) {
@@ -635,15 +453,15 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
       ++ran;
       failed += s != kStatusCompleted ? 1 : 0;
     }
-    const io::H5Group group = stats.create_group("failures");
+    const io::H5Group group = stats.create_group(stats_layout::failures::kGroup);
     const Interval ci = clopper_pearson(failed, ran);
-    group.write_attribute("runs_ran", ran);
-    group.write_attribute("runs_failed", failed);
-    group.write_attribute("fraction",
+    group.write_attribute(stats_layout::failures::kRunsRan, ran);
+    group.write_attribute(stats_layout::failures::kRunsFailed, failed);
+    group.write_attribute(stats_layout::failures::kFraction,
                           ran > 0 ? static_cast<double>(failed) / static_cast<double>(ran) : kNaN);
-    group.write_attribute("fraction_low", ci.low);
-    group.write_attribute("fraction_high", ci.high);
-    group.write_attribute("confidence", 0.95);
+    group.write_attribute(stats_layout::failures::kFractionLow, ci.low);
+    group.write_attribute(stats_layout::failures::kFractionHigh, ci.high);
+    group.write_attribute(stats_layout::failures::kConfidence, 0.95);
     std::vector<std::int32_t> codes;
     std::vector<std::int64_t> counts;
     std::ostringstream csv;
@@ -653,22 +471,22 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
       counts.push_back(count);
       csv << code << ',' << count << '\n';
     }
-    group.write_dataset("status_codes", codes, {codes.size(), 0});
-    write_int64(group, "status_counts", counts);
+    group.write_dataset(stats_layout::failures::kStatusCodes, codes, {codes.size(), 0});
+    write_int64(group, stats_layout::failures::kStatusCounts, counts);
     csv << "# failed " << failed << " of " << ran << ", fraction "
         << number(ran > 0 ? double(failed) / double(ran) : kNaN) << ", 95% Clopper-Pearson ["
         << number(ci.low) << ", " << number(ci.high) << "]\n";
     // The interpenetration monitor (docs/output.md): runs ended by it, and the deepest over all runs.
     const auto interpenetrating = by_code.find(kStatusFailedInterpenetration);
     summary.failed_interpenetration = interpenetrating == by_code.end() ? 0 : interpenetrating->second;
-    const io::H5Group runs = root.open_group("runs");
-    if (runs.contains("max_interpenetration_m")) {  // stores merged before the monitor have none
-      const std::vector<double> depth = runs.open_dataset("max_interpenetration_m").read_doubles();
-      const std::vector<double> when = runs.open_dataset("deepest_interpenetration_t_s").read_doubles();
+    const io::H5Group runs = root.open_group(layout::runs::kGroup);
+    if (runs.contains(layout::runs::kMaxInterpenetration)) {  // stores merged before the monitor have none
+      const std::vector<double> depth = runs.open_dataset(layout::runs::kMaxInterpenetration).read_doubles();
+      const std::vector<double> when = runs.open_dataset(layout::runs::kDeepestTime).read_doubles();
       const std::vector<std::string> inside =
-          runs.open_dataset("deepest_interpenetration_body_inside").read_strings();
+          runs.open_dataset(layout::runs::kDeepestBodyInside).read_strings();
       const std::vector<std::string> solid =
-          runs.open_dataset("deepest_interpenetration_body_solid").read_strings();
+          runs.open_dataset(layout::runs::kDeepestBodySolid).read_strings();
       for (std::size_t k = 0; k < depth.size() && k < data.runs; ++k) {
         if (!(depth[k] > 0.0) || (summary.deepest_run >= 0 && !(depth[k] > summary.deepest.depth_m)))
           continue;
@@ -679,14 +497,15 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
         summary.deepest.body_solid = solid.at(k);
       }
     }
-    group.write_attribute("runs_failed_interpenetration", summary.failed_interpenetration);
-    group.write_attribute("deepest_interpenetration_m",
+    group.write_attribute(stats_layout::failures::kRunsFailedInterpenetration,
+                          summary.failed_interpenetration);
+    group.write_attribute(stats_layout::failures::kDeepestDepth,
                           summary.deepest_run >= 0 ? summary.deepest.depth_m : 0.0);
-    group.write_attribute("deepest_interpenetration_run_id", summary.deepest_run);
-    group.write_attribute("deepest_interpenetration_t_s",
+    group.write_attribute(stats_layout::failures::kDeepestRunId, summary.deepest_run);
+    group.write_attribute(stats_layout::failures::kDeepestTime,
                           summary.deepest_run >= 0 ? summary.deepest.t_s : kNaN);
-    group.write_attribute("deepest_interpenetration_body_inside", summary.deepest.body_inside);
-    group.write_attribute("deepest_interpenetration_body_solid", summary.deepest.body_solid);
+    group.write_attribute(stats_layout::failures::kDeepestBodyInside, summary.deepest.body_inside);
+    group.write_attribute(stats_layout::failures::kDeepestBodySolid, summary.deepest.body_solid);
     csv << "# failed_interpenetration " << summary.failed_interpenetration << "; deepest interpenetration "
         << number(summary.deepest_run >= 0 ? summary.deepest.depth_m : 0.0) << " m";
     if (summary.deepest_run >= 0)
@@ -702,8 +521,8 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
   std::vector<double> mean(s_count), mean_low(s_count), mean_high(s_count), sd(s_count), sd_low(s_count),
       sd_high(s_count), lowest(s_count), highest(s_count), pct(s_count * 7), pct_low(s_count * 7),
       pct_high(s_count * 7);
-  const io::H5Group scalar_group = stats.create_group("scalars");
-  const io::H5Group convergence_group = stats.create_group("convergence");
+  const io::H5Group scalar_group = stats.create_group(stats_layout::scalars::kGroup);
+  const io::H5Group convergence_group = stats.create_group(stats_layout::convergence::kGroup);
   std::ostringstream scalars_csv, convergence_csv;
   scalars_csv << "scalar,count,mean,mean_low,mean_high,std,std_low,std_high,min,max";
   for (const auto label : kPercentileLabels)
@@ -755,34 +574,35 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
                       << ',' << number(row.mean_half_width) << ',' << number(row.mean_cov) << '\n';
     }
     const io::H5Group table = convergence_group.create_group(names[s]);
-    write_int64(table, "count", c_count);
-    write_doubles(table, "mean", c_mean);
-    write_doubles(table, "std", c_std);
-    write_doubles(table, "mean_half_width", c_half);
-    write_doubles(table, "mean_cov", c_cov);
+    write_int64(table, stats_layout::convergence::kCount, c_count);
+    write_doubles(table, stats_layout::convergence::kMean, c_mean);
+    write_doubles(table, stats_layout::convergence::kStd, c_std);
+    write_doubles(table, stats_layout::convergence::kMeanHalfWidth, c_half);
+    write_doubles(table, stats_layout::convergence::kMeanCov, c_cov);
   }
-  scalar_group.write_attribute("confidence", 0.95);
-  scalar_group.write_attribute("bootstrap_resamples", static_cast<std::int64_t>(options.bootstrap_resamples));
-  scalar_group.write_strings("names", names);
-  write_int64(scalar_group, "count", count);
-  write_doubles(scalar_group, "mean", mean);
-  write_doubles(scalar_group, "mean_low", mean_low);
-  write_doubles(scalar_group, "mean_high", mean_high);
-  write_doubles(scalar_group, "std", sd);
-  write_doubles(scalar_group, "std_low", sd_low);
-  write_doubles(scalar_group, "std_high", sd_high);
-  write_doubles(scalar_group, "min", lowest);
-  write_doubles(scalar_group, "max", highest);
-  write_doubles(scalar_group, "percentiles", pct, 7);
-  write_doubles(scalar_group, "percentiles_low", pct_low, 7);
-  write_doubles(scalar_group, "percentiles_high", pct_high, 7);
+  scalar_group.write_attribute(stats_layout::scalars::kConfidence, 0.95);
+  scalar_group.write_attribute(stats_layout::scalars::kBootstrapResamples,
+                               static_cast<std::int64_t>(options.bootstrap_resamples));
+  scalar_group.write_strings(stats_layout::scalars::kNames, names);
+  write_int64(scalar_group, stats_layout::scalars::kCount, count);
+  write_doubles(scalar_group, stats_layout::scalars::kMean, mean);
+  write_doubles(scalar_group, stats_layout::scalars::kMeanLow, mean_low);
+  write_doubles(scalar_group, stats_layout::scalars::kMeanHigh, mean_high);
+  write_doubles(scalar_group, stats_layout::scalars::kStd, sd);
+  write_doubles(scalar_group, stats_layout::scalars::kStdLow, sd_low);
+  write_doubles(scalar_group, stats_layout::scalars::kStdHigh, sd_high);
+  write_doubles(scalar_group, stats_layout::scalars::kMin, lowest);
+  write_doubles(scalar_group, stats_layout::scalars::kMax, highest);
+  write_doubles(scalar_group, stats_layout::scalars::kPercentiles, pct, 7);
+  write_doubles(scalar_group, stats_layout::scalars::kPercentilesLow, pct_low, 7);
+  write_doubles(scalar_group, stats_layout::scalars::kPercentilesHigh, pct_high, 7);
   io::write_text_file_atomically(csv_directory / "scalars.csv", scalars_csv.str());
   io::write_text_file_atomically(csv_directory / "convergence.csv", convergence_csv.str());
 
   // Sensitivity against the standard-space inputs (independent scalars per column; groups = parameters).
   std::vector<InputColumns> inputs;
-  if (root.contains("inputs_standard")) {
-    const io::H5Group group = root.open_group("inputs_standard");
+  if (root.contains(layout::inputs::kStandardGroup)) {
+    const io::H5Group group = root.open_group(layout::inputs::kStandardGroup);
     for (const std::string& name : group.child_names()) {
       const io::H5Dataset dataset = group.open_dataset(name);
       const io::H5Extent extent = dataset.extent();
@@ -840,17 +660,18 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
       grouped[s * groups.size() + i] = sobol_first_order_neighbours(y, found->second);
     }
   }
-  const io::H5Group sensitivity = stats.create_group("sensitivity");
-  sensitivity.write_attribute("inputs", "standard-space draws /inputs_standard, one group per parameter");
-  sensitivity.write_strings("scalars", names);
-  sensitivity.write_strings("input_columns", input_columns);
-  sensitivity.write_strings("groups", groups);
-  write_int64(sensitivity, "count", used);
+  const io::H5Group sensitivity = stats.create_group(stats_layout::sensitivity::kGroup);
+  sensitivity.write_attribute(stats_layout::sensitivity::kInputs,
+                              "standard-space draws /inputs_standard, one group per parameter");
+  sensitivity.write_strings(stats_layout::sensitivity::kScalars, names);
+  sensitivity.write_strings(stats_layout::sensitivity::kInputColumns, input_columns);
+  sensitivity.write_strings(stats_layout::sensitivity::kGroups, groups);
+  write_int64(sensitivity, stats_layout::sensitivity::kCount, used);
   if (s_count > 0 && c_total > 0) {
-    write_doubles(sensitivity, "spearman", spearman, c_total);
-    write_doubles(sensitivity, "sobol_binned", binned, c_total);
-    write_doubles(sensitivity, "sobol_rank", ranked, c_total);
-    write_doubles(sensitivity, "sobol_group", grouped, groups.size());
+    write_doubles(sensitivity, stats_layout::sensitivity::kSpearman, spearman, c_total);
+    write_doubles(sensitivity, stats_layout::sensitivity::kSobolBinned, binned, c_total);
+    write_doubles(sensitivity, stats_layout::sensitivity::kSobolRank, ranked, c_total);
+    write_doubles(sensitivity, stats_layout::sensitivity::kSobolGroup, grouped, groups.size());
   }
   std::ostringstream csv;
   csv << "scalar,input,count,spearman,sobol_binned,sobol_rank\n";
@@ -874,21 +695,23 @@ void write_scalars_and_sensitivity(const CampaignData& data, const io::H5Group& 
 
 void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluation>& evaluations,
                     std::optional<double> saturation_limit, const fs::path& csv_directory) {
-  const io::H5Group group = stats.create_group("measured");
-  if (saturation_limit) group.write_attribute("saturation_limit", *saturation_limit);
+  const io::H5Group group = stats.create_group(stats_layout::measured::kGroup);
+  if (saturation_limit) group.write_attribute(stats_layout::measured::kSaturationLimit, *saturation_limit);
   group.write_attribute(
-      "score", "ln Gaussian KDE density (Silverman bandwidth) per point; saturated: ln P(Y >= limit)");
+      stats_layout::measured::kScore,
+      "ln Gaussian KDE density (Silverman bandwidth) per point; saturated: ln P(Y >= limit)");
   for (const MeasuredEvaluation& e : evaluations) {
     const io::H5Group series = group.create_group(e.series.column);
-    series.write_attribute("body", e.series.body);
-    series.write_attribute("quantity", name_of(e.series.quantity));
-    series.write_attribute("axis", e.series.against_altitude ? "altitude_m" : "time_s");
-    series.write_attribute("points_compared", e.points_compared);
-    series.write_attribute("log_likelihood", e.log_likelihood);
+    series.write_attribute(stats_layout::measured::kBody, e.series.body);
+    series.write_attribute(stats_layout::measured::kQuantity, name_of(e.series.quantity));
+    series.write_attribute(stats_layout::measured::kAxis,
+                           e.series.against_altitude ? "altitude_m" : "time_s");
+    series.write_attribute(stats_layout::measured::kPointsCompared, e.points_compared);
+    series.write_attribute(stats_layout::measured::kLogLikelihood, e.log_likelihood);
     for (int k = 1; k <= 3; ++k) {
-      series.write_attribute("inside_sigma_" + std::to_string(k),
+      series.write_attribute(std::string(stats_layout::measured::kInsideSigmaPrefix) + std::to_string(k),
                              e.inside_sigma[static_cast<std::size_t>(k - 1)]);
-      series.write_attribute("inside_percentile_" + std::to_string(k),
+      series.write_attribute(std::string(stats_layout::measured::kInsidePercentilePrefix) + std::to_string(k),
                              e.inside_percentile[static_cast<std::size_t>(k - 1)]);
     }
     const std::size_t n = e.points.size();
@@ -919,31 +742,19 @@ void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluati
       for (std::size_t k = 0; k < 7; ++k) csv << ',' << number(pct[i * 7 + k]);
       csv << '\n';
     }
-    write_doubles(series, "abscissa", abscissa);
-    write_doubles(series, "value", value);
-    series.write_dataset("saturated", saturated, {n, 0});
-    write_int64(series, "live", live);
-    write_doubles(series, "mean", mean);
-    write_doubles(series, "std", sd);
-    write_doubles(series, "percentiles", pct, 7);
-    write_doubles(series, "z", z);
-    write_doubles(series, "percentile_rank", rank);
-    write_doubles(series, "log_score", score);
+    write_doubles(series, stats_layout::measured::kAbscissa, abscissa);
+    write_doubles(series, stats_layout::measured::kValue, value);
+    series.write_dataset(stats_layout::measured::kSaturated, saturated, {n, 0});
+    write_int64(series, stats_layout::measured::kLive, live);
+    write_doubles(series, stats_layout::measured::kMean, mean);
+    write_doubles(series, stats_layout::measured::kStd, sd);
+    write_doubles(series, stats_layout::measured::kPercentiles, pct, 7);
+    write_doubles(series, stats_layout::measured::kZ, z);
+    write_doubles(series, stats_layout::measured::kPercentileRank, rank);
+    write_doubles(series, stats_layout::measured::kLogScore, score);
     io::write_text_file_atomically(csv_directory / ("measured_" + e.series.column + ".csv"), csv.str());
   }
 }
-
-BodyQuantity quantity_named(const std::string& name, bool& found) {
-  for (const BodyQuantity q : kAllBodyQuantities) {
-    if (name_of(q) == name) {
-      found = true;
-      return q;
-    }
-  }
-  found = false;
-  return BodyQuantity::omega_norm_deg_s;
-}
-
 }  // namespace
 
 StatisticsConfig parse_statistics_config(const std::string& campaign_text, const std::string& file) {
@@ -996,127 +807,8 @@ StatisticsConfig parse_statistics_config(const std::string& campaign_text, const
   return config;
 }
 
-std::vector<MeasuredSeries> read_measured_csv(const fs::path& path) {
-  const io::CsvTable table = io::read_csv(path);
-  const bool altitude = table.columns.front() == "altitude_km";
-  if (!altitude && table.columns.front() != "time_s") {
-    throw io::InputError(table.file, 1, 1, table.columns.front(),
-                         "the first column must be time_s or altitude_km");
-  }
-  std::vector<MeasuredSeries> all;
-  for (std::size_t c = 1; c < table.columns.size(); ++c) {
-    const std::string& column = table.columns[c];
-    const auto dot = column.find('.');
-    bool known = false;
-    const BodyQuantity quantity = dot == std::string::npos ? BodyQuantity::omega_norm_deg_s
-                                                           : quantity_named(column.substr(dot + 1), known);
-    if (!known || dot == 0) {
-      std::string list;
-      for (const BodyQuantity q : kAllBodyQuantities)
-        list += (list.empty() ? "" : ", ") + std::string(name_of(q));
-      throw io::InputError(table.file, 1, static_cast<int>(c + 1), column,
-                           "expected <body>.<quantity> with quantity one of: " + list);
-    }
-    MeasuredSeries series;
-    series.column = column;
-    series.body = column.substr(0, dot);
-    series.quantity = quantity;
-    series.against_altitude = altitude;
-    for (std::size_t r = 0; r < table.rows.size(); ++r) {
-      series.abscissa.push_back(altitude ? table.rows[r][0] * 1000.0 : table.rows[r][0]);
-      series.values.push_back(table.rows[r][c]);
-      series.lines.push_back(table.lines[r]);
-    }
-    all.push_back(std::move(series));
-  }
-  return all;
-}
-
-std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_file,
-                                                      const std::vector<MeasuredSeries>& series,
-                                                      std::optional<double> saturation_limit,
-                                                      std::size_t memory_budget_bytes) {
-  const CampaignData data = open_campaign(campaign_file, false);
-  const io::H5Group bodies = data.file.root().open_group("bodies");
-  std::vector<MeasuredEvaluation> evaluations;
-  for (const MeasuredSeries& s : series) {
-    if (std::find(data.bodies.begin(), data.bodies.end(), s.body) == data.bodies.end()) {
-      throw io::InputError(s.column, 0, 0, s.body, "no such body in " + campaign_file.string());
-    }
-    BodyReader body(bodies, s.body, data.runs, false);
-    const std::size_t rows = batch_rows(body, memory_budget_bytes);
-    const std::size_t n = s.abscissa.size();
-    // grid order: ascending time or descending altitude, mapped back to the CSV's order
-    std::vector<std::size_t> order(n);
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return s.against_altitude ? s.abscissa[a] > s.abscissa[b] : s.abscissa[a] < s.abscissa[b];
-    });
-    std::vector<double> grid(n);
-    for (std::size_t i = 0; i < n; ++i) grid[i] = s.abscissa[order[i]];
-    std::vector<double> values(n * data.runs);  // [point][run]
-    std::vector<GridLocation> at(n);
-    for (std::size_t run = 0; run < data.runs;) {
-      const std::size_t end = body.batch_end(run, rows);
-      body.load(run, end);
-      for (; run < end; ++run) {
-        const TrackView track = body.view(run);
-        if (s.against_altitude) {
-          locate_in_altitude({track.altitude_m, track.samples}, grid, at);
-        } else {
-          locate_in_time({track.t_s, track.samples}, grid, at);
-        }
-        for (std::size_t i = 0; i < n; ++i)
-          values[order[i] * data.runs + run] = body_quantity_at(track, s.quantity, at[i]);
-      }
-    }
-    MeasuredEvaluation e;
-    e.series = s;
-    std::array<std::int64_t, 3> in_sigma{}, in_percentile{};
-    for (std::size_t i = 0; i < n; ++i) {
-      MeasuredPoint p;
-      p.abscissa = s.abscissa[i];
-      p.value = s.values[i];
-      p.saturated = saturation_limit.has_value() && p.value >= *saturation_limit;
-      const std::span<double> live_values(values.data() + i * data.runs, data.runs);
-      p.band = summarize_values(live_values);  // live values now at the front
-      const std::span<double> sorted(live_values.data(), static_cast<std::size_t>(p.band.live));
-      std::sort(sorted.begin(), sorted.end());
-      if (p.band.live >= 2) {
-        ++e.points_compared;
-        const double observed = p.saturated ? *saturation_limit : p.value;
-        p.z = (p.value - p.band.mean) / p.band.std;
-        p.percentile_rank = percentile_rank(sorted, observed);
-        const double bandwidth = silverman_bandwidth(sorted);
-        p.log_score = p.saturated ? kde_log_survival(sorted, observed, bandwidth)
-                                  : kde_log_density(sorted, observed, bandwidth);
-        e.log_likelihood += p.log_score;
-        for (std::size_t k = 0; k < 3; ++k) {
-          const double half = static_cast<double>(k + 1) * p.band.std;
-          const double p_low = p.band.percentiles[2 - k], p_high = p.band.percentiles[4 + k];
-          // a saturated (lower-bound) point is consistent with a band that reaches its limit
-          const bool sigma =
-              p.saturated ? p.band.mean + half >= observed : std::abs(p.value - p.band.mean) <= half;
-          const bool percentile = p.saturated ? p_high >= observed : (p_low <= p.value && p.value <= p_high);
-          in_sigma[k] += sigma ? 1 : 0;
-          in_percentile[k] += percentile ? 1 : 0;
-        }
-      }
-      e.points.push_back(p);
-    }
-    for (std::size_t k = 0; k < 3; ++k) {
-      const double compared = static_cast<double>(e.points_compared);
-      e.inside_sigma[k] = e.points_compared > 0 ? static_cast<double>(in_sigma[k]) / compared : kNaN;
-      e.inside_percentile[k] =
-          e.points_compared > 0 ? static_cast<double>(in_percentile[k]) / compared : kNaN;
-    }
-    evaluations.push_back(std::move(e));
-  }
-  return evaluations;
-}
-
 ReportSummary compute_statistics(const ReportOptions& options) {
-  const fs::path campaign_file = options.directory / "campaign.h5";
+  const fs::path campaign_file = options.directory / layout::kFileName;
   std::vector<MeasuredEvaluation> measured;  // first: HDF5 refuses a second, read-only open of an open file
   if (options.measured_csv) {
     measured = evaluate_measurements(campaign_file, read_measured_csv(*options.measured_csv),
@@ -1135,8 +827,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   }
   for (const std::string& name : options.figure_bodies)
     if (std::find(data.bodies.begin(), data.bodies.end(), name) == data.bodies.end())
-      throw UsageError("--bodies " + name + ": no body of that name in " + campaign_file.string() +
-                       "; its bodies are: " + joined(data.bodies));
+      throw RequestError("--bodies " + name + ": no body of that name in " + campaign_file.string() +
+                         "; its bodies are: " + joined(data.bodies));
   // The report folder holds only this report: what an earlier report wrote (figures of other bodies, CSV of
   // other measurements) goes first.
   clear_report_folder(options.directory / "report");
@@ -1149,28 +841,29 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   summary.bodies = data.bodies.size();
 
   const io::H5Group root = data.file.root();
-  if (root.contains("stats")) root.remove("stats");
-  const io::H5Group stats = root.create_group("stats");
-  stats.write_attribute("schema_version", kStatsSchemaVersion);
-  stats.write_attribute("percentile_definition", "Hyndman-Fan type 7 (linear, numpy default)");
-  stats.write_attribute("run_count", static_cast<std::int64_t>(data.runs));
-  stats.write_attribute("completed_runs", summary.completed);
-  stats.write_attribute("complete", std::int32_t{0});
-  write_doubles(stats, "band_probabilities", {kBandProbabilities.begin(), kBandProbabilities.end()});
-  write_doubles(stats, "time_grid_s", config.time_grid_s);
-  write_doubles(stats, "altitude_grid_m", config.altitude_grid_m);
-  write_doubles(stats, "time_bin_edges_s", config.time_bin_edges_s);
+  if (root.contains(stats_layout::kGroup)) root.remove(stats_layout::kGroup);
+  const io::H5Group stats = root.create_group(stats_layout::kGroup);
+  stats.write_attribute(stats_layout::kSchemaVersion, kStatsSchemaVersion);
+  stats.write_attribute(stats_layout::kPercentileDefinition, "Hyndman-Fan type 7 (linear, numpy default)");
+  stats.write_attribute(stats_layout::kRunCount, static_cast<std::int64_t>(data.runs));
+  stats.write_attribute(stats_layout::kCompletedRuns, summary.completed);
+  stats.write_attribute(stats_layout::kComplete, std::int32_t{0});
+  write_doubles(stats, stats_layout::kBandProbabilities,
+                {kBandProbabilities.begin(), kBandProbabilities.end()});
+  write_doubles(stats, stats_layout::kTimeGrid, config.time_grid_s);
+  write_doubles(stats, stats_layout::kAltitudeGrid, config.altitude_grid_m);
+  write_doubles(stats, stats_layout::kTimeBinEdges, config.time_bin_edges_s);
   std::vector<double> sigma_support_runs;
   for (int k = 1; k <= 3; ++k) {
     sigma_support_runs.push_back(static_cast<double>(
         order_statistic_minimum_runs(kBandProbabilities[static_cast<std::size_t>(3 + k)])));
   }
-  write_doubles(stats, "support_minimum_runs", sigma_support_runs);
+  write_doubles(stats, stats_layout::kSupportMinimumRuns, sigma_support_runs);
 
   std::optional<io::H5Group> bodies_group;  // absent when no run recorded a body
-  if (!data.bodies.empty()) bodies_group.emplace(root.open_group("bodies"));
-  const io::H5Group bands = stats.create_group("bands");
-  const io::H5Group hist = stats.create_group("hist");
+  if (!data.bodies.empty()) bodies_group.emplace(root.open_group(layout::bodies::kGroup));
+  const io::H5Group bands = stats.create_group(stats_layout::kBands);
+  const io::H5Group hist = stats.create_group(stats_layout::hist::kGroup);
   std::ostringstream hist_csv;
   hist_csv << "body,quantity,time_low_s,time_high_s,value_low,value_high,count\n";
   std::ostringstream hist_totals_csv;
@@ -1235,8 +928,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     const auto& altitude_series = results[body_index].altitude_series;
     const TimeBinnedMarginals& marginals = results[body_index].marginals;
     const io::H5Group body_group = bands.create_group(name);
-    const io::H5Group time_group = body_group.create_group("time");
-    const io::H5Group altitude_group = body_group.create_group("altitude");
+    const io::H5Group time_group = body_group.create_group(stats_layout::band::kTimeAxis);
+    const io::H5Group altitude_group = body_group.create_group(stats_layout::band::kAltitudeAxis);
     std::vector<std::string> time_names, altitude_names;
     std::vector<const BandSeries*> time_ptrs, altitude_ptrs;
     for (std::size_t q = 0; q < kAllBodyQuantities.size(); ++q) {
@@ -1263,7 +956,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     for (std::size_t s = 0; s < kHistogramSpecs.size(); ++s) {
       const auto quantity_name = name_of(kHistogramSpecs[s].quantity);
       const io::H5Group group = hist_body.create_group(quantity_name);
-      group.write_attribute("unit", unit_of(kHistogramSpecs[s].quantity));
+      group.write_attribute(layout::kUnit, unit_of(kHistogramSpecs[s].quantity));
       const auto& histograms = marginals.histograms[s];
       std::vector<std::int64_t> counts, underflow, overflow, live_samples;
       for (std::size_t b = 0; b < bins; ++b) {
@@ -1282,27 +975,27 @@ ReportSummary compute_statistics(const ReportOptions& options) {
                         << ',' << h.total() << ',' << marginals.live_runs[b] << ','
                         << marginals.ended_before[b] << '\n';
       }
-      write_int64(group, "counts", counts, histograms.front().counts.size());
-      write_doubles(group, "edges", histograms.front().edges);
-      write_int64(group, "underflow", underflow);
-      write_int64(group, "overflow", overflow);
-      write_int64(group, "live_samples", live_samples);
-      write_int64(group, "live_runs", marginals.live_runs);
-      write_int64(group, "ended_before", marginals.ended_before);
+      write_int64(group, stats_layout::hist::kCounts, counts, histograms.front().counts.size());
+      write_doubles(group, stats_layout::hist::kEdges, histograms.front().edges);
+      write_int64(group, stats_layout::hist::kUnderflow, underflow);
+      write_int64(group, stats_layout::hist::kOverflow, overflow);
+      write_int64(group, stats_layout::hist::kLiveSamples, live_samples);
+      write_int64(group, stats_layout::hist::kLiveRuns, marginals.live_runs);
+      write_int64(group, stats_layout::hist::kEndedBefore, marginals.ended_before);
     }
   }
   io::write_text_file_atomically(csv_directory / "hist.csv", hist_csv.str());
   io::write_text_file_atomically(csv_directory / "hist_totals.csv", hist_totals_csv.str());
 
-  const io::H5Group pairs = stats.create_group("pairs");
+  const io::H5Group pairs = stats.create_group(stats_layout::pairs::kGroup);
   BandWorkspace pair_workspace;
   for (const auto& [a_name, b_name] : config.pairs) {
     BodyReader a(*bodies_group, a_name, data.runs, true);
     BodyReader b(*bodies_group, b_name, data.runs, true);
-    const std::string pair_name = a_name + "__" + b_name;
+    const std::string pair_name = a_name + std::string(stats_layout::pairs::kSeparator) + b_name;
     const io::H5Group pair = pairs.create_group(pair_name);
-    pair.write_attribute("body_a", a_name);
-    pair.write_attribute("body_b", b_name);
+    pair.write_attribute(stats_layout::pairs::kBodyA, a_name);
+    pair.write_attribute(stats_layout::pairs::kBodyB, b_name);
     std::vector<std::string> names;
     for (std::size_t q = 0; q < kPairQuantityCount; ++q)
       names.emplace_back(name_of(static_cast<PairQuantity>(q)));
@@ -1313,7 +1006,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     for (const bool altitude_axis : {false, true}) {
       const auto& grid = altitude_axis ? config.altitude_grid_m : config.time_grid_s;
       const auto& series = altitude_axis ? altitude_series : time_series;
-      const io::H5Group axis = pair.create_group(altitude_axis ? "altitude" : "time");
+      const io::H5Group axis = pair.create_group(altitude_axis ? stats_layout::band::kAltitudeAxis
+                                                               : stats_layout::band::kTimeAxis);
       std::vector<const BandSeries*> ptrs;
       for (std::size_t q = 0; q < kPairQuantityCount; ++q) {
         write_series(axis, names[q], series[q], "m/s or m");
@@ -1328,25 +1022,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
 
   write_scalars_and_sensitivity(data, stats, options, csv_directory, summary);
   write_measured(stats, measured, options.saturation_limit, csv_directory);
-  stats.write_attribute("complete", std::int32_t{1});
+  stats.write_attribute(stats_layout::kComplete, std::int32_t{1});
   return summary;
-}
-
-fs::path find_report_script(const std::optional<fs::path>& option) {
-  if (option) return *option;
-  if (const char* source = std::getenv("BREAKUP_SOURCE_DIR")) {
-    const fs::path candidate = fs::path(source) / "scripts" / "report.py";
-    if (fs::exists(candidate)) return candidate;
-  }
-  std::error_code error;
-  fs::path directory = fs::read_symlink("/proc/self/exe", error).parent_path();
-  while (!error && !directory.empty()) {
-    const fs::path candidate = directory / "scripts" / "report.py";
-    if (fs::exists(candidate)) return candidate;
-    if (directory == directory.root_path()) break;
-    directory = directory.parent_path();
-  }
-  throw io::InputError("scripts/report.py", 0, 0, "", "not found beside the executable; pass --script");
 }
 
 std::string joined(const std::vector<std::string>& names) {
@@ -1364,29 +1041,11 @@ void clear_report_folder(const fs::path& folder) {
   }
 }
 
-int run_report_script(const ReportOptions& options) {
-  const fs::path script = find_report_script(options.script);
-  std::vector<std::string> arguments{"/usr/bin/python3", script.string(), options.directory.string()};
-  if (!options.figure_bodies.empty()) {
-    std::string list;
-    for (const std::string& body : options.figure_bodies) list += (list.empty() ? "" : ",") + body;
-    arguments.push_back("--bodies");
-    arguments.push_back(list);
-  }
-  if (options.saturation_limit) {
-    arguments.push_back("--saturation-limit");
-    arguments.push_back(number(*options.saturation_limit));
-  }
-  std::vector<char*> argv;
-  for (std::string& argument : arguments) argv.push_back(argument.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return 127;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return 127;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+std::string exact_text(double value) {
+  if (std::isnan(value)) return "nan";
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
 }
 
-}  // namespace breakup::campaign
+}  // namespace breakup::statistics

@@ -9,10 +9,10 @@
 #include <numbers>
 #include <vector>
 
-#include "campaign/statistics.hpp"
 #include "samplers/samplers.hpp"
+#include "statistics/statistics.hpp"
 
-namespace breakup::campaign {
+namespace breakup::statistics {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -429,4 +429,4 @@ TEST(Kde, DensityAndSurvivalOfOneKernel) {
 }
 
 }  // namespace
-}  // namespace breakup::campaign
+}  // namespace breakup::statistics

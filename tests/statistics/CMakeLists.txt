@@ -1,0 +1,1 @@
+breakup_test_folder(statistics)

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Figures and an offline HTML page for a campaign (DIR/campaign.h5 with /stats, written by `breakup report`)
 or for one run (DIR/run.h5). Writes DIR/report/*.png and DIR/report/index.html. Headless (Agg); the same input
-gives byte-identical files (no dates, no software tag in the PNGs). Layout of /stats: docs/statistics.md."""
+gives byte-identical files (no dates, no software tag in the PNGs). Layout of /stats: docs/statistics.md; the
+C++ side spells every campaign.h5 name once, in io/campaign_layout.hpp."""
 import argparse
 import html
 import os

@@ -27,6 +27,7 @@ struct AeroPoint {
 
 struct AeroEvaluation {
   engine::AeroResult result;
+  engine::GasState gas;  ///< the freestream it used
   double reference_area_m2 = 0.0;
   double cd = 0.0;
   std::string regime;
@@ -66,7 +67,9 @@ AeroEvaluation evaluate_point(const engine::Model& model, engine::Workspace& wor
       .wall_temperature_K = point.wall_temperature_K,
       .reference_length_m = body.reference_length_m,
       .nose_radius_m = body.nose_radius_m,
-      .center_of_mass_B_m = engine::Vec3::Zero()};
+      .center_of_mass_B_m = engine::Vec3::Zero(),
+      .heat_bridge_ends = &body.heat_bridge_ends};
+  evaluation.gas = input.gas;
   engine::evaluate_aerothermo(body.panels_B, shadowed, input, model.engine.aero, evaluation.result,
                               with_field ? &evaluation.field : nullptr);
   // Reference area: the visible frontal area (windward, unshadowed panels projected on the flow-normal
@@ -172,6 +175,7 @@ int command_aero(const std::vector<std::string>& args) {
   if (json_output) {
     JsonWriter json;
     json.begin_object().field("mach", r.mach).field("knudsen", r.knudsen).field("regime", e.regime);
+    json.field("mean_free_path_m", e.gas.mean_free_path_m).field("viscosity_Pa_s", e.gas.viscosity_Pa_s);
     json.field("force_B_N", r.force_B_N).field("moment_B_Nm", r.moment_B_Nm).field("cd", e.cd);
     json.field("reference_area_m2", e.reference_area_m2);
     json.field("stagnation_heat_flux_W_m2", r.stagnation_heat_flux_W_m2);
@@ -181,6 +185,7 @@ int command_aero(const std::vector<std::string>& args) {
     std::cout << json.str() << "\n";
   } else {
     std::printf("Mach %.4f, Knudsen %.4g (%s)\n", r.mach, r.knudsen, e.regime.c_str());
+    std::printf("mean free path %.6g m, viscosity %.6g Pa s\n", e.gas.mean_free_path_m, e.gas.viscosity_Pa_s);
     std::printf("force_B   [%.6g, %.6g, %.6g] N\nmoment_B  [%.6g, %.6g, %.6g] N m\n", r.force_B_N.x(),
                 r.force_B_N.y(), r.force_B_N.z(), r.moment_B_Nm.x(), r.moment_B_Nm.y(), r.moment_B_Nm.z());
     std::printf("cd        %.6g (reference area %.6g m^2, visible frontal area)\n", e.cd,

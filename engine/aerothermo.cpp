@@ -13,8 +13,6 @@ namespace breakup::engine {
 namespace {
 
 constexpr double sqrt_pi = 1.7724538509055160273;  // sqrt(pi)
-constexpr double sutherland_S_K = 110.4;           // [K] USSA-76 Sutherland constant (physics.md §1.6)
-constexpr double vhs_omega_air = 0.75;          // [-] VHS viscosity exponent of air (physics.md §3.1, §3.4)
 constexpr double dkr_constant_W_m2 = 1.1035e8;  // [W/m^2 m^0.5] Detra-Kemp-Riddell in SI (physics.md §3.1)
 constexpr double dkr_sea_level_density_kg_m3 = 1.225;
 constexpr double dkr_circular_speed_m_s = 7925.0;
@@ -143,20 +141,25 @@ constexpr std::array<BridgeTable, 4> bridge_tables{{
        {100.0, 0.969189}}}},
 }};
 
-const std::array<Pchip, 4>& bridge_curves() {
-  static const std::array<Pchip, 4> curves = [] {
-    std::array<Pchip, 4> c{};
-    for (std::size_t i = 0; i < bridge_tables.size(); ++i) {
-      c[i].count = bridge_tables[i].count;
-      for (std::size_t k = 0; k < c[i].count; ++k) {
-        c[i].x[k] = std::log10(bridge_tables[i].knots[k][0]);
-        c[i].y[k] = bridge_tables[i].knots[k][1];
-      }
-      pchip_fit(c[i]);
+/// The four curves with the abscissa log10 Kn (`in_log`) or Kn.
+std::array<Pchip, 4> make_bridge_curves(bool in_log) {
+  std::array<Pchip, 4> c{};
+  for (std::size_t i = 0; i < bridge_tables.size(); ++i) {
+    c[i].count = bridge_tables[i].count;
+    for (std::size_t k = 0; k < c[i].count; ++k) {
+      const double knudsen = bridge_tables[i].knots[k][0];
+      c[i].x[k] = in_log ? std::log10(knudsen) : knudsen;
+      c[i].y[k] = bridge_tables[i].knots[k][1];
     }
-    return c;
-  }();
-  return curves;
+    pchip_fit(c[i]);
+  }
+  return c;
+}
+
+const std::array<Pchip, 4>& bridge_curves(HeatFluxBridgeVariable variable) {
+  static const std::array<Pchip, 4> log_curves = make_bridge_curves(true);
+  static const std::array<Pchip, 4> linear_curves = make_bridge_curves(false);
+  return variable == HeatFluxBridgeVariable::log_knudsen ? log_curves : linear_curves;
 }
 
 // ---- Stagnation-point state ------------------------------------------------------------------------------
@@ -179,6 +182,38 @@ Stagnation stagnation_state(const GasState& gas, double speed_m_s) {
 double fm_heat_flux(double flux_scale_W_m2, double energy_term, double a, double e, double f) {
   return flux_scale_W_m2 * (energy_term * (e + sqrt_pi * a * f) - 0.5 * e);
 }
+
+/// The panels' bridged free-molecular heat flux w_fm q_fm(gas, sin theta) rho / rho_gas, the gas being the
+/// freestream (`own_speed_ratio` false: the panel's a, e, f are reused) or the free-molecular end point.
+struct FmHeat {
+  double flux_scale_W_m2 = 0.0;  // w_fm alpha p sqrt(R T / (2 pi)) rho / rho_gas
+  double energy_term = 0.0;
+  double speed_ratio = 0.0;  // s of the gas
+  bool own_speed_ratio = false;
+
+  FmHeat(const GasState& gas, double speed_m_s, double wall_temperature_K, double accommodation_thermal,
+         double weight, double density_ratio, bool own)
+      : own_speed_ratio(own) {
+    const double rt = gas.gas_constant_J_kgK * gas.temperature_K;
+    speed_ratio = speed_m_s / std::sqrt(2.0 * rt);
+    const double g = gas.gamma;
+    energy_term = speed_ratio * speed_ratio + g / (g - 1.0) -
+                  (g + 1.0) / (2.0 * (g - 1.0)) * wall_temperature_K / gas.temperature_K;
+    flux_scale_W_m2 =
+        weight * accommodation_thermal * gas.pressure_Pa * std::sqrt(rt / (2.0 * std::numbers::pi));
+    if (own) flux_scale_W_m2 *= density_ratio;
+  }
+
+  /// At inclination sin theta; a, e, f are the freestream panel's (a = s sin theta, exp(-a^2), erfc(-a)).
+  double panel(double sin_theta, double a, double e, double f) const {
+    if (own_speed_ratio) {
+      a = speed_ratio * sin_theta;
+      e = std::exp(-a * a);
+      f = std::erfc(-a);
+    }
+    return fm_heat_flux(flux_scale_W_m2, energy_term, a, e, f);
+  }
+};
 
 }  // namespace
 
@@ -221,7 +256,7 @@ double stagnation_heat_flux_continuum(HeatFluxModel model, const GasState& gas, 
     case HeatFluxModel::scarab: {
       const Stagnation st = stagnation_state(gas, speed_m_s);
       const double mu0 =
-          gas.viscosity_Pa_s * std::pow(st.total_temperature_K / gas.temperature_K, vhs_omega_air);
+          gas.viscosity_Pa_s * std::pow(st.total_temperature_K / gas.temperature_K, gas.viscosity_index);
       const double reynolds0 = rho * speed_m_s * 2.0 * nose_radius_m / mu0;
       return 2.1 / std::sqrt(reynolds0) * 0.5 * rho * v3;
     }
@@ -230,8 +265,8 @@ double stagnation_heat_flux_continuum(HeatFluxModel model, const GasState& gas, 
       const double t0 = st.total_temperature_K;
       const double t = gas.temperature_K;
       const double rho_s = st.p02_Pa / (gas.gas_constant_J_kgK * t0);
-      const double mu_s =
-          gas.viscosity_Pa_s * std::pow(t0 / t, 1.5) * (t + sutherland_S_K) / (t0 + sutherland_S_K);
+      const double s_K = gas.sutherland_temperature_K;
+      const double mu_s = gas.viscosity_Pa_s * std::pow(t0 / t, 1.5) * (t + s_K) / (t0 + s_K);
       const double prandtl = gas.viscosity_Pa_s * gas.cp_J_kgK / gas.conductivity_W_mK;
       const double velocity_gradient_1_s =
           std::sqrt(2.0 * (st.p02_Pa - gas.pressure_Pa) / rho_s) / nose_radius_m;
@@ -273,17 +308,29 @@ DragLift split_drag_lift(const Vec3& force_coefficient_B, const Vec3& v_air_B_m_
   return {drag, force_coefficient_B - drag * drag_direction};
 }
 
-double heat_flux_bridge(double knudsen, double nose_radius_m) {
-  const std::array<Pchip, 4>& curves = bridge_curves();
+double heat_flux_bridge(double knudsen, double nose_radius_m, HeatFluxBridgeVariable variable) {
+  const std::array<Pchip, 4>& curves = bridge_curves(variable);
   Pchip across_radius{};
   across_radius.count = curves.size();
-  const double log_kn = std::log10(knudsen);
+  const double x = variable == HeatFluxBridgeVariable::log_knudsen ? std::log10(knudsen) : knudsen;
   for (std::size_t i = 0; i < curves.size(); ++i) {
     across_radius.x[i] = bridge_tables[i].radius_m;
-    across_radius.y[i] = std::clamp(pchip_eval(curves[i], log_kn), 0.0, 1.0);
+    across_radius.y[i] = std::clamp(pchip_eval(curves[i], x), 0.0, 1.0);
   }
   pchip_fit(across_radius);
   return std::clamp(pchip_eval(across_radius, nose_radius_m), 0.0, 1.0);
+}
+
+HeatBridgeEnds heat_bridge_ends(const Atmosphere& atmosphere, double density_factor,
+                                double reference_length_m, const AeroSettings& settings) {
+  HeatBridgeEnds ends;
+  ends.continuum_altitude_m = atmosphere.altitude_of_mean_free_path(
+      settings.knudsen_continuum_heat * reference_length_m, density_factor);
+  ends.free_molecular_altitude_m = atmosphere.altitude_of_mean_free_path(
+      settings.knudsen_free_molecular * reference_length_m, density_factor);
+  ends.continuum = atmosphere.at(ends.continuum_altitude_m, density_factor);
+  ends.free_molecular = atmosphere.at(ends.free_molecular_altitude_m, density_factor);
+  return ends;
 }
 
 void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
@@ -326,20 +373,32 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   // Heat flux: q = w_cont * q_cont_stag * lees + w_fm * q_fm, lees = max(0, K + (1 - K) sin theta).
   double q_cont_stag = 0.0;
   double w_fm_heat = 0.0;
+  const GasState* fm_heat_gas =
+      &gas;  // the gas of the free-molecular heat flux (an end point or the freestream)
   if (knudsen >= kn_fm) {
     w_fm_heat = 1.0;
   } else if (knudsen > kn_c_heat) {
-    // St_cont at the density where Kn = kn_c_heat, times rho V^3 / 2 at the actual density.
-    const double density_scale = knudsen / kn_c_heat;
-    GasState continuum_end = gas;
-    continuum_end.density_kg_m3 *= density_scale;
-    continuum_end.pressure_Pa *= density_scale;
-    continuum_end.number_density_m3 *= density_scale;
-    continuum_end.mean_free_path_m /= density_scale;
-    w_fm_heat = heat_flux_bridge(knudsen, in.nose_radius_m);
-    q_cont_stag = (1.0 - w_fm_heat) / density_scale *
-                  stagnation_heat_flux_continuum(settings.heat_flux_model, continuum_end, speed,
-                                                 in.nose_radius_m, in.wall_temperature_K, settings);
+    // St_cont at the continuum end point, times rho V^3 / 2 at the actual density.
+    w_fm_heat = heat_flux_bridge(knudsen, in.nose_radius_m, settings.heat_flux_bridge_variable);
+    if (settings.heat_flux_bridge_ends == HeatFluxBridgeEnds::limit_altitude) {
+      assert(in.heat_bridge_ends != nullptr);
+      const GasState& continuum_end = in.heat_bridge_ends->continuum;
+      q_cont_stag = (1.0 - w_fm_heat) * gas.density_kg_m3 / continuum_end.density_kg_m3 *
+                    stagnation_heat_flux_continuum(settings.heat_flux_model, continuum_end, speed,
+                                                   in.nose_radius_m, in.wall_temperature_K, settings);
+      fm_heat_gas = &in.heat_bridge_ends->free_molecular;
+    } else {
+      // The density where Kn = kn_c_heat at the current temperature.
+      const double density_scale = knudsen / kn_c_heat;
+      GasState continuum_end = gas;
+      continuum_end.density_kg_m3 *= density_scale;
+      continuum_end.pressure_Pa *= density_scale;
+      continuum_end.number_density_m3 *= density_scale;
+      continuum_end.mean_free_path_m /= density_scale;
+      q_cont_stag = (1.0 - w_fm_heat) / density_scale *
+                    stagnation_heat_flux_continuum(settings.heat_flux_model, continuum_end, speed,
+                                                   in.nose_radius_m, in.wall_temperature_K, settings);
+    }
   } else {
     q_cont_stag = stagnation_heat_flux_continuum(settings.heat_flux_model, gas, speed, in.nose_radius_m,
                                                  in.wall_temperature_K, settings);
@@ -356,11 +415,8 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   const double diffuse_term = 0.5 * sigma_n * sqrt_tw;
   const double specular_term = (2.0 - sigma_n) / sqrt_pi;
   const double shear_scale = settings.accommodation_tangential / (s * sqrt_pi) * q_inf;  // times cos(theta)
-  const double g = gas.gamma;
-  const double energy_term =
-      s * s + g / (g - 1.0) - (g + 1.0) / (2.0 * (g - 1.0)) * in.wall_temperature_K / gas.temperature_K;
-  const double fm_flux_scale =
-      w_fm_heat * settings.accommodation_thermal * gas.pressure_Pa * std::sqrt(rt / (2.0 * std::numbers::pi));
+  const FmHeat fm_heat(*fm_heat_gas, speed, in.wall_temperature_K, settings.accommodation_thermal, w_fm_heat,
+                       gas.density_kg_m3 / fm_heat_gas->density_kg_m3, fm_heat_gas != &gas);
   const double cp_max = cp_max_rayleigh(out.mach, gas.gamma);
   const double lees_k = settings.lees_floor;
   const double newtonian_p = (1.0 - b_p) * cp_max * q_inf;
@@ -368,7 +424,7 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   // Stagnation heat flux: the panel formula at sin(theta) = 1.
   {
     double q = q_cont_stag;
-    if (need_fm_heat) q += fm_heat_flux(fm_flux_scale, energy_term, s, std::exp(-s * s), std::erfc(-s));
+    if (need_fm_heat) q += fm_heat.panel(1.0, s, std::exp(-s * s), std::erfc(-s));
     out.stagnation_heat_flux_W_m2 = q;
   }
 
@@ -414,7 +470,7 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
         tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_theta * sin_theta));
         panel_force = tau_per_cos * area * (v_hat + sin_theta * normal);
       }
-      if (need_fm_heat) q += fm_flux_scale * (energy_term * momentum_term - 0.5 * e);
+      if (need_fm_heat) q += fm_heat.panel(sin_theta, a, e, f);
     }
     panel_force -= p * area * normal;
     force += panel_force;

@@ -24,18 +24,22 @@
 //   tau = tau_fm B with B = bridging_factor (physics.md §2.4).
 // - Heat flux regime: Kn <= knudsen_continuum_heat continuum, Kn >= knudsen_free_molecular free
 //   molecular, in between TITAN's nose-radius bridging of Stanton numbers St = q / (rho V^3 / 2)
-//   (physics.md §3.3): St = St_cont + (St_fm - St_cont) B_q(Kn, R_N), St_cont evaluated with the density
-//   (and pressure) scaled by Kn / knudsen_continuum_heat and St_fm with the density scaled by
-//   Kn / knudsen_free_molecular, at the current temperature and speed (why: docs/physics-notes.md §2).
-// - B_q(Kn, R): a monotone PCHIP in log10 Kn per FOSTRAD calibration radius, Kn clamped to the knot range,
-//   clipped to [0, 1], then a PCHIP across the four radii, R clamped to [0.0875, 5.3] m (the slopes and
-//   why log10 Kn: docs/physics-notes.md §2).
+//   (physics.md §3.3): St = St_cont + (St_fm - St_cont) B_q(Kn, R_N). The end points (heat_flux_bridge_ends):
+//   density_scaling evaluates St_cont with the density (and pressure) scaled by Kn / knudsen_continuum_heat
+//   and St_fm with the density scaled by Kn / knudsen_free_molecular, at the current temperature and speed
+//   (every mean free path model is proportional to 1/n; why: docs/physics-notes.md §2); limit_altitude
+//   evaluates them with the gas states at the altitudes where Kn equals the two limits (TITAN;
+//   AeroInput::heat_bridge_ends), at the current speed and wall temperature.
+// - B_q(Kn, R): a monotone PCHIP per FOSTRAD calibration radius in log10 Kn or in Kn
+//   (heat_flux_bridge_variable), Kn clamped to the knot range, clipped to [0, 1], then a PCHIP across the
+//   four radii, R clamped to [0.0875, 5.3] m (the slopes and why log10 Kn: docs/physics-notes.md §2).
 // - The stagnation heat flux reported is the same bridged expression at sin(theta) = 1, so it equals the
 //   value of a panel facing the flow.
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "engine/atmosphere.hpp"
 #include "engine/gas.hpp"
 #include "engine/mesh.hpp"
 #include "engine/spec.hpp"
@@ -44,6 +48,21 @@ namespace breakup::engine {
 
 enum class FlowRegime { continuum, transitional, free_molecular };
 
+/// The heat-flux bridge's end points for HeatFluxBridgeEnds::limit_altitude: the gas states at the
+/// altitudes where Kn = mean free path / reference length equals the two limits (physics.md §3.3 step 1).
+struct HeatBridgeEnds {
+  double continuum_altitude_m = 0.0;       ///< [m] where Kn = knudsen_continuum_heat
+  double free_molecular_altitude_m = 0.0;  ///< [m] where Kn = knudsen_free_molecular
+  GasState continuum;                      ///< the gas there
+  GasState free_molecular;                 ///< the gas there
+};
+
+/// The end points of a body of Knudsen length `reference_length_m` in `atmosphere` (with its gas model and
+/// `density_factor`), by Atmosphere::altitude_of_mean_free_path. Allocates nothing; about 100 atmosphere
+/// evaluations: computed once per body.
+HeatBridgeEnds heat_bridge_ends(const Atmosphere& atmosphere, double density_factor,
+                                double reference_length_m, const AeroSettings& settings);
+
 struct AeroInput {
   GasState gas;                            ///< freestream state
   Vec3 v_air_B_m_s = Vec3::Zero();         ///< [m/s] air velocity relative to the body, body axes
@@ -51,6 +70,8 @@ struct AeroInput {
   double reference_length_m = 1.0;         ///< [m] Knudsen length: largest bounding-box extent of the body
   double nose_radius_m = 1.0;              ///< [m] stagnation heat-flux radius
   Vec3 center_of_mass_B_m = Vec3::Zero();  ///< [m] moment reference point, body axes
+  /// the end points when settings.heat_flux_bridge_ends is limit_altitude (required then), else unused
+  const HeatBridgeEnds* heat_bridge_ends = nullptr;
 };
 
 struct AeroResult {
@@ -109,8 +130,8 @@ double bridging_factor(double knudsen, double knudsen_continuum, double knudsen_
 
 /// [W/m^2] Continuum stagnation-point heat flux of the chosen correlation (physics.md §3.1). van Driest
 /// takes Pr = mu cp / k and cp from the freestream, rho_s = p02 / (R T0), mu_s from Sutherland's law
-/// (S = 110.4 K) scaled from the freestream viscosity, T0 the perfect-gas total temperature. SCARAB
-/// uses the VHS exponent omega = 0.75 for air.
+/// (the gas's sutherland_temperature_K) scaled from the freestream viscosity, T0 the perfect-gas total
+/// temperature. SCARAB carries the viscosity to T0 with the gas's viscosity_index (0.75 for air).
 double stagnation_heat_flux_continuum(HeatFluxModel model, const GasState& gas, double speed_m_s,
                                       double nose_radius_m, double wall_temperature_K,
                                       const AeroSettings& settings);
@@ -122,6 +143,7 @@ double free_molecular_heat_flux(const GasState& gas, double speed_m_s, double si
                                 double wall_temperature_K, double accommodation_thermal);
 
 /// [-] Nose-radius heat-flux bridging B_q(Kn, R_N) of physics.md §3.3 (see the header comment).
-double heat_flux_bridge(double knudsen, double nose_radius_m);
+double heat_flux_bridge(double knudsen, double nose_radius_m,
+                        HeatFluxBridgeVariable variable = HeatFluxBridgeVariable::log_knudsen);
 
 }  // namespace breakup::engine

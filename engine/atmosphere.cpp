@@ -30,6 +30,23 @@ constexpr double molar_mass_H = 0.00100797;
 constexpr double gamma_diatomic = 7.0 / 5.0;
 constexpr double gamma_monatomic = 5.0 / 3.0;
 
+constexpr std::size_t index(Species species) {
+  return static_cast<std::size_t>(species);
+}
+
+// Bird's VHS reference diameters [m] and viscosity indices, physics.md §1.5 (TITAN's table), by Species.
+constexpr std::array<double, species_count> vhs_diameter_m{3.784e-10, 3.636e-10, 3.0e-10, 3.0e-10,
+                                                           3.659e-10, 2.33e-10,  3.0e-10};
+constexpr std::array<double, species_count> vhs_viscosity_index{0.74, 0.77, 0.8, 0.8, 0.81, 0.66, 0.8};
+
+// Sutherland constants, physics.md §1.6 (TITAN's table), by Species; argon's C2 is derived below.
+constexpr std::array<double, species_count> sutherland_c1_K{111.0, 127.0, 127.0, 111.0, 144.0, 79.4, 72.0};
+constexpr std::array<double, species_count> sutherland_c2{1.4067e-6, 1.6934e-6,  1.6934e-6, 1.4067e-6,
+                                                          0.0,       1.48438e-6, 0.63624e-6};
+// Argon (White, Viscous Fluid Flow, Table 1-2): mu0 at T0 and S; C2 = mu0 (T0 + S)/T0^1.5.
+constexpr double argon_reference_viscosity_Pa_s = 2.125e-5;
+constexpr double argon_reference_temperature_K = 273.0;
+
 /// One USSA-76 layer below 86 km (physics.md §1.1), with its base pressure derived from P0 by the layer
 /// equations.
 struct Layer {
@@ -118,6 +135,7 @@ std::vector<Atmosphere::Node> make_nodes(std::span<const AtmosphereRow> rows) {
     node.temperature_K = row.temperature_K;
     node.molar_mass_kg_mol = row.molar_mass_kg_mol;
     node.gamma = row.gamma;
+    node.mole_fractions = row.mole_fractions;
     if (i + 1 < rows.size()) {
       const AtmosphereRow& next = rows[i + 1];
       const double dz = next.altitude_m - row.altitude_m;
@@ -126,6 +144,8 @@ std::vector<Atmosphere::Node> make_nodes(std::span<const AtmosphereRow> rows) {
       node.dtemperature_dz = (next.temperature_K - row.temperature_K) / dz;
       node.dmolar_mass_dz = (next.molar_mass_kg_mol - row.molar_mass_kg_mol) / dz;
       node.dgamma_dz = (next.gamma - row.gamma) / dz;
+      for (std::size_t k = 0; k < species_count; ++k)
+        node.dmole_fractions_dz[k] = (next.mole_fractions[k] - row.mole_fractions[k]) / dz;
     } else {  // the top row: the last segment's scale height, for extrapolation
       const AtmosphereRow& previous = rows[i - 1];
       node.dlog_density_dz =
@@ -181,6 +201,7 @@ const std::vector<Atmosphere::Node>& upper_nodes() {
 
 struct Interpolated {
   double density_kg_m3, temperature_K, molar_mass_kg_mol, gamma;
+  MoleFractions mole_fractions;
 };
 
 /// Anchors at the last node at or below the altitude (the first node below the table): log-linear density
@@ -192,16 +213,18 @@ Interpolated interpolate(const std::vector<Atmosphere::Node>& nodes, double alti
   const Atmosphere::Node& anchor = above == nodes.begin() ? nodes.front() : *(above - 1);
   const double dz = altitude_m - anchor.altitude_m;
   const double dz_linear = std::max(dz, 0.0);
-  return {anchor.density_kg_m3 * std::exp(anchor.dlog_density_dz * dz),
-          anchor.temperature_K + anchor.dtemperature_dz * dz_linear,
-          anchor.molar_mass_kg_mol + anchor.dmolar_mass_dz * dz_linear,
-          anchor.gamma + anchor.dgamma_dz * dz_linear};
+  Interpolated value{anchor.density_kg_m3 * std::exp(anchor.dlog_density_dz * dz),
+                     anchor.temperature_K + anchor.dtemperature_dz * dz_linear,
+                     anchor.molar_mass_kg_mol + anchor.dmolar_mass_dz * dz_linear,
+                     anchor.gamma + anchor.dgamma_dz * dz_linear, anchor.mole_fractions};
+  for (std::size_t k = 0; k < species_count; ++k)
+    value.mole_fractions[k] += anchor.dmole_fractions_dz[k] * dz_linear;
+  return value;
 }
 
 GasState complete_gas_state(double temperature_K, double pressure_Pa, double density_kg_m3,
-                            double molar_mass_kg_mol, double gamma) {
-  constexpr double collision_area_m2 =
-      std::numbers::sqrt2 * std::numbers::pi * ussa76::collision_diameter_m * ussa76::collision_diameter_m;
+                            double molar_mass_kg_mol, double gamma, const MoleFractions& mole_fractions,
+                            GasModel model) {
   GasState gas;
   gas.temperature_K = temperature_K;
   gas.pressure_Pa = pressure_Pa;
@@ -212,13 +235,27 @@ GasState complete_gas_state(double temperature_K, double pressure_Pa, double den
   gas.gas_constant_J_kgK = gas_constant_J_molK / molar_mass_kg_mol;
   gas.cp_J_kgK = gamma * gas.gas_constant_J_kgK / (gamma - 1.0);
   gas.speed_of_sound_m_s = std::sqrt(gamma * gas.gas_constant_J_kgK * temperature_K);
-  gas.viscosity_Pa_s = sutherland_viscosity_Pa_s(temperature_K);
+  gas.mole_fractions = mole_fractions;
+  switch (model.viscosity) {
+    case ViscosityModel::sutherland_air:
+      gas.viscosity_Pa_s = sutherland_viscosity_Pa_s(temperature_K);
+      gas.sutherland_temperature_K = 110.4;
+      gas.viscosity_index = 0.75;
+      break;
+    case ViscosityModel::species_mixture: {
+      const SutherlandLaw law = mixture_sutherland(mole_fractions);
+      gas.viscosity_Pa_s = law.viscosity_Pa_s(temperature_K);
+      gas.sutherland_temperature_K = law.c1_K;
+      gas.viscosity_index = mixture_vhs(mole_fractions).viscosity_index;
+      break;
+    }
+  }
   gas.conductivity_W_mK = ussa76_conductivity_W_mK(temperature_K);
-  gas.mean_free_path_m = 1.0 / (collision_area_m2 * gas.number_density_m3);
+  gas.mean_free_path_m = mean_free_path_m(model.mean_free_path, mole_fractions, gas.number_density_m3);
   return gas;
 }
 
-GasState lower_atmosphere(double altitude_m, double density_factor) {
+GasState lower_atmosphere(double altitude_m, double density_factor, GasModel model) {
   const auto& layers = lower_layers();
   const double geopotential_m = ussa76::earth_radius_m * altitude_m / (ussa76::earth_radius_m + altitude_m);
   std::size_t b = layer_count - 1;
@@ -239,13 +276,15 @@ GasState lower_atmosphere(double altitude_m, double density_factor) {
   const double ratio = molar_mass_ratio_at(altitude_m);
   return complete_gas_state(molecular_temperature_K * ratio, density_factor * pressure_Pa,
                             density_factor * density_kg_m3, sea_level_molar_mass_kg_mol * ratio,
-                            lower_atmosphere_gamma);
+                            lower_atmosphere_gamma, sea_level_mole_fractions, model);
 }
 
-GasState from_interpolated(const Interpolated& value, double temperature_K, double density_factor) {
+GasState from_interpolated(const Interpolated& value, double temperature_K, double density_factor,
+                           GasModel model) {
   const double density_kg_m3 = density_factor * value.density_kg_m3;
   const double pressure_Pa = density_kg_m3 * gas_constant_J_molK * temperature_K / value.molar_mass_kg_mol;
-  return complete_gas_state(temperature_K, pressure_Pa, density_kg_m3, value.molar_mass_kg_mol, value.gamma);
+  return complete_gas_state(temperature_K, pressure_Pa, density_kg_m3, value.molar_mass_kg_mol, value.gamma,
+                            value.mole_fractions, model);
 }
 
 }  // namespace
@@ -254,14 +293,70 @@ double sutherland_viscosity_Pa_s(double temperature_K) {
   return 1.458e-6 * temperature_K * std::sqrt(temperature_K) / (temperature_K + 110.4);
 }
 
+double SutherlandLaw::viscosity_Pa_s(double temperature_K) const {
+  return c2_kg_msK05 * temperature_K * std::sqrt(temperature_K) / (temperature_K + c1_K);
+}
+
+SutherlandLaw species_sutherland(Species species) {
+  const std::size_t k = index(species);
+  if (species == Species::Ar) {
+    const double t0 = argon_reference_temperature_K;
+    return {argon_reference_viscosity_Pa_s * (t0 + sutherland_c1_K[k]) / (t0 * std::sqrt(t0)),
+            sutherland_c1_K[k]};
+  }
+  return {sutherland_c2[k], sutherland_c1_K[k]};
+}
+
+VhsParameters species_vhs(Species species) {
+  return {vhs_diameter_m[index(species)], vhs_viscosity_index[index(species)]};
+}
+
+VhsParameters mixture_vhs(const MoleFractions& x) {
+  VhsParameters mixture;
+  for (std::size_t k = 0; k < species_count; ++k) {
+    mixture.diameter_m += x[k] * vhs_diameter_m[k];
+    mixture.viscosity_index += x[k] * vhs_viscosity_index[k];
+  }
+  return mixture;
+}
+
+SutherlandLaw mixture_sutherland(const MoleFractions& x) {
+  SutherlandLaw mixture;
+  for (std::size_t k = 0; k < species_count; ++k) {
+    const SutherlandLaw law = species_sutherland(static_cast<Species>(k));
+    mixture.c2_kg_msK05 += x[k] * law.c2_kg_msK05;
+    mixture.c1_K += x[k] * law.c1_K;
+  }
+  return mixture;
+}
+
+double mean_free_path_m(MeanFreePathModel model, const MoleFractions& x, double number_density_m3) {
+  switch (model) {
+    case MeanFreePathModel::hard_sphere: {
+      constexpr double collision_area_m2 = std::numbers::sqrt2 * std::numbers::pi *
+                                           ussa76::collision_diameter_m * ussa76::collision_diameter_m;
+      return 1.0 / (collision_area_m2 * number_density_m3);
+    }
+    case MeanFreePathModel::vhs_mixture: {
+      const VhsParameters vhs = mixture_vhs(x);
+      const double w = vhs.viscosity_index;
+      return (5.0 - 2.0 * w) * (7.0 - 2.0 * w) / 24.0 /
+             (std::numbers::sqrt2 * std::numbers::pi * vhs.diameter_m * vhs.diameter_m * number_density_m3);
+    }
+  }
+  return 0.0;
+}
+
 double ussa76_conductivity_W_mK(double temperature_K) {
   return 2.64638e-3 * temperature_K * std::sqrt(temperature_K) /
          (temperature_K + 245.4 * std::exp(-12.0 * std::numbers::ln10 / temperature_K));
 }
 
-GasState gas_state(double temperature_K, double density_kg_m3, double molar_mass_kg_mol, double gamma) {
+GasState gas_state(double temperature_K, double density_kg_m3, double molar_mass_kg_mol, double gamma,
+                   const MoleFractions& mole_fractions, GasModel model) {
   const double pressure_Pa = density_kg_m3 * gas_constant_J_molK * temperature_K / molar_mass_kg_mol;
-  return complete_gas_state(temperature_K, pressure_Pa, density_kg_m3, molar_mass_kg_mol, gamma);
+  return complete_gas_state(temperature_K, pressure_Pa, density_kg_m3, molar_mass_kg_mol, gamma,
+                            mole_fractions, model);
 }
 
 AtmosphereRow row_from_composition(double altitude_m, double temperature_K, const SpeciesNumberDensities& n) {
@@ -278,25 +373,44 @@ AtmosphereRow row_from_composition(double altitude_m, double temperature_K, cons
   row.density_kg_m3 = mass_kg_mol_m3 / avogadro_1_mol;
   row.molar_mass_kg_mol = mass_kg_mol_m3 / total_m3;
   row.gamma = (diatomic_m3 * gamma_diatomic + monatomic_m3 * gamma_monatomic) / total_m3;
+  row.mole_fractions[index(Species::N2)] = n.N2_m3 / total_m3;
+  row.mole_fractions[index(Species::O2)] = n.O2_m3 / total_m3;
+  row.mole_fractions[index(Species::O)] = n.O_m3 / total_m3;
+  row.mole_fractions[index(Species::N)] = n.N_m3 / total_m3;
+  row.mole_fractions[index(Species::Ar)] = n.Ar_m3 / total_m3;
+  row.mole_fractions[index(Species::He)] = n.He_m3 / total_m3;
+  row.mole_fractions[index(Species::H)] = n.H_m3 / total_m3;
   return row;
 }
 
-Atmosphere Atmosphere::ussa76() {
-  return Atmosphere();
+Atmosphere Atmosphere::ussa76(GasModel model) {
+  return Atmosphere({}, model);
 }
 
-Atmosphere Atmosphere::from_table(std::vector<AtmosphereRow> rows) {
-  return Atmosphere(make_nodes(rows));
+Atmosphere Atmosphere::from_table(std::vector<AtmosphereRow> rows, GasModel model) {
+  return Atmosphere(make_nodes(rows), model);
 }
 
 GasState Atmosphere::at(double altitude_m, double density_factor) const {
   if (!nodes_.empty()) {
     const Interpolated value = interpolate(nodes_, altitude_m);
-    return from_interpolated(value, value.temperature_K, density_factor);
+    return from_interpolated(value, value.temperature_K, density_factor, gas_model_);
   }
-  if (altitude_m < lower_atmosphere_top_m) return lower_atmosphere(altitude_m, density_factor);
+  if (altitude_m < lower_atmosphere_top_m) return lower_atmosphere(altitude_m, density_factor, gas_model_);
   return from_interpolated(interpolate(upper_nodes(), altitude_m), upper_temperature_K(altitude_m),
-                           density_factor);
+                           density_factor, gas_model_);
+}
+
+double Atmosphere::altitude_of_mean_free_path(double mean_free_path_m, double density_factor) const {
+  double low = min_search_altitude_m;
+  double high = max_search_altitude_m;
+  if (!(at(low, density_factor).mean_free_path_m < mean_free_path_m)) return low;
+  if (!(at(high, density_factor).mean_free_path_m > mean_free_path_m)) return high;
+  while (high - low > 1e-3) {
+    const double middle = 0.5 * (low + high);
+    (at(middle, density_factor).mean_free_path_m < mean_free_path_m ? low : high) = middle;
+  }
+  return 0.5 * (low + high);
 }
 
 }  // namespace breakup::engine

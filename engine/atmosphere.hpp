@@ -21,8 +21,19 @@
 // table log(rho) continues with the scale height of the nearest end segment (above the top: the last
 // segment's, below the bottom: the first segment's), while T, M and gamma stay at the end row's values.
 //
-// Gas properties for both: R = R*/M, cp = gamma R/(gamma - 1), a = sqrt(gamma R T), Sutherland viscosity,
-// USSA-76 conductivity, n = p/(k T) and the hard-sphere mean free path 1/(sqrt(2) pi sigma^2 n).
+// Gas properties for both: R = R*/M, cp = gamma R/(gamma - 1), a = sqrt(gamma R T), USSA-76 conductivity,
+// n = p/(k T), and the viscosity and mean free path of the atmosphere's GasModel (spec.hpp), from the
+// composition: below 86 km USSA-76's sea-level mole fractions (gas.hpp), above it those of Table VIII,
+// linear in altitude between the nodes; a table's from its species columns (linear between rows, the end
+// rows' outside), or the sea-level ones for a table without them.
+// - Mean free path, physics.md §1.5: hard_sphere 1/(sqrt(2) pi sigma^2 n), sigma = 3.65e-10 m; vhs_mixture
+//   TITAN's lambda = C1/rho = (5 - 2w)(7 - 2w)/24 / (sqrt(2) pi d^2 n), d and w the mole-fraction averages of
+//   the species' reference diameters and viscosity indices (Bird). It is Bird's viscosity-based mean free
+//   path lambda = 2(5 - 2w)(7 - 2w)/15 sqrt(m/(2 pi k T)) mu/rho with the hard-sphere viscosity of
+//   diameter d, mu = 5/16 sqrt(pi m k T)/(pi d^2), so temperature-independent (not Bird's VHS
+//   (T_ref/T)^(w - 1/2) form); it is 0.81 times the hard sphere of the same diameter at w = 0.74.
+// - Viscosity, physics.md §1.6: sutherland_air USSA-76's beta T^1.5/(T + S); species_mixture
+//   C2 T^1.5/(T + C1) with C1 and C2 mole-fraction averaged over the species (species_sutherland).
 #include <utility>
 #include <vector>
 
@@ -44,11 +55,41 @@ inline constexpr double earth_radius_m = 6356766.0;                ///< [m] r0, 
 /// Sutherland's law with the USSA-76 constants: beta T^1.5/(T + S), beta = 1.458e-6, S = 110.4 K.
 double sutherland_viscosity_Pa_s(double temperature_K);
 
+/// Sutherland's law mu = C2 T^1.5/(T + C1).
+struct SutherlandLaw {
+  double c2_kg_msK05 = 0.0;  ///< [kg/(m s K^0.5)] C2 (beta)
+  double c1_K = 0.0;         ///< [K] C1 (S)
+  double viscosity_Pa_s(double temperature_K) const;
+};
+
+/// A species' Sutherland constants as physics.md §1.6 tabulates TITAN's (N and O take N2's and O2's, H
+/// takes H2's), except argon: TITAN's 21.25e-6 is argon's reference viscosity mu0 = 2.125e-5 Pa s at
+/// T0 = 273 K with S = 144 K (F. M. White, Viscous Fluid Flow, Table 1-2, the Sutherland-law table)
+/// written where C2 goes; C2 = mu0 (T0 + S)/T0^1.5 = 1.96449e-6, 10.8 times smaller.
+SutherlandLaw species_sutherland(Species species);
+
+/// Bird's VHS parameters of a species as physics.md §1.5 lists them (TITAN's table).
+struct VhsParameters {
+  double diameter_m = 0.0;       ///< [m] reference diameter d
+  double viscosity_index = 0.0;  ///< [-] omega
+};
+VhsParameters species_vhs(Species species);
+
+/// The mole-fraction averages of the species' VHS diameters and viscosity indices.
+VhsParameters mixture_vhs(const MoleFractions& x);
+
+/// Sutherland constants C1 and C2, each mole-fraction averaged over species_sutherland (TITAN's mixing).
+SutherlandLaw mixture_sutherland(const MoleFractions& x);
+
+/// [m] Mean free path of the model at number density n [1/m^3] (see the header comment).
+double mean_free_path_m(MeanFreePathModel model, const MoleFractions& x, double number_density_m3);
+
 /// USSA-76 thermal conductivity (the standard's eq. 53): 2.64638e-3 T^1.5/(T + 245.4 10^(-12/T)).
 double ussa76_conductivity_W_mK(double temperature_K);
 
 /// The full gas state from the four primary quantities: p = rho R* T/M and the derived properties above.
-GasState gas_state(double temperature_K, double density_kg_m3, double molar_mass_kg_mol, double gamma);
+GasState gas_state(double temperature_K, double density_kg_m3, double molar_mass_kg_mol, double gamma,
+                   const MoleFractions& mole_fractions = sea_level_mole_fractions, GasModel model = {});
 
 /// Number densities of the species a composition table may carry (USSA-76 Table VIII, NRLMSISE-00 output).
 struct SpeciesNumberDensities {
@@ -62,42 +103,55 @@ struct SpeciesNumberDensities {
 };
 
 /// A table row from a composition: rho = sum n_i M_i / N_A, M = rho N_A / sum n_i, gamma mole-weighted
-/// (7/5 for N2 and O2, 5/3 for the atoms). Molar masses of physics.md §1.2; N is half of N2.
+/// (7/5 for N2 and O2, 5/3 for the atoms), the mole fractions n_i / sum n_i. Molar masses of physics.md
+/// §1.2; N is half of N2.
 /// Precondition: every density >= 0 and their sum > 0.
 AtmosphereRow row_from_composition(double altitude_m, double temperature_K, const SpeciesNumberDensities& n);
 
 class Atmosphere {
  public:
-  /// USSA-76 (the default-constructed atmosphere is the same).
+  /// USSA-76 (the default-constructed atmosphere is the same, with the default GasModel).
   Atmosphere() = default;
-  static Atmosphere ussa76();
+  static Atmosphere ussa76(GasModel model = {});
   /// Precondition: at least two rows in strictly ascending altitude, positive T, rho, M and gamma > 1.
-  static Atmosphere from_table(std::vector<AtmosphereRow> rows);
+  static Atmosphere from_table(std::vector<AtmosphereRow> rows, GasModel model = {});
 
   /// Gas state at geometric altitude [m]; density_factor multiplies density, pressure and number density
-  /// (temperature, molar mass and gamma unchanged). No allocation.
+  /// (temperature, molar mass, gamma and composition unchanged). No allocation.
   GasState at(double altitude_m, double density_factor = 1.0) const;
+
+  /// [m] The geometric altitude where the mean free path is `mean_free_path_m`: bisection to 1 mm in
+  /// [min_search_altitude_m, max_search_altitude_m], clamped to those ends when the mean free path lies
+  /// outside their values (one of the crossings if it is not monotone in altitude).
+  double altitude_of_mean_free_path(double mean_free_path_m, double density_factor = 1.0) const;
+  static constexpr double min_search_altitude_m = -5e3;
+  static constexpr double max_search_altitude_m = 2000e3;
+
+  const GasModel& gas_model() const { return gas_model_; }
 
   bool is_table() const { return !nodes_.empty(); }
 
   /// One interpolation node: log-linear density and linear T, M, gamma towards the next node; the slopes of
   /// the last node carry the extrapolation above the top (density only).
   struct Node {
-    double altitude_m = 0.0;         ///< [m] geometric altitude
-    double density_kg_m3 = 0.0;      ///< [kg/m^3]
-    double temperature_K = 0.0;      ///< [K]
-    double molar_mass_kg_mol = 0.0;  ///< [kg/mol]
-    double gamma = 1.4;              ///< [-]
-    double dlog_density_dz = 0.0;    ///< [1/m] towards the next node (last node: the last segment's)
-    double dtemperature_dz = 0.0;    ///< [K/m] towards the next node (last node: 0)
-    double dmolar_mass_dz = 0.0;     ///< [kg/(mol m)] towards the next node (last node: 0)
-    double dgamma_dz = 0.0;          ///< [1/m] towards the next node (last node: 0)
+    double altitude_m = 0.0;             ///< [m] geometric altitude
+    double density_kg_m3 = 0.0;          ///< [kg/m^3]
+    double temperature_K = 0.0;          ///< [K]
+    double molar_mass_kg_mol = 0.0;      ///< [kg/mol]
+    double gamma = 1.4;                  ///< [-]
+    double dlog_density_dz = 0.0;        ///< [1/m] towards the next node (last node: the last segment's)
+    double dtemperature_dz = 0.0;        ///< [K/m] towards the next node (last node: 0)
+    double dmolar_mass_dz = 0.0;         ///< [kg/(mol m)] towards the next node (last node: 0)
+    double dgamma_dz = 0.0;              ///< [1/m] towards the next node (last node: 0)
+    MoleFractions mole_fractions{};      ///< [-]
+    MoleFractions dmole_fractions_dz{};  ///< [1/m] towards the next node (last node: 0)
   };
 
  private:
-  explicit Atmosphere(std::vector<Node> nodes) : nodes_(std::move(nodes)) {}
+  Atmosphere(std::vector<Node> nodes, GasModel model) : nodes_(std::move(nodes)), gas_model_(model) {}
 
   std::vector<Node> nodes_;  ///< empty: USSA-76 (its tables are static), else the user table
+  GasModel gas_model_;
 };
 
 }  // namespace breakup::engine

@@ -15,8 +15,8 @@ Model build_model(const CaseSpec& spec) {
   model.termination = spec.termination;
   model.output = spec.output;
   model.atmosphere = spec.environment.atmosphere == EnvironmentSpec::Atmosphere::table
-                         ? Atmosphere::from_table(spec.environment.atmosphere_table)
-                         : Atmosphere::ussa76();
+                         ? Atmosphere::from_table(spec.environment.atmosphere_table, spec.engine.aero.gas)
+                         : Atmosphere::ussa76(spec.engine.aero.gas);
   model.assembly = build_assembly(spec);
   model.body_names = spec.body_names;
   model.case_name = spec.name;
@@ -65,6 +65,10 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
   if (body.point_mass && body.point_mass->table_variable == PointMassAero::Variable::knudsen) {
     for (auto& row : body.point_mass->cd_table)
       row.first = std::log10(row.first);  // interpolated in log10 Kn
+  }
+  if (model.engine.aero.heat_flux_bridge_ends == HeatFluxBridgeEnds::limit_altitude && !body.point_mass) {
+    body.heat_bridge_ends = heat_bridge_ends(model.atmosphere, model.environment.density_factor,
+                                             body.reference_length_m, model.engine.aero);
   }
   body.solid_B = build_body_solid(model, body);
   return body;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/aerothermo.hpp"
 #include "engine/assembly.hpp"
 #include "engine/atmosphere.hpp"
 #include "engine/body_vector.hpp"
@@ -38,6 +39,7 @@ struct BodyModel {
   double bounding_radius_m = 0.0;   ///< [m] largest vertex distance from the centre of mass
   Material material;                ///< thermal properties (those of the most massive component)
   std::optional<PointMassAero> point_mass;  ///< set: drag from a coefficient, no panel method, no heating
+  HeatBridgeEnds heat_bridge_ends;          ///< set when engine.aero.heat_flux_bridge_ends is limit_altitude
 };
 
 /// A component as the fragmentation needs it: bodies are built from these when they appear.

@@ -102,7 +102,8 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
                           .wall_temperature_K = body.temperature_K,
                           .reference_length_m = body_model.reference_length_m,
                           .nose_radius_m = body_model.nose_radius_m,
-                          .center_of_mass_B_m = Vec3::Zero()};
+                          .center_of_mass_B_m = Vec3::Zero(),
+                          .heat_bridge_ends = &body_model.heat_bridge_ends};
     evaluate_aerothermo(body_model.panels_B, body.shadowed, input, model.engine.aero, loads.aero);
     ++counters.aero_evaluations;
     force_B = loads.aero.force_B_N;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/collision.hpp"
+#include "engine/gas.hpp"
 #include "engine/mesh.hpp"
 
 namespace breakup::engine {
@@ -66,6 +67,7 @@ struct AtmosphereRow {
   double density_kg_m3 = 0.0;      ///< [kg/m^3]
   double molar_mass_kg_mol = 0.0;  ///< [kg/mol] mean molar mass
   double gamma = 1.4;              ///< [-] from the composition (1.4 diatomic, 5/3 monatomic, mole weighted)
+  MoleFractions mole_fractions = sea_level_mole_fractions;  ///< [-] the composition (sea level if not given)
 };
 
 struct EnvironmentSpec {
@@ -80,6 +82,30 @@ struct EnvironmentSpec {
 
 enum class HeatFluxModel { van_driest, scarab, sutton_graves, detra_kemp_riddell };
 
+/// Mean free path (physics.md §1.5): Bird's variable-hard-sphere mixture form of TITAN,
+/// lambda = (5 - 2 w)(7 - 2 w)/24 / (sqrt(2) pi d^2 n), d and w mole-fraction averages; or the USSA-76
+/// hard sphere 1/(sqrt(2) pi sigma^2 n), sigma = 3.65e-10 m.
+enum class MeanFreePathModel { vhs_mixture, hard_sphere };
+
+/// Viscosity (physics.md §1.6): Sutherland's air law of USSA-76 (beta = 1.458e-6, S = 110.4 K, SCARAB's
+/// omega 0.75); or per-species Sutherland constants mole-fraction mixed (argon corrected) with the
+/// mole-averaged VHS omega of physics.md §1.5.
+enum class ViscosityModel { sutherland_air, species_mixture };
+
+/// Where the transitional heat flux takes its continuum and free-molecular Stanton numbers (physics.md
+/// §3.3): at the current temperature with the density scaled to the Knudsen limits, or at the altitudes
+/// where Kn equals the limits (TITAN).
+enum class HeatFluxBridgeEnds { density_scaling, limit_altitude };
+
+/// The abscissa of the heat-flux bridge B_q's PCHIP curves (physics.md §3.3): log10 Kn, or Kn (scipy, TITAN).
+enum class HeatFluxBridgeVariable { log_knudsen, knudsen };
+
+/// The models the atmosphere completes a gas state with.
+struct GasModel {
+  MeanFreePathModel mean_free_path = MeanFreePathModel::vhs_mixture;
+  ViscosityModel viscosity = ViscosityModel::sutherland_air;
+};
+
 /// Panel-method settings (reference physics.md §2-3; defaults are TITAN uq-dev's).
 struct AeroSettings {
   double knudsen_continuum = 1e-3;        ///< [-] below: continuum pressure (Modified Newtonian)
@@ -90,6 +116,9 @@ struct AeroSettings {
   double accommodation_thermal = 1.0;     ///< [-] free-molecular energy accommodation alpha
   double lees_floor = 0.1;                ///< [-] K in q = q_stag (K + (1 - K) sin theta)
   HeatFluxModel heat_flux_model = HeatFluxModel::van_driest;
+  GasModel gas;  ///< mean free path and viscosity (docs/config.md: why these defaults)
+  HeatFluxBridgeEnds heat_flux_bridge_ends = HeatFluxBridgeEnds::density_scaling;
+  HeatFluxBridgeVariable heat_flux_bridge_variable = HeatFluxBridgeVariable::log_knudsen;
   bool shadowing = true;               ///< cast occlusion rays upstream from windward panels
   double sutton_graves_k = 1.7415e-4;  ///< [kg^0.5/m] Sutton-Graves constant for Earth air
 };

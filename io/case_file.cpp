@@ -374,6 +374,14 @@ EngineInput read_engine(const std::optional<ConfigTable>& table, const fs::path&
   engine::AeroSettings& aero = settings.aero;
   aero.heat_flux_model = static_cast<engine::HeatFluxModel>(table->choice_or(
       "heat_flux_model", 0, {"van_driest", "scarab", "sutton_graves", "detra_kemp_riddell"}));
+  aero.gas.mean_free_path = static_cast<engine::MeanFreePathModel>(
+      table->choice_or("mean_free_path_model", 0, {"vhs_mixture", "hard_sphere"}));
+  aero.gas.viscosity = static_cast<engine::ViscosityModel>(
+      table->choice_or("viscosity_model", 0, {"sutherland_air", "species_mixture"}));
+  aero.heat_flux_bridge_ends = static_cast<engine::HeatFluxBridgeEnds>(
+      table->choice_or("heat_flux_bridge_ends", 0, {"density_scaling", "limit_altitude"}));
+  aero.heat_flux_bridge_variable = static_cast<engine::HeatFluxBridgeVariable>(
+      table->choice_or("heat_flux_bridge_variable", 0, {"log_knudsen", "knudsen"}));
   aero.knudsen_continuum = table->number_or("knudsen_continuum", aero.knudsen_continuum, positive);
   aero.knudsen_free_molecular =
       table->number_or("knudsen_free_molecular", aero.knudsen_free_molecular, positive);
@@ -718,6 +726,10 @@ bool is_non_numeric_key(std::string_view schema) {
                                                        "engine",
                                                        "engine.integrator",
                                                        "engine.heat_flux_model",
+                                                       "engine.mean_free_path_model",
+                                                       "engine.viscosity_model",
+                                                       "engine.heat_flux_bridge_ends",
+                                                       "engine.heat_flux_bridge_variable",
                                                        "engine.shadowing",
                                                        "engine.point_mass",
                                                        "engine.point_mass.cd_table",
@@ -1325,6 +1337,10 @@ std::vector<std::string> case_keys() {
       "engine.event_tolerance_m",
       "engine.max_steps",
       "engine.heat_flux_model",
+      "engine.mean_free_path_model",
+      "engine.viscosity_model",
+      "engine.heat_flux_bridge_ends",
+      "engine.heat_flux_bridge_variable",
       "engine.knudsen_continuum",
       "engine.knudsen_free_molecular",
       "engine.knudsen_continuum_heat",

@@ -138,6 +138,41 @@ TEST(HeatFluxBridge, ReproducesKnotsAndScipyPchip) {
   }
 }
 
+TEST(HeatFluxBridge, LinearAndLogKnudsenAtAMidpoint) {
+  // physics.md §3.3, the R = 0.0875 m curve (the first radius node, so B_q is that curve), interval
+  // Kn 0.0261 -> 0.0583 (values 0.436749 -> 0.594931). Hermite cubic at the middle of an interval:
+  // B = (y3 + y4)/2 + h (m3 - m4)/8, with the Fritsch-Butland slopes at the interior knots
+  // m_k = (w1 + w2)/(w1/d_{k-1} + w2/d_k), w1 = 2 h_k + h_{k-1}, w2 = h_k + 2 h_{k-1}, by hand (python3):
+  // - in Kn: h = 0.0322, m3 = 7.33774681575728, m4 = 1.89128216673321: B(0.0422) = 0.537762020212322;
+  // - in log10 Kn: h = 0.349028047420733, m3 = 0.430742648881251, m4 = 0.376056343787131:
+  //   B(sqrt(0.0261 0.0583) = 0.0390080760868823) = 0.518225881785957.
+  EXPECT_NEAR(heat_flux_bridge(0.0422, 0.0875, HeatFluxBridgeVariable::knudsen), 0.537762020212322, 1e-13);
+  EXPECT_NEAR(heat_flux_bridge(std::sqrt(0.0261 * 0.0583), 0.0875, HeatFluxBridgeVariable::log_knudsen),
+              0.518225881785957, 1e-13);
+  // At the linear midpoint the log curve gives 0.534433162392254 (same hand evaluation at t = 0.5605):
+  // the two readings of the same knots differ by 0.0033 there.
+  EXPECT_NEAR(heat_flux_bridge(0.0422, 0.0875), 0.534433162392254, 1e-13);
+  // Both pass through the knots.
+  EXPECT_NEAR(heat_flux_bridge(0.0583, 0.0875, HeatFluxBridgeVariable::knudsen), 0.594931, 1e-13);
+  EXPECT_NEAR(heat_flux_bridge(0.404, 0.664, HeatFluxBridgeVariable::knudsen), 0.780311, 1e-13);
+}
+
+TEST(StagnationHeatFlux, ScarabUsesTheGassViscosityIndex) {
+  // physics.md §3.1: St = 2.1/sqrt(Re0), Re0 = rho V 2 R_N/mu0, mu0 = mu (T0/T)^omega; omega = 0.7467 (the
+  // sea-level mixture's mole-averaged VHS index, physics.md §1.5) instead of the air value 0.75.
+  GasState gas = ussa70km();
+  gas.viscosity_index = 0.7467;
+  const double v = 7500.0;
+  const double mach = v / gas.speed_of_sound_m_s;
+  const double t0 = gas.temperature_K * (1.0 + 0.2 * mach * mach);
+  const double mu0 = gas.viscosity_Pa_s * std::pow(t0 / gas.temperature_K, 0.7467);
+  const double expected =
+      2.1 / std::sqrt(gas.density_kg_m3 * v * 2.0 / mu0) * 0.5 * gas.density_kg_m3 * v * v * v;
+  EXPECT_NEAR(
+      stagnation_heat_flux_continuum(HeatFluxModel::scarab, gas, v, 1.0, 300.0, AeroSettings{}) / expected,
+      1.0, 1e-14);
+}
+
 TEST(StagnationHeatFlux, MatchesReferenceCorrelations) {
   // physics.md §3.4: 1 m sphere, V = 7.5 km/s, 70 km USSA-76 (rho = 8.2829e-5, T = 219.59 K); three
   // significant digits given: tolerance half a unit of the third digit.
@@ -557,6 +592,68 @@ TEST(Bridging, HeatFluxUsesEndPointStantonNumbers) {
       EXPECT_NEAR(r.stagnation_heat_flux_W_m2, expected, 1e-12 * expected);
     }
   }
+}
+
+TEST(Bridging, LimitAltitudeEndPoints) {
+  // physics.md §3.3 steps 1-3 (TITAN): the end points are the gas states where Kn(L_ref) equals
+  // knudsen_continuum_heat and knudsen_free_molecular; St_cont there and St_fm there, at the current speed
+  // and wall temperature; St = St_cont + (St_fm - St_cont) B_q, q = St rho V^3 / 2 at the actual altitude.
+  // Case: USSA-76 at 90 km, V = 7.5 km/s, L_ref = 0.8 m (the sphere), R_N = 0.4 m, Tw = 300 K, the
+  // issue's (TITAN main's) limits 1e-4 / 5e-3 / 100 (physics.md §2.4).
+  const Atmosphere atmosphere = Atmosphere::ussa76();
+  AeroSettings settings;
+  settings.knudsen_continuum = 1e-4;
+  settings.knudsen_continuum_heat = 5e-3;
+  settings.heat_flux_bridge_ends = HeatFluxBridgeEnds::limit_altitude;
+  const HeatBridgeEnds ends = heat_bridge_ends(atmosphere, 1.0, 0.8, settings);
+  // Kn = 5e-3 and 100 on 0.8 m: mean free paths 4 mm and 80 m (to the 1 mm altitude bisection).
+  EXPECT_NEAR(ends.continuum.mean_free_path_m / 0.004, 1.0, 1e-6);
+  EXPECT_NEAR(ends.free_molecular.mean_free_path_m / 80.0, 1.0, 1e-6);
+  EXPECT_EQ(ends.continuum.temperature_K, atmosphere.at(ends.continuum_altitude_m).temperature_K);
+  EXPECT_LT(ends.continuum_altitude_m, 90e3);
+  EXPECT_GT(ends.free_molecular_altitude_m, ends.continuum_altitude_m);
+
+  const GasState gas = atmosphere.at(90e3);
+  const double v = 7500.0;
+  AeroInput in;
+  in.gas = gas;
+  in.v_air_B_m_s = Vec3(0.0, 0.0, -v);
+  in.wall_temperature_K = 300.0;
+  in.reference_length_m = 0.8;
+  in.nose_radius_m = 0.4;
+  in.heat_bridge_ends = &ends;
+  const double kn = gas.mean_free_path_m / 0.8;
+  ASSERT_GT(kn, settings.knudsen_continuum_heat);
+  const double b_q = heat_flux_bridge(kn, 0.4);
+  const double half_rho_v3 = 0.5 * gas.density_kg_m3 * v * v * v;
+  const GasState& c = ends.continuum;
+  const GasState& f = ends.free_molecular;
+  const double st_cont =
+      stagnation_heat_flux_continuum(settings.heat_flux_model, c, v, 0.4, 300.0, settings) /
+      (0.5 * c.density_kg_m3 * v * v * v);
+  for (const double sin_theta : {1.0, 0.6}) {
+    const Vec3 normal(std::sqrt(1.0 - sin_theta * sin_theta), 0.0, sin_theta);
+    AeroResult r;
+    PanelField field;
+    evaluate_aerothermo(single_panel(normal), {}, in, settings, r, &field);
+    const double st_fm =
+        free_molecular_heat_flux(f, v, sin_theta, 300.0, 1.0) / (0.5 * f.density_kg_m3 * v * v * v);
+    const double st_cont_panel = st_cont * (0.1 + 0.9 * sin_theta);
+    const double expected = (st_cont_panel + (st_fm - st_cont_panel) * b_q) * half_rho_v3;
+    EXPECT_NEAR(field.heat_flux_W_m2[0] / expected, 1.0, 1e-12) << sin_theta;
+    if (sin_theta == 1.0) {
+      EXPECT_NEAR(r.stagnation_heat_flux_W_m2 / expected, 1.0, 1e-12);
+    }
+  }
+  // In the continuum heat-flux regime the end points are not used: the same as density scaling.
+  AeroInput low = in;
+  low.gas = atmosphere.at(60e3);
+  AeroResult with_ends, scaled;
+  evaluate_aerothermo(single_panel(Vec3::UnitZ()), {}, low, settings, with_ends);
+  AeroSettings scaling = settings;
+  scaling.heat_flux_bridge_ends = HeatFluxBridgeEnds::density_scaling;
+  evaluate_aerothermo(single_panel(Vec3::UnitZ()), {}, low, scaling, scaled);
+  EXPECT_EQ(with_ends.stagnation_heat_flux_W_m2, scaled.stagnation_heat_flux_W_m2);
 }
 
 TEST(HeatDistribution, LeesFactorInContinuum) {

@@ -81,7 +81,7 @@ TEST(Ussa76, ValidationTable60To85Km) {
                                   {78.0, 202.54, 1.4674, 2.5239e-5, 3.22e-3, 1.0},
                                   {80.0, 198.64, 1.0525, 1.8458e-5, 4.40e-3, 1.0},
                                   {85.0, 188.89, 0.44568, 8.2195e-6, 9.89e-3, 0.999694}}};
-  const Atmosphere atmosphere = Atmosphere::ussa76();
+  const Atmosphere atmosphere = Atmosphere::ussa76({.mean_free_path = MeanFreePathModel::hard_sphere});
   for (const Row& row : rows) {
     const double z_m = row.z_km * 1e3;
     const GasState gas = atmosphere.at(z_m);
@@ -264,7 +264,7 @@ TEST(GasProperties, SutherlandConductivityAndSpeedOfSound) {
 TEST(GasProperties, DerivedFromThePrimaryQuantities) {
   // R = R*/M, cp = gamma R/(gamma - 1), a = sqrt(gamma R T), n = p/(k T), lambda = 1/(sqrt(2) pi sigma^2 n).
   for (double z_m : {30e3, 84e3, 140e3}) {
-    const GasState gas = Atmosphere::ussa76().at(z_m);
+    const GasState gas = Atmosphere::ussa76({.mean_free_path = MeanFreePathModel::hard_sphere}).at(z_m);
     const double gas_constant = 8.31432 / gas.molar_mass_kg_mol;
     EXPECT_DOUBLE_EQ(gas.gas_constant_J_kgK, gas_constant);
     EXPECT_DOUBLE_EQ(gas.cp_J_kgK, gas.gamma * gas_constant / (gas.gamma - 1.0));
@@ -384,6 +384,209 @@ TEST(Composition, Table8RowSumsAndMeanMolarMass) {
   EXPECT_DOUBLE_EQ(nitrogen.gamma, 5.0 / 3.0);
   const AtmosphereRow hydrogen = row_from_composition(0.0, 300.0, {.H_m3 = 1e20});
   EXPECT_DOUBLE_EQ(hydrogen.density_kg_m3, 1e20 * 0.00100797 / 6.022169e23);
+}
+
+// ---- Gas models (physics.md §1.5, §1.6)
+// --------------------------------------------------------------------
+
+constexpr double boltzmann = 1.380622e-23;  // USSA-76 k, physics.md §1.2
+constexpr double avogadro = 6.022169e23;    // USSA-76 N_A, physics.md §1.2
+
+MoleFractions pure(Species species) {
+  MoleFractions x{};
+  x[static_cast<std::size_t>(species)] = 1.0;
+  return x;
+}
+
+/// Bird's viscosity-based mean free path, as physics.md §1.5 writes its "equivalent form":
+/// lambda = [2 (5 - 2w)(7 - 2w)/15] mu_HS / (rho sqrt(2 pi R T)), with the hard-sphere (Chapman-Enskog first
+/// approximation) viscosity of diameter d, mu_HS = 5/16 sqrt(pi m k T)/(pi d^2), rho = n m, R = k/m.
+double bird_mean_free_path(double diameter_m, double omega, double molar_mass_kg_mol, double temperature_K,
+                           double number_density_m3) {
+  const double pi = std::numbers::pi;
+  const double m = molar_mass_kg_mol / avogadro;
+  const double mu_hs =
+      5.0 / 16.0 * std::sqrt(pi * m * boltzmann * temperature_K) / (pi * diameter_m * diameter_m);
+  const double rho = number_density_m3 * m;
+  const double r = boltzmann / m;
+  return 2.0 * (5.0 - 2.0 * omega) * (7.0 - 2.0 * omega) / 15.0 * mu_hs /
+         (rho * std::sqrt(2.0 * pi * r * temperature_K));
+}
+
+/// TITAN's form as physics.md §1.5 lists it: C0 = (5 m/16) sqrt(pi R)/(pi d^2),
+/// C1 = 2 C0 (5 - 2w)(7 - 2w)/(15 sqrt(2 pi R)), lambda = C1/rho.
+double titan_mean_free_path(double diameter_m, double omega, double molar_mass_kg_mol,
+                            double number_density_m3) {
+  const double pi = std::numbers::pi;
+  const double m = molar_mass_kg_mol / avogadro;
+  const double r = boltzmann / m;
+  const double c0 = 5.0 * m / 16.0 * std::sqrt(pi * r) / (pi * diameter_m * diameter_m);
+  const double c1 = 2.0 * c0 * (5.0 - 2.0 * omega) * (7.0 - 2.0 * omega) / (15.0 * std::sqrt(2.0 * pi * r));
+  return c1 / (number_density_m3 * m);
+}
+
+TEST(VhsMeanFreePath, SingleSpeciesEqualsBirdsFormula) {
+  // Pure N2 (physics.md §1.5: d = 3.784e-10 m, omega = 0.74) at T = 200 K, n = 1e20 m^-3: Bird's
+  // viscosity-based form and TITAN's C1/rho both, 1.2726e-2 m; the same at 1000 K (temperature-independent).
+  const double n = 1e20;
+  const double expected = bird_mean_free_path(3.784e-10, 0.74, 0.0280134, 200.0, n);
+  EXPECT_NEAR(expected / titan_mean_free_path(3.784e-10, 0.74, 0.0280134, n), 1.0, 1e-14);
+  EXPECT_NEAR(expected / bird_mean_free_path(3.784e-10, 0.74, 0.0280134, 1000.0, n), 1.0, 1e-14);
+  EXPECT_NEAR(expected, 1.27263e-2, 1e-7);
+  EXPECT_NEAR(mean_free_path_m(MeanFreePathModel::vhs_mixture, pure(Species::N2), n) / expected, 1.0, 1e-14);
+  // Through the gas state: n = p/(k T) of (T, rho, M).
+  const double rho = n * 0.0280134 / avogadro;
+  const GasState gas = gas_state(200.0, rho, 0.0280134, 1.4, pure(Species::N2));
+  EXPECT_NEAR(
+      gas.mean_free_path_m / bird_mean_free_path(3.784e-10, 0.74, 0.0280134, 200.0, gas.number_density_m3),
+      1.0, 1e-14);
+  // 0.81 x the hard sphere of the same diameter (physics.md §1.5: "about 0.80 x"): (5 - 1.48)(7 - 1.48)/24.
+  EXPECT_NEAR(expected * std::sqrt(2.0) * std::numbers::pi * 3.784e-10 * 3.784e-10 * n, 3.52 * 5.52 / 24.0,
+              1e-14);
+}
+
+TEST(VhsMeanFreePath, MixtureOfOneSpeciesIsThatSpecies) {
+  // physics.md §1.5 species table: a mixture with one mole fraction 1 is that species' own formula.
+  struct Row {
+    Species species;
+    double diameter_m, omega, molar_mass_kg_mol;
+  };
+  const std::array<Row, 7> rows{{{Species::N2, 3.784e-10, 0.74, 0.0280134},
+                                 {Species::O2, 3.636e-10, 0.77, 0.0319988},
+                                 {Species::O, 3.0e-10, 0.8, 0.01599939},
+                                 {Species::N, 3.0e-10, 0.8, 0.0140067},
+                                 {Species::Ar, 3.659e-10, 0.81, 0.039948},
+                                 {Species::He, 2.33e-10, 0.66, 0.0040026},
+                                 {Species::H, 3.0e-10, 0.8, 0.00100797}}};
+  const double n = 3e19;
+  for (const Row& row : rows) {
+    EXPECT_NEAR(mean_free_path_m(MeanFreePathModel::vhs_mixture, pure(row.species), n) /
+                    bird_mean_free_path(row.diameter_m, row.omega, row.molar_mass_kg_mol, 250.0, n),
+                1.0, 1e-14)
+        << static_cast<int>(row.species);
+  }
+  // Half N2, half O2: the mole-fraction averages d = 3.71e-10 m, omega = 0.755.
+  MoleFractions half{};
+  half[static_cast<std::size_t>(Species::N2)] = 0.5;
+  half[static_cast<std::size_t>(Species::O2)] = 0.5;
+  EXPECT_NEAR(mean_free_path_m(MeanFreePathModel::vhs_mixture, half, n) /
+                  bird_mean_free_path(3.71e-10, 0.755, 0.029, 250.0, n),
+              1.0, 1e-14);
+}
+
+TEST(VhsMeanFreePath, AtmosphereAgreesWithTitansValueAt70Km) {
+  // physics.md §1.5 [CALC]: TITAN's lambda at 70 km is 1.07e-3 m on its MSIS density 5.7689e-5 kg/m^3
+  // (§3.4); lambda rho = C1 depends only on the composition (both well mixed, sea level), so USSA-76's
+  // lambda rho at 70 km equals it to the 3 printed digits.
+  const GasState gas = Atmosphere::ussa76().at(70e3);
+  EXPECT_NEAR(gas.mean_free_path_m * gas.density_kg_m3 / (1.07e-3 * 5.7689e-5), 1.0,
+              printing_tolerance(1.07e-3, 3));
+  // And the issue's 1.31: the hard sphere's Knudsen number over this one at 90 km (composition of Table
+  // VIII).
+  const GasState hard = Atmosphere::ussa76({.mean_free_path = MeanFreePathModel::hard_sphere}).at(90e3);
+  EXPECT_NEAR(hard.mean_free_path_m / Atmosphere::ussa76().at(90e3).mean_free_path_m, 1.31, 0.005);
+}
+
+TEST(HardSphereMeanFreePath, IsTodaysFormula) {
+  // USSA-76 (physics.md §1.5): 1/(sqrt(2) pi sigma^2 n), sigma = 3.65e-10 m, whatever the composition;
+  // USSA-76 Table I prints 9.81e-4 m at 70 km (physics.md §1.3).
+  const double n = 7.7e20;
+  for (const MoleFractions& x : {sea_level_mole_fractions, pure(Species::He)}) {
+    EXPECT_EQ(mean_free_path_m(MeanFreePathModel::hard_sphere, x, n),
+              1.0 / (std::sqrt(2.0) * std::numbers::pi * 3.65e-10 * 3.65e-10 * n));
+  }
+  const Atmosphere hard = Atmosphere::ussa76({.mean_free_path = MeanFreePathModel::hard_sphere});
+  EXPECT_NEAR(hard.at(70e3).mean_free_path_m / 9.81e-4, 1.0, printing_tolerance(9.81e-4, 3));
+}
+
+TEST(Composition, SeaLevelMoleFractionsMatchThe86KmDefiningValues) {
+  // USSA-76 keeps the sea-level mixing ratios of N2, Ar and He up to 86 km: their ratios in gas.hpp equal
+  // those of the 86 km defining number densities (physics.md §1.2) to 4 digits (O2 is partly dissociated).
+  const auto x = [](Species s) { return sea_level_mole_fractions[static_cast<std::size_t>(s)]; };
+  EXPECT_NEAR((x(Species::N2) / x(Species::Ar)) / (1.129794e20 / 1.351400e18), 1.0, 1e-4);
+  EXPECT_NEAR((x(Species::N2) / x(Species::He)) / (1.129794e20 / 7.5817e14), 1.0, 1e-4);
+  double sum = 0.0;
+  for (double fraction : sea_level_mole_fractions) sum += fraction;
+  EXPECT_NEAR(sum, 1.0, 1e-15);
+  // Below 86 km the gas carries it; at 90 km Table VIII's (physics.md §1.2): O = 2.443e17 / sum.
+  EXPECT_EQ(Atmosphere::ussa76().at(50e3).mole_fractions, sea_level_mole_fractions);
+  const double sum90 = 5.547e19 + 2.443e17 + 1.479e19 + 6.574e17 + 3.976e14;
+  const GasState at90 = Atmosphere::ussa76().at(90e3);
+  EXPECT_NEAR(at90.mole_fractions[static_cast<std::size_t>(Species::O)], 2.443e17 / sum90, 1e-15);
+  EXPECT_NEAR(at90.mole_fractions[static_cast<std::size_t>(Species::Ar)], 6.574e17 / sum90, 1e-15);
+  // Halfway between the 90 and 95 km nodes: linear in altitude.
+  const double sum95 = 2.268e19 + 4.365e17 + 5.83e18 + 2.583e17 + 1.973e14;
+  EXPECT_NEAR(Atmosphere::ussa76().at(92.5e3).mole_fractions[static_cast<std::size_t>(Species::O)],
+              0.5 * (2.443e17 / sum90 + 4.365e17 / sum95), 1e-15);
+}
+
+TEST(SpeciesMixtureViscosity, PureNitrogenIsNitrogensSutherlandLaw) {
+  // physics.md §1.6: N2 C1 = 111 K, C2 = 1.4067e-6; mu = C2 T^1.5/(T + C1), at 250 K 1.5403e-5 Pa s.
+  const GasState gas = gas_state(250.0, 1e-3, 0.0280134, 1.4, pure(Species::N2),
+                                 {.viscosity = ViscosityModel::species_mixture});
+  EXPECT_NEAR(gas.viscosity_Pa_s / (1.4067e-6 * std::pow(250.0, 1.5) / (250.0 + 111.0)), 1.0, 1e-14);
+  EXPECT_EQ(gas.sutherland_temperature_K, 111.0);
+  EXPECT_NEAR(gas.viscosity_index, 0.74, 1e-15);  // N2's VHS omega (physics.md §1.5), for SCARAB
+  // The air law keeps USSA-76's constants and SCARAB's 0.75 (physics.md §1.6, §3.4).
+  const GasState air = gas_state(250.0, 1e-3, 0.0280134, 1.4, pure(Species::N2));
+  EXPECT_EQ(air.viscosity_Pa_s, sutherland_viscosity_Pa_s(250.0));
+  EXPECT_EQ(air.sutherland_temperature_K, 110.4);
+  EXPECT_EQ(air.viscosity_index, 0.75);
+}
+
+TEST(SpeciesMixtureViscosity, ArgonConstantFromItsReferenceViscosity) {
+  // White, Viscous Fluid Flow, Table 1-2 (Sutherland's law): argon mu0 = 2.125e-5 Pa s at T0 = 273 K,
+  // S = 144 K (physics.md §1.6's C1). The law through (T0, mu0): C2 T0^1.5/(T0 + C1) = mu0.
+  const SutherlandLaw argon = species_sutherland(Species::Ar);
+  EXPECT_EQ(argon.c1_K, 144.0);
+  EXPECT_NEAR(argon.c2_kg_msK05 * std::pow(273.0, 1.5) / (273.0 + 144.0) / 2.125e-5, 1.0, 1e-14);
+  EXPECT_NEAR(argon.viscosity_Pa_s(273.0), 2.125e-5, 1e-19);
+  // TITAN's 21.25e-6 (physics.md §1.6, "sic") is mu0 in C2's place: 10.8 times this C2.
+  EXPECT_NEAR(21.25e-6 / argon.c2_kg_msK05, 10.82, 0.005);
+  // Bird's VHS table gives argon 2.117e-5 Pa s at 273 K [MEM]: the derived law agrees to 0.4 %.
+  EXPECT_NEAR(argon.viscosity_Pa_s(273.0) / 2.117e-5, 1.0, 0.004);
+}
+
+TEST(SpeciesMixtureViscosity, SeaLevelMixtureNearTheAirLawAndThePeersArgonGap) {
+  // At 70 km (T = 219.59 K, physics.md §1.3) the mixed constants with the derived argon C2 stay within 0.5 %
+  // of USSA-76's air law; with TITAN's argon value the mixture is 11.9 % above it (issue 25, item 4).
+  const GasState gas = Atmosphere::ussa76({.viscosity = ViscosityModel::species_mixture}).at(70e3);
+  const double air = sutherland_viscosity_Pa_s(gas.temperature_K);
+  EXPECT_NEAR(gas.viscosity_Pa_s / air, 1.0, 0.005);
+  SutherlandLaw peer = mixture_sutherland(sea_level_mole_fractions);
+  peer.c2_kg_msK05 += sea_level_mole_fractions[static_cast<std::size_t>(Species::Ar)] *
+                      (21.25e-6 - species_sutherland(Species::Ar).c2_kg_msK05);
+  EXPECT_NEAR(peer.viscosity_Pa_s(gas.temperature_K) / air, 1.119, 0.0015);
+  // SCARAB's exponent is the mole-averaged omega, about 0.746 (physics.md §3.1).
+  EXPECT_NEAR(gas.viscosity_index, 0.746, 0.001);
+}
+
+TEST(Atmosphere, AltitudeOfAMeanFreePath) {
+  // The inverse of at(): the altitude returned has the mean free path asked for, to the 1 mm bisection.
+  const Atmosphere atmosphere = Atmosphere::ussa76();
+  for (double lambda_m : {1e-6, 4e-2, 80.0}) {
+    const double z_m = atmosphere.altitude_of_mean_free_path(lambda_m);
+    EXPECT_NEAR(atmosphere.at(z_m).mean_free_path_m / lambda_m, 1.0, 1e-6) << lambda_m;
+  }
+  // A density factor 2 halves the mean free path everywhere.
+  const double z_m = atmosphere.altitude_of_mean_free_path(4e-2, 2.0);
+  EXPECT_NEAR(atmosphere.at(z_m, 2.0).mean_free_path_m / 4e-2, 1.0, 1e-6);
+  // Outside the search range: its ends.
+  EXPECT_EQ(atmosphere.altitude_of_mean_free_path(1e-12), Atmosphere::min_search_altitude_m);
+  EXPECT_EQ(atmosphere.altitude_of_mean_free_path(1e30), Atmosphere::max_search_altitude_m);
+}
+
+TEST(TableAtmosphere, InterpolatesTheComposition) {
+  // Species rows carry their mole fractions (linear between rows); rows without them the sea-level ones.
+  std::vector<AtmosphereRow> rows{row_from_composition(80e3, 200.0, {.N2_m3 = 3e20, .O2_m3 = 1e20}),
+                                  row_from_composition(100e3, 190.0, {.N2_m3 = 1e18, .O_m3 = 1e18})};
+  const Atmosphere table = Atmosphere::from_table(rows);
+  const MoleFractions mid = table.at(90e3).mole_fractions;
+  EXPECT_NEAR(mid[static_cast<std::size_t>(Species::N2)], 0.5 * (0.75 + 0.5), 1e-15);
+  EXPECT_NEAR(mid[static_cast<std::size_t>(Species::O2)], 0.5 * 0.25, 1e-15);
+  EXPECT_NEAR(mid[static_cast<std::size_t>(Species::O)], 0.5 * 0.5, 1e-15);
+  EXPECT_EQ(table.at(120e3).mole_fractions, rows.back().mole_fractions);
+  EXPECT_EQ(Atmosphere::from_table(example_rows()).at(70e3).mole_fractions, sea_level_mole_fractions);
 }
 
 }  // namespace

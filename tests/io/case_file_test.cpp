@@ -150,6 +150,11 @@ TEST(CaseFile, SphereExampleGivesSiValues) {
   EXPECT_EQ(spec.engine.rtol, 1e-8);
   EXPECT_EQ(spec.engine.dt_max_s, 0.5);
   EXPECT_EQ(spec.engine.aero.heat_flux_model, engine::HeatFluxModel::van_driest);
+  // The gas-model defaults of docs/config.md (issue 25).
+  EXPECT_EQ(spec.engine.aero.gas.mean_free_path, engine::MeanFreePathModel::vhs_mixture);
+  EXPECT_EQ(spec.engine.aero.gas.viscosity, engine::ViscosityModel::sutherland_air);
+  EXPECT_EQ(spec.engine.aero.heat_flux_bridge_ends, engine::HeatFluxBridgeEnds::density_scaling);
+  EXPECT_EQ(spec.engine.aero.heat_flux_bridge_variable, engine::HeatFluxBridgeVariable::log_knudsen);
   EXPECT_FALSE(spec.engine.point_mass.has_value());
   EXPECT_DOUBLE_EQ(spec.termination.altitude_m, 63000.0);
   EXPECT_EQ(spec.termination.time_s, 365.0);
@@ -559,6 +564,20 @@ TEST(CaseFileErrors, OutOfRangeValues) {
   expect_error(kBase + "[output]\ninterval_s = 0\n", "interval_s", "output.interval_s", "must be > 0");
 }
 
+// Issue 25: the gas-model keys and their choices (docs/config.md, the peer's settings).
+TEST(CaseFile, GasModelKeysReadTheirChoices) {
+  const engine::CaseSpec spec =
+      load_case(write_case(kBase + "[engine]\nmean_free_path_model = \"hard_sphere\"\n"
+                                   "viscosity_model = \"species_mixture\"\n"
+                                   "heat_flux_bridge_ends = \"limit_altitude\"\n"
+                                   "heat_flux_bridge_variable = \"knudsen\"\n",
+                           "gas_models"));
+  EXPECT_EQ(spec.engine.aero.gas.mean_free_path, engine::MeanFreePathModel::hard_sphere);
+  EXPECT_EQ(spec.engine.aero.gas.viscosity, engine::ViscosityModel::species_mixture);
+  EXPECT_EQ(spec.engine.aero.heat_flux_bridge_ends, engine::HeatFluxBridgeEnds::limit_altitude);
+  EXPECT_EQ(spec.engine.aero.heat_flux_bridge_variable, engine::HeatFluxBridgeVariable::knudsen);
+}
+
 // Issue 23: sizes the file decides are bounded when it is read (before, rk4 with dt_s = 1e-300 spun to
 // max_steps for ~400 s and interval_s = 1e-9 grew ~16 MB/s towards out-of-memory). kBase flies 100 s.
 TEST(CaseFileErrors, StepAndSampleCountsAreBoundedAtReadTime) {
@@ -608,6 +627,14 @@ TEST(CaseFileErrors, InconsistentValues) {
                "unknown value \"torus\"");
   expect_error(kBase + "[engine]\nintegrator = \"euler\"\n", "integrator", "engine.integrator",
                "expected one of \"dopri5\", \"rk4\"");
+  expect_error(kBase + "[engine]\nmean_free_path_model = \"bird\"\n", "mean_free_path_model",
+               "engine.mean_free_path_model", "expected one of \"vhs_mixture\", \"hard_sphere\"");
+  expect_error(kBase + "[engine]\nviscosity_model = \"titan\"\n", "viscosity_model", "engine.viscosity_model",
+               "expected one of \"sutherland_air\", \"species_mixture\"");
+  expect_error(kBase + "[engine]\nheat_flux_bridge_ends = \"altitude\"\n", "heat_flux_bridge_ends",
+               "engine.heat_flux_bridge_ends", "expected one of \"density_scaling\", \"limit_altitude\"");
+  expect_error(kBase + "[engine]\nheat_flux_bridge_variable = \"log10\"\n", "heat_flux_bridge_variable",
+               "engine.heat_flux_bridge_variable", "expected one of \"log_knudsen\", \"knudsen\"");
   const std::string zero_q = replaced(kBase, "heading_deg = 90.0",
                                       "heading_deg = 90.0\nattitude = { quaternion_wxyz = [0, 0, 0, 0] }");
   expect_error(zero_q, "attitude", "initial.attitude.quaternion_wxyz", "zero-norm");

@@ -373,8 +373,8 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   // Heat flux: q = w_cont * q_cont_stag * lees + w_fm * q_fm, lees = max(0, K + (1 - K) sin theta).
   double q_cont_stag = 0.0;
   double w_fm_heat = 0.0;
-  const GasState* fm_heat_gas =
-      &gas;  // the gas of the free-molecular heat flux (an end point or the freestream)
+  // The gas of the free-molecular heat flux: the freestream, or the free-molecular end point.
+  const GasState* fm_heat_gas = &gas;
   if (knudsen >= kn_fm) {
     w_fm_heat = 1.0;
   } else if (knudsen > kn_c_heat) {

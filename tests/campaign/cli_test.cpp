@@ -140,13 +140,20 @@ TEST(Cli, AeroJsonHasExactlyTheDocumentedKeysAndTheNewtonianSphereDrag) {
       run_command(breakup() + " aero " + case_file + " --altitude-km 70 --velocity-m-s 7500 --json", output),
       0)
       << output;
-  for (const char* key : {"mach", "knudsen", "regime", "force_B_N", "moment_B_Nm", "cd", "reference_area_m2",
-                          "stagnation_heat_flux_W_m2", "max_panel_pressure_Pa", "max_panel_shear_Pa",
-                          "max_panel_heat_flux_W_m2"}) {
+  for (const char* key : {"mach", "knudsen", "regime", "mean_free_path_m", "viscosity_Pa_s", "force_B_N",
+                          "moment_B_Nm", "cd", "reference_area_m2", "stagnation_heat_flux_W_m2",
+                          "max_panel_pressure_Pa", "max_panel_shear_Pa", "max_panel_heat_flux_W_m2"}) {
     EXPECT_NE(output.find("\"" + std::string(key) + "\":"), std::string::npos) << key;
   }
-  EXPECT_EQ(std::count(output.begin(), output.end(), ':'), 11) << output;
+  EXPECT_EQ(std::count(output.begin(), output.end(), ':'), 13) << output;
   std::smatch match;
+  // The gas it used (issue 25): USSA-76's 70 km Sutherland viscosity 1.4377e-5 Pa s (physics.md §1.6), and
+  // the default VHS mixture mean free path, 0.7613 x the standard's hard-sphere 9.81e-4 m (physics.md §1.3):
+  // (5 - 2w)(7 - 2w)/24 (sigma/d)^2 with the sea-level w = 0.74694 and d = 3.75181e-10 m (§1.5).
+  ASSERT_TRUE(std::regex_search(output, match, std::regex(R"("viscosity_Pa_s":([-0-9.e+]+))"))) << output;
+  EXPECT_NEAR(std::stod(match[1]) / 1.4377e-5, 1.0, 5e-5);
+  ASSERT_TRUE(std::regex_search(output, match, std::regex(R"("mean_free_path_m":([-0-9.e+]+))"))) << output;
+  EXPECT_NEAR(std::stod(match[1]) / (0.7613 * 9.81e-4), 1.0, 1e-3);
   ASSERT_TRUE(std::regex_search(output, match, std::regex(R"("cd":([-0-9.e+]+))"))) << output;
   EXPECT_NEAR(std::stod(match[1]), 0.9197, 1e-3);
   EXPECT_NE(output.find("\"regime\":\"continuum\""), std::string::npos) << output;

@@ -158,14 +158,14 @@ TEST(HeatFluxBridge, LinearAndLogKnudsenAtAMidpoint) {
 }
 
 TEST(StagnationHeatFlux, ScarabUsesTheGassViscosityIndex) {
-  // physics.md §3.1: St = 2.1/sqrt(Re0), Re0 = rho V 2 R_N/mu0, mu0 = mu (T0/T)^omega; omega = 0.7467 (the
+  // physics.md §3.1: St = 2.1/sqrt(Re0), Re0 = rho V 2 R_N/mu0, mu0 = mu (T0/T)^omega; omega = 0.7469 (the
   // sea-level mixture's mole-averaged VHS index, physics.md §1.5) instead of the air value 0.75.
   GasState gas = ussa70km();
-  gas.viscosity_index = 0.7467;
+  gas.viscosity_index = 0.7469;
   const double v = 7500.0;
   const double mach = v / gas.speed_of_sound_m_s;
   const double t0 = gas.temperature_K * (1.0 + 0.2 * mach * mach);
-  const double mu0 = gas.viscosity_Pa_s * std::pow(t0 / gas.temperature_K, 0.7467);
+  const double mu0 = gas.viscosity_Pa_s * std::pow(t0 / gas.temperature_K, 0.7469);
   const double expected =
       2.1 / std::sqrt(gas.density_kg_m3 * v * 2.0 / mu0) * 0.5 * gas.density_kg_m3 * v * v * v;
   EXPECT_NEAR(

@@ -113,5 +113,26 @@ TEST(Determinism, HardSphereMeanFreePathGivesTheHashFromBeforeIssue25) {
   EXPECT_EQ(final_state_hash(spec), 0xecb537c5e24826e7);
 }
 
+TEST(Determinism, PeerGasSettingsFlyAndAreDeterministic) {
+  // docs/config.md's TITAN settings (issue 25): every body gets its heat-flux bridge end points when it is
+  // built (Kn = the limits on its own reference length), the run completes, twice the same, and
+  // differs from the default run.
+  CaseSpec spec = tumbling_sphere();
+  AeroSettings& aero = spec.engine.aero;
+  aero.gas = {MeanFreePathModel::vhs_mixture, ViscosityModel::species_mixture};
+  aero.heat_flux_bridge_ends = HeatFluxBridgeEnds::limit_altitude;
+  aero.heat_flux_bridge_variable = HeatFluxBridgeVariable::knudsen;
+  const Model model = build_model(spec);
+  const HeatBridgeEnds& ends = model.bodies.front().heat_bridge_ends;
+  const double length_m = model.bodies.front().reference_length_m;
+  EXPECT_NEAR(ends.continuum.mean_free_path_m / (aero.knudsen_continuum_heat * length_m), 1.0, 1e-6);
+  EXPECT_NEAR(ends.free_molecular.mean_free_path_m / (aero.knudsen_free_molecular * length_m), 1.0, 1e-6);
+  RunRecord record;
+  const std::uint64_t first = final_state_hash(spec, &record);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  EXPECT_EQ(first, final_state_hash(spec));
+  EXPECT_NE(first, final_state_hash(tumbling_sphere()));
+}
+
 }  // namespace
 }  // namespace breakup::engine

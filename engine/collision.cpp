@@ -836,10 +836,15 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 // Closed solids: a direction from a face's interior into its own body means the triangles
                 // have passed each other (parallel faces pressed through by more than the touching distance
                 // turn the direction round, and the contact would push them on); the vertices inside give
-                // the contacts instead.
+                // the contacts instead. The same holds on an internal edge or vertex of a flat region (a
+                // face's diagonal), where the face normal is the surface's: a box's rim pressed into a
+                // larger face across its diagonal gave an edge contact pushing the box on into it.
+                const auto on_flat = [](const Vec3& on, const Triangle& t, std::uint8_t features) {
+                  return (collision_detail::feature_of(on, t) & features) == 0;
+                };
                 if (solids_known &&
-                    ((collision_detail::feature_of(on_a, ta) == 0 && normal_a.dot(face_normal_a) < 0.0) ||
-                     (collision_detail::feature_of(on_b, tb) == 0 && normal_a.dot(normal_b) > 0.0))) {
+                    ((on_flat(on_a, ta, sa.features[si]) && normal_a.dot(face_normal_a) < 0.0) ||
+                     (on_flat(on_b, tb, sb.features[sj]) && normal_a.dot(normal_b) > 0.0))) {
                   crossing = true;
                   return;
                 }
@@ -1070,6 +1075,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     return body.v_BO_O_m_s + (body.q_OB * body.omega_B_rad_s).cross(point_O - body.r_BO_O_m);
   };
   const double opening_limit_m_s = settings_.slop_m / dt_s;
+  const bool baumgarte = settings_.stabilisation == ContactSettings::Stabilisation::baumgarte;
   impl_->resting.clear();
   impl_->least_acceleration.clear();
   impl_->friction_targets.clear();
@@ -1078,7 +1084,15 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const CollisionBody& a = bodies[static_cast<std::size_t>(contact.body_a)];
     const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
     const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);
-    const double opening_m_s = contact.normal_O.dot(v_rel);
+    // Under Baumgarte stabilisation the resolve left a penetrating pair opening at its bias speed: that is
+    // the correction, not a pair coming apart. Counted as opening, it unloaded pressed pairs as soon as their
+    // penetration passed slop (1 + 1 / beta), and held back to its start, the correction never happened: a
+    // box pressed against a shield at 1.5 m/s^2 crept in and then sank 10 mm in 0.5 s.
+    const double bias_m_s =
+        baumgarte ? settings_.baumgarte_beta * std::max(0.0, -contact.separation_m - settings_.slop_m) / dt_s
+                  : 0.0;
+    const double normal_speed_m_s = contact.normal_O.dot(v_rel);
+    const double opening_m_s = normal_speed_m_s - bias_m_s;
     if (opening_m_s > opening_limit_m_s) continue;
     // The separation d = n.(p_b - p_a) of the contact points has d'' = n.(a_b + alpha_b x r_b - a_a -
     // alpha_a x r_a) + c at contact, with the velocity terms c = n.(w_b x (w_b x r_b) - w_a x (w_a x r_a))
@@ -1108,7 +1122,7 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const Vec3 n_dot = w_n.cross(contact.normal_O);
     const double velocity_terms_m_s2 =
         contact.normal_O.dot(w_b.cross(w_b.cross(r_b)) - w_a.cross(w_a.cross(r_a))) + 2.0 * n_dot.dot(v_rel);
-    const Vec3 slip_m_s = v_rel - opening_m_s * contact.normal_O;
+    const Vec3 slip_m_s = v_rel - normal_speed_m_s * contact.normal_O;
     const bool slipping = slip_m_s.norm() > kRealSlip_m_s;
     impl_->resting.push_back(contact);
     impl_->least_acceleration.push_back(

@@ -291,6 +291,42 @@ TEST(CollisionGeometry, CrossingTrianglesGiveWayToTheVerticesInsideTheSolid) {
   EXPECT_NEAR(pushed_m, settings.split_impulse_beta * (0.05 + settings.skin_m - settings.slop_m), 1e-9);
 }
 
+// A 1 m x 1.5 m x 1.5 m box pressed 0.1 mm through the back face of a 0.5 m x 2 m x 2 m shield (the
+// multibody resting-contact case): its rim edges cross the diagonals of the shield's face triangles inside
+// the shield. The closest points of such an edge pair, 0.1 mm apart, join from the shield's diagonal into
+// its own body; that direction once gave a contact pushing the box on into the shield. Every contact must
+// push the box out, along the face's outward normal -x.
+TEST(CollisionGeometry, RimPressedAcrossAFaceDiagonalIsPushedOutAlongTheFace) {
+  ContactSettings settings;
+  engine::CollisionWorld world(settings);
+  const TriangleMesh shield = engine::make_box(Vec3(0.5, 2.0, 2.0));
+  const TriangleMesh box = engine::make_box(Vec3(1.0, 1.5, 1.5));
+  const auto solid_of = [](const TriangleMesh& mesh) {
+    engine::BodySolid solid;
+    solid.pieces.push_back(*engine::solid_piece("box", mesh));
+    solid.vertices_B_m = mesh.vertices_m;
+    for (const Vec3& v : mesh.vertices_m)
+      solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
+    return solid;
+  };
+  const engine::BodySolid shield_solid = solid_of(shield);
+  const engine::BodySolid box_solid = solid_of(box);
+  world.add_body(shield, &shield_solid);
+  world.add_body(box, &box_solid);
+  std::vector<CollisionBody> bodies(2);
+  for (CollisionBody& body : bodies) body.inverse_mass_1_kg = 1.0;
+  bodies[1].r_BO_O_m = Vec3(-0.75 + 1e-4, 0.0, 0.0);
+  std::vector<Contact> contacts;
+  contacts.reserve(settings.max_contacts);
+  world.find_contacts(bodies, contacts);
+  ASSERT_GE(contacts.size(), 4u);
+  for (const Contact& contact : contacts) {
+    EXPECT_NEAR((contact.normal_O + Vec3::UnitX()).norm(), 0.0, 1e-12)
+        << "contact at " << contact.point_O_m.transpose() << " separation " << contact.separation_m;
+    EXPECT_LT(contact.separation_m, 0.0);
+  }
+}
+
 // The ATV's REBR (a sphere-cone: 7.5 cm nose, 15 cm base, 25.08 deg, 24 segments) nose first onto a wall.
 // Its nose is a fan of 24 faces, each 6.8 deg off the axis, every edge and the apex internal (neighbours
 // within 5 deg): a contact at the apex along the axis leans out of every fan face's normal cone, so each

@@ -132,11 +132,6 @@ TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps)
 TEST(MultibodyRestingContact, HeldWorkIsTheHeldForceTimesTheDisplacement) {
   CaseSpec spec = shield_and_box(true);
   spec.collision.contact.stabilisation = ContactSettings::Stabilisation::baumgarte;
-  // The flow this oracle was built on: the hard-sphere mean free path of before issue 25 (the box's Kn
-  // 1.4e-3, transitional). With the VHS default (Kn 1.0e-3) some steps find the contacts resting but hold
-  // no force, and under Baumgarte stabilisation the box then sinks 10 mm into the shield by t = 5 s
-  // (failed_interpenetration): a collision finding reported with issue 25, not a property of this oracle.
-  spec.engine.aero.gas.mean_free_path = MeanFreePathModel::hard_sphere;
   const Model model = build_model(spec);
   State state = initial_state(model);
   Workspace workspace(model);

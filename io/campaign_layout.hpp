@@ -42,6 +42,9 @@ inline constexpr std::string_view kMaxInterpenetration = "max_interpenetration_m
 inline constexpr std::string_view kDeepestTime = "deepest_interpenetration_t_s";
 inline constexpr std::string_view kDeepestBodyInside = "deepest_interpenetration_body_inside";
 inline constexpr std::string_view kDeepestBodySolid = "deepest_interpenetration_body_solid";
+inline constexpr std::string_view kBudgetResidual = "budget_residual";  ///< engine::check_budgets' largest
+inline constexpr std::string_view kBudgetResidualBody = "budget_residual_body";
+inline constexpr std::string_view kBudgetResidualWhere = "budget_residual_where";
 }  // namespace runs
 
 /// /inputs/<parameter> (physical values) and /inputs_standard/<parameter> (standard-space draws).

@@ -544,6 +544,8 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
       // The deepest interpenetration of every run with a valid file (NaN and empty names otherwise).
       std::vector<double> deepest_depth(n, kNaN), deepest_t(n, kNaN);
       std::vector<std::string> deepest_inside(n), deepest_solid(n);
+      std::vector<double> budget_residual(n, kNaN);
+      std::vector<std::string> budget_body(n), budget_where(n);
       std::vector<std::vector<double>> inputs(parameters.size()), standard(parameters.size());
       for (std::size_t p = 0; p < parameters.size(); ++p) {
         inputs[p].reserve(n * static_cast<std::size_t>(samplers::value_width(parameters[p].distribution)));
@@ -580,6 +582,19 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
           deepest_t[k] = record->deepest.t_s;
           deepest_inside[k] = record->deepest.body_inside;
           deepest_solid[k] = record->deepest.body_solid;
+          budget_residual[k] = 0.0;
+          for (const engine::BodyTrack& track : record->bodies) {
+            const engine::TrackBudgetCheck check = engine::check_budgets(track);
+            const auto [part, worst] = check.worst();
+            if (!(worst->relative > budget_residual[k])) continue;
+            budget_residual[k] = worst->relative;
+            budget_body[k] = track.name;
+            char where[160];
+            std::snprintf(where, sizeof where, "%.*s at t = %.3f s%s%.*s", static_cast<int>(part.size()),
+                          part.data(), worst->t_s, worst->source.empty() ? "" : ", most changed: ",
+                          static_cast<int>(worst->source.size()), worst->source.data());
+            budget_where[k] = where;
+          }
           for (const engine::Event& event : record->events) {
             event_run.push_back(static_cast<std::int64_t>(k));
             event_t.push_back(event.t_s);
@@ -637,6 +652,10 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
           .write_attribute(layout::kUnit, "s");
       runs.write_strings(layout::runs::kDeepestBodyInside, deepest_inside);
       runs.write_strings(layout::runs::kDeepestBodySolid, deepest_solid);
+      runs.write_dataset(layout::runs::kBudgetResidual, budget_residual, H5Extent{n, 0})
+          .write_attribute(layout::kUnit, "1");
+      runs.write_strings(layout::runs::kBudgetResidualBody, budget_body);
+      runs.write_strings(layout::runs::kBudgetResidualWhere, budget_where);
 
       const H5Group inputs_group = root.create_group(layout::inputs::kGroup);
       const H5Group standard_group = root.create_group(layout::inputs::kStandardGroup);

@@ -141,6 +141,7 @@ def campaign_figures(f, out, bodies, figures, notes):
             ax.set_ylabel("altitude [km]")
         axes[0].set_title(f"{body}: temperature, heat flux and drag against altitude")
         save(fig, out, f"thermal_altitude_{body}.png", figures)
+        budget_figure(f, out, body, t, figures, notes)
 
     hist = stats["hist"]
     edges_t = stats["time_bin_edges_s"][:]
@@ -200,6 +201,71 @@ def campaign_figures(f, out, bodies, figures, notes):
             ax.set_title(f"measured {name} against the campaign")
             ax.legend(fontsize=7)
             save(fig, out, f"measured_{name}.png", figures)
+
+
+# Each energy part's run.h5 columns (docs/output.md, the energy budget): the energy and its sources.
+ENERGY_BUDGET = (
+    ("rotational", "energy_rotation_J",
+     (("energy_rotation_created_J", "at creation"), ("work_aero_moment_J", "aerodynamic moment"),
+      ("work_held_moment_J", "held resting contacts"), ("energy_contacts_rotation_J", "contact resolves"),
+      ("energy_mass_loss_rotation_J", "melted mass"), ("energy_rotation_residual_J", "residual"))),
+    ("translational", "energy_translation_J",
+     (("energy_translation_created_J", "at creation"), ("work_aero_force_J", "aerodynamic force"),
+      ("work_gravity_J", "gravity"), ("work_frame_J", "Earth-fixed frame"),
+      ("work_held_force_J", "held resting contacts"), ("energy_contacts_translation_J", "contact resolves"),
+      ("energy_mass_loss_translation_J", "melted mass"), ("energy_translation_residual_J", "residual"))),
+)
+
+
+def energy_unit(largest_J):
+    for scale, unit in ((1e9, "GJ"), (1e6, "MJ"), (1e3, "kJ")):
+        if largest_J >= scale:
+            return scale, unit
+    return 1.0, "J"
+
+
+def budget_figure(f, out, body, t_grid, figures, notes):
+    """Energy by source against time for one body: the median over runs of each source's cumulative work, and
+    the kinetic energy's median and 1-sigma percentile band (15.9 / 84.1 %), per part."""
+    g = f["bodies"][body] if "bodies" in f and body in f["bodies"] else None
+    if g is None or "energy_rotation_J" not in g:
+        notes.append(f"body '{html.escape(body)}' has no energy budget in campaign.h5")
+        return
+    offsets = g["run_offset"][:]
+    t = g["t_s"][:]
+
+    def on_grid(column):  # [runs, grid]: each run's values interpolated on the grid, NaN where it has none
+        values = g[column][:]
+        rows = np.full((len(offsets) - 1, len(t_grid)), np.nan)
+        for run in range(len(offsets) - 1):
+            a, b = offsets[run], offsets[run + 1]
+            if b - a < 2:
+                continue
+            inside = (t_grid >= t[a]) & (t_grid <= t[b - 1])
+            rows[run, inside] = np.interp(t_grid[inside], t[a:b], values[a:b])
+        return rows
+
+    fig, axes = plt.subplots(2, 1, figsize=TALL_FIGURE_SIZE_IN, sharex=True)
+    for ax, (part, total, sources) in zip(axes, ENERGY_BUDGET):
+        energy = on_grid(total)
+        mask = np.isfinite(energy).any(axis=0)
+        if not mask.any():
+            ax.text(0.5, 0.5, "no live runs", transform=ax.transAxes, ha="center")
+            continue
+        band = np.nanpercentile(energy[:, mask], [15.87, 50.0, 84.13], axis=0)
+        medians = [(label, np.nanmedian(on_grid(column)[:, mask], axis=0)) for column, label in sources]
+        scale, unit = energy_unit(max([np.nanmax(np.abs(band))] + [np.nanmax(np.abs(m)) for _, m in medians]))
+        x = t_grid[mask]
+        ax.fill_between(x, band[0] / scale, band[2] / scale, color=BAND_COLOURS[2], lw=0,
+                        label="kinetic energy, P band 1 sigma")
+        ax.plot(x, band[1] / scale, color="#1a202c", lw=1.4, label="kinetic energy, median")
+        for label, median in medians:
+            ax.plot(x, median / scale, lw=0.9, label=f"{label} (median)")
+        ax.set_ylabel(f"{part} energy [{unit}]")
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0].set_title(f"{body}: kinetic energy by source since the body came into being (median over runs)")
+    axes[-1].set_xlabel("time [s]")
+    save(fig, out, f"budget_{body}.png", figures)
 
 
 def scatter_relative_speed(f, a, b, ax, max_points=200000):

@@ -141,6 +141,7 @@ TEST(Figures, CampaignReportHeadlessAndReproducible) {
       {"attitude_time_capsule.png", {1000, 1200}},
       {"rates_time_capsule.png", {1000, 1200}},
       {"thermal_altitude_capsule.png", {1000, 1200}},
+      {"budget_capsule.png", {1000, 1200}},
       {"attitude_time_bay.png", {1000, 1200}},
       {"marginals_attitude.png", {1000, 1200}},
       {"marginals_rates.png", {1000, 1200}},

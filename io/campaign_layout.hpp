@@ -101,9 +101,12 @@ inline constexpr std::string_view kStd = "std";
 inline constexpr std::string_view kMin = "min";
 inline constexpr std::string_view kMax = "max";
 inline constexpr std::string_view kPercentiles = "percentiles";
+/// attribute of bands/component:X: the /bodies stitched into its track, ", " joined
+inline constexpr std::string_view kStitchedBodies = "bodies";
 }  // namespace band
 
-inline constexpr std::string_view kBands = "bands";  ///< bands/<body>/{time,altitude}/<quantity>
+/// bands/<track>/{time,altitude}/<quantity>, a track a body or component:X (docs/statistics.md)
+inline constexpr std::string_view kBands = "bands";
 
 /// pairs/<a>__<b>/{time,altitude}/<quantity>
 namespace pairs {

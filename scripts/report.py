@@ -27,6 +27,39 @@ def text(value):
     return value.decode() if isinstance(value, bytes) else str(value)
 
 
+def stem(track):
+    """A track's name (a body or component:X, docs/statistics.md) in a file name: ':' -> '-'."""
+    return track.replace(":", "-")
+
+
+def campaign_track(f, name, keys):
+    """(run_offset, {key: rows}) of a /bodies track, or for component:X the tracks of the bodies holding X
+    stitched per run in time order, each cut before the next one's first time (as the C++ statistics)."""
+    bodies = f["bodies"]
+    if not name.startswith("component:"):
+        g = bodies[name]
+        return g["run_offset"][:], {k: g[k][:] for k in keys}
+    component = name[len("component:"):]
+    parts = [(g["run_offset"][:], {k: g[k][:] for k in keys + ("t_s",)})
+             for body, g in bodies.items() if component in body.split("+")]
+    runs = len(parts[0][0]) - 1
+    offsets, pieces = [0], {k: [] for k in keys}
+    for r in range(runs):
+        tracks = sorted(((o, c, slice(int(o[r]), int(o[r + 1]))) for o, c in parts if o[r + 1] > o[r]),
+                        key=lambda p: p[1]["t_s"][p[2].start])
+        rows = 0
+        for i, (o, c, s) in enumerate(tracks):
+            stop = s.stop
+            if i + 1 < len(tracks):
+                nxt = tracks[i + 1]
+                stop = s.start + int(np.searchsorted(c["t_s"][s], nxt[1]["t_s"][nxt[2].start], side="left"))
+            for k in keys:
+                pieces[k].append(c[k][s.start:stop])
+            rows += stop - s.start
+        offsets.append(offsets[-1] + rows)
+    return np.array(offsets), {k: np.concatenate(v) if v else np.zeros(0) for k, v in pieces.items()}
+
+
 def save(fig, directory, name, figures):
     path = os.path.join(directory, name)
     fig.savefig(path, dpi=DPI, metadata={"Software": None})
@@ -118,7 +151,7 @@ def campaign_figures(f, out, bodies, figures, notes):
         ax.set_ylabel("altitude [km]")
         ax.set_title(f"{body}: rotation-rate magnitude against altitude")
         ax.legend(loc="lower right", fontsize=7)
-        save(fig, out, f"omega_altitude_{body}.png", figures)
+        save(fig, out, f"omega_altitude_{stem(body)}.png", figures)
 
         for name, quantities, unit, title in (
                 ("attitude_time", ("roll_deg", "pitch_deg", "yaw_deg"), "deg", "roll / pitch / yaw (3-2-1, body to NED)"),
@@ -131,7 +164,7 @@ def campaign_figures(f, out, bodies, figures, notes):
             axes[0].set_title(f"{body}: {title} against time")
             axes[-1].set_xlabel("time [s]")
             axes[0].legend(loc="upper right", fontsize=7)
-            save(fig, out, f"{name}_{body}.png", figures)
+            save(fig, out, f"{name}_{stem(body)}.png", figures)
 
         fig, axes = plt.subplots(3, 1, figsize=TALL_FIGURE_SIZE_IN, sharey=True)
         for ax, quantity, label in zip(axes, ("temperature_K", "heat_flux_max_W_m2", "drag_N"),
@@ -140,7 +173,7 @@ def campaign_figures(f, out, bodies, figures, notes):
             ax.set_xlabel(label)
             ax.set_ylabel("altitude [km]")
         axes[0].set_title(f"{body}: temperature, heat flux and drag against altitude")
-        save(fig, out, f"thermal_altitude_{body}.png", figures)
+        save(fig, out, f"thermal_altitude_{stem(body)}.png", figures)
 
     hist = stats["hist"]
     edges_t = stats["time_bin_edges_s"][:]
@@ -181,7 +214,7 @@ def campaign_figures(f, out, bodies, figures, notes):
             axes[0].set_ylabel(f"altitude of {a} [km]")
             axes[0].set_title("relative speed bands")
             scatter_relative_speed(f, a, b_name, axes[1])
-            save(fig, out, f"relative_speed_{pair_name}.png", figures)
+            save(fig, out, f"relative_speed_{stem(pair_name)}.png", figures)
 
     if "measured" in stats:
         for name, g in stats["measured"].items():
@@ -199,20 +232,19 @@ def campaign_figures(f, out, bodies, figures, notes):
             ax.set_ylabel(text(g.attrs["quantity"]))
             ax.set_title(f"measured {name} against the campaign")
             ax.legend(fontsize=7)
-            save(fig, out, f"measured_{name}.png", figures)
+            save(fig, out, f"measured_{stem(name)}.png", figures)
 
 
 def scatter_relative_speed(f, a, b, ax, max_points=200000):
     """Per-run relative speed at the recorded samples of body a (matched by time), coloured by time."""
-    bodies = f["bodies"]
-    ga, gb = bodies[a], bodies[b]
-    off_a, off_b = ga["run_offset"][:], gb["run_offset"][:]
+    off_a, ga = campaign_track(f, a, ("t_s", "altitude_m", "v_BF_F_m_s"))
+    off_b, gb = campaign_track(f, b, ("t_s", "v_BF_F_m_s"))
     total = int(off_a[-1])
     stride = max(1, total // max_points)
     xs, ys, cs = [], [], []
-    ta_all, tb_all = ga["t_s"][:], gb["t_s"][:]
-    ha_all = ga["altitude_m"][:]
-    va_all, vb_all = ga["v_BF_F_m_s"][:], gb["v_BF_F_m_s"][:]
+    ta_all, tb_all = ga["t_s"], gb["t_s"]
+    ha_all = ga["altitude_m"]
+    va_all, vb_all = ga["v_BF_F_m_s"], gb["v_BF_F_m_s"]
     for k in range(len(off_a) - 1):
         sa = slice(int(off_a[k]), int(off_a[k + 1]))
         sb = slice(int(off_b[k]), int(off_b[k + 1]))

@@ -104,4 +104,123 @@ std::size_t batch_rows(const BodyReader& body, std::size_t budget_bytes) {
   return std::max<std::size_t>(1, budget_bytes / 8 / (sizeof(double) * body.row_width()));
 }
 
+std::size_t batch_rows(const TrackReader& track, std::size_t budget_bytes) {
+  return std::max<std::size_t>(1, budget_bytes / 8 / (sizeof(double) * track.row_width()));
+}
+
+bool is_component_selector(std::string_view selector) {
+  return selector.starts_with(kComponentPrefix) && selector.size() > kComponentPrefix.size();
+}
+
+std::vector<std::string> track_bodies(const std::vector<std::string>& bodies, const std::string& selector) {
+  std::vector<std::string> names;
+  if (!is_component_selector(selector)) {
+    if (std::find(bodies.begin(), bodies.end(), selector) != bodies.end()) names.push_back(selector);
+    return names;
+  }
+  const std::string_view component = std::string_view(selector).substr(kComponentPrefix.size());
+  for (const std::string& name : bodies) {
+    std::string_view rest = name;
+    for (;;) {
+      const std::size_t plus = rest.find('+');
+      if (rest.substr(0, plus) == component) {
+        names.push_back(name);
+        break;
+      }
+      if (plus == std::string_view::npos) break;
+      rest.remove_prefix(plus + 1);
+    }
+  }
+  return names;
+}
+
+namespace {
+
+/// The columns of a TrackView and their widths [doubles per sample].
+struct TrackColumn {
+  const double* TrackView::*member;
+  std::size_t width;
+};
+constexpr std::array<TrackColumn, 14> kTrackColumns{{{&TrackView::t_s, 1},
+                                                     {&TrackView::altitude_m, 1},
+                                                     {&TrackView::latitude_deg, 1},
+                                                     {&TrackView::longitude_deg, 1},
+                                                     {&TrackView::speed_m_s, 1},
+                                                     {&TrackView::r_BF_F_m, 3},
+                                                     {&TrackView::v_BF_F_m_s, 3},
+                                                     {&TrackView::q_FB_wxyz, 4},
+                                                     {&TrackView::omega_B_rad_s, 3},
+                                                     {&TrackView::drag_N, 1},
+                                                     {&TrackView::heat_flux_stag_W_m2, 1},
+                                                     {&TrackView::heat_flux_max_W_m2, 1},
+                                                     {&TrackView::temperature_K, 1},
+                                                     {&TrackView::mass_kg, 1}}};
+
+}  // namespace
+
+TrackReader::TrackReader(const io::H5Group& bodies, const std::vector<std::string>& names, std::size_t runs,
+                         bool with_vectors) {
+  parts_.reserve(names.size());
+  for (const std::string& name : names) parts_.emplace_back(bodies, name, runs, with_vectors);
+  for (std::size_t c = 0; c < kTrackColumns.size(); ++c) {
+    const double* TrackView::*member = kTrackColumns[c].member;
+    present_[c] = with_vectors || (member != &TrackView::r_BF_F_m && member != &TrackView::v_BF_F_m_s);
+  }
+}
+
+std::size_t TrackReader::batch_end(std::size_t first, std::size_t budget_rows) const {
+  if (parts_.size() == 1) return parts_.front().batch_end(first, budget_rows);
+  const std::size_t share = std::max<std::size_t>(1, budget_rows / (2 * parts_.size()));
+  std::size_t end = parts_.front().batch_end(first, share);
+  for (const BodyReader& part : parts_) end = std::min(end, part.batch_end(first, share));
+  return end;
+}
+
+void TrackReader::load(std::size_t first, std::size_t end) {
+  for (BodyReader& part : parts_) part.load(first, end);
+  if (parts_.size() == 1) return;
+  first_run_ = first;
+  run_rows_.assign(1, 0);
+  for (std::vector<double>& column : stitched_) column.clear();
+  std::vector<TrackView> views;
+  for (std::size_t run = first; run < end; ++run) {
+    views.clear();
+    for (const BodyReader& part : parts_) {
+      const TrackView view = part.view(run);
+      if (view.samples > 0) views.push_back(view);
+    }
+    std::stable_sort(views.begin(), views.end(),
+                     [](const TrackView& a, const TrackView& b) { return a.t_s[0] < b.t_s[0]; });
+    std::size_t rows = 0;
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      const TrackView& view = views[i];
+      // The rows before the next body's first sample: at a split its first sample is the split instant.
+      const std::size_t take =
+          i + 1 < views.size()
+              ? static_cast<std::size_t>(
+                    std::lower_bound(view.t_s, view.t_s + view.samples, views[i + 1].t_s[0]) - view.t_s)
+              : view.samples;
+      for (std::size_t c = 0; c < kTrackColumns.size(); ++c) {
+        if (!present_[c]) continue;
+        const double* from = view.*kTrackColumns[c].member;
+        stitched_[c].insert(stitched_[c].end(), from, from + take * kTrackColumns[c].width);
+      }
+      rows += take;
+    }
+    run_rows_.push_back(run_rows_.back() + rows);
+  }
+}
+
+TrackView TrackReader::view(std::size_t run) const {
+  if (parts_.size() == 1) return parts_.front().view(run);
+  const std::size_t k = run - first_run_;
+  TrackView track;
+  track.samples = run_rows_[k + 1] - run_rows_[k];
+  for (std::size_t c = 0; c < kTrackColumns.size(); ++c) {
+    if (present_[c])
+      track.*kTrackColumns[c].member = stitched_[c].data() + run_rows_[k] * kTrackColumns[c].width;
+  }
+  return track;
+}
+
 }  // namespace breakup::statistics

@@ -117,4 +117,46 @@ class BodyReader {
 /// Rows of a body's read batch: an eighth of the memory budget of the pass (the rest holds band values).
 std::size_t batch_rows(const BodyReader& body, std::size_t budget_bytes);
 
+/// The prefix of a track selector that names "the body holding component X at each time"
+/// (docs/statistics.md).
+inline constexpr std::string_view kComponentPrefix = "component:";
+
+/// Whether `selector` is `component:X`.
+bool is_component_selector(std::string_view selector);
+
+/// The /bodies names a track selector reads: a body name itself (when in `bodies`), or for `component:X`
+/// every body whose name has X as one of its '+'-joined parts, in `bodies` order. Empty when none.
+std::vector<std::string> track_bodies(const std::vector<std::string>& bodies, const std::string& selector);
+
+/// The track of a selector (track_bodies) streamed like BodyReader: one body's columns as they are, or, for a
+/// component, per run the tracks of the bodies holding it stitched in time order: the bodies with samples in
+/// the run sorted by their first time, each cut before the next one's first time (at a split the parent's
+/// last sample and the child's first share the split instant; the child's is kept). Not thread-safe, as
+/// BodyReader.
+class TrackReader {
+ public:
+  /// Throws io::H5Error (BodyReader); `names` not empty.
+  TrackReader(const io::H5Group& bodies, const std::vector<std::string>& names, std::size_t runs,
+              bool with_vectors);
+
+  /// As BodyReader::batch_end; a stitched track's batch holds its bodies' rows twice (read and stitched).
+  std::size_t batch_end(std::size_t first, std::size_t budget_rows) const;
+  /// Reads (and stitches) runs first .. end - 1.
+  void load(std::size_t first, std::size_t end);
+  /// The track of a run of the loaded batch.
+  TrackView view(std::size_t run) const;
+  /// [1] doubles per sample of the columns read
+  std::size_t row_width() const { return parts_.front().row_width(); }
+
+ private:
+  std::vector<BodyReader> parts_;
+  std::size_t first_run_ = 0;
+  std::vector<std::size_t> run_rows_;               // stitched row offsets of the batch's runs
+  std::array<std::vector<double>, 14> stitched_{};  // per TrackView column
+  std::array<bool, 14> present_{};                  // column read
+};
+
+/// Rows of a track's read batch (batch_rows of its bodies).
+std::size_t batch_rows(const TrackReader& track, std::size_t budget_bytes);
+
 }  // namespace breakup::statistics

@@ -74,10 +74,14 @@ std::vector<MeasuredEvaluation> evaluate_measurements(const fs::path& campaign_f
   const io::H5Group bodies = data.file.root().open_group(layout::bodies::kGroup);
   std::vector<MeasuredEvaluation> evaluations;
   for (const MeasuredSeries& s : series) {
-    if (std::find(data.bodies.begin(), data.bodies.end(), s.body) == data.bodies.end()) {
-      throw io::InputError(s.column, 0, 0, s.body, "no such body in " + campaign_file.string());
+    const std::vector<std::string> names = track_bodies(data.bodies, s.body);
+    if (names.empty()) {
+      throw io::InputError(
+          s.column, 0, 0, s.body,
+          (is_component_selector(s.body) ? "no body holds that component in " : "no such body in ") +
+              campaign_file.string());
     }
-    BodyReader body(bodies, s.body, data.runs, false);
+    TrackReader body(bodies, names, data.runs, false);
     const std::size_t rows = batch_rows(body, memory_budget_bytes);
     const std::size_t n = s.abscissa.size();
     // grid order: ascending time or descending altitude, mapped back to the CSV's order

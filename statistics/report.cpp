@@ -191,7 +191,7 @@ struct TimeBinnedMarginals {
 };
 
 /// load(first) of band_pass for one body: reads a batch of runs with `hdf5` held.
-auto batch_loader(BodyReader& body, std::mutex& hdf5, std::size_t budget_bytes) {
+auto batch_loader(TrackReader& body, std::mutex& hdf5, std::size_t budget_bytes) {
   return [&body, &hdf5, budget_bytes](std::size_t first) {
     const std::size_t end = body.batch_end(first, batch_rows(body, budget_bytes));
     const std::lock_guard lock(hdf5);
@@ -224,7 +224,7 @@ struct BodyBands {
 
 /// The bands of one body on both grids and its time-binned marginals, in one pass over its runs (each run
 /// read once, whatever the grids).
-BodyBands body_bands(BodyReader& body, std::mutex& hdf5, std::span<const double> time_grid,
+BodyBands body_bands(TrackReader& body, std::mutex& hdf5, std::span<const double> time_grid,
                      std::span<const double> altitude_grid, std::size_t runs, std::size_t budget,
                      std::span<const double> bin_edges, TimeBinnedMarginals& marginals,
                      BandWorkspace& workspace) {
@@ -297,7 +297,7 @@ double time_at(const TrackView& track, const GridLocation& at) {
 
 /// The bands of a pair of bodies on the time grid, then on the altitude grid (at a's crossing time), in one
 /// pass over the runs of both bodies.
-std::vector<BandSeries> pair_bands(BodyReader& a, BodyReader& b, std::span<const double> time_grid,
+std::vector<BandSeries> pair_bands(TrackReader& a, TrackReader& b, std::span<const double> time_grid,
                                    std::span<const double> altitude_grid, std::size_t runs,
                                    std::size_t budget, BandWorkspace& workspace,
                                    std::vector<BandSeries>& altitude_series) {
@@ -817,18 +817,30 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   CampaignData data = open_campaign(campaign_file, true);
   const StatisticsConfig config =
       parse_statistics_config(data.campaign_text, campaign_file.string() + "@campaign_text");
+  // The tracks with bands: every body, then every `component:X` a pair, --bodies or a measured column names.
+  std::vector<std::string> tracks = data.bodies;
+  const auto add_track = [&](const std::string& selector) {
+    if (std::find(tracks.begin(), tracks.end(), selector) == tracks.end()) tracks.push_back(selector);
+  };
   for (const auto& [a, b] : config.pairs) {
     for (const std::string& name : {a, b}) {
-      if (std::find(data.bodies.begin(), data.bodies.end(), name) == data.bodies.end()) {
-        throw io::InputError(campaign_file.string() + "@campaign_text", 0, 0, "statistics.pairs",
-                             "no body named '" + name + "' in /bodies");
+      if (track_bodies(data.bodies, name).empty()) {
+        throw io::InputError(
+            campaign_file.string() + "@campaign_text", 0, 0, "statistics.pairs",
+            (is_component_selector(name) ? "no body holds '" : "no body named '") + name + "' in /bodies");
       }
+      add_track(name);
     }
   }
-  for (const std::string& name : options.figure_bodies)
-    if (std::find(data.bodies.begin(), data.bodies.end(), name) == data.bodies.end())
-      throw RequestError("--bodies " + name + ": no body of that name in " + campaign_file.string() +
-                         "; its bodies are: " + joined(data.bodies));
+  for (const std::string& name : options.figure_bodies) {
+    if (track_bodies(data.bodies, name).empty())
+      throw RequestError("--bodies " + name +
+                         (is_component_selector(name) ? ": no body holds that component in "
+                                                      : ": no body of that name in ") +
+                         campaign_file.string() + "; its bodies are: " + joined(data.bodies));
+    add_track(name);
+  }
+  for (const MeasuredEvaluation& evaluation : measured) add_track(evaluation.series.body);
   // The report folder holds only this report: what an earlier report wrote (figures of other bodies, CSV of
   // other measurements) goes first.
   clear_report_folder(options.directory / "report");
@@ -875,23 +887,23 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     std::vector<BandSeries> time_series, altitude_series;
     TimeBinnedMarginals marginals;
   };
-  std::vector<BodyResult> results(data.bodies.size());
+  std::vector<BodyResult> results(tracks.size());
   {
     const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1,
-                                                        std::max<std::size_t>(1, data.bodies.size()));
+                                                        std::max<std::size_t>(1, tracks.size()));
     const std::size_t budget = std::max<std::size_t>(1, options.memory_budget_bytes / workers);
     std::atomic<std::size_t> next{0};
     std::mutex read_mutex;
     std::exception_ptr failure;
     auto work = [&] {
       BandWorkspace workspace;
-      for (std::size_t i = next++; i < data.bodies.size(); i = next++) {
+      for (std::size_t i = next++; i < tracks.size(); i = next++) {
         try {
-          std::optional<BodyReader> body;
+          std::optional<TrackReader> body;
           {
             const std::lock_guard lock(read_mutex);
             if (failure) return;
-            body.emplace(*bodies_group, data.bodies[i], data.runs, false);
+            body.emplace(*bodies_group, track_bodies(data.bodies, tracks[i]), data.runs, false);
           }
           BodyResult& result = results[i];
           const auto close = [&] {
@@ -922,12 +934,16 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     for (std::thread& thread : threads) thread.join();
     if (failure) std::rethrow_exception(failure);
   }
-  for (std::size_t body_index = 0; body_index < data.bodies.size(); ++body_index) {
-    const std::string& name = data.bodies[body_index];
+  for (std::size_t body_index = 0; body_index < tracks.size(); ++body_index) {
+    const std::string& name = tracks[body_index];
+    const std::string stem = file_stem(name);
     const auto& time_series = results[body_index].time_series;
     const auto& altitude_series = results[body_index].altitude_series;
     const TimeBinnedMarginals& marginals = results[body_index].marginals;
     const io::H5Group body_group = bands.create_group(name);
+    if (is_component_selector(name))
+      body_group.write_attribute(stats_layout::band::kStitchedBodies,
+                                 joined(track_bodies(data.bodies, name)));
     const io::H5Group time_group = body_group.create_group(stats_layout::band::kTimeAxis);
     const io::H5Group altitude_group = body_group.create_group(stats_layout::band::kAltitudeAxis);
     std::vector<std::string> time_names, altitude_names;
@@ -945,10 +961,10 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       altitude_ptrs.push_back(&altitude_series[q]);
       summary.under_supported_points += under_supported(altitude_series[q]);
     }
-    io::write_text_file_atomically(csv_directory / ("bands_time_" + name + ".csv"),
+    io::write_text_file_atomically(csv_directory / ("bands_time_" + stem + ".csv"),
                                    bands_csv("time_s", config.time_grid_s, 1.0, time_names, time_ptrs));
     io::write_text_file_atomically(
-        csv_directory / ("bands_altitude_" + name + ".csv"),
+        csv_directory / ("bands_altitude_" + stem + ".csv"),
         bands_csv("altitude_km", config.altitude_grid_m, 1e-3, altitude_names, altitude_ptrs));
 
     const io::H5Group hist_body = hist.create_group(name);
@@ -990,8 +1006,8 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   const io::H5Group pairs = stats.create_group(stats_layout::pairs::kGroup);
   BandWorkspace pair_workspace;
   for (const auto& [a_name, b_name] : config.pairs) {
-    BodyReader a(*bodies_group, a_name, data.runs, true);
-    BodyReader b(*bodies_group, b_name, data.runs, true);
+    TrackReader a(*bodies_group, track_bodies(data.bodies, a_name), data.runs, true);
+    TrackReader b(*bodies_group, track_bodies(data.bodies, b_name), data.runs, true);
     const std::string pair_name = a_name + std::string(stats_layout::pairs::kSeparator) + b_name;
     const io::H5Group pair = pairs.create_group(pair_name);
     pair.write_attribute(stats_layout::pairs::kBodyA, a_name);
@@ -1015,7 +1031,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       }
       io::write_text_file_atomically(
           csv_directory /
-              ("pairs_" + std::string(altitude_axis ? "altitude_" : "time_") + pair_name + ".csv"),
+              ("pairs_" + std::string(altitude_axis ? "altitude_" : "time_") + file_stem(pair_name) + ".csv"),
           bands_csv(altitude_axis ? "altitude_km" : "time_s", grid, altitude_axis ? 1e-3 : 1.0, names, ptrs));
     }
   }
@@ -1039,6 +1055,12 @@ void clear_report_folder(const fs::path& folder) {
     if (entry.is_regular_file() && (extension == ".png" || extension == ".html" || extension == ".csv"))
       fs::remove(entry.path());
   }
+}
+
+std::string file_stem(const std::string& track) {
+  std::string stem = track;
+  std::replace(stem.begin(), stem.end(), ':', '-');
+  return stem;
 }
 
 std::string exact_text(double value) {

@@ -73,6 +73,9 @@ std::string joined(const std::vector<std::string>& names);
 /// next report; other files are left.
 void clear_report_folder(const std::filesystem::path& folder);
 
+/// The name of a track (a body or `component:X`) in report file names: ':' replaced by '-'.
+std::string file_stem(const std::string& track);
+
 /// `value` as the report's CSV files write it: "%.17g" (round-trips), "nan" for NaN.
 std::string exact_text(double value);
 

@@ -223,6 +223,31 @@ def check_band(label, band, values):
     compare(label + "/percentiles", band["percentiles"][:], pct, scale=scale)
 
 
+def run_tracks(f, name, runs):
+    """Per run the columns of a track: /bodies/<name>, or for component:X (docs/statistics.md) the tracks of
+    the bodies whose '+'-joined name holds X, in time order, each ending before the next one's first time."""
+    if name.startswith("component:"):
+        names = [b for b in f["bodies"] if name[len("component:"):] in b.split("+")]
+    else:
+        names = [name]
+    parts = []
+    for body in names:
+        group = f["bodies"][body]
+        offsets = group["run_offset"][:]
+        columns = {k: group[k][:] for k in group if k != "run_offset" and isinstance(group[k], h5py.Dataset)}
+        parts.append([{c: v[int(offsets[k]):int(offsets[k + 1])] for c, v in columns.items()} for k in range(runs)])
+    tracks = []
+    for k in range(runs):
+        pieces = sorted((p[k] for p in parts if len(p[k]["t_s"])), key=lambda t: t["t_s"][0])
+        if not pieces:
+            tracks.append(parts[0][k])
+            continue
+        cut = [piece["t_s"] < (pieces[i + 1]["t_s"][0] if i + 1 < len(pieces) else np.inf)
+               for i, piece in enumerate(pieces)]
+        tracks.append({c: np.concatenate([piece[c][keep] for piece, keep in zip(pieces, cut)]) for c in pieces[0]})
+    return tracks
+
+
 def main(directory):
     with h5py.File(f"{directory}/campaign.h5", "r") as f:
         stats = f["stats"]
@@ -231,13 +256,11 @@ def main(directory):
         h_grid = stats["altitude_grid_m"][:]
         bin_edges = stats["time_bin_edges_s"][:]
         checked = 0
-        for body, group in f["bodies"].items():
-            offsets = group["run_offset"][:]
-            columns = {k: group[k][:] for k in group if k != "run_offset"}
+        for body in stats["bands"]:
+            per_run = run_tracks(f, body, runs)
             per_time, per_altitude = {}, {}
             for k in range(runs):
-                rows = slice(int(offsets[k]), int(offsets[k + 1]))
-                track = {name: column[rows] for name, column in columns.items()}
+                track = per_run[k]
                 for grid, locate, store, key in ((t_grid, time_locations, per_time, "t_s"),
                                                  (h_grid, altitude_locations, per_altitude, "altitude_m")):
                     if len(track["t_s"]) == 0:  # failed run or body absent: never live
@@ -267,14 +290,13 @@ def main(directory):
                     compare(f"{body}/hist/{name}/{b}/overflow", h["overflow"][b], np.sum(v > edges[-1]), True)
         if "pairs" in stats:
             for pair_name, pair in stats["pairs"].items():
-                a, b = f["bodies"][pair.attrs["body_a"].decode()], f["bodies"][pair.attrs["body_b"].decode()]
-                oa, ob = a["run_offset"][:], b["run_offset"][:]
-                columns_a = {k: a[k][:] for k in ("t_s", "altitude_m", "v_BF_F_m_s", "r_BF_F_m")}
-                columns_b = {k: b[k][:] for k in ("t_s", "v_BF_F_m_s", "r_BF_F_m")}
+                tracks_a = run_tracks(f, pair.attrs["body_a"].decode(), runs)
+                tracks_b = run_tracks(f, pair.attrs["body_b"].decode(), runs)
                 per_axis = {"time": {"relative_speed_m_s": [], "distance_m": []},
                             "altitude": {"relative_speed_m_s": [], "distance_m": []}}
                 for k in range(runs):
-                    ra, rb = slice(int(oa[k]), int(oa[k + 1])), slice(int(ob[k]), int(ob[k + 1]))
+                    columns_a, columns_b = tracks_a[k], tracks_b[k]
+                    ra = rb = slice(None)
                     ta, tb = columns_a["t_s"][ra], columns_b["t_s"][rb]
                     # the altitude axis samples both bodies at a's first descending crossing time
                     t_cross = np.full(h_grid.shape, np.nan)

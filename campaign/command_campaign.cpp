@@ -67,7 +67,12 @@ struct FarmOptions {
         "grace", po::value(&settings.grace_s)->default_value(settings.grace_s, shown(settings.grace_s)),
         "[s] after SIGINT/SIGTERM, running attempts may finish this long before they are killed")(
         "memory-limit-mb", po::value(&memory_limit_mb)->default_value(0.0, "0"),
-        "[MiB] address-space limit of each worker (0 = 90 % of RAM / workers)");
+        "[MiB] address-space limit of each worker (0 = 90 % of RAM / workers)")(
+        "progress-interval",
+        po::value(&settings.progress_interval_s)
+            ->default_value(settings.progress_interval_s, shown(settings.progress_interval_s)),
+        "[s] when stderr is not a terminal (Slurm, a redirect): a progress line (done/total, failed, rate, "
+        "ETA) this often, 0 = none; on a terminal the live line");
   }
 
   FarmSettings resolved() const {
@@ -83,6 +88,7 @@ struct FarmOptions {
     if (!(settings.halt_fail_fraction >= 0.0 && settings.halt_fail_fraction <= 1.0))
       throw UsageError("--halt-fail-fraction must be in [0, 1]");
     if (!(settings.grace_s >= 0.0)) throw UsageError("--grace must be >= 0");
+    if (!(settings.progress_interval_s >= 0.0)) throw UsageError("--progress-interval must be >= 0");
     if (backend != "local" && backend != "mpi")
       throw UsageError("--backend " + backend + ": expected local or mpi");
     FarmSettings result = settings;

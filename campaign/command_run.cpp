@@ -112,25 +112,64 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
   std::printf("output    %s\n", (output / "run.h5").c_str());
 }
 
+/// A progress line on stderr: flight time, and the altitude of the bodies recorded last (the living ones).
+void print_run_progress(const engine::State& state, const engine::RunRecord& record, double wall_s) {
+  const std::size_t width = engine::body_sample_width();
+  const std::size_t t_at = engine::body_sample_offset("t_s");
+  const std::size_t h_at = engine::body_sample_offset("altitude_m");
+  double latest = -1.0, low = 0.0, high = 0.0;
+  std::size_t living = 0;
+  for (const engine::BodyTrack& track : record.bodies) {
+    if (track.sample_count() == 0) continue;
+    const double* row = track.rows.data() + (track.sample_count() - 1) * width;
+    if (row[t_at] > latest) {
+      latest = row[t_at];
+      living = 0;
+    }
+    if (row[t_at] < latest) continue;
+    low = living == 0 ? row[h_at] : std::min(low, row[h_at]);
+    high = living == 0 ? row[h_at] : std::max(high, row[h_at]);
+    ++living;
+  }
+  if (living == 0) {
+    std::fprintf(stderr, "run       t = %.1f s, wall %.0f s\n", state.t_s, wall_s);
+  } else if (living == 1) {
+    std::fprintf(stderr, "run       t = %.1f s, altitude %.2f km (sample at %.1f s), wall %.0f s\n",
+                 state.t_s, high / 1000.0, latest, wall_s);
+  } else {
+    std::fprintf(
+        stderr,
+        "run       t = %.1f s, altitude %.2f .. %.2f km over %zu bodies (sample at %.1f s), wall %.0f s\n",
+        state.t_s, low / 1000.0, high / 1000.0, living, latest, wall_s);
+  }
+  std::fflush(stderr);
+}
+
 }  // namespace
 
 int command_run(const std::vector<std::string>& args) {
   po::options_description options("breakup run options");
   std::string case_file, output, from_campaign;
   std::uint64_t run_id = 0;
-  bool force = false;
+  bool force = false, quiet = false;
+  double progress_s = 5.0;
   options.add_options()("case", po::value(&case_file)->required(), "case file (TOML)")(
       "output,o", po::value(&output)->required(), "output directory (gets run.h5)")(
       "force", po::bool_switch(&force), "overwrite a non-empty output directory")(
+      "quiet,q", po::bool_switch(&quiet), "no progress lines on stderr")(
+      "progress-interval", po::value(&progress_s)->default_value(5.0, "5"),
+      "[s] of wall time between progress lines (flight time, altitude) on stderr, 0 = none")(
       "from-campaign", po::value(&from_campaign),
       "fly run --run-id of this campaign directory (CASE must be the campaign's case file)")(
       "run-id", po::value(&run_id), "run of --from-campaign to reproduce");
   po::positional_options_description positional;
   positional.add("case", 1);
   po::variables_map values;
-  if (!parse_options("run", "CASE -o DIR [--force] [--from-campaign DIR --run-id K]", options, positional,
-                     args, values))
+  if (!parse_options("run", "CASE -o DIR [--force] [--quiet] [--from-campaign DIR --run-id K]", options,
+                     positional, args, values))
     return kExitOk;
+  if (!(progress_s >= 0.0)) throw UsageError("--progress-interval must be >= 0");
+  if (quiet) progress_s = 0.0;
 
   std::vector<io::CaseOverride> overrides;
   io::RunFileMetadata metadata;
@@ -155,7 +194,21 @@ int command_run(const std::vector<std::string>& args) {
   engine::State state = engine::initial_state(model);
   engine::Workspace workspace(model);
   const auto start = std::chrono::steady_clock::now();
-  engine::RunRecord record = engine::run(model, state, workspace);
+  // engine::run's loop, with a progress line every progress_s of wall time between steps (the steps and
+  // their results are those of engine::run).
+  engine::RunRecord record = engine::start_run(model, state, workspace);
+  auto last_line = start;
+  while (record.status == engine::RunStatus::completed && !state.finished) {
+    if (engine::step(model, state, workspace, record) == engine::StepOutcome::failed) break;
+    if (progress_s > 0.0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::chrono::duration<double>(now - last_line).count() >= progress_s) {
+        last_line = now;
+        print_run_progress(state, record, std::chrono::duration<double>(now - start).count());
+      }
+    }
+  }
+  engine::finish_run(model, state, workspace, record);
   record.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   fs::create_directories(output);

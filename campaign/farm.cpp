@@ -346,8 +346,23 @@ void Dispatcher::write_progress(const std::string& state) const {
   }
 }
 
-void Dispatcher::print_progress_line() const {
-  if (::isatty(STDERR_FILENO) == 0) return;
+void Dispatcher::print_progress_line(bool final) const {
+  if (::isatty(STDERR_FILENO) == 0) {
+    // One whole line every progress_interval_s, for a log file (Slurm's, a redirect).
+    if (!(settings_.progress_interval_s > 0.0)) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!final && std::chrono::duration<double>(now - last_line_).count() < settings_.progress_interval_s)
+      return;
+    last_line_ = now;
+    const ProgressCounts c = counts();
+    std::fprintf(stderr, "progress %llu/%llu done, %llu failed, %llu running, %.3g runs/s, ETA %s%s\n",
+                 static_cast<unsigned long long>(c.ended), static_cast<unsigned long long>(c.total),
+                 static_cast<unsigned long long>(c.failed), static_cast<unsigned long long>(c.running),
+                 c.runs_per_s, format_duration(c.eta_s).c_str(), final ? " (session ended)" : "");
+    std::fflush(stderr);
+    return;
+  }
+  if (final) return;
   const ProgressCounts c = counts();
   std::fprintf(stderr, "\r\033[K%llu/%llu done, %llu failed, %llu running, %.2f runs/s, ETA %s",
                static_cast<unsigned long long>(c.ended), static_cast<unsigned long long>(c.total),
@@ -649,6 +664,7 @@ FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSett
                                                           : "finished";
   dispatcher.write_progress(state);
   if (::isatty(STDERR_FILENO) != 0) std::fputc('\n', stderr);
+  if (to_do > 0) dispatcher.print_progress_line(true);
   const ProgressCounts counts = dispatcher.counts();
   try {
     io::merge_campaign(paths, version());

@@ -54,6 +54,7 @@ struct FarmSettings {
   double grace_s = 10.0;                 ///< [s] SIGINT/SIGTERM: running attempts may finish this long
   std::uint64_t memory_limit_bytes = 0;  ///< [B] RLIMIT_AS of each worker, 0 = 90 % of RAM / workers
   bool retry_exhausted = false;          ///< give runs that used up their attempts another round
+  double progress_interval_s = 30.0;     ///< [s] stderr not a terminal: a progress line this often, 0 = none
   std::filesystem::path executable;      ///< the `breakup` binary the workers run
 };
 
@@ -126,8 +127,9 @@ class Dispatcher {
   ProgressCounts counts() const;
   /// Rewrites progress.json (state: "running", "finished", "interrupted", "halted", "aborted").
   void write_progress(const std::string& state) const;
-  /// Prints the progress line in place on a terminal; silent otherwise.
-  void print_progress_line() const;
+  /// Prints the progress line in place on a terminal; otherwise (Slurm, redirected) one line every
+  /// settings().progress_interval_s (none when 0), and always when `final` (the session's last).
+  void print_progress_line(bool final = false) const;
 
   bool interrupted() const { return stop_requested_; }
   bool halted() const { return halted_; }
@@ -159,6 +161,7 @@ class Dispatcher {
   bool stop_requested_ = false, halted_ = false, aborted_ = false, storage_failed_ = false;
   std::string stop_reason_;
   mutable bool progress_write_failed_ = false;  ///< warned once about progress.json
+  mutable std::chrono::steady_clock::time_point last_line_ = session_start_;  ///< last line off a terminal
 };
 
 /// Where attempts run. run() returns when dispatcher.done().

@@ -451,9 +451,11 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
       const Vec3 v_local =
           in.v_air_B_m_s - in.omega_air_B_rad_s.cross(panels.centroid_m[i] - in.center_of_mass_B_m);
       const double local_speed = v_local.norm();
-      v_hat_load = v_local / local_speed;
-      sin_load = -normal.dot(v_hat_load);
-      speed_ratio = local_speed / speed;
+      if (local_speed > 1e-9 * speed) {  // else the panel moves with the air: its loads are ~0 either way
+        v_hat_load = v_local / local_speed;
+        sin_load = -normal.dot(v_hat_load);
+        speed_ratio = local_speed / speed;
+      }
     }
     const bool windward_load = sin_load > 0.0;
     if (!windward && !windward_load && !load_leeward) continue;

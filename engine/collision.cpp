@@ -837,8 +837,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
                 // have passed each other (parallel faces pressed through by more than the touching distance
                 // turn the direction round, and the contact would push them on); the vertices inside give
                 // the contacts instead. The same holds on an internal edge or vertex of a flat region (a
-                // face's diagonal), where the face normal is the surface's: a box's rim pressed into a
-                // larger face across its diagonal gave an edge contact pushing the box on into it.
+                // face's diagonal), where the face normal is the surface's (a rim pressed across a larger
+                // face's diagonal).
                 const auto on_flat = [](const Vec3& on, const Triangle& t, std::uint8_t features) {
                   return (collision_detail::feature_of(on, t) & features) == 0;
                 };
@@ -1084,10 +1084,9 @@ RestingReport CollisionWorld::resting_forces(std::span<const CollisionBody> bodi
     const CollisionBody& a = bodies[static_cast<std::size_t>(contact.body_a)];
     const CollisionBody& b = bodies[static_cast<std::size_t>(contact.body_b)];
     const Vec3 v_rel = point_velocity(b, contact.point_O_m) - point_velocity(a, contact.point_O_m);
-    // Under Baumgarte stabilisation the resolve left a penetrating pair opening at its bias speed: that is
-    // the correction, not a pair coming apart. Counted as opening, it unloaded pressed pairs as soon as their
-    // penetration passed slop (1 + 1 / beta), and held back to its start, the correction never happened: a
-    // box pressed against a shield at 1.5 m/s^2 crept in and then sank 10 mm in 0.5 s.
+    // Under Baumgarte stabilisation the resolve leaves a penetrating pair opening at its bias speed: that is
+    // the correction, not a pair coming apart, so it is neither counted as opening (a pressed pair would lose
+    // its hold beyond slop (1 + 1 / beta) of penetration) nor held back (the correction would never act).
     const double bias_m_s =
         baumgarte ? settings_.baumgarte_beta * std::max(0.0, -contact.separation_m - settings_.slop_m) / dt_s
                   : 0.0;

@@ -250,6 +250,15 @@ TEST(CollisionGeometry, FlushCutPushesOnlyAcrossTheInterface) {
   }
 }
 
+/// The closed collision solid of a convex box mesh: one piece, its vertices, its bounding radius.
+engine::BodySolid closed_solid(const TriangleMesh& mesh) {
+  engine::BodySolid solid;
+  solid.pieces.push_back(*engine::solid_piece("box", mesh));
+  solid.vertices_B_m = mesh.vertices_m;
+  for (const Vec3& v : mesh.vertices_m) solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
+  return solid;
+}
+
 // A 0.5 m cube pushed 5 cm into a 1 m cube through its +x face (centred at x = 0.7: x in [0.45, 0.95]),
 // deeper than the skin, so their triangles cross and give no direction. With both bodies' closed solids
 // the four vertices at x = 0.45 are the contacts: along the +x face's outward normal (the way out), as deep
@@ -259,16 +268,8 @@ TEST(CollisionGeometry, CrossingTrianglesGiveWayToTheVerticesInsideTheSolid) {
   engine::CollisionWorld world(settings);
   const TriangleMesh large = engine::make_box(Vec3(1.0, 1.0, 1.0));
   const TriangleMesh small = engine::make_box(Vec3(0.5, 0.5, 0.5));
-  const auto solid_of = [](const TriangleMesh& mesh) {
-    engine::BodySolid solid;
-    solid.pieces.push_back(*engine::solid_piece("box", mesh));
-    solid.vertices_B_m = mesh.vertices_m;
-    for (const Vec3& v : mesh.vertices_m)
-      solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
-    return solid;
-  };
-  const engine::BodySolid large_solid = solid_of(large);
-  const engine::BodySolid small_solid = solid_of(small);
+  const engine::BodySolid large_solid = closed_solid(large);
+  const engine::BodySolid small_solid = closed_solid(small);
   world.add_body(large, &large_solid);
   world.add_body(small, &small_solid);
   std::vector<CollisionBody> bodies(2);
@@ -301,16 +302,8 @@ TEST(CollisionGeometry, RimPressedAcrossAFaceDiagonalIsPushedOutAlongTheFace) {
   engine::CollisionWorld world(settings);
   const TriangleMesh shield = engine::make_box(Vec3(0.5, 2.0, 2.0));
   const TriangleMesh box = engine::make_box(Vec3(1.0, 1.5, 1.5));
-  const auto solid_of = [](const TriangleMesh& mesh) {
-    engine::BodySolid solid;
-    solid.pieces.push_back(*engine::solid_piece("box", mesh));
-    solid.vertices_B_m = mesh.vertices_m;
-    for (const Vec3& v : mesh.vertices_m)
-      solid.bounding_radius_m = std::max(solid.bounding_radius_m, v.norm());
-    return solid;
-  };
-  const engine::BodySolid shield_solid = solid_of(shield);
-  const engine::BodySolid box_solid = solid_of(box);
+  const engine::BodySolid shield_solid = closed_solid(shield);
+  const engine::BodySolid box_solid = closed_solid(box);
   world.add_body(shield, &shield_solid);
   world.add_body(box, &box_solid);
   std::vector<CollisionBody> bodies(2);

@@ -55,7 +55,7 @@ double capsule_extent_in_box(const State& state) {
 // budget, while the contact changes it must explain are far larger than that. The box barely turns (its
 // rotational energy ~1e-31 J): below 1e-12 J the rotational terms are rounding (rates from the impulses of
 // 7 km/s velocities held to 1e-16 of themselves), so that is the least scale.
-TEST(MultibodyCollision, EnergyBudgetExplainsTheKineticEnergyAtEverySample) {
+TEST(MultibodyCollision, BudgetsExplainTheKineticEnergyAndAngularMomentumAtEverySample) {
   const Model model = build_model(capsule_in_closed_box());
   State state = initial_state(model);
   Workspace workspace(model);
@@ -94,39 +94,29 @@ TEST(MultibodyCollision, EnergyBudgetExplainsTheKineticEnergyAtEverySample) {
                   std::abs(column(track, last, "energy_contacts_rotation_J"));
   }
   EXPECT_GT(contacts_J, 1.0);  // [J] the contacts changed the energies by far more than the residuals
-}
 
-// The angular-momentum budget (AngularMomentumBudget) likewise: each body's residual vector is within 1e-9 of
-// the largest term of its budget at every sample, while the contacts changed the momenta by far more.
-TEST(MultibodyCollision, AngularMomentumBudgetExplainsTheMomentumAtEverySample) {
-  const Model model = build_model(capsule_in_closed_box());
-  State state = initial_state(model);
-  Workspace workspace(model);
-  const RunRecord record = run(model, state, workspace);
-  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
-  const std::size_t width = body_sample_width();
+  // The angular-momentum budget (AngularMomentumBudget) of the same run likewise: each body's residual vector
+  // within 1e-9 of the largest term of its budget at every sample, while the contacts changed the momenta by
+  // far more.
   const auto vector = [&](const BodyTrack& track, std::size_t row, std::string_view name) {
     const double* v = &track.rows[row * width + body_sample_offset(name)];
     return Vec3(v[0], v[1], v[2]);
   };
-  const std::array<std::string_view, 6> terms{
+  const std::array<std::string_view, 6> momentum_terms{
       "angular_momentum_I_N_m_s",          "angular_momentum_created_I_N_m_s",
       "angular_impulse_aero_I_N_m_s",      "angular_impulse_held_I_N_m_s",
       "angular_momentum_contacts_I_N_m_s", "angular_momentum_mass_loss_I_N_m_s"};
   double contacts_N_m_s = 0.0;
-  double largest_ratio = 0.0;
   for (const BodyTrack& track : record.bodies) {
     for (std::size_t row = 0; row < track.sample_count(); ++row) {
       double scale = 0.0;
-      for (const auto name : terms) scale = std::max(scale, vector(track, row, name).norm());
-      const double residual = vector(track, row, "angular_momentum_residual_I_N_m_s").norm();
-      EXPECT_LE(residual, 1e-9 * scale) << track.name << " row " << row;
-      if (scale > 0.0) largest_ratio = std::max(largest_ratio, residual / scale);
+      for (const auto name : momentum_terms) scale = std::max(scale, vector(track, row, name).norm());
+      EXPECT_LE(vector(track, row, "angular_momentum_residual_I_N_m_s").norm(), 1e-9 * scale)
+          << track.name << " row " << row;
     }
     contacts_N_m_s += vector(track, track.sample_count() - 1, "angular_momentum_contacts_I_N_m_s").norm();
   }
-  EXPECT_GT(contacts_N_m_s, 1e-3);
-  RecordProperty("largest_relative_residual", std::to_string(largest_ratio));
+  EXPECT_GT(contacts_N_m_s, 1e-3);  // [N m s]
 }
 
 TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {

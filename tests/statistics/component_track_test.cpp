@@ -19,6 +19,7 @@
 #include "statistics/report.hpp"
 #include "statistics/statistics.hpp"
 #include "tests/statistics/synthetic_campaign.hpp"
+#include "tests/statistics/type7_oracle.hpp"
 #include "tests/support/support.hpp"
 
 namespace breakup::statistics {
@@ -146,14 +147,6 @@ void write_split_groups(const io::H5Group& root) {
   }
 }
 
-double type7(std::vector<double> values, double p) {  // sorted-array oracle
-  std::sort(values.begin(), values.end());
-  const double h = static_cast<double>(values.size() - 1) * p;
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, values.size() - 1);
-  return values[lo] + (h - static_cast<double>(lo)) * (values[hi] - values[lo]);
-}
-
 class ComponentTrack : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -202,7 +195,8 @@ TEST_F(ComponentTrack, BandRunsThroughTheSplitWithTheStitchedTracksPercentiles) 
     std::vector<double> expected;
     for (std::size_t k = 0; k < kRuns; ++k) expected.push_back(stitched_bay(k, t));
     for (std::size_t p = 0; p < 7; ++p)
-      EXPECT_NEAR(percentiles[g * 7 + p], type7(expected, kBandProbabilities[p]), 1e-9) << t << " p" << p;
+      EXPECT_NEAR(percentiles[g * 7 + p], test::type7_oracle(expected, kBandProbabilities[p]), 1e-9)
+          << t << " p" << p;
     EXPECT_NEAR(maximum[g], *std::max_element(expected.begin(), expected.end()), 1e-9) << t;
   }
   EXPECT_EQ(plain_live[0], 0);  // the body named `bay` alone has the hole before its split
@@ -217,7 +211,7 @@ TEST_F(ComponentTrack, BandRunsThroughTheSplitWithTheStitchedTracksPercentiles) 
     EXPECT_EQ(a_live[g], static_cast<std::int64_t>(kRuns)) << t;
     std::vector<double> expected;
     for (std::size_t k = 0; k < kRuns; ++k) expected.push_back(stitched_bay(k, t));
-    EXPECT_NEAR(a_percentiles[g * 7 + 3], type7(expected, 0.5), 1e-9) << t;
+    EXPECT_NEAR(a_percentiles[g * 7 + 3], test::type7_oracle(expected, 0.5), 1e-9) << t;
   }
 }
 
@@ -248,7 +242,7 @@ TEST_F(ComponentTrack, PairOfComponentsAndCsv) {
     const double t = static_cast<double>(g);
     std::vector<double> expected;  // one body until the split, then the cap drifts off at 2 m/s
     for (std::size_t k = 0; k < kRuns; ++k) expected.push_back(std::max(0.0, 2.0 * (t - split_of(k))));
-    EXPECT_NEAR(distance[g * 7 + 3], type7(expected, 0.5), 1e-6) << t;
+    EXPECT_NEAR(distance[g * 7 + 3], test::type7_oracle(expected, 0.5), 1e-6) << t;
   }
   EXPECT_TRUE(fs::exists(*directory_ / "report" / "csv" / "bands_time_component-bay.csv"));
   EXPECT_TRUE(fs::exists(*directory_ / "report" / "csv" / "pairs_time_component-cap__component-bay.csv"));

@@ -14,6 +14,7 @@
 #include "statistics/report.hpp"
 #include "statistics/statistics.hpp"
 #include "tests/statistics/synthetic_campaign.hpp"
+#include "tests/statistics/type7_oracle.hpp"
 #include "tests/support/support.hpp"
 
 namespace breakup::statistics {
@@ -22,13 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace test::synthetic;
 
-double type7_oracle(std::vector<double> values, double p) {
-  std::sort(values.begin(), values.end());
-  const double position = 1.0 + static_cast<double>(values.size() - 1) * p;
-  const auto lo = static_cast<std::size_t>(std::floor(position));
-  const auto hi = static_cast<std::size_t>(std::ceil(position));
-  return values[lo - 1] + (position - static_cast<double>(lo)) * (values[hi - 1] - values[lo - 1]);
-}
+using test::type7_oracle;
 
 class SyntheticReport : public ::testing::Test {
  protected:

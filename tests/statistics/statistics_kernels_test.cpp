@@ -11,6 +11,7 @@
 
 #include "samplers/samplers.hpp"
 #include "statistics/statistics.hpp"
+#include "tests/statistics/type7_oracle.hpp"
 
 namespace breakup::statistics {
 namespace {
@@ -28,14 +29,7 @@ std::vector<double> normal_sample(std::uint64_t seed, std::uint64_t run, std::si
   return values;
 }
 
-// Slow type-7 oracle: 1-based position 1 + (n - 1) p between the order statistics around it.
-double type7_oracle(std::vector<double> values, double p) {
-  std::sort(values.begin(), values.end());
-  const double position = 1.0 + static_cast<double>(values.size() - 1) * p;
-  const auto lo = static_cast<std::size_t>(std::floor(position));
-  const auto hi = static_cast<std::size_t>(std::ceil(position));
-  return values[lo - 1] + (position - static_cast<double>(lo)) * (values[hi - 1] - values[lo - 1]);
-}
+using test::type7_oracle;
 
 TEST(Percentiles, Type7OfOneToTen) {
   // campaign.md §c T8: P25 = 3.25, P50 = 5.5, P90 = 9.1

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -117,6 +118,56 @@ TEST(MultibodyCollision, BudgetsExplainTheKineticEnergyAndAngularMomentumAtEvery
     contacts_N_m_s += vector(track, track.sample_count() - 1, "angular_momentum_contacts_I_N_m_s").norm();
   }
   EXPECT_GT(contacts_N_m_s, 1e-3);  // [N m s]
+}
+
+// An elastic (e = 1), frictionless impact at one point conserves the pair's kinetic energy (Newton's law of
+// restitution at a single contact: the normal relative velocity reverses, the impulse does no net work).
+// A faceted sphere strikes a cube's face 0.25 m off its centre at 1 m/s in vacuum (400 km, drag ~1e-9 g):
+// the cube takes up translation and spin, and the two bodies' contact terms in their energy budgets cancel
+// to the rounding of the energies they are differences of (~8e10 J each at 7.6 km/s, kept to ~1e-16).
+TEST(MultibodyCollision, AnElasticImpactLeavesThePairsContactEnergiesSummingToZero) {
+  CaseSpec spec;
+  spec.name = "elastic_pair";
+  spec.components.push_back(test_component("cube", make_box(Vec3(1.0, 1.0, 1.0)), Vec3(1.0, 0.0, 0.0)));
+  spec.components.push_back(test_component("ball", make_sphere(0.3, 2), Vec3(-1.0, 0.25, 0.1)));
+  spec.collision.contact.restitution = 1.0;
+  spec.collision.contact.friction = 0.0;
+  spec.initial.altitude_m = 400e3;
+  spec.initial.speed_m_s = 7600.0;
+  spec.initial.flight_path_angle_rad = 0.0;
+  spec.termination.altitude_m = 100e3;
+  spec.termination.time_s = 3.0;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  ASSERT_EQ(state.bodies.size(), 2u);
+  // The ball flies at the cube along the vehicle's x axis at 1 m/s relative (the gap is 1.2 m).
+  const Vec3 x_F = state.bodies[0].q_FB * Vec3::UnitX();
+  state.bodies[1].v_BF_F_m_s += 1.0 * x_F;
+  double frame_energy_J = 0.0;
+  for (BodyState& body : state.bodies) {
+    start_budgets(body, Quat::Identity());
+    frame_energy_J += kinetic_energy(body).translation_J;
+  }
+  Workspace workspace(model);
+  const RunRecord record = run(model, state, workspace);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  ASSERT_GT(state.counters.collisions.contact_steps, 0u);
+  const std::size_t width = body_sample_width();
+  double sum_J = 0.0, cube_spin_J = 0.0, ball_translation_J = 0.0;
+  for (const BodyTrack& track : record.bodies) {
+    const double* last = &track.rows[(track.sample_count() - 1) * width];
+    const double translation_J = last[body_sample_offset("energy_contacts_translation_J")];
+    const double rotation_J = last[body_sample_offset("energy_contacts_rotation_J")];
+    sum_J += translation_J + rotation_J;
+    if (track.name == "cube") cube_spin_J = rotation_J;
+    if (track.name == "ball") ball_translation_J = translation_J;
+  }
+  // The impact did exchange energy: the cube spins up (~21 J, from the ~300 kg ball's momentum arriving
+  // 0.25 m off its centre) and the ball hands millions of joules of frame energy to the cube.
+  EXPECT_GT(cube_spin_J, 1.0);
+  EXPECT_LT(ball_translation_J, -1e6);
+  // An inelastic impact (e < 1) would lose (1 - e^2) of the ~135 J of relative normal motion.
+  EXPECT_LE(std::abs(sum_J), 1e-15 * frame_energy_J) << "sum " << sum_J << " J";
 }
 
 TEST(MultibodyCollision, CapsuleStaysInsideTheClosedBoxThroughImpactsAndRest) {

@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "engine/engine.hpp"
+#include "tests/engine/test_components.hpp"
 
 namespace breakup::engine {
 namespace {
@@ -126,6 +128,45 @@ TEST(Dynamics, TorqueFreeAsymmetricBodyConservesEnergyAndAngularMomentum) {
       angular_momentum_I(state.bodies[0], rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
   EXPECT_LT((engine_momentum_I - momentum_I(state.bodies[0], state.t_s)).norm(), 1e-13 * momentum0.norm());
   EXPECT_LT((engine_momentum_I - momentum.explained_I_N_m_s()).norm(), 1e-9 * momentum0.norm());
+}
+
+TEST(Dynamics, AnAerodynamicMomentHeldConstantChangesTheAngularMomentumByMomentTimesTime) {
+  // Euler's law dH_I/dt = M_I about the centre of mass: under a moment that stays constant, H_I(t) - H_I(0) =
+  // M_I t, and so does the momentum budget's aerodynamic angular impulse. A blunted cone flies at 30 deg
+  // incidence, 80 km, 7 km/s, at rest in rotation, so heavy (1e7 kg/m^3) that in 0.1 s it turns by ~1e-8
+  // rad and slows by ~1e-6 m/s. Its moment then stays that of t = 0 but for the turn of the flow, (g / v) t ~
+  // 1.4e-4 rad at 30 deg incidence, which moves this small moment (9.5 N m, its centre of pressure near the
+  // centre of mass) by ~3e-4 of itself (1.45e-3 over 0.5 s: linear in t, as that cause is).
+  CaseSpec spec;
+  spec.name = "held_moment";
+  spec.components.push_back(
+      test_component("cone", make_sphere_cone(0.3, 1.0, 20.0 * kRadPerDeg, 24), Vec3::Zero(), 1e7));
+  spec.initial.altitude_m = 80e3;
+  spec.initial.speed_m_s = 7000.0;
+  spec.initial.flight_path_angle_rad = 0.0;
+  const double half_pitch = 0.5 * 30.0 * kRadPerDeg;
+  spec.initial.q_NB_wxyz = {std::cos(half_pitch), 0.0, std::sin(half_pitch), 0.0};
+  spec.termination.altitude_m = 10e3;
+  spec.termination.time_s = 0.1;
+  spec.output.interval_s = 0.1;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const BodyLoads loads0 = body_loads(model, state, 0, workspace);
+  const Vec3 moment0_I = state.bodies[0].q_FB * loads0.aero.moment_B_Nm;  // I = F at t = 0
+  const Vec3 momentum0_I = angular_momentum_I(state.bodies[0], Quat::Identity());
+  ASSERT_GT(moment0_I.norm(), 1.0);  // [N m] a real moment (9.5 N m)
+  const RunRecord record = run(model, state, workspace);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  ASSERT_EQ(state.t_s, 0.1);
+  const Vec3 expected_I = moment0_I * state.t_s;
+  const Vec3 momentum_I =
+      angular_momentum_I(state.bodies[0], rotation_IF(model.environment.earth_rate_rad_s, state.t_s));
+  EXPECT_LT((momentum_I - momentum0_I - expected_I).norm(), 1e-3 * expected_I.norm());
+  EXPECT_LT((state.bodies[0].momentum_budget.aero_I_N_m_s - expected_I).norm(), 1e-3 * expected_I.norm());
+  std::printf("  M t = %.6e N m s; H - H0 off by %.2e, budget off by %.2e of it\n", expected_I.norm(),
+              (momentum_I - momentum0_I - expected_I).norm() / expected_I.norm(),
+              (state.bodies[0].momentum_budget.aero_I_N_m_s - expected_I).norm() / expected_I.norm());
 }
 
 TEST(Dynamics, DragFreeKeplerOrbitKeepsEnergyAndPeriod) {

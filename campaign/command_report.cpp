@@ -36,7 +36,7 @@ std::vector<std::string> split_list(const std::string& text) {
 
 int command_report(const std::vector<std::string>& args) {
   po::options_description options("breakup report options");
-  std::string directory, measured, bodies, script;
+  std::string directory, measured, bodies, hypotheses, script;
   double saturation_limit = 0.0;
   bool no_figures = false;
   statistics::ReportOptions report;
@@ -48,6 +48,9 @@ int command_report(const std::vector<std::string>& args) {
       "measurements at or above this value (in the quantity's unit) are lower bounds, e.g. 300 deg/s")(
       "bodies", po::value(&bodies),
       "bodies of the study's figure set, comma separated (default: the first two)")(
+      "hypotheses", po::value(&hypotheses),
+      "A,B: two tracks (body or component:X) as two hypotheses of the --measured record, e.g. "
+      "rebr,component:equipped_bay (docs/statistics.md)")(
       "bootstrap", po::value(&report.bootstrap_resamples)->default_value(1000), "bootstrap resamples B")(
       "memory-mb", po::value<std::size_t>()->default_value(256), "memory budget of the band pass [MiB]")(
       "script", po::value(&script), "report.py to run (default: scripts/report.py of the source tree)")(
@@ -55,14 +58,16 @@ int command_report(const std::vector<std::string>& args) {
   po::positional_options_description positional;
   positional.add("directory", 1);
   po::variables_map values;
-  if (!parse_options("report", "DIR [--measured FILE.csv] [--saturation-limit X] [--bodies a,b]", options,
-                     positional, args, values)) {
+  if (!parse_options("report",
+                     "DIR [--measured FILE.csv] [--saturation-limit X] [--bodies a,b] [--hypotheses a,b]",
+                     options, positional, args, values)) {
     return kExitOk;
   }
   report.directory = directory;
   if (!measured.empty()) report.measured_csv = measured;
   if (values.count("saturation-limit")) report.saturation_limit = saturation_limit;
   report.figure_bodies = split_list(bodies);
+  report.hypotheses = split_list(hypotheses);
   report.memory_budget_bytes = values["memory-mb"].as<std::size_t>() << 20;
 
   const fs::path store = report.directory / io::campaign_layout::kFileName;

@@ -218,7 +218,31 @@ inline constexpr std::string_view kPercentiles = "percentiles";
 inline constexpr std::string_view kZ = "z";
 inline constexpr std::string_view kPercentileRank = "percentile_rank";
 inline constexpr std::string_view kLogScore = "log_score";
+inline constexpr std::string_view kAbscissaEnd = "abscissa_end";  ///< end of a span row (= abscissa: a point)
+inline constexpr std::string_view kLowerBound = "lower_bound";  ///< i32: 1 when the CSV states a lower bound
 }  // namespace measured
+
+/// The two-hypothesis result (docs/statistics.md "Two hypotheses of one campaign"): per measured column, per
+/// hypothesis track, coverage and likelihood with bootstrap intervals, and the likelihood ratio.
+namespace hypotheses {
+inline constexpr std::string_view kGroup = "hypotheses";
+// attributes of hypotheses/<column>
+inline constexpr std::string_view kBodyA = "body_a";
+inline constexpr std::string_view kBodyB = "body_b";
+inline constexpr std::string_view kRowsCompared = "rows_compared";  ///< rows both hypotheses score
+inline constexpr std::string_view kLogRatio = "log_ratio";          ///< ln L_A - ln L_B
+inline constexpr std::string_view kLogRatioLow = "log_ratio_low";
+inline constexpr std::string_view kLogRatioHigh = "log_ratio_high";
+inline constexpr std::string_view kLogRatioConservative = "log_ratio_conservative";
+inline constexpr std::string_view kResamples = "bootstrap_resamples";
+inline constexpr std::string_view kConfidence = "confidence";
+inline constexpr std::string_view kRuns = "runs";
+// attributes of hypotheses/<column>/<track>
+inline constexpr std::string_view kInsidePrefix = "inside_percentile_";  ///< + k [+ _low, _high], k = 1..3
+inline constexpr std::string_view kLogLikelihood = "log_likelihood";     ///< [+ _low, _high]
+inline constexpr std::string_view kLive = "live";                        ///< [rows] i64 dataset: live runs
+inline constexpr std::string_view kReach = "reach";  ///< [rows] i64 dataset: live runs >= the row's value
+}  // namespace hypotheses
 
 }  // namespace stats
 

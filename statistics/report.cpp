@@ -395,15 +395,6 @@ std::string bands_csv(const std::string& abscissa_name, std::span<const double> 
   return out.str();
 }
 
-std::uint32_t bootstrap_slot(std::string_view name) {
-  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a 64
-  for (const char c : name) {
-    hash ^= static_cast<unsigned char>(c);
-    hash *= 1099511628211ull;
-  }
-  return samplers::kFirstPostProcessingSlot + static_cast<std::uint32_t>(hash % 0xFFFFu);
-}
-
 std::size_t under_supported(const BandSeries& series) {
   std::size_t count = 0;
   for (std::size_t g = 0; g < series.live.size(); ++g)
@@ -717,7 +708,8 @@ void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluati
     const std::size_t n = e.points.size();
     std::vector<double> abscissa(n), value(n), mean(n), sd(n), z(n), rank(n), score(n), pct(n * 7);
     std::vector<std::int64_t> live(n);
-    std::vector<std::int32_t> saturated(n);
+    std::vector<std::int32_t> saturated(n), lower_bound(n);
+    std::vector<double> abscissa_end(n);
     std::ostringstream csv;
     csv << (e.series.against_altitude ? "altitude_km" : "time_s")
         << ",value,saturated,live,mean,std,z,percentile_rank,log_score";
@@ -728,6 +720,8 @@ void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluati
       abscissa[i] = p.abscissa;
       value[i] = p.value;
       saturated[i] = p.saturated ? 1 : 0;
+      abscissa_end[i] = p.abscissa_end;
+      lower_bound[i] = e.series.lower_bound[i];
       live[i] = p.band.live;
       mean[i] = p.band.mean;
       sd[i] = p.band.std;
@@ -745,6 +739,8 @@ void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluati
     write_doubles(series, stats_layout::measured::kAbscissa, abscissa);
     write_doubles(series, stats_layout::measured::kValue, value);
     series.write_dataset(stats_layout::measured::kSaturated, saturated, {n, 0});
+    write_doubles(series, stats_layout::measured::kAbscissaEnd, abscissa_end);
+    series.write_dataset(stats_layout::measured::kLowerBound, lower_bound, {n, 0});
     write_int64(series, stats_layout::measured::kLive, live);
     write_doubles(series, stats_layout::measured::kMean, mean);
     write_doubles(series, stats_layout::measured::kStd, sd);
@@ -755,6 +751,57 @@ void write_measured(const io::H5Group& stats, const std::vector<MeasuredEvaluati
     io::write_text_file_atomically(csv_directory / ("measured_" + e.series.column + ".csv"), csv.str());
   }
 }
+void write_hypotheses(const io::H5Group& stats, const std::vector<MeasuredEvaluation>& measured,
+                      const std::vector<TwoHypotheses>& results, const std::vector<std::string>& tracks,
+                      const fs::path& csv_directory) {
+  namespace hl = stats_layout::hypotheses;
+  const io::H5Group group = stats.create_group(hl::kGroup);
+  std::ostringstream csv;
+  csv << "series,track,rows_compared,runs,bootstrap_resamples";
+  for (int k = 1; k <= 3; ++k) csv << ",inside_p" << k << ",inside_p" << k << "_low,inside_p" << k << "_high";
+  csv << ",log_likelihood,log_likelihood_low,log_likelihood_high,log_ratio,log_ratio_low,log_ratio_high,"
+         "log_ratio_conservative\n";
+  for (std::size_t s = 0; s < results.size(); ++s) {
+    const TwoHypotheses& r = results[s];
+    const io::H5Group series = group.create_group(measured[s].series.column);
+    series.write_attribute(hl::kBodyA, tracks[0]);
+    series.write_attribute(hl::kBodyB, tracks[1]);
+    series.write_attribute(hl::kRowsCompared, r.rows_compared);
+    series.write_attribute(hl::kRuns, static_cast<std::int64_t>(r.runs));
+    series.write_attribute(hl::kResamples, static_cast<std::int64_t>(r.resamples));
+    series.write_attribute(hl::kConfidence, r.confidence);
+    series.write_attribute(hl::kLogRatio, r.log_ratio);
+    series.write_attribute(hl::kLogRatioLow, r.log_ratio_interval.low);
+    series.write_attribute(hl::kLogRatioHigh, r.log_ratio_interval.high);
+    series.write_attribute(hl::kLogRatioConservative, r.log_ratio_conservative);
+    for (std::size_t h = 0; h < 2; ++h) {
+      const io::H5Group track = series.create_group(tracks[h]);
+      csv << measured[s].series.column << ',' << tracks[h] << ',' << r.rows_compared << ',' << r.runs << ','
+          << r.resamples;
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::string name = std::string(hl::kInsidePrefix) + std::to_string(k + 1);
+        track.write_attribute(name, r.score[h].inside[k]);
+        track.write_attribute(name + "_low", r.inside_interval[h][k].low);
+        track.write_attribute(name + "_high", r.inside_interval[h][k].high);
+        csv << ',' << number(r.score[h].inside[k]) << ',' << number(r.inside_interval[h][k].low) << ','
+            << number(r.inside_interval[h][k].high);
+      }
+      const std::string ll(hl::kLogLikelihood);
+      track.write_attribute(ll, r.score[h].log_likelihood);
+      track.write_attribute(ll + "_low", r.log_likelihood_interval[h].low);
+      track.write_attribute(ll + "_high", r.log_likelihood_interval[h].high);
+      std::vector<std::int64_t> live = r.score[h].live, reach = r.score[h].reach;
+      write_int64(track, hl::kLive, live);
+      write_int64(track, hl::kReach, reach);
+      csv << ',' << number(r.score[h].log_likelihood) << ',' << number(r.log_likelihood_interval[h].low)
+          << ',' << number(r.log_likelihood_interval[h].high) << ',' << number(r.log_ratio) << ','
+          << number(r.log_ratio_interval.low) << ',' << number(r.log_ratio_interval.high) << ','
+          << number(r.log_ratio_conservative) << '\n';
+    }
+  }
+  io::write_text_file_atomically(csv_directory / "hypotheses.csv", csv.str());
+}
+
 }  // namespace
 
 StatisticsConfig parse_statistics_config(const std::string& campaign_text, const std::string& file) {
@@ -810,9 +857,22 @@ StatisticsConfig parse_statistics_config(const std::string& campaign_text, const
 ReportSummary compute_statistics(const ReportOptions& options) {
   const fs::path campaign_file = options.directory / layout::kFileName;
   std::vector<MeasuredEvaluation> measured;  // first: HDF5 refuses a second, read-only open of an open file
+  std::vector<TwoHypotheses> hypotheses;     // per measured series, when options.hypotheses names two tracks
+  if (!options.hypotheses.empty() && options.hypotheses.size() != 2)
+    throw RequestError("--hypotheses takes two tracks, A,B (e.g. rebr,component:equipped_bay)");
   if (options.measured_csv) {
-    measured = evaluate_measurements(campaign_file, read_measured_csv(*options.measured_csv),
-                                     options.saturation_limit, options.memory_budget_bytes);
+    const std::vector<MeasuredSeries> series = read_measured_csv(*options.measured_csv);
+    measured =
+        evaluate_measurements(campaign_file, series, options.saturation_limit, options.memory_budget_bytes);
+    if (options.hypotheses.size() == 2) {
+      for (const MeasuredSeries& s : series) {
+        hypotheses.push_back(two_hypotheses_of_campaign(
+            campaign_file, s, options.hypotheses[0], options.hypotheses[1], options.saturation_limit,
+            options.bootstrap_resamples, options.memory_budget_bytes));
+      }
+    }
+  } else if (!options.hypotheses.empty()) {
+    throw RequestError("--hypotheses compares a measured record with two tracks: it needs --measured");
   }
   CampaignData data = open_campaign(campaign_file, true);
   const StatisticsConfig config =
@@ -841,6 +901,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
     add_track(name);
   }
   for (const MeasuredEvaluation& evaluation : measured) add_track(evaluation.series.body);
+  for (const std::string& name : options.hypotheses) add_track(name);
   // The report folder holds only this report: what an earlier report wrote (figures of other bodies, CSV of
   // other measurements) goes first.
   clear_report_folder(options.directory / "report");
@@ -1038,6 +1099,7 @@ ReportSummary compute_statistics(const ReportOptions& options) {
 
   write_scalars_and_sensitivity(data, stats, options, csv_directory, summary);
   write_measured(stats, measured, options.saturation_limit, csv_directory);
+  if (!hypotheses.empty()) write_hypotheses(stats, measured, hypotheses, options.hypotheses, csv_directory);
   stats.write_attribute(stats_layout::kComplete, std::int32_t{1});
   return summary;
 }

@@ -38,6 +38,9 @@ struct ReportOptions {
   std::optional<std::filesystem::path> measured_csv;  ///< measured data to compare with the bands
   std::optional<double> saturation_limit;  ///< [quantity unit] measurements >= this are lower bounds
   std::vector<std::string> figure_bodies;  ///< bodies of the study's figure set; each must be in /bodies
+  /// Two tracks (a body or component:X each) whose runs stand for two hypotheses of the measured record:
+  /// /stats/hypotheses (docs/statistics.md "Two hypotheses of one campaign"); empty: none
+  std::vector<std::string> hypotheses;
   std::size_t memory_budget_bytes = std::size_t{256} << 20;  ///< [bytes] for the per-grid-point run values
   int bootstrap_resamples = 1000;                            ///< [1] B of the percentile bootstrap
 };

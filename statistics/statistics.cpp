@@ -272,6 +272,22 @@ void percentile_intervals_of_replicates(std::vector<double>& replicates, std::si
 
 }  // namespace
 
+std::uint32_t bootstrap_slot(std::string_view name) {
+  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a 64
+  for (const char c : name) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 1099511628211ull;
+  }
+  return samplers::kFirstPostProcessingSlot + static_cast<std::uint32_t>(hash % 0xFFFFu);
+}
+
+std::vector<std::size_t> bootstrap_resample(const BootstrapSettings& settings, std::size_t r, std::size_t n) {
+  std::vector<std::size_t> indices;
+  indices.reserve(n);
+  resample_indices(settings, r, n, [&](std::size_t index) { indices.push_back(index); });
+  return indices;
+}
+
 std::vector<Interval> bootstrap_intervals(std::span<const double> values, const SampleStatistics& statistics,
                                           std::size_t statistic_count, const BootstrapSettings& settings) {
   std::vector<Interval> intervals(statistic_count);

@@ -104,6 +104,13 @@ struct BootstrapSettings {
   std::uint32_t slot = 0;    ///< stream slot, in the post-processing range of samplers::Stream
 };
 
+/// The bootstrap stream slot of a named statistic: samplers::kFirstPostProcessingSlot + FNV-1a 64 of the name
+/// mod 0xFFFF.
+std::uint32_t bootstrap_slot(std::string_view name);
+
+/// The n indices (< n) of bootstrap resample r, in draw order: the stream bootstrap_intervals draws from.
+std::vector<std::size_t> bootstrap_resample(const BootstrapSettings& settings, std::size_t r, std::size_t n);
+
 /// Computes `statistic_count` statistics of one sample (the sample may be reordered by the callback).
 using SampleStatistics = std::function<void(std::span<double> sample, std::span<double> statistics)>;
 

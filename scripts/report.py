@@ -60,12 +60,145 @@ def campaign_track(f, name, keys):
     return np.array(offsets), {k: np.concatenate(v) if v else np.zeros(0) for k, v in pieces.items()}
 
 
-def save(fig, directory, name, figures):
+SATURATION_LIMIT = None  # --saturation-limit: the gyro limit line of the study's figure
+CAPTIONS = {}  # figure file name -> what it shows (the page's figcaption)
+
+
+def save(fig, directory, name, figures, caption=None):
     path = os.path.join(directory, name)
     fig.savefig(path, dpi=DPI, metadata={"Software": None})
     plt.close(fig)
     figures.append(name)
+    if caption:
+        CAPTIONS[name] = caption
     return name
+
+
+def figure_html(name):
+    caption = CAPTIONS.get(name, name)
+    return (f'<figure><img src="{html.escape(name)}" alt="{html.escape(caption)}"><figcaption>'
+            f'{html.escape(caption)} <span class="file">({html.escape(name)})</span></figcaption></figure>')
+
+
+# The study's figure: two tracks' |omega| bands on one logarithmic axis against altitude, the record over them.
+HYPOTHESIS_COLOURS = (("#9c4221", "#dd6b20", "#fbd38d"), ("#2a4365", "#3182ce", "#90cdf4", "#bee3f8"))
+ZOOM_ABOVE_RECORD_KM = 15.0  # the figure starts this far above the record's highest row
+OMEGA_FLOOR_DEG_S = 0.1  # the log axis' lower end: |omega| below it is drawn at it
+
+
+def study_figure(stats, out, figures, saturation_limit):
+    """Per series of /stats/hypotheses: the figure and the rows of its two-hypothesis table."""
+    sections = []
+    if "hypotheses" not in stats:
+        return sections
+    h_km = stats["altitude_grid_m"][:] / 1000.0
+    for column, hyp in stats["hypotheses"].items():
+        a, b = text(hyp.attrs["body_a"]), text(hyp.attrs["body_b"])
+        measured = stats["measured"][column]
+        fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
+        notes = []
+        # B's bands filled, A's as band edges (solid, dashed, dotted for k = 1, 2, 3): where the two tracks are
+        # one body (before a split) the edges lie on the fills' borders instead of blending into a third colour
+        for index, (colours, track) in enumerate(zip(HYPOTHESIS_COLOURS, (a, b))):
+            g = stats["bands"][track]["altitude/omega_norm_deg_s"]
+            live = g["live"][:]
+            mask = live > 0
+            p = np.maximum(g["percentiles"][:], OMEGA_FLOOR_DEG_S)
+            for k, style in ((1, "-"), (2, "--"), (3, ":")):
+                if index == 1:
+                    ax.fill_between(h_km[mask], p[mask, 3 - k], p[mask, 3 + k], color=colours[k - 1],
+                                    alpha=(0.55, 0.45, 0.35)[k - 1], lw=0,
+                                    label=f"{track}: {k}-sigma percentile band")
+                else:
+                    ax.plot(h_km[mask], p[mask, 3 - k], color=colours[1], lw=0.9, ls=style,
+                            label=f"{track}: {k}-sigma percentile band edges")
+                    ax.plot(h_km[mask], p[mask, 3 + k], color=colours[1], lw=0.9, ls=style)
+            ax.plot(h_km[mask], p[mask, 3], color=colours[0], lw=1.6, label=f"{track}: median")
+            short = mask & (g["support"][:] < 3)
+            if short.any():
+                notes.append(f"{track}: {int(live[mask].max())} runs at most; the 3-sigma band needs 2218 "
+                             f"(under-supported at {int(short.sum())} of {int(mask.sum())} altitudes)")
+        if saturation_limit is not None:
+            ax.axhline(saturation_limit, color="#9b2c2c", ls="--", lw=1.0,
+                       label=f"REBR gyro limit {saturation_limit:g} deg/s")
+        x0 = measured["abscissa"][:] / 1000.0
+        x1 = measured["abscissa_end"][:] / 1000.0 if "abscissa_end" in measured else x0
+        value = measured["value"][:]
+        bound = measured["saturated"][:] == 1
+        ymin, ymax = ax.get_ylim()
+        labelled = set()
+
+        def once(label):
+            if label in labelled:
+                return None
+            labelled.add(label)
+            return label
+
+        for lo, hi, v, is_bound in zip(x0, x1, value, bound):
+            if lo != hi:
+                ax.plot([lo, hi], [v, v], color="k", lw=2.5, solid_capstyle="butt",
+                        label=once("record: lower bound over a span (the truth is above)"))
+                for x in np.linspace(lo, hi, 7)[1:-1]:
+                    ax.annotate("", xy=(x, v * 2.2), xytext=(x, v),
+                                arrowprops=dict(arrowstyle="-|>", color="k", lw=1.2))
+            elif is_bound:
+                ax.plot([lo], [v], "k^", ms=6, label=once("record: lower bound (saturated)"))
+                ax.annotate("", xy=(lo, v * 2.2), xytext=(lo, v), arrowprops=dict(arrowstyle="-|>", color="k"))
+            else:
+                ax.plot([lo], [v], "ko", ms=3, label=once("record: measured"))
+        ax.set_yscale("log")
+        top = min(float(np.nanmax(h_km)), float(np.nanmax(x0)) + ZOOM_ABOVE_RECORD_KM)
+        shown = [np.maximum(stats["bands"][t]["altitude/omega_norm_deg_s/percentiles"][:, 0], OMEGA_FLOOR_DEG_S)
+                 for t in (a, b)]
+        lowest = min(float(np.nanmin(np.where(h_km <= top, v, np.nan))) for v in shown)
+        ax.set_ylim(max(OMEGA_FLOOR_DEG_S, 10.0 ** np.floor(np.log10(lowest))),
+                    max(ymax, 3.0 * float(np.nanmax(value))) * 1.5)
+        ax.set_xlim(top, float(np.nanmin(h_km)))
+        ax.set_xlabel("altitude [km] (descending: time runs left to right)")
+        ax.set_ylabel("|omega| [deg/s] (log)")
+        ax.grid(True, which="major", color="#e2e8f0", lw=0.6)
+        ax.set_title(f"{column}: the record against {a} and {b}")
+        ax.legend(loc="upper left", fontsize=7, ncol=2)
+        if notes:
+            ax.text(0.99, 0.01, "\n".join(notes), transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                    color="#9b2c2c")
+        runs = int(hyp.attrs["runs"])
+        name = save(fig, out, f"study_omega_{stem(column)}.png", figures, caption=(
+            f"The study's figure on {runs} runs: |omega| percentile bands (type-7 percentiles at Phi(+-k), k = 1, "
+            f"2, 3; medians as lines) of {a} and {b} against altitude on one logarithmic axis, with the record "
+            f"{column} in black (a lower bound drawn with up-arrows: the truth lies above it)"
+            + (f" and the {saturation_limit:g} deg/s gyro limit dashed" if saturation_limit is not None else "")
+            + f". From {ZOOM_ABOVE_RECORD_KM:g} km above the record's first row down; values below "
+            f"{OMEGA_FLOOR_DEG_S} deg/s are drawn at it."))
+        rows = []
+        for track in (a, b):
+            t = hyp[track].attrs
+            cells = [html.escape(track)]
+            for k in (1, 2, 3):
+                key = f"inside_percentile_{k}"
+                cells.append(f"{fmt(t[key], 3)} [{fmt(t[key + '_low'], 3)}, {fmt(t[key + '_high'], 3)}]")
+            cells.append(f"{fmt_inf(t['log_likelihood'])} [{fmt_inf(t['log_likelihood_low'])}, "
+                         f"{fmt_inf(t['log_likelihood_high'])}]")
+            live, reach = hyp[track]["live"][:], hyp[track]["reach"][:]
+            cells.append(", ".join(f"{int(r)} of {int(n)}" for r, n, is_bound in zip(reach, live, bound) if is_bound)
+                         or "-")
+            rows.append(cells)
+        ha = hyp.attrs
+        ratio = (f"ln L_A - ln L_B = {fmt_inf(ha['log_ratio'])} [{fmt_inf(ha['log_ratio_low'])}, "
+                 f"{fmt_inf(ha['log_ratio_high'])}] (A = {a}, B = {b}; likelihood ratio "
+                 f"{fmt_inf(np.exp(ha['log_ratio']))}); conservative (Clopper-Pearson ends): "
+                 f"{fmt_inf(ha['log_ratio_conservative'])}; {int(ha['rows_compared'])} record rows scored, "
+                 f"{runs} runs, {int(ha['bootstrap_resamples'])} bootstrap resamples, intervals 95 %")
+        sections.append((name, table(("hypothesis (track)", "inside P band 1", "inside P band 2", "inside P band 3",
+                                      "ln L", "runs reaching each lower bound"), rows), ratio))
+    return sections
+
+
+def fmt_inf(value):
+    v = float(value)
+    if np.isinf(v):
+        return "+inf" if v > 0 else "-inf"
+    return fmt(v, 4)
 
 
 def draw_band(ax, x, group, label_prefix="", vertical=False):
@@ -118,6 +251,17 @@ def overlay_measured(ax, group, vertical=False, scale=1.0):
     x = group["abscissa"][:] * scale
     y = group["value"][:]
     saturated = group["saturated"][:] == 1
+    if "abscissa_end" in group:  # a span row: a segment at its bound
+        x_end = group["abscissa_end"][:] * scale
+        span = x_end != x
+        for lo, hi, v in zip(x[span], x_end[span], y[span]):
+            if vertical:
+                ax.plot([v, v], [lo, hi], color="k", lw=2.0)
+            else:
+                ax.plot([lo, hi], [v, v], color="k", lw=2.0)
+        if span.any():
+            ax.plot([], [], color="k", lw=2.0, label="measured: lower bound over a span")
+        x, y, saturated = x[~span], y[~span], saturated[~span]
     if vertical:
         ax.plot(y[~saturated], x[~saturated], "k.", ms=3, label="measured")
         if saturated.any():
@@ -524,6 +668,7 @@ def campaign_report(directory, bodies_option):
                                       *(fmt(ga[f"inside_sigma_{k}"], 3) for k in (1, 2, 3)),
                                       *(fmt(ga[f"inside_percentile_{k}"], 3) for k in (1, 2, 3)),
                                       fmt(ga["log_likelihood"], 6)))
+        study = study_figure(stats, out, figures, SATURATION_LIMIT)
         notes.extend(support_notes(stats))
     parts = ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
     if inside_rows:
@@ -531,9 +676,16 @@ def campaign_report(directory, bodies_option):
                   table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
     if inputs_rows:
         parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
+    if study:
+        parts.append("<h2>The record against two hypotheses (the study's figure)</h2>")
+        parts.append("<p>Per hypothesis (the runs of one track): the fraction of record rows inside each percentile "
+                     "band (a lower bound is inside when the band's upper edge reaches it), ln L (a lower bound: ln of "
+                     "the fraction of runs reaching it; a value: ln of the kernel density), with 95 % bootstrap "
+                     "intervals over the runs (docs/statistics.md, &quot;Two hypotheses of one campaign&quot;).</p>")
+        for name, rows_html, ratio in study:
+            parts += [figure_html(name), rows_html, f"<p>{html.escape(ratio)}</p>"]
     parts.append("<h2>Figures</h2>")
-    parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'
-              "</figcaption></figure>" for n in figures]
+    parts += [figure_html(n) for n in figures if not n.startswith("study_omega_")]
     parts += ["<h2>Scalar results (95 % intervals; percentiles: seeded bootstrap)</h2>",
               table(("scalar", "n", "mean [CI]", "std [CI]", "P15.87 [CI]", "P50 [CI]", "P84.13 [CI]", "range"),
                     scalar_rows)]
@@ -706,15 +858,15 @@ def run_report(directory, bodies_option):
     parts = [f"<h2>Run</h2><p>case {html.escape(case_name)}, status {html.escape(status)}; deepest "
              f"interpenetration {html.escape(deepest)}</p>",
              "<h2>Events</h2>", table(("t [s]", "altitude [km]", "kind", "body", "detail"), rows), "<h2>Figures</h2>"]
-    parts += [f'<figure><img src="{html.escape(n)}" alt="{html.escape(n)}"><figcaption>{html.escape(n)}'
-              "</figcaption></figure>" for n in figures]
+    parts += [figure_html(n) for n in figures]
     write_page(out, "Run report", parts)
     return figures
 
 
 def write_page(out, title, parts):
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
-             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}")
+             "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}figcaption{font-size:13px}"
+             ".file{color:#718096;font-size:11px}")
     page = (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>\n" + "\n".join(parts) +
             "\n</body></html>\n")
@@ -728,6 +880,8 @@ def main():
     parser.add_argument("--bodies", default="", help="comma-separated bodies of the figure set")
     parser.add_argument("--saturation-limit", type=float, default=None, help="(shown with the measured data)")
     args = parser.parse_args()
+    global SATURATION_LIMIT
+    SATURATION_LIMIT = args.saturation_limit
     bodies = [b for b in args.bodies.split(",") if b]
     if os.path.exists(os.path.join(args.directory, "campaign.h5")):
         figures = campaign_report(args.directory, bodies)

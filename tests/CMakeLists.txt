@@ -24,3 +24,12 @@ find_program(CLANG_FORMAT clang-format REQUIRED)
 add_test(NAME SourceFormat.EveryTrackedSourceIsClangFormatted
          COMMAND sh -c "git ls-files '*.cpp' '*.hpp' | xargs ${CLANG_FORMAT} --dry-run -Werror"
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The campaign report renders in a browser (issue 22, item 4): headless Chromium loads index.html of a 6-run
+# report, every image loads and decodes at its file's size, no figure and not the page is blank
+# (tests/report/render_report.py). Skipped, with the reason, when Debian's `chromium` is not installed
+# (scripts/install-deps installs it). Label `render`: `ctest -L render` runs it alone.
+add_test(NAME Report.RendersInHeadlessChromium
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report/render_report.py
+                 --breakup $<TARGET_FILE:breakup> --source ${PROJECT_SOURCE_DIR})
+set_tests_properties(Report.RendersInHeadlessChromium PROPERTIES LABELS render SKIP_RETURN_CODE 77 TIMEOUT 900)

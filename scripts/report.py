@@ -84,6 +84,7 @@ def figure_html(name):
 HYPOTHESIS_COLOURS = (("#9c4221", "#dd6b20", "#fbd38d"), ("#2a4365", "#3182ce", "#90cdf4", "#bee3f8"))
 ZOOM_ABOVE_RECORD_KM = 15.0  # the figure starts this far above the record's highest row
 OMEGA_FLOOR_DEG_S = 0.1  # the log axis' lower end: |omega| below it is drawn at it
+RELATIVE_SPEED_FLOOR_M_S = 1e-3  # likewise for relative speeds
 
 
 def study_figure(stats, out, figures, saturation_limit):
@@ -194,6 +195,33 @@ def study_figure(stats, out, figures, saturation_limit):
     return sections
 
 
+MIN_RUNS_FOR_S1 = 64  # below this the report shows no first-order Sobol index (spread ~ 1/sqrt(n) >= 0.125)
+
+
+def scalar_is_reported(name, bodies):
+    """A scalar `<kind>__[<event>__]<body>` of a reported body (component:X: the body named X), or an event of a
+    body holding one (its name has the body as a '+'-joined part)."""
+    wanted = {b[len("component:"):] if b.startswith("component:") else b for b in bodies}
+    parts = name.split("__")
+    body = parts[-1]
+    if body in wanted:
+        return True
+    return parts[0].startswith("event_") and bool(wanted & set(body.split("+")))
+
+
+def small_sample_warning(completed):
+    """The page's warning when the runs cannot support the bands it draws (Wilks: 18, 131, 2218 runs)."""
+    needs = [(k, n) for k, n in ((1, 18), (2, 131), (3, 2218)) if completed < n]
+    if not needs:
+        return ""
+    bands = ", ".join(f"the {k}-sigma band {n}" for k, n in needs)
+    return (f"Small sample: {completed} completed runs. For a percentile band's sample extreme to pass its quantile "
+            f"with 95 % confidence {bands} runs are needed (docs/statistics.md, Support); the bands drawn from fewer "
+            "runs are the runs' own spread, not the distribution's. "
+            + (f"No first-order Sobol index is shown below {MIN_RUNS_FOR_S1} runs." if completed < MIN_RUNS_FOR_S1
+               else ""))
+
+
 def fmt_inf(value):
     v = float(value)
     if np.isinf(v):
@@ -201,14 +229,19 @@ def fmt_inf(value):
     return fmt(v, 4)
 
 
-def draw_band(ax, x, group, label_prefix="", vertical=False):
-    """Percentile bands (shaded, P(Phi(-k))..P(Phi(k))), mean +-k std (dashed) and the median of a /stats band."""
+def draw_band(ax, x, group, label_prefix="", vertical=False, nonnegative=False, scale=1.0, floor=None):
+    """Percentile bands (shaded, P(Phi(-k))..P(Phi(k))), the median and, for a quantity that can be negative,
+    mean +-k std (dashed). A non-negative quantity (|omega|, temperature, heat flux, drag) gets no mean +-k std:
+    its runs are skewed and mean - k std would fall below zero; its percentile bands cannot. `scale` divides the
+    values (units), `floor` clips them from below for a log axis. Returns the note drawn on the panel, if any."""
     live = group["live"][:]
-    mean, std, p = group["mean"][:], group["std"][:], group["percentiles"][:]
+    mean, std, p = group["mean"][:] / scale, group["std"][:] / scale, group["percentiles"][:] / scale
+    if floor is not None:
+        p = np.maximum(p, floor)
     mask = live > 0
     if not mask.any():
         ax.text(0.5, 0.5, "no live runs", transform=ax.transAxes, ha="center")
-        return
+        return None
     xs = x[mask]
     for k in (3, 2, 1):
         low, high = p[mask, 3 - k], p[mask, 3 + k]
@@ -216,23 +249,33 @@ def draw_band(ax, x, group, label_prefix="", vertical=False):
             ax.fill_betweenx(xs, low, high, color=BAND_COLOURS[k - 1], lw=0, label=f"{label_prefix}P band {k} sigma")
         else:
             ax.fill_between(xs, low, high, color=BAND_COLOURS[k - 1], lw=0, label=f"{label_prefix}P band {k} sigma")
-    for k in (1, 2, 3):
-        style = dict(color="#1a202c", lw=0.6, ls=(0, (4, 2 * k)))
-        lo, hi = mean[mask] - k * std[mask], mean[mask] + k * std[mask]
-        if vertical:
-            ax.plot(lo, xs, **style, label=f"{label_prefix}mean +-{k} std")
-            ax.plot(hi, xs, **style)
-        else:
-            ax.plot(xs, lo, **style, label=f"{label_prefix}mean +-{k} std")
-            ax.plot(xs, hi, **style)
+    if not nonnegative:
+        for k in (1, 2, 3):
+            style = dict(color="#1a202c", lw=0.6, ls=(0, (4, 2 * k)))
+            lo, hi = mean[mask] - k * std[mask], mean[mask] + k * std[mask]
+            if vertical:
+                ax.plot(lo, xs, **style, label=f"{label_prefix}mean +-{k} std")
+                ax.plot(hi, xs, **style)
+            else:
+                ax.plot(xs, lo, **style, label=f"{label_prefix}mean +-{k} std")
+                ax.plot(xs, hi, **style)
     if vertical:
         ax.plot(p[mask, 3], xs, color="#c53030", lw=1.0, label=f"{label_prefix}median")
     else:
         ax.plot(xs, p[mask, 3], color="#c53030", lw=1.0, label=f"{label_prefix}median")
     unsupported = mask & (group["support"][:] < 3)
+    note = None
     if unsupported.any():
-        note = f"3-sigma P band under-supported at {unsupported.sum()} of {mask.sum()} points"
+        note = (f"{int(live[mask].max())} runs: 3-sigma band under-supported at {unsupported.sum()}/{mask.sum()} "
+                "points")
         ax.text(0.01, 0.99, note, transform=ax.transAxes, va="top", fontsize=7, color="#9b2c2c")
+    return note
+
+
+BAND_TEXT = ("Shaded: percentile bands P(Phi(-k))..P(Phi(k)), k = 1, 2, 3 (type-7; the 68.3 / 95.4 / 99.7 % "
+             "central ranges of the live runs), red line: median")
+NONNEGATIVE_TEXT = ("No mean +- k std curves: the quantity cannot be negative and its runs are skewed, so mean - k std "
+                    "would fall below zero; percentile bands cannot")
 
 
 def measured_series(stats, body, quantity, axis):
@@ -288,14 +331,18 @@ def campaign_figures(f, out, bodies, figures, notes):
             continue
         b = bands[body]
         fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
-        draw_band(ax, h_km, b["altitude/omega_norm_deg_s"], vertical=True)
+        draw_band(ax, h_km, b["altitude/omega_norm_deg_s"], vertical=True, nonnegative=True,
+                  floor=OMEGA_FLOOR_DEG_S)
         overlay_measured(ax, measured_series(stats, body, "omega_norm_deg_s", "altitude_m"), vertical=True,
                          scale=1e-3)
-        ax.set_xlabel("|omega| [deg/s]")
+        ax.set_xscale("log")
+        ax.set_xlabel("|omega| [deg/s] (log)")
         ax.set_ylabel("altitude [km]")
         ax.set_title(f"{body}: rotation-rate magnitude against altitude")
         ax.legend(loc="lower right", fontsize=7)
-        save(fig, out, f"omega_altitude_{stem(body)}.png", figures)
+        save(fig, out, f"omega_altitude_{stem(body)}.png", figures, caption=(
+            f"{body}: |omega| against altitude (first descending crossing of each grid altitude), log axis, values "
+            f"below {OMEGA_FLOOR_DEG_S} deg/s drawn at it. {BAND_TEXT}. {NONNEGATIVE_TEXT}."))
 
         for name, quantities, unit, title in (
                 ("attitude_time", ("roll_deg", "pitch_deg", "yaw_deg"), "deg", "roll / pitch / yaw (3-2-1, body to NED)"),
@@ -304,20 +351,29 @@ def campaign_figures(f, out, bodies, figures, notes):
             for ax, quantity in zip(axes, quantities):
                 draw_band(ax, t, b["time/" + quantity])
                 overlay_measured(ax, measured_series(stats, body, quantity, "time_s"))
-                ax.set_ylabel(f"{quantity} [{unit}]")
+                ax.set_ylabel(f"{quantity.rsplit('_', 1)[0] if unit == 'deg' else quantity[:-6]} [{unit}]")
+                ax.legend(loc="upper right", fontsize=6, ncol=3)
             axes[0].set_title(f"{body}: {title} against time")
             axes[-1].set_xlabel("time [s]")
-            axes[0].legend(loc="upper right", fontsize=7)
-            save(fig, out, f"{name}_{stem(body)}.png", figures)
+            save(fig, out, f"{name}_{stem(body)}.png", figures, caption=(
+                f"{body}: {title} against time from the entry interface. {BAND_TEXT}; dashed: mean +- k std "
+                f"(signed quantities: both kinds of band are meaningful)."))
 
         fig, axes = plt.subplots(3, 1, figsize=TALL_FIGURE_SIZE_IN, sharey=True)
-        for ax, quantity, label in zip(axes, ("temperature_K", "heat_flux_max_W_m2", "drag_N"),
-                                       ("temperature [K]", "peak panel heat flux [W/m^2]", "drag [N]")):
-            draw_band(ax, h_km, b["altitude/" + quantity], vertical=True)
+        drag_max = np.nanmax(b["altitude/drag_N/percentiles"][:]) if (b["altitude/drag_N/live"][:] > 0).any() else 0
+        drag_unit, drag_scale = ("kN", 1e3) if drag_max >= 1e3 else ("N", 1.0)
+        for ax, quantity, label, scale in zip(axes, ("temperature_K", "heat_flux_max_W_m2", "drag_N"),
+                                              ("temperature [K]", "peak panel heat flux [MW/m^2]",
+                                               f"drag [{drag_unit}]"), (1.0, 1e6, drag_scale)):
+            draw_band(ax, h_km, b["altitude/" + quantity], vertical=True, nonnegative=True, scale=scale)
             ax.set_xlabel(label)
             ax.set_ylabel("altitude [km]")
+            ax.set_xlim(left=0.0)
+            ax.legend(loc="upper right", fontsize=7)
         axes[0].set_title(f"{body}: temperature, heat flux and drag against altitude")
-        save(fig, out, f"thermal_altitude_{stem(body)}.png", figures)
+        save(fig, out, f"thermal_altitude_{stem(body)}.png", figures, caption=(
+            f"{body}: surface temperature [K], peak panel heat flux [MW/m^2] and drag [{drag_unit}] against altitude (first "
+            f"descending crossing). {BAND_TEXT}. {NONNEGATIVE_TEXT}."))
         budget_figure(f, out, body, t, figures, notes)
 
     hist = stats["hist"]
@@ -332,37 +388,63 @@ def campaign_figures(f, out, bodies, figures, notes):
         for row in range(bins):
             for col, quantity in enumerate(quantities):
                 ax = axes[row][col]
-                for body in present:
+                for body_index, body in enumerate(present):
                     g = hist[body][quantity]
                     counts = g["counts"][row, :].astype(float)
                     edges = g["edges"][:]
-                    total = counts.sum()
+                    under, over = float(g["underflow"][row]), float(g["overflow"][row])
+                    total = counts.sum() + under + over
+                    width = float(edges[1] - edges[0])
                     density = counts / (total * np.diff(edges)) if total > 0 else counts
-                    ax.stairs(density, edges, label=f"{body} ({int(g['live_runs'][row])} runs, "
-                              f"{int(g['ended_before'][row])} ended)")
+                    line = ax.stairs(density, edges, label=f"{body} ({int(g['live_runs'][row])} runs, "
+                                     f"{int(g['ended_before'][row])} ended)")
+                    # the samples beyond the edges: one hatched bin of the same width on each side, its height
+                    # the density those samples would have in it (their fraction of all samples over the width)
+                    for count, lo, side in ((under, edges[0] - width, f"< {edges[0]:g}"),
+                                            (over, edges[-1], f"> {edges[-1]:g}")):
+                        if count > 0 and total > 0:
+                            ax.bar(lo, count / (total * width), width=width, align="edge", fill=False, lw=0.8,
+                                   hatch="////", edgecolor=line.get_edgecolor(),
+                                   label=f"{body} {side}: {int(count)} samples")
+                ax.axvline(edges[0], color="#a0aec0", lw=0.5)
+                ax.axvline(edges[-1], color="#a0aec0", lw=0.5)
                 if row == 0:
                     ax.set_title(quantity, fontsize=8)
                 if col == 0:
                     ax.set_ylabel(f"{edges_t[row]:.2f}-{edges_t[row + 1]:.2f} s", fontsize=7)
                 ax.tick_params(labelsize=6)
+                ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
                 ax.legend(fontsize=5, loc="upper right")
         fig.suptitle("time-binned marginals (density per bin)")
-        save(fig, out, f"{name}.png", figures)
+        kind = "attitude angles" if name == "marginals_attitude" else "body-axis rates"
+        save(fig, out, f"{name}.png", figures, caption=(
+            f"Time-binned marginals of the {kind} of {', '.join(present)}: per time bin (rows, the study's five bins) "
+            "the density of the live (run, time-grid point) samples in fixed value bins; samples beyond the value "
+            "range are the hatched bins just outside the grey edge lines (overflow and underflow, counted in the "
+            "density's total), so the areas sum to 1."))
 
     if "pairs" in stats:
         for pair_name, pair in stats["pairs"].items():
             a, b_name = text(pair.attrs["body_a"]), text(pair.attrs["body_b"])
             fig, axes = plt.subplots(1, 2, figsize=FIGURE_SIZE_IN)
-            draw_band(axes[0], h_km, pair["altitude/relative_speed_m_s"], vertical=True)
-            axes[0].set_xscale("symlog", linthresh=1e-3)
-            axes[0].set_xlabel(f"|v_{a} - v_{b_name}| [m/s]")
+            draw_band(axes[0], h_km, pair["altitude/relative_speed_m_s"], vertical=True, nonnegative=True,
+                      floor=RELATIVE_SPEED_FLOOR_M_S)
+            axes[0].set_xscale("log")
+            axes[0].set_xlabel(f"|v_{a} - v_{b_name}| [m/s] (log)")
             axes[0].set_ylabel(f"altitude of {a} [km]")
             axes[0].set_title("relative speed bands")
+            axes[0].legend(loc="lower right", fontsize=6)
             scatter_relative_speed(f, a, b_name, axes[1])
-            save(fig, out, f"relative_speed_{stem(pair_name)}.png", figures)
+            save(fig, out, f"relative_speed_{stem(pair_name)}.png", figures, caption=(
+                f"Speed of {a} relative to {b_name} against {a}'s altitude, log axes, values below "
+                f"{RELATIVE_SPEED_FLOOR_M_S} m/s drawn at it. Left: {BAND_TEXT}; {NONNEGATIVE_TEXT}. Right: every "
+                "run's relative speed at its recorded samples, coloured by time."))
 
     if "measured" in stats:
         for name, g in stats["measured"].items():
+            if g["abscissa"].shape[0] < 2:  # one row: no band to draw along; the table (and study figure) show it
+                notes.append(f"measured {name}: one row, no band figure of its own")
+                continue
             fig, ax = plt.subplots(figsize=FIGURE_SIZE_IN)
             axis = text(g.attrs["axis"])
             x = g["abscissa"][:] * (1e-3 if axis == "altitude_m" else 1.0)
@@ -377,7 +459,10 @@ def campaign_figures(f, out, bodies, figures, notes):
             ax.set_ylabel(text(g.attrs["quantity"]))
             ax.set_title(f"measured {name} against the campaign")
             ax.legend(fontsize=7)
-            save(fig, out, f"measured_{stem(name)}.png", figures)
+            save(fig, out, f"measured_{stem(name)}.png", figures, caption=(
+                f"The measured series {name} (black; triangles and segments: lower bounds) against the percentile "
+                f"bands and mean of the runs of {text(g.attrs['body'])} sampled at the record's own abscissae "
+                "(a span: the runs' maxima over it, drawn at its start)."))
 
 
 # Each energy part's run.h5 columns (docs/output.md, the energy budget): the energy and its sources.
@@ -446,7 +531,9 @@ def budget_figure(f, out, body, t_grid, figures, notes):
         ax.legend(fontsize=7, loc="upper left")
     axes[0].set_title(f"{body}: kinetic energy by source since the body came into being (median over runs)")
     axes[-1].set_xlabel("time [s]")
-    save(fig, out, f"budget_{body}.png", figures)
+    save(fig, out, f"budget_{body}.png", figures, caption=(
+        f"{body}: rotational (top) and translational (bottom) kinetic energy, median over runs, and the median of "
+        "each source's cumulative work since the body came into being (docs/output.md, the energy budget)."))
 
 
 def scatter_relative_speed(f, a, b, ax, max_points=200000):
@@ -473,7 +560,7 @@ def scatter_relative_speed(f, a, b, ax, max_points=200000):
         cs.append(ta[keep][::stride])
     if xs:
         x, y, c = np.concatenate(xs), np.concatenate(ys), np.concatenate(cs)
-        sc = ax.scatter(np.maximum(x, 1e-3), y, c=c, s=1, cmap="viridis", rasterized=True)
+        sc = ax.scatter(np.maximum(x, RELATIVE_SPEED_FLOOR_M_S), y, c=c, s=1, cmap="viridis", rasterized=True)
         plt.colorbar(sc, ax=ax, label="time [s]")
     ax.set_xscale("log")
     ax.set_xlabel(f"|v_{a} - v_{b}| [m/s]")
@@ -508,7 +595,9 @@ def input_figures(f, out, figures):
         for i in range(n, rows * cols):
             axes[i // cols][i % cols].axis("off")
         fig.suptitle("sampled inputs")
-        save(fig, out, "inputs.png", figures)
+        save(fig, out, "inputs.png", figures, caption=(
+            f"Histograms (30 bins over each sampled range) of every sampled input column over the {len(columns[0][2])} "
+            "runs."))
     for name, d in inputs.items():
         values = d[:]
         if values.ndim != 2 or values.shape[1] != 4:
@@ -529,7 +618,9 @@ def input_figures(f, out, figures):
         axes[1].set_ylabel("elevation [deg]")
         axes[1].set_title("coverage (uniform on the sphere for Haar)")
         fig.suptitle(f"quaternion coverage: {name}")
-        save(fig, out, f"quaternion_{name}.png", figures)
+        save(fig, out, f"quaternion_{name}.png", figures, caption=(
+            f"Coverage of the sampled attitude {name}: left, the rotation angle's histogram against the Haar density "
+            "(1 - cos theta) / pi; right, where the rotated x axis points (uniform on the sphere for Haar)."))
 
 
 def fmt(value, digits=5):
@@ -639,8 +730,10 @@ def campaign_report(directory, bodies_option):
                 inputs_rows.append((html.escape(name), html.escape(unit), html.escape(str(d.shape))))
         s = stats["scalars"]
         names = [text(n) for n in s["names"][:]] if "names" in s else []
+        shown = [i for i, name in enumerate(names) if scalar_is_reported(name, bodies)]
         scalar_rows = []
-        for i, name in enumerate(names):
+        for i in shown:
+            name = names[i]
             p, lo, hi = s["percentiles"][i], s["percentiles_low"][i], s["percentiles_high"][i]
             scalar_rows.append((html.escape(name), str(int(s["count"][i])),
                                 f"{fmt(s['mean'][i])} [{fmt(s['mean_low'][i])}, {fmt(s['mean_high'][i])}]",
@@ -649,17 +742,41 @@ def campaign_report(directory, bodies_option):
                                 f"{fmt(p[3])} [{fmt(lo[3])}, {fmt(hi[3])}]",
                                 f"{fmt(p[4])} [{fmt(lo[4])}, {fmt(hi[4])}]",
                                 f"{fmt(s['min'][i])} .. {fmt(s['max'][i])}"))
+        scalar_note = (f"{len(shown)} of {len(names)} scalars: those of the reported bodies "
+                       f"({', '.join(bodies)}) and the events of the bodies holding them; all of them are in "
+                       "csv/scalars.csv.")
         sens = stats["sensitivity"]
-        sens_rows = []
+        sens_rows, sens_note, with_s1 = [], "", False
         if "spearman" in sens:
             columns = [text(c) for c in sens["input_columns"][:]]
             groups = [text(g) for g in sens["groups"][:]]
             sp, sb, sr, sg = sens["spearman"][:], sens["sobol_binned"][:], sens["sobol_rank"][:], sens["sobol_group"][:]
-            for i, name in enumerate([text(n) for n in sens["scalars"][:]]):
+            counts = sens["count"][:]
+            sens_names = [text(n) for n in sens["scalars"][:]]
+            n_max = int(counts.max()) if counts.size else 0
+            with_s1 = n_max >= MIN_RUNS_FOR_S1
+            considered = omitted = 0
+            for i, name in enumerate(sens_names):
+                if not scalar_is_reported(name, bodies) or counts[i] < 3:
+                    continue
+                threshold = 1.96 / np.sqrt(counts[i] - 1.0)  # |rho| a 5 % two-sided test of rho = 0 rejects
                 for c, column in enumerate(columns):
+                    considered += 1
+                    if not abs(sp[i, c]) > threshold:
+                        omitted += 1
+                        continue
                     group = next(g for g in groups if column == g or column.startswith(g + "["))
-                    sens_rows.append((html.escape(name), html.escape(column), fmt(sp[i, c], 3), fmt(sb[i, c], 3),
-                                      fmt(sr[i, c], 3), fmt(sg[i, groups.index(group)], 3)))
+                    row = [html.escape(name), html.escape(column), str(int(counts[i])), fmt(sp[i, c], 3)]
+                    if with_s1:
+                        row += [fmt(sb[i, c], 3), fmt(sr[i, c], 3), fmt(sg[i, groups.index(group)], 3)]
+                    sens_rows.append(row)
+            sens_note = (f"Rows: the reported bodies' scalars against each input where the Spearman rank correlation "
+                         f"is significant at 5 % (|rho| > 1.96 / sqrt(n - 1)); {omitted} of {considered} pairs are not "
+                         "and are left out (all of them: csv/sensitivity.csv). ")
+            if not with_s1:
+                sens_note += (f"No first-order Sobol index: n = {n_max} runs is below {MIN_RUNS_FOR_S1}; the given-data "
+                              "estimators' spread at S = 0 is about 1 / sqrt(n), so an index under about "
+                              f"{2.0 / np.sqrt(max(n_max, 1)):.2g} cannot be told from 0 (and can come out negative).")
         measured_rows = []
         if "measured" in stats:
             for name, g in stats["measured"].items():
@@ -670,7 +787,12 @@ def campaign_report(directory, bodies_option):
                                       fmt(ga["log_likelihood"], 6)))
         study = study_figure(stats, out, figures, SATURATION_LIMIT)
         notes.extend(support_notes(stats))
-    parts = ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
+    parts = []
+    completed = int((status == 0).sum())
+    warning = small_sample_warning(completed)
+    if warning:
+        parts.append(f'<p class="warning">{html.escape(warning)}</p>')
+    parts += ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
     if inside_rows:
         parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
                   table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
@@ -687,10 +809,12 @@ def campaign_report(directory, bodies_option):
     parts.append("<h2>Figures</h2>")
     parts += [figure_html(n) for n in figures if not n.startswith("study_omega_")]
     parts += ["<h2>Scalar results (95 % intervals; percentiles: seeded bootstrap)</h2>",
+              f"<p>{html.escape(scalar_note)}</p>",
               table(("scalar", "n", "mean [CI]", "std [CI]", "P15.87 [CI]", "P50 [CI]", "P84.13 [CI]", "range"),
                     scalar_rows)]
-    parts += ["<h2>Sensitivity (standard-space inputs)</h2>",
-              table(("scalar", "input", "Spearman", "S1 binned", "S1 rank", "S1 group (neighbour)"), sens_rows)]
+    parts += ["<h2>Sensitivity (standard-space inputs)</h2>", f"<p>{html.escape(sens_note)}</p>",
+              table(("scalar", "input", "n", "Spearman") + (("S1 binned", "S1 rank", "S1 group (neighbour)")
+                                                            if with_s1 else ()), sens_rows)]
     if measured_rows:
         parts += ["<h2>Measured data</h2>",
                   table(("series", "points", "in 1 sd", "in 2 sd", "in 3 sd", "in P 1", "in P 2", "in P 3", "ln L"),
@@ -866,6 +990,7 @@ def run_report(directory, bodies_option):
 def write_page(out, title, parts):
     style = ("body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;font-size:12px}"
              "td,th{border:1px solid #ccc;padding:2px 6px}img{max-width:100%}figcaption{font-size:13px}"
+             ".warning{border:2px solid #c53030;background:#fff5f5;padding:6px 10px}"
              ".file{color:#718096;font-size:11px}")
     page = (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body><h1>{html.escape(title)}</h1>\n" + "\n".join(parts) +

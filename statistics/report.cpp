@@ -902,6 +902,10 @@ ReportSummary compute_statistics(const ReportOptions& options) {
   }
   for (const MeasuredEvaluation& evaluation : measured) add_track(evaluation.series.body);
   for (const std::string& name : options.hypotheses) add_track(name);
+  std::vector<std::string> reported = options.figure_bodies;  // the tracks with CSV copies under --bodies
+  reported.insert(reported.end(), options.hypotheses.begin(), options.hypotheses.end());
+  for (const MeasuredEvaluation& evaluation : measured) reported.push_back(evaluation.series.body);
+  for (const auto& [a, b] : config.pairs) reported.insert(reported.end(), {a, b});
   // The report folder holds only this report: what an earlier report wrote (figures of other bodies, CSV of
   // other measurements) goes first.
   clear_report_folder(options.directory / "report");
@@ -1022,11 +1026,17 @@ ReportSummary compute_statistics(const ReportOptions& options) {
       altitude_ptrs.push_back(&altitude_series[q]);
       summary.under_supported_points += under_supported(altitude_series[q]);
     }
-    io::write_text_file_atomically(csv_directory / ("bands_time_" + stem + ".csv"),
-                                   bands_csv("time_s", config.time_grid_s, 1.0, time_names, time_ptrs));
-    io::write_text_file_atomically(
-        csv_directory / ("bands_altitude_" + stem + ".csv"),
-        bands_csv("altitude_km", config.altitude_grid_m, 1e-3, altitude_names, altitude_ptrs));
+    // CSV copies of what the report shows: with --bodies, of the tracks it names (and those of pairs,
+    // measured columns and hypotheses); without, of every track. /stats holds every track either way.
+    const bool with_csv =
+        options.figure_bodies.empty() || std::find(reported.begin(), reported.end(), name) != reported.end();
+    if (with_csv) {
+      io::write_text_file_atomically(csv_directory / ("bands_time_" + stem + ".csv"),
+                                     bands_csv("time_s", config.time_grid_s, 1.0, time_names, time_ptrs));
+      io::write_text_file_atomically(
+          csv_directory / ("bands_altitude_" + stem + ".csv"),
+          bands_csv("altitude_km", config.altitude_grid_m, 1e-3, altitude_names, altitude_ptrs));
+    }
 
     const io::H5Group hist_body = hist.create_group(name);
     const std::size_t bins = config.time_bin_edges_s.size() - 1;
@@ -1042,15 +1052,16 @@ ReportSummary compute_statistics(const ReportOptions& options) {
         underflow.push_back(h.underflow);
         overflow.push_back(h.overflow);
         live_samples.push_back(h.total());
-        for (std::size_t v = 0; v < h.counts.size(); ++v) {
+        for (std::size_t v = 0; with_csv && v < h.counts.size(); ++v) {
           hist_csv << name << ',' << quantity_name << ',' << number(config.time_bin_edges_s[b]) << ','
                    << number(config.time_bin_edges_s[b + 1]) << ',' << number(h.edges[v]) << ','
                    << number(h.edges[v + 1]) << ',' << h.counts[v] << '\n';
         }
-        hist_totals_csv << name << ',' << quantity_name << ',' << number(config.time_bin_edges_s[b]) << ','
-                        << number(config.time_bin_edges_s[b + 1]) << ',' << h.underflow << ',' << h.overflow
-                        << ',' << h.total() << ',' << marginals.live_runs[b] << ','
-                        << marginals.ended_before[b] << '\n';
+        if (with_csv)
+          hist_totals_csv << name << ',' << quantity_name << ',' << number(config.time_bin_edges_s[b]) << ','
+                          << number(config.time_bin_edges_s[b + 1]) << ',' << h.underflow << ',' << h.overflow
+                          << ',' << h.total() << ',' << marginals.live_runs[b] << ','
+                          << marginals.ended_before[b] << '\n';
       }
       write_int64(group, stats_layout::hist::kCounts, counts, histograms.front().counts.size());
       write_doubles(group, stats_layout::hist::kEdges, histograms.front().edges);

@@ -3,7 +3,9 @@
 // (tests/statistics/check_stats.py), the compare verdicts, refused bodies, and the figures.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <utility>
@@ -81,6 +83,76 @@ TEST(CommandLine, CompareOfACampaignWithItselfIsIndistinguishable) {
 }
 
 // Issue 23: `report --bodies nosuch` gave rc 0 and no body figures, and an older report's files stayed.
+std::string read_all(const fs::path& path);
+
+TEST(CommandLine, CompareTwoTracksOfOneCampaignSideBySide) {
+  // the record: |omega| of the capsule >= 1 deg/s somewhere in 10..30 s, against the capsule (hypothesis A)
+  // and the bay (B) of one campaign. Oracle from the synthetic formulas: the capsule's |omega| is sqrt(6) |a
+  // + b t/100| (omega = y (1, 2, -1) deg/s), linear in t, so its maximum over the span is at an end (10 or 30
+  // s, both sample times); the bay's is sqrt(6) 0.1 = 0.245 deg/s, which never reaches 1.
+  const fs::path directory = test::fresh_temp_dir("compare_tracks") / "c";
+  constexpr std::size_t kRuns = 120;
+  write_synthetic_campaign(directory, kRuns);
+  std::int64_t live = 0, reach = 0;
+  for (std::size_t k = 0; k < kRuns; ++k) {
+    const SyntheticRun run = synthetic_run(k, 1.0);
+    if (run.failed) continue;
+    ++live;
+    const double top = std::sqrt(6.0) * std::max(std::abs(y_of(run, 10.0)), std::abs(y_of(run, 30.0)));
+    reach += top >= 1.0 ? 1 : 0;
+  }
+  ASSERT_EQ(live, 117);  // every 40th run failed
+  ASSERT_GT(reach, 10);
+  ASSERT_LT(reach, live);
+  const fs::path csv = test::write_file(
+      directory.parent_path() / "record.csv",
+      "time_s,time_end_s,capsule.omega_norm_deg_s,capsule.omega_norm_deg_s.lower_bound\n10,30,1.0,1\n");
+  std::string output;
+  ASSERT_EQ(test::run_command(test::breakup_binary().string() + " compare " + directory.string() +
+                                  " --measured " + csv.string() + " --bodies capsule,bay --bootstrap 200",
+                              output),
+            0)
+      << output;
+  EXPECT_NE(output.find("A = capsule"), std::string::npos) << output;
+  EXPECT_NE(output.find("B = bay"), std::string::npos) << output;
+  EXPECT_NE(output.find(std::to_string(reach) + " of 117 live runs"), std::string::npos) << output;
+  EXPECT_NE(output.find("0 of 117 live runs"), std::string::npos) << output;
+  char ln_l[64];
+  std::snprintf(ln_l, sizeof ln_l, "%.4g", std::log(static_cast<double>(reach) / 117.0));
+  EXPECT_NE(output.find(std::string("ln L                       ") + ln_l), std::string::npos) << output;
+  // no bay run reaches the bound, in the full sample or any resample: an infinite ratio, and a finite
+  // conservative one
+  EXPECT_NE(output.find("ln L_A - ln L_B = +inf [+inf, +inf]"), std::string::npos) << output;
+  EXPECT_NE(output.find("conservative ln L_A - ln L_B = "), std::string::npos) << output;
+  EXPECT_EQ(output.find("conservative ln L_A - ln L_B = +inf"), std::string::npos) << output;
+  // the same through `breakup report --hypotheses`: /stats/hypotheses and its CSV copy
+  ASSERT_EQ(test::run_command(test::breakup_binary().string() + " report " + directory.string() +
+                                  " --no-figures --bootstrap 200 --measured " + csv.string() +
+                                  " --hypotheses capsule,bay",
+                              output),
+            0)
+      << output;
+  const std::string table = read_all(directory / "report/csv/hypotheses.csv");
+  char ln_exact[64];
+  std::snprintf(ln_exact, sizeof ln_exact, "%.17g", std::log(static_cast<double>(reach) / 117.0));
+  EXPECT_NE(table.find("capsule.omega_norm_deg_s,capsule,1,120,200,"), std::string::npos) << table;
+  EXPECT_NE(table.find(std::string(",") + ln_exact + ","), std::string::npos) << table;
+  EXPECT_NE(table.find("capsule.omega_norm_deg_s,bay,1,120,200,0,0,0,0,0,0,0,0,0,-inf,"), std::string::npos)
+      << table;
+  // one directory and --bodies, or two directories: not both, and --bodies names two tracks
+  EXPECT_EQ(
+      test::run_command(test::breakup_binary().string() + " compare " + directory.string() + " " +
+                            directory.string() + " --measured " + csv.string() + " --bodies capsule,bay",
+                        output),
+      2)
+      << output;
+  EXPECT_EQ(test::run_command(test::breakup_binary().string() + " compare " + directory.string() +
+                                  " --measured " + csv.string() + " --bodies capsule",
+                              output),
+            2)
+      << output;
+}
+
 TEST(CommandLine, ReportRefusesUnknownBodiesAndHoldsOnlyItsOwnFiles) {
   const fs::path a = test::fresh_temp_dir("report_bodies") / "a";
   write_synthetic_campaign(a, 40, 1.0);

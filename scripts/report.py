@@ -298,19 +298,26 @@ def overlay_measured(ax, group, vertical=False, scale=1.0):
         x_end = group["abscissa_end"][:] * scale
         span = x_end != x
         for lo, hi, v in zip(x[span], x_end[span], y[span]):
+            # the bound as a segment, arrows towards larger values (the truth lies beyond it)
             if vertical:
                 ax.plot([v, v], [lo, hi], color="k", lw=2.0)
+                for at in np.linspace(lo, hi, 5)[1:-1]:
+                    ax.annotate("", xy=(v * 2.0, at), xytext=(v, at), arrowprops=dict(arrowstyle="-|>", color="k"))
             else:
                 ax.plot([lo, hi], [v, v], color="k", lw=2.0)
+                for at in np.linspace(lo, hi, 5)[1:-1]:
+                    ax.annotate("", xy=(at, v * 2.0), xytext=(at, v), arrowprops=dict(arrowstyle="-|>", color="k"))
         if span.any():
             ax.plot([], [], color="k", lw=2.0, label="measured: lower bound over a span")
         x, y, saturated = x[~span], y[~span], saturated[~span]
     if vertical:
-        ax.plot(y[~saturated], x[~saturated], "k.", ms=3, label="measured")
+        if (~saturated).any():
+            ax.plot(y[~saturated], x[~saturated], "k.", ms=3, label="measured")
         if saturated.any():
             ax.plot(y[saturated], x[saturated], "k^", ms=3, label="measured (saturated: lower bound)")
     else:
-        ax.plot(x[~saturated], y[~saturated], "k.", ms=3, label="measured")
+        if (~saturated).any():
+            ax.plot(x[~saturated], y[~saturated], "k.", ms=3, label="measured")
         if saturated.any():
             ax.plot(x[saturated], y[saturated], "k^", ms=3, label="measured (saturated: lower bound)")
 
@@ -339,7 +346,7 @@ def campaign_figures(f, out, bodies, figures, notes):
         ax.set_xlabel("|omega| [deg/s] (log)")
         ax.set_ylabel("altitude [km]")
         ax.set_title(f"{body}: rotation-rate magnitude against altitude")
-        ax.legend(loc="lower right", fontsize=7)
+        ax.legend(loc="center left", fontsize=7)
         save(fig, out, f"omega_altitude_{stem(body)}.png", figures, caption=(
             f"{body}: |omega| against altitude (first descending crossing of each grid altitude), log axis, values "
             f"below {OMEGA_FLOOR_DEG_S} deg/s drawn at it. {BAND_TEXT}. {NONNEGATIVE_TEXT}."))

@@ -77,7 +77,9 @@ int compare_tracks(const std::string& directory, const std::vector<statistics::M
     }
     std::printf("  ln L_A - ln L_B = %s; likelihood ratio L_A / L_B = %s\n",
                 interval_text(r.log_ratio, r.log_ratio_interval).c_str(),
-                number_text(std::exp(r.log_ratio)).c_str());
+                interval_text(std::exp(r.log_ratio),
+                              {std::exp(r.log_ratio_interval.low), std::exp(r.log_ratio_interval.high)})
+                    .c_str());
     std::printf(
         "  conservative ln L_A - ln L_B = %s (each lower bound's fraction at the 95 %% Clopper-Pearson end "
         "least\n  favourable to the hypothesis the ratio favours)\n",

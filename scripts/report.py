@@ -187,7 +187,8 @@ def study_figure(stats, out, figures, saturation_limit):
         ha = hyp.attrs
         ratio = (f"ln L_A - ln L_B = {fmt_inf(ha['log_ratio'])} [{fmt_inf(ha['log_ratio_low'])}, "
                  f"{fmt_inf(ha['log_ratio_high'])}] (A = {a}, B = {b}; likelihood ratio "
-                 f"{fmt_inf(np.exp(ha['log_ratio']))}); conservative (Clopper-Pearson ends): "
+                 f"{fmt_inf(np.exp(ha['log_ratio']))} [{fmt_inf(np.exp(ha['log_ratio_low']))}, "
+                 f"{fmt_inf(np.exp(ha['log_ratio_high']))}]); conservative (Clopper-Pearson ends): "
                  f"{fmt_inf(ha['log_ratio_conservative'])}; {int(ha['rows_compared'])} record rows scored, "
                  f"{runs} runs, {int(ha['bootstrap_resamples'])} bootstrap resamples, intervals 95 %")
         sections.append((name, table(("hypothesis (track)", "inside P band 1", "inside P band 2", "inside P band 3",

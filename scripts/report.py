@@ -801,11 +801,7 @@ def campaign_report(directory, bodies_option):
     if warning:
         parts.append(f'<p class="warning">{html.escape(warning)}</p>')
     parts += ["<h2>Campaign</h2>", table(("item", "value"), summary_rows)]
-    if inside_rows:
-        parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
-                  table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
-    if inputs_rows:
-        parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
+    # the answer to the analyst's question first: the record against the two hypotheses
     if study:
         parts.append("<h2>The record against two hypotheses (the study's figure)</h2>")
         parts.append("<p>Per hypothesis (the runs of one track): the fraction of record rows inside each percentile "
@@ -814,6 +810,11 @@ def campaign_report(directory, bodies_option):
                      "intervals over the runs (docs/statistics.md, &quot;Two hypotheses of one campaign&quot;).</p>")
         for name, rows_html, ratio in study:
             parts += [figure_html(name), rows_html, f"<p>{html.escape(ratio)}</p>"]
+    if inside_rows:
+        parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
+                  table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
+    if inputs_rows:
+        parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
     parts.append("<h2>Figures</h2>")
     parts += [figure_html(n) for n in figures if not n.startswith("study_omega_")]
     parts += ["<h2>Scalar results (95 % intervals; percentiles: seeded bootstrap)</h2>",

@@ -232,6 +232,14 @@ TEST(Figures, CampaignReportHeadlessAndReproducible) {
   const std::string page = read_all(directory / "report/index.html");
   EXPECT_NE(page.find("under-supported"), std::string::npos);  // 60 runs cannot support a 3-sigma band
   EXPECT_NE(page.find("Clopper-Pearson"), std::string::npos);
+  // 59 completed runs (run 39 failed): fewer than the 131 of a 2-sigma band and the 64 below which the page
+  // shows no first-order Sobol index (scripts/report.py MIN_RUNS_FOR_S1, docs/statistics.md)
+  EXPECT_NE(page.find("Small sample: 59 completed runs"), std::string::npos);
+  EXPECT_NE(page.find("No first-order Sobol index"), std::string::npos);
+  EXPECT_EQ(page.find("S1 binned"), std::string::npos);
+  // captions say what a figure shows, and that a non-negative quantity has no mean +- k std
+  EXPECT_NE(page.find("capsule: |omega| against altitude"), std::string::npos);
+  EXPECT_NE(page.find("No mean +- k std curves"), std::string::npos);
   ASSERT_EQ(test::run_command(command, output), 0) << output;
   for (std::size_t i = 0; i < expected.size(); ++i) {
     EXPECT_EQ(read_all(directory / "report" / expected[i].first), first_bytes[i]) << expected[i].first;

@@ -700,6 +700,32 @@ def interpenetration_rows(runs, summary_rows, fail):
              fmt(when[k], 7), html.escape(inside[k]), html.escape(solid[k])) for k in order[:100]]
 
 
+BUDGET_TARGET = 1e-6  # [-] relative residual the budgets of a run should close to (issue 26's target)
+
+
+def budget_rows(runs, summary_rows):
+    """The budget check in campaign.h5 /runs (docs/campaign.md): a summary row, and one table row per run whose
+    largest relative budget residual exceeds BUDGET_TARGET, naming its body and where (worst first, at most
+    100)."""
+    if "budget_residual" not in runs:
+        summary_rows.append(("budget residual", "not recorded (a store merged before the budgets)"))
+        return []
+    residual = runs["budget_residual"][:]
+    body = [text(b) for b in runs["budget_residual_body"][:]]
+    where = [text(w) for w in runs["budget_residual_where"][:]]
+    known = np.isfinite(residual)
+    if not known.any():
+        summary_rows.append(("budget residual", "no run file with budgets"))
+        return []
+    order = [int(k) for k in np.argsort(-np.where(known, residual, -1.0), kind="stable") if known[k]]
+    above = [k for k in order if residual[k] > BUDGET_TARGET]
+    k = order[0]
+    summary_rows.append(("budget residual (largest relative, per run)", html.escape(
+        f"median {np.median(residual[known]):.2g}, largest {residual[k]:.2g} in run {k} ({body[k]}, {where[k]}); "
+        f"{len(above)} of {int(known.sum())} runs above {BUDGET_TARGET:g}")))
+    return [(str(k), f"{residual[k]:.2g}", html.escape(body[k]), html.escape(where[k])) for k in above[:100]]
+
+
 def campaign_report(directory, bodies_option):
     out = os.path.join(directory, "report")
     os.makedirs(out, exist_ok=True)
@@ -731,6 +757,7 @@ def campaign_report(directory, bodies_option):
                                                   f"{fmt(wall.max()) if wall.size else '-'}"),
         ]
         inside_rows = interpenetration_rows(f["runs"], summary_rows, fail)
+        budget_table = budget_rows(f["runs"], summary_rows)
         inputs_rows = []
         if "inputs" in f:
             for name, d in f["inputs"].items():
@@ -813,6 +840,11 @@ def campaign_report(directory, bodies_option):
     if inside_rows:
         parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
                   table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]
+    if budget_table:
+        parts += [f"<h2>Budgets that do not close to {BUDGET_TARGET:g} (worst first)</h2>",
+                  "<p>Each run's largest residual relative to its budget's terms, the body, the sample and the source "
+                  "that changed most since the sample before (docs/output.md, docs/config.md on the tolerances)."
+                  "</p>", table(("run", "relative residual", "body", "where"), budget_table)]
     if inputs_rows:
         parts += ["<h2>Inputs</h2>", table(("parameter", "unit", "shape"), inputs_rows)]
     parts.append("<h2>Figures</h2>")

@@ -4,7 +4,9 @@
 #include <filesystem>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "campaign/campaign.hpp"
@@ -46,6 +48,11 @@ const char* regime_name(engine::FlowRegime regime) {
   return "unknown";
 }
 
+/// Embree reported an error (engine::ShadowScene::first_error): the command fails (kExitRunFailed).
+struct ShadowingFailed : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 AeroEvaluation evaluate_point(const engine::Model& model, engine::Workspace& workspace,
                               const AeroPoint& point, bool with_field) {
   const engine::BodyModel& body = model.bodies.front();
@@ -59,6 +66,10 @@ AeroEvaluation evaluate_point(const engine::Model& model, engine::Workspace& wor
   std::vector<std::uint8_t> shadowed(body.panels_B.area_m2.size(), 0);
   if (model.engine.aero.shadowing) {
     workspace.shadow_scene().compute_shadowed(0, body.panels_B, v_air_B.normalized(), shadowed);
+    // A device or scene error leaves every panel unshadowed: no loads are given from that.
+    if (const std::string_view error = workspace.shadow_scene().first_error(); !error.empty())
+      throw ShadowingFailed("flow shadowing failed: " + std::string(error) +
+                            " (engine.shadowing = false evaluates without Embree)");
   }
   AeroEvaluation evaluation;
   const engine::AeroInput input{
@@ -85,9 +96,7 @@ AeroEvaluation evaluate_point(const engine::Model& model, engine::Workspace& wor
   return evaluation;
 }
 
-}  // namespace
-
-int command_aero(const std::vector<std::string>& args) {
+int aero(const std::vector<std::string>& args) {
   po::options_description options("breakup aero options");
   std::string case_file, sweep_file, vtk_file, output_file;
   double altitude_km = std::nan(""), speed = std::nan(""), alpha_deg = 0.0, beta_deg = 0.0;
@@ -195,6 +204,17 @@ int command_aero(const std::vector<std::string>& args) {
                 r.max_panel_shear_Pa, r.max_panel_heat_flux_W_m2);
   }
   return kExitOk;
+}
+
+}  // namespace
+
+int command_aero(const std::vector<std::string>& args) {
+  try {
+    return aero(args);
+  } catch (const ShadowingFailed& error) {
+    std::cerr << "error: breakup aero: " << error.what() << "\n";
+    return kExitRunFailed;
+  }
 }
 
 }  // namespace breakup::campaign

@@ -146,7 +146,9 @@ enum class RunStatus : std::int32_t {
   failed_nonfinite = 1,
   failed_step_size = 2,
   failed_capacity = 3,
-  failed_interpenetration = 4  ///< two bodies inside each other deeper than collision.max_interpenetration_m
+  failed_interpenetration = 4,  ///< two bodies inside each other deeper than collision.max_interpenetration_m
+  failed_embree =
+      5  ///< Embree reported a device or scene error: the flow shadows are unknown (message: the error)
 };
 
 constexpr std::string_view to_string(RunStatus status) {
@@ -161,6 +163,8 @@ constexpr std::string_view to_string(RunStatus status) {
       return "failed_capacity";
     case RunStatus::failed_interpenetration:
       return "failed_interpenetration";
+    case RunStatus::failed_embree:
+      return "failed_embree";
   }
   return "unknown";
 }

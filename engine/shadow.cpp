@@ -11,6 +11,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace breakup::engine {
@@ -221,6 +222,28 @@ std::vector<std::uint8_t> panels_clear_of_mesh(const TriangleMesh& mesh, const P
   return clear;
 }
 
+/// The RTCError enumerator's name (embree3/rtcore_device.h).
+std::string_view error_name(int code) {
+  switch (code) {
+    case RTC_ERROR_NONE:
+      return "RTC_ERROR_NONE";
+    case RTC_ERROR_UNKNOWN:
+      return "RTC_ERROR_UNKNOWN";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "RTC_ERROR_INVALID_ARGUMENT";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "RTC_ERROR_INVALID_OPERATION";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "RTC_ERROR_OUT_OF_MEMORY";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "RTC_ERROR_UNSUPPORTED_CPU";
+    case RTC_ERROR_CANCELLED:
+      return "RTC_ERROR_CANCELLED";
+    default:
+      return "unknown RTCError";
+  }
+}
+
 /// Restores the caller's MXCSR on scope exit; sets flush-to-zero and denormals-are-zero for Embree.
 class FlushDenormalsScope {
  public:
@@ -245,9 +268,13 @@ struct ShadowScene::Impl {
   std::string error;
 
   static void on_error(void* user, RTCError code, const char* message) {
-    auto* self = static_cast<Impl*>(user);
-    if (!self->error.empty()) return;
-    self->error = "Embree error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+    static_cast<Impl*>(user)->record(static_cast<int>(code), message ? message : "");
+  }
+
+  void record(int code, std::string_view message) {
+    if (!error.empty()) return;
+    error = "Embree error " + std::to_string(code) + " (" + std::string(error_name(code)) +
+            "): " + std::string(message);
   }
 
   [[nodiscard]] bool usable() const { return device != nullptr && top != nullptr; }
@@ -266,7 +293,9 @@ ShadowScene::ShadowScene(const char* device_config) : impl_(std::make_unique<Imp
   Impl& s = *impl_;
   s.device = rtcNewDevice(device_config);
   if (!s.device) {
-    s.error = "rtcNewDevice failed (" + std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")";
+    const int code = static_cast<int>(rtcGetDeviceError(nullptr));
+    s.error = "rtcNewDevice(\"" + std::string(device_config ? device_config : "") +
+              "\") failed: Embree error " + std::to_string(code) + " (" + std::string(error_name(code)) + ")";
     return;
   }
   rtcSetDeviceErrorFunction(s.device, &Impl::on_error, &s);
@@ -583,6 +612,10 @@ bool ShadowScene::is_convex(int body) const {
 
 std::string_view ShadowScene::first_error() const {
   return impl_->error;
+}
+
+void ShadowScene::record_error_for_test(int code, std::string_view message) {
+  impl_->record(code, message);
 }
 
 int ShadowScene::body_count() const {

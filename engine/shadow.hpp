@@ -105,8 +105,14 @@ class ShadowScene {
 
   /// Whether add_body found the body's mesh convex (see the header comment).
   [[nodiscard]] bool is_convex(int body) const;
-  /// The first error Embree reported (empty if none). A failed device makes every call a no-op.
+  /// The first error Embree reported (empty if none): "Embree error <code> (<RTCError name>): <message>",
+  /// or "rtcNewDevice(...) failed: ..." for a device that could not be made. A failed device makes every
+  /// call a no-op, and after any error the flags are not to be trusted: the engine ends the run
+  /// failed_embree with this text (engine::update_shadowing's callers).
   [[nodiscard]] std::string_view first_error() const;
+  /// Test seam: records an error exactly as the device's error callback does (rtcSetDeviceErrorFunction), for
+  /// a test of what the engine does after a scene error that Embree cannot be made to raise on demand.
+  void record_error_for_test(int code, std::string_view message);
   [[nodiscard]] int body_count() const;
 
  private:

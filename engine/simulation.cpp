@@ -8,6 +8,7 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "engine/collision.hpp"
@@ -689,8 +690,9 @@ double collision_step_limit(const Model& model, State& state, Workspace& workspa
 
 }  // namespace
 
-Workspace::Workspace(const Model& model)
-    : shadow_scene_(std::make_unique<ShadowScene>()),
+Workspace::Workspace(const Model& model, const char* embree_device_config)
+    : shadow_scene_(embree_device_config != nullptr ? std::make_unique<ShadowScene>(embree_device_config)
+                                                    : std::make_unique<ShadowScene>()),
       stages_(std::make_unique<StageBuffers>(body_capacity(model), model.components.size(),
                                              model.assembly.triggers.size())),
       contact_phase_(std::make_unique<ContactPhase>(model.collision.contact)),
@@ -765,6 +767,16 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
     changed = changed || previous != body.shadowed;
   }
   return changed;
+}
+
+bool shadowing_failed(const Model& model, const State& state, Workspace& workspace, RunRecord& record) {
+  if (!model.engine.aero.shadowing) return false;
+  const std::string_view error = workspace.shadow_scene().first_error();
+  if (error.empty()) return false;
+  fail(record, RunStatus::failed_embree,
+       "flow shadowing failed at t = " + std::to_string(state.t_s) + " s: " + std::string(error) +
+           " (the panels' shadows are unknown; engine.shadowing = false runs without Embree)");
+  return true;
 }
 
 // The forces held over the last step end with it: each step's contacts are found and resolved afresh.
@@ -953,7 +965,7 @@ std::size_t melted_body(const State& state) {
 
 // Stage 1: contacts first (they change velocities), then shadows, then the first stage of every living body
 // (the last step's last stage where dopri5's first same as last holds). False when a collision capacity was
-// exceeded (the run has failed).
+// exceeded or Embree reported an error (the run has failed).
 bool begin_step(const Model& model, State& state, Workspace& workspace, RunRecord& record) {
   const EngineSettings& settings = model.engine;
   StageBuffers& b = workspace.stages();
@@ -973,6 +985,7 @@ bool begin_step(const Model& model, State& state, Workspace& workspace, RunRecor
     const PhaseTimer timer(workspace.phase_times.shadow_s);
     flags_changed = update_shadowing(model, state, workspace);
   }
+  if (shadowing_failed(model, state, workspace, record)) return false;
   const bool reuse = adaptive && state.last_stage_is_now && !flags_changed;
   if (reuse) ++state.counters.first_stages_reused;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
@@ -1213,6 +1226,7 @@ RunRecord start_run(const Model& model, State& state, Workspace& workspace) {
   record_sample(model, state, workspace, record);
   ++state.output_index;
   fire_due_triggers(model, state, workspace, record);
+  if (shadowing_failed(model, state, workspace, record)) return record;
   check_interpenetration(model, state, record);
   return record;
 }

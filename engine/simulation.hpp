@@ -21,7 +21,9 @@ struct CollisionBuffers;
 /// in a fresh Workspace.
 class Workspace {
  public:
-  explicit Workspace(const Model& model);
+  /// `embree_device_config` goes to the ShadowScene (rtcNewDevice); the default is ShadowScene's. Tests pass
+  /// an invalid one to see a run with a failed Embree device end failed_embree.
+  explicit Workspace(const Model& model, const char* embree_device_config = nullptr);
   ~Workspace();
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
@@ -61,8 +63,15 @@ BodyLoads body_loads(const Model& model, const State& state, std::size_t index, 
 /// Recomputes the per-panel shadow flags of every living body for the current state: all bodies in the
 /// one scene, posed in a floating origin at the centre of mass of the heaviest body; leeward panels get
 /// visibility rays where free-molecular loads reach them (leeward_panels_loaded at the body's own Knudsen
-/// number). Returns whether any flag changed.
+/// number). Returns whether any flag changed. Embree's first error, if any, stays in
+/// workspace.shadow_scene().first_error(): shadowing_failed turns it into the run's status.
 bool update_shadowing(const Model& model, State& state, Workspace& workspace);
+
+/// When shadowing is on and Embree has reported an error (ShadowScene::first_error), ends the run
+/// failed_embree with that error and the flight time, and returns true: the panels' shadow flags are then
+/// unknown (a failed device leaves every panel unshadowed), so no result computed from them is kept as
+/// completed.
+bool shadowing_failed(const Model& model, const State& state, Workspace& workspace, RunRecord& record);
 
 /// The contact phase's first step (ContactPhase::begin_step) for the living bodies at the start of a step,
 /// in a floating origin at the heaviest body: their contacts resolved over `dt_s` (PGS, restitution,

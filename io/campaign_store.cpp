@@ -265,6 +265,8 @@ std::string_view to_string(RunOutcome outcome) {
       return "failed_capacity";
     case RunOutcome::failed_interpenetration:
       return "failed_interpenetration";
+    case RunOutcome::failed_embree:
+      return "failed_embree";
     case RunOutcome::crashed:
       return "crashed";
     case RunOutcome::timeout:
@@ -283,8 +285,9 @@ std::string run_outcome_codes() {
   std::string codes;
   for (RunOutcome outcome :
        {RunOutcome::completed, RunOutcome::failed_nonfinite, RunOutcome::failed_step_size,
-        RunOutcome::failed_capacity, RunOutcome::failed_interpenetration, RunOutcome::crashed,
-        RunOutcome::timeout, RunOutcome::out_of_memory, RunOutcome::invalid_file, RunOutcome::missing})
+        RunOutcome::failed_capacity, RunOutcome::failed_interpenetration, RunOutcome::failed_embree,
+        RunOutcome::crashed, RunOutcome::timeout, RunOutcome::out_of_memory, RunOutcome::invalid_file,
+        RunOutcome::missing})
     codes += (codes.empty() ? "" : ",") + std::to_string(static_cast<int>(outcome)) + "=" +
              std::string(to_string(outcome));
   return codes;

@@ -26,6 +26,7 @@ enum class RunOutcome : std::int32_t {
   failed_step_size = 2,
   failed_capacity = 3,
   failed_interpenetration = 4,  ///< bodies inside each other beyond collision.max_interpenetration_m
+  failed_embree = 5,            ///< Embree reported a device or scene error (the flow shadows are unknown)
   crashed = 10,                 ///< the worker died by a signal or exited with an unexpected code
   timeout = 11,                 ///< killed after the per-run timeout
   out_of_memory = 12,           ///< the worker ran out of its memory limit

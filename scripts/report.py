@@ -426,7 +426,7 @@ def support_notes(stats):
 
 
 STATUS_NAMES = {0: "completed", 1: "failed_nonfinite", 2: "failed_step_size", 3: "failed_capacity",
-                4: "failed_interpenetration", 10: "crashed", 11: "timeout", 12: "out_of_memory", 13: "invalid_file",
+                4: "failed_interpenetration", 5: "failed_embree", 10: "crashed", 11: "timeout", 12: "out_of_memory", 13: "invalid_file",
                 14: "missing"}
 
 

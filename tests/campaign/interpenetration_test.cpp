@@ -64,7 +64,8 @@ TEST(Interpenetration, StatusCodeFourIsASimulationOutcome) {
   EXPECT_EQ(static_cast<int>(io::RunOutcome::failed_interpenetration), 4);
   EXPECT_EQ(io::to_string(io::RunOutcome::failed_interpenetration), "failed_interpenetration");
   EXPECT_FALSE(io::is_transient(io::RunOutcome::failed_interpenetration));
-  EXPECT_NE(io::run_outcome_codes().find(",3=failed_capacity,4=failed_interpenetration,10=crashed,"),
+  EXPECT_NE(io::run_outcome_codes().find(
+                ",3=failed_capacity,4=failed_interpenetration,5=failed_embree,10=crashed,"),
             std::string::npos)
       << io::run_outcome_codes();
   const fs::path file = fresh_temp_dir("interpenetration_validate") / "run_000002.h5";

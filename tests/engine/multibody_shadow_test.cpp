@@ -1,6 +1,6 @@
 // Shadowing across bodies (all bodies in one Embree scene, posed in a floating origin): a capsule sealed
 // inside a hollow box gets exactly no load and no heat, in continuum and in rarefied flow; with the box
-// wall that faces the flow missing, the flow reaches it.
+// wall that faces the flow missing, the flow reaches it. An Embree error fails the run (failed_embree).
 #include <gtest/gtest.h>
 
 #include <optional>
@@ -8,6 +8,7 @@
 
 #include "engine/model.hpp"
 #include "engine/primitives.hpp"
+#include "engine/shadow.hpp"
 #include "engine/simulation.hpp"
 #include "tests/engine/test_components.hpp"
 
@@ -111,6 +112,71 @@ TEST(MultibodyShadow, BodiesCreatedBySplitsAreShadowedToo) {
   const BodyLoads capsule = body_loads(model, state, 2, workspace);
   EXPECT_EQ(capsule.aero.force_B_N.norm(), 0.0);
   EXPECT_EQ(capsule.aero.heat_rate_W, 0.0);
+}
+
+// Embree errors end the run (issue 23): a device that cannot be made leaves every panel unshadowed, which
+// would let the capsule inside the closed box take the full flow; the run must not be reported completed.
+// Oracle: rtcNewDevice("threads=abc") returns no device and rtcGetDeviceError(nullptr) gives 1
+// (RTC_ERROR_UNKNOWN) with Debian 12's Embree 3.13.5 (tried on its own, outside the engine), and
+// engine::RunStatus::failed_embree = 5 (engine/record.hpp, docs/output.md).
+TEST(MultibodyShadow, AFailedEmbreeDeviceFailsTheRunNamingTheError) {
+  CaseSpec spec = capsule_in_box(std::nullopt, 70e3);
+  spec.termination.time_s = 0.5;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model, "threads=abc");
+  const RunRecord record = run(model, state, workspace);
+  EXPECT_EQ(record.status, RunStatus::failed_embree);
+  EXPECT_EQ(static_cast<int>(record.status), 5);
+  EXPECT_EQ(to_string(record.status), "failed_embree");
+  EXPECT_EQ(record.message,
+            "flow shadowing failed at t = 0.000000 s: rtcNewDevice(\"threads=abc\") failed: Embree error 1 "
+            "(RTC_ERROR_UNKNOWN) (the panels' shadows are unknown; engine.shadowing = false runs "
+            "without Embree)");
+  EXPECT_EQ(state.t_s, 0.0);  // no step was taken on unknown shadows
+}
+
+// Without shadowing the engine never asks Embree, so a failed device changes nothing: the run completes
+// to its time limit (0.5 s, termination.time_s) exactly as with a working device.
+TEST(MultibodyShadow, AFailedEmbreeDeviceDoesNotMatterWithShadowingOff) {
+  CaseSpec spec = capsule_in_box(std::nullopt, 70e3);
+  spec.termination.time_s = 0.5;
+  spec.engine.aero.shadowing = false;
+  const Model model = build_model(spec);
+  State failed_state = initial_state(model);
+  Workspace failed_device(model, "threads=abc");
+  const RunRecord without = run(model, failed_state, failed_device);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  const RunRecord with = run(model, state, workspace);
+  EXPECT_EQ(without.status, RunStatus::completed) << without.message;
+  EXPECT_EQ(with.status, RunStatus::completed) << with.message;
+  EXPECT_EQ(failed_state.t_s, 0.5);
+  EXPECT_EQ(failed_state.bodies[1].r_BF_F_m, state.bodies[1].r_BF_F_m);
+}
+
+// A scene error during the run (injected through ShadowScene::record_error_for_test, as Embree's error
+// callback would record it: RTC_ERROR_INVALID_OPERATION = 3 in embree3/rtcore_device.h) ends the run at the
+// next step with the error in the message; the steps before it stand.
+TEST(MultibodyShadow, AnEmbreeSceneErrorDuringTheRunFailsItAtTheNextStep) {
+  CaseSpec spec = capsule_in_box(std::nullopt, 70e3);
+  spec.termination.time_s = 0.5;
+  const Model model = build_model(spec);
+  State state = initial_state(model);
+  Workspace workspace(model);
+  RunRecord record = start_run(model, state, workspace);
+  ASSERT_EQ(record.status, RunStatus::completed) << record.message;
+  for (int k = 0; k < 3; ++k) ASSERT_EQ(step(model, state, workspace, record), StepOutcome::advanced);
+  const double t_s = state.t_s;
+  ASSERT_GT(t_s, 0.0);
+  workspace.shadow_scene().record_error_for_test(3, "injected scene error");
+  EXPECT_EQ(step(model, state, workspace, record), StepOutcome::failed);
+  finish_run(model, state, workspace, record);
+  EXPECT_EQ(record.status, RunStatus::failed_embree);
+  EXPECT_EQ(record.message, "flow shadowing failed at t = " + std::to_string(t_s) +
+                                " s: Embree error 3 (RTC_ERROR_INVALID_OPERATION): injected scene error (the "
+                                "panels' shadows are unknown; engine.shadowing = false runs without Embree)");
+  EXPECT_EQ(state.t_s, t_s);
 }
 
 }  // namespace

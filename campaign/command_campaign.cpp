@@ -349,6 +349,21 @@ int command_status(const std::vector<std::string>& args) {
       std::printf("no run file has two bodies inside each other\n");
     }
   }
+  // The originals against what was planned: the campaign runs from DIR/inputs either way (when it has them).
+  const std::vector<std::string> changes = io::source_changes(manifest);
+  if (manifest.source_root.empty()) {
+    std::printf(
+        "sources   %s (planned before input snapshots: resume reads the original files, which must "
+        "not change)\n",
+        changes.empty() ? "unchanged since planning" : "changed since planning");
+  } else if (changes.empty()) {
+    std::printf("sources   unchanged since planning; the campaign runs from its copies in %s\n",
+                paths.inputs().c_str());
+  } else {
+    std::printf("sources   changed since planning; the campaign runs from its copies in %s\n",
+                paths.inputs().c_str());
+  }
+  for (const std::string& change : changes) std::printf("changed   %s\n", change.c_str());
   if (!rate.empty()) std::printf("rate      %s\n", rate_line(rate, eta, state == "running").c_str());
   if (files < set.size() && state != "running")
     std::printf("resume    breakup resume %s\n", paths.root.c_str());
@@ -400,6 +415,9 @@ int command_merge(const std::vector<std::string>& args) {
       fs::copy_file(shard_paths.front().campaign_copy(), paths.campaign_copy(),
                     fs::copy_options::overwrite_existing);
       fs::copy_file(shard_paths.front().case_copy(), paths.case_copy(), fs::copy_options::overwrite_existing);
+      if (fs::is_directory(shard_paths.front().inputs()))
+        fs::copy(shard_paths.front().inputs(), paths.inputs(),
+                 fs::copy_options::recursive | fs::copy_options::overwrite_existing);
       io::write_manifest(paths, whole);
     } else {
       lock = std::make_unique<DirectoryLock>(paths);
@@ -480,6 +498,14 @@ int command_rerun(const std::vector<std::string>& args) {
     plan.run_count = manifest.run_count;  // extended runs are part of the campaign
     const io::CampaignPaths fresh = paths_of(output);
     std::unique_ptr<DirectoryLock> lock;
+    // From the original files, which must still be those DIR was planned from (DIR2 gets its own copies).
+    const std::vector<std::string> changes = io::source_changes(manifest);
+    if (!changes.empty())
+      throw UsageError("breakup rerun plans " + fresh.root.string() +
+                       " from the original files, and they changed since " + paths.root.string() +
+                       " was planned: " + changes.front() +
+                       (changes.size() > 1 ? " (and " + std::to_string(changes.size() - 1) + " more)" : "") +
+                       "; restore them");
     plan_directory(manifest.campaign_file, fresh, plan, &lock);
     return run_campaign_directory(fresh, settings, backend, std::move(lock));
   });

@@ -100,7 +100,12 @@ int run_worker(const fs::path& directory, std::uint64_t run_id, int attempt) {
   if (fault == "slow") ::usleep(250'000);
 
   const std::vector<io::CaseOverride> overrides = run_overrides(spec, run_id);
-  const engine::CaseSpec case_spec = io::load_case(manifest.case_file, overrides);
+  // From the directory's copy of the case (with its copied materials, meshes and tables): the originals may
+  // have changed or gone since planning. The run file names the original (provenance).
+  const engine::CaseSpec case_spec = [&] {
+    const io::SnapshotReads copies(paths, manifest);
+    return io::load_case(io::input_copy(paths, manifest, manifest.case_file), overrides);
+  }();
   engine::RunRecord record;
   if (fault == "fail") {
     record.status = engine::RunStatus::failed_nonfinite;

@@ -588,6 +588,8 @@ std::unique_ptr<Backend> make_local_backend() {
 }
 
 void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& manifest) {
+  // A directory with a snapshot runs from its copies: the originals may change or go.
+  if (!manifest.source_root.empty()) return io::verify_input_snapshot(paths, manifest);
   const auto check = [&](const fs::path& original, const std::string& planned_sha256, const char* what) {
     if (!fs::is_regular_file(original))
       throw io::InputError(original.string(), 0, 0, "",
@@ -646,7 +648,10 @@ FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSett
   if (!lock) lock = std::make_unique<DirectoryLock>(paths);
   const io::CampaignManifest manifest = io::read_manifest(paths);
   verify_sources(paths, manifest);
-  const io::CampaignSpec spec = io::load_campaign(manifest.campaign_file);
+  const io::CampaignSpec spec = [&] {
+    const io::SnapshotReads copies(paths, manifest);
+    return io::load_campaign(io::input_copy(paths, manifest, manifest.campaign_file));
+  }();
   remove_temporaries(paths);
   fs::create_directories(paths.runs());
   fs::create_directories(paths.logs());

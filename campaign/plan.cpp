@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <initializer_list>
 #include <limits>
 #include <memory>
@@ -72,6 +73,19 @@ std::vector<std::pair<double, std::string>> extremes(const io::CampaignSpec& spe
   return result;
 }
 
+/// Whether the snapshot's copies read each other: the copied campaign names the copied case, and the copied
+/// case's inputs are the copies of the original's (not so when one is named by absolute path).
+bool snapshot_is_self_contained(const io::CampaignPaths& paths, const io::CampaignManifest& manifest) {
+  const io::SnapshotReads copies(paths, manifest);
+  const fs::path case_copy = io::input_copy(paths, manifest, manifest.case_file);
+  if (io::stored_campaign(paths, manifest).case_path != case_copy) return false;
+  std::vector<fs::path> expected;
+  for (const io::FileDigest& file : manifest.dependencies)
+    expected.push_back(io::input_copy(paths, manifest, file.path));
+  std::sort(expected.begin(), expected.end());
+  return io::case_dependencies(case_copy) == expected;
+}
+
 }  // namespace
 
 void check_sampled_ranges(const io::CampaignSpec& spec, const io::CampaignManifest& manifest) {
@@ -113,6 +127,9 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
   manifest.campaign_sha256 = io::sha256_hex(spec.source_text);
   manifest.case_sha256 = io::sha256_hex(case_text);
   manifest.dependencies = io::digest_files(io::case_dependencies(spec.case_path));
+  std::vector<fs::path> sources{manifest.campaign_file, manifest.case_file};
+  for (const io::FileDigest& file : manifest.dependencies) sources.push_back(file.path);
+  manifest.source_root = io::common_folder(sources);
   manifest.run_count = spec.run_count;
   manifest.first_run = options.shard.index * spec.run_count / options.shard.count;
   manifest.end_run = (options.shard.index + 1) * spec.run_count / options.shard.count;
@@ -170,6 +187,18 @@ io::CampaignManifest plan_directory(const fs::path& campaign_file, const io::Cam
   fs::create_directories(paths.logs());
   io::write_text_atomically(paths.campaign_copy(), spec.source_text);
   io::write_text_atomically(paths.case_copy(), case_text);
+  io::write_input_snapshot(paths, manifest, spec.source_text, case_text);
+  if (!snapshot_is_self_contained(paths, manifest)) {
+    // Not expected (absolute references are redirected to their copies, relative ones resolve among them):
+    // should a copy not read its copied inputs, the directory runs from the originals, which resume checks
+    // against their planned SHA-256, as a directory planned before the snapshot does.
+    fs::remove_all(paths.inputs());
+    manifest.source_root.clear();
+    std::fprintf(stderr,
+                 "note: the copies of %s and its case do not read each other: the campaign directory runs "
+                 "from the original files, which must not change\n",
+                 spec.source_path.c_str());
+  }
   io::write_manifest(paths, manifest);
   io::merge_campaign(paths, version());
   keep();

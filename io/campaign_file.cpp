@@ -242,7 +242,8 @@ ParsedCampaign parse(const fs::path& file_name, std::string_view text) {
   spec.source_path = fs::absolute(file_name).lexically_normal();
   spec.source_text = std::string(text);
   spec.name = root.find("name") != nullptr ? root.string("name") : file_name.stem().string();
-  spec.case_path = (spec.source_path.parent_path() / root.string("case")).lexically_normal();
+  spec.case_path =
+      InputRedirect::apply((spec.source_path.parent_path() / root.string("case")).lexically_normal());
 
   const toml::node& runs = root.required("runs");
   const auto* runs_integer = runs.as_integer();
@@ -393,7 +394,7 @@ std::vector<fs::path> case_dependencies(const fs::path& case_file) {
   const fs::path folder = fs::absolute(case_file).parent_path();
   const auto resolved = [&](const std::string& value) {
     const fs::path path(value);
-    return (path.is_absolute() ? path : folder / path).lexically_normal();
+    return InputRedirect::apply((path.is_absolute() ? path : folder / path).lexically_normal());
   };
   std::vector<fs::path> files;
   if (const auto named = root["materials_file"].value<std::string>()) {

@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 #include <system_error>
+#include <utility>
 
 #include <toml++/toml.h>
 
@@ -329,8 +330,10 @@ void write_manifest(const CampaignPaths& paths, const CampaignManifest& manifest
       {"only_runs", only_runs},
       {"dependencies", dependencies},
   };
+  toml::table written = table;
+  if (!manifest.source_root.empty()) written.insert("source_root", manifest.source_root.string());
   std::ostringstream text;
-  text << "# Written by breakup plan/campaign/extend: do not edit (docs/campaign.md).\n" << table << "\n";
+  text << "# Written by breakup plan/campaign/extend: do not edit (docs/campaign.md).\n" << written << "\n";
   write_text_atomically(paths.manifest(), text.str());
 }
 
@@ -372,13 +375,133 @@ CampaignManifest read_manifest(const CampaignPaths& paths) {
     for (const toml::node& file : *dependencies)
       manifest.dependencies.push_back(
           {file.at_path("path").value_or(std::string()), file.at_path("sha256").value_or(std::string())});
+  if (const auto root = table["source_root"].value<std::string>()) {
+    manifest.source_root = *root;
+    if (!manifest.source_root.is_absolute())
+      throw InputError(path.string(), 0, 0, "source_root", "not an absolute path");
+  }
   return manifest;
 }
 
 CampaignSpec stored_campaign(const CampaignPaths& paths, const CampaignManifest& manifest) {
-  CampaignSpec spec = parse_campaign(manifest.campaign_file, read_text_file(paths.campaign_copy()));
+  const SnapshotReads copies(paths, manifest);
+  CampaignSpec spec = parse_campaign(input_copy(paths, manifest, manifest.campaign_file),
+                                     read_text_file(paths.campaign_copy()));
   spec.run_count = manifest.run_count;
   return spec;
+}
+
+fs::path common_folder(const std::vector<fs::path>& files) {
+  fs::path common;
+  for (const fs::path& file : files) {
+    const fs::path folder = file.lexically_normal().parent_path();
+    if (common.empty()) {
+      common = folder;
+      continue;
+    }
+    fs::path shared;
+    for (auto a = common.begin(), b = folder.begin(); a != common.end() && b != folder.end() && *a == *b;
+         ++a, ++b)
+      shared /= *a;
+    common = shared;
+  }
+  return common;
+}
+
+fs::path input_copy(const CampaignPaths& paths, const CampaignManifest& manifest, const fs::path& original) {
+  if (manifest.source_root.empty()) return original;
+  return (paths.inputs() / original.lexically_normal().lexically_relative(manifest.source_root))
+      .lexically_normal();
+}
+
+namespace {
+
+std::map<fs::path, fs::path> copies_of(const CampaignPaths& paths, const CampaignManifest& manifest) {
+  std::map<fs::path, fs::path> copies;
+  if (manifest.source_root.empty()) return copies;
+  copies.emplace(manifest.campaign_file.lexically_normal(),
+                 input_copy(paths, manifest, manifest.campaign_file));
+  copies.emplace(manifest.case_file.lexically_normal(), input_copy(paths, manifest, manifest.case_file));
+  for (const FileDigest& file : manifest.dependencies)
+    copies.emplace(file.path.lexically_normal(), input_copy(paths, manifest, file.path));
+  return copies;
+}
+
+}  // namespace
+
+SnapshotReads::SnapshotReads(const CampaignPaths& paths, const CampaignManifest& manifest)
+    : redirect_(copies_of(paths, manifest)) {}
+
+namespace {
+
+/// The files of a snapshot with their planned digests: the campaign file, the case file, the dependencies.
+std::vector<std::pair<FileDigest, const char*>> snapshot_files(const CampaignManifest& manifest) {
+  std::vector<std::pair<FileDigest, const char*>> files{
+      {{manifest.campaign_file, manifest.campaign_sha256}, "campaign"},
+      {{manifest.case_file, manifest.case_sha256}, "case"}};
+  for (const FileDigest& file : manifest.dependencies) files.push_back({file, "case's input"});
+  return files;
+}
+
+}  // namespace
+
+void write_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest,
+                          const std::string& campaign_text, const std::string& case_text) {
+  for (const auto& [file, what] : snapshot_files(manifest)) {
+    const fs::path copy = input_copy(paths, manifest, file.path);
+    const std::string text = file.path == manifest.campaign_file ? campaign_text
+                             : file.path == manifest.case_file   ? case_text
+                                                                 : read_text_file(file.path);
+    if (sha256_hex(text) != file.sha256)
+      throw InputError(file.path.string(), 0, 0, "",
+                       std::string("the ") + what + " file changed while " + paths.root.string() +
+                           " was planned; plan again");
+    fs::create_directories(copy.parent_path());
+    write_text_atomically(copy, text);
+  }
+  verify_input_snapshot(paths, manifest);
+}
+
+void verify_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest) {
+  for (const auto& [file, what] : snapshot_files(manifest)) {
+    const fs::path copy = input_copy(paths, manifest, file.path);
+    if (!fs::is_regular_file(copy))
+      throw InputError(copy.string(), 0, 0, "",
+                       std::string("the copy of the ") + what + " file " + file.path.string() +
+                           " is missing from the campaign directory; restore " + paths.inputs().string());
+    const std::string now = sha256_hex(read_text_file(copy));
+    if (now != file.sha256)
+      throw InputError(
+          copy.string(), 0, 0, "",
+          std::string("the campaign directory's copy of the ") + what + " file " + file.path.string() +
+              " changed since planning (SHA-256 " + file.sha256.substr(0, 12) + "..., now " +
+              now.substr(0, 12) +
+              "...): the copies are the campaign's inputs and are not edited; restore it, or plan "
+              "the changed campaign in a new directory");
+  }
+}
+
+std::vector<std::string> source_changes(const CampaignManifest& manifest) {
+  std::vector<std::string> changes;
+  for (const auto& [file, what] : snapshot_files(manifest)) {
+    (void)what;
+    std::error_code error;
+    if (!fs::is_regular_file(file.path, error)) {
+      changes.push_back(file.path.string() + " gone");
+      continue;
+    }
+    std::string now;
+    try {
+      now = sha256_hex(read_text_file(file.path));
+    } catch (const InputError&) {
+      changes.push_back(file.path.string() + " unreadable");
+      continue;
+    }
+    if (now != file.sha256)
+      changes.push_back(file.path.string() + " changed (SHA-256 " + file.sha256.substr(0, 12) +
+                        "... planned, now " + now.substr(0, 12) + "...)");
+  }
+  return changes;
 }
 
 std::optional<RunFileSummary> validate_run_file(const fs::path& path, std::uint64_t seed,

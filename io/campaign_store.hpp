@@ -13,6 +13,7 @@
 #include "engine/record.hpp"
 #include "io/campaign_file.hpp"
 #include "io/campaign_layout.hpp"
+#include "io/case_file.hpp"
 
 namespace breakup::io {
 
@@ -58,6 +59,10 @@ struct CampaignManifest {
   std::uint64_t end_run = 0;            ///< [1] exclusive; N for a whole campaign
   std::vector<std::uint64_t> only_runs;  ///< when not empty, only these run ids (breakup rerun)
   std::vector<FileDigest> dependencies;  ///< the case's materials, meshes and tables (io::case_dependencies)
+  /// The deepest folder holding the campaign file, the case file and every dependency, absolute: DIR/inputs
+  /// mirrors the tree below it (input_copy). Empty in a directory planned before the snapshot existed, which
+  /// runs from the original files.
+  std::filesystem::path source_root;
 };
 
 /// The digests of `files` (io::case_dependencies of a case); InputError naming a file that is unreadable.
@@ -75,6 +80,9 @@ struct CampaignPaths {
   std::filesystem::path lock() const { return root / ".lock"; }
   std::filesystem::path runs() const { return root / "runs"; }
   std::filesystem::path logs() const { return root / "logs"; }
+  /// The snapshot of the inputs: the campaign file, the case file and its dependencies, at their places
+  /// relative to CampaignManifest::source_root (input_copy).
+  std::filesystem::path inputs() const { return root / "inputs"; }
   /// DIR/runs/run_<k:06d>.h5
   std::filesystem::path run_file(std::uint64_t run_id) const;
 };
@@ -88,8 +96,43 @@ void write_manifest(const CampaignPaths& paths, const CampaignManifest& manifest
 CampaignManifest read_manifest(const CampaignPaths& paths);
 
 /// The campaign of a directory, parsed from its copy DIR/campaign.toml (no access to the original files),
-/// with run_count from the manifest.
+/// with run_count from the manifest; its case_path is the snapshot's case (input_copy).
 CampaignSpec stored_campaign(const CampaignPaths& paths, const CampaignManifest& manifest);
+
+/// The deepest folder that holds every one of `files` (absolute, lexically normal).
+std::filesystem::path common_folder(const std::vector<std::filesystem::path>& files);
+
+/// Where the directory keeps its copy of `original` (the campaign file, the case file or one of
+/// manifest.dependencies): DIR/inputs/<original relative to manifest.source_root>. The case's relative
+/// references (meshes, tables, the materials.toml found in a parent folder) resolve among the copies as they
+/// did among the originals. `original` itself when the directory has no snapshot (no source_root).
+std::filesystem::path input_copy(const CampaignPaths& paths, const CampaignManifest& manifest,
+                                 const std::filesystem::path& original);
+
+/// While alive, the case and campaign readers read the snapshot's copy of every original named by absolute
+/// path (io::InputRedirect from each original to its input_copy); nothing without a snapshot. Relative
+/// references need no redirect: they resolve among the copies.
+class SnapshotReads {
+ public:
+  SnapshotReads(const CampaignPaths& paths, const CampaignManifest& manifest);
+
+ private:
+  InputRedirect redirect_;
+};
+
+/// Writes the snapshot DIR/inputs: `campaign_text` and `case_text` (the bytes the manifest's digests were
+/// taken of) and a copy of every dependency, each written atomically, then checks every copy against its
+/// planned SHA-256 (InputError naming the original when it changed while planning). Needs source_root.
+void write_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest,
+                          const std::string& campaign_text, const std::string& case_text);
+
+/// Throws InputError naming the copy unless every file of the snapshot is there with its planned SHA-256
+/// (the copies are the campaign's inputs: editing them would change runs already made).
+void verify_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest);
+
+/// How the original files differ from what was planned, one entry per file ("PATH changed (SHA-256
+/// 1a2b3c4d5e6f... planned, now ...)", "PATH gone"); empty when none changed.
+std::vector<std::string> source_changes(const CampaignManifest& manifest);
 
 /// What a run file says, once validated.
 struct RunFileSummary {

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <optional>
 #include <set>
+#include <utility>
 
 #include "engine/assembly.hpp"
 #include "engine/frames.hpp"
@@ -28,11 +29,14 @@ constexpr double kDegree = std::numbers::pi / 180.0;
 constexpr std::int64_t kMaxSegments = 4096;
 constexpr std::int64_t kMaxSubdivisions = 8;
 
-/// A path from the case file, relative to the case file's folder unless absolute.
+/// A path from the case file, relative to the case file's folder unless absolute (and redirected to a copy
+/// under an InputRedirect).
 fs::path resolve(const fs::path& case_dir, const std::string& value) {
   const fs::path path(value);
-  return (path.is_absolute() ? path : case_dir / path).lexically_normal();
+  return InputRedirect::apply((path.is_absolute() ? path : case_dir / path).lexically_normal());
 }
+
+thread_local const InputRedirect* innermost_redirect = nullptr;
 
 void require_regular_file(const ConfigTable& table, std::string_view key, const fs::path& path) {
   std::error_code error;
@@ -1251,6 +1255,21 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
 }
 
 }  // namespace
+
+InputRedirect::InputRedirect(std::map<fs::path, fs::path> copies)
+    : copies_(std::move(copies)), outer_(innermost_redirect) {
+  innermost_redirect = this;
+}
+
+InputRedirect::~InputRedirect() {
+  innermost_redirect = outer_;
+}
+
+fs::path InputRedirect::apply(const fs::path& path) {
+  if (innermost_redirect == nullptr) return path;
+  const auto found = innermost_redirect->copies_.find(path);
+  return found == innermost_redirect->copies_.end() ? path : found->second;
+}
 
 engine::CaseSpec load_case(const fs::path& case_file, std::span<const CaseOverride> overrides) {
   const auto document = ConfigDocument::load(case_file.string());

@@ -2,6 +2,7 @@
 // The case file: one deterministic run described in TOML, parsed once into engine::CaseSpec (SI units,
 // radians). Keys and units are documented in docs/config.md.
 #include <filesystem>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
@@ -22,6 +23,25 @@ struct CaseOverride {
   /// by their component: "joint.propulsion_bay.trigger.altitude_km", "release.rebr.trigger.altitude_km".
   std::string key_path;
   std::vector<double> values;  ///< one number, or the elements of an array value
+};
+
+/// While alive, on this thread, the case and campaign readers (load_case, load_campaign, parse_campaign,
+/// case_dependencies) read `copies[path]` wherever a file resolves to `path` (absolute, lexically normal):
+/// how a campaign directory reads its snapshot of inputs that its case or campaign names by absolute path
+/// (io::SnapshotReads). Scopes nest; the innermost one applies.
+class InputRedirect {
+ public:
+  explicit InputRedirect(std::map<std::filesystem::path, std::filesystem::path> copies);
+  ~InputRedirect();
+  InputRedirect(const InputRedirect&) = delete;
+  InputRedirect& operator=(const InputRedirect&) = delete;
+
+  /// The copy of `path` under the innermost live redirect, else `path`.
+  static std::filesystem::path apply(const std::filesystem::path& path);
+
+ private:
+  std::map<std::filesystem::path, std::filesystem::path> copies_;
+  const InputRedirect* outer_ = nullptr;
 };
 
 /// Reads and validates a case file, its material library, component meshes and tables. Any bad input

@@ -187,7 +187,7 @@ TEST(Farm, FailuresAreIsolatedRecordedAndNotReplaced) {
   EXPECT_EQ(read_int32(store, "runs", "attempts"), attempts);
 }
 
-TEST(Farm, CorruptedRunFileIsRerunAndChangedInputsAreRefused) {
+TEST(Farm, CorruptedRunFileIsRerunAndEditedCopiesAreRefused) {
   const fs::path campaign = write_campaign("farm_corrupt", 6);
   const fs::path reference = reference_campaign(campaign, "farm_corrupt_reference");
   const fs::path directory = test::fresh_temp_dir("farm_corrupt_copy") / "out";
@@ -199,18 +199,27 @@ TEST(Farm, CorruptedRunFileIsRerunAndChangedInputsAreRefused) {
   EXPECT_EQ(store_difference(reference / "campaign.h5", directory / "campaign.h5"), "");
   EXPECT_NE(io::read_text_file(directory / "journal").find("invalid run file removed"), std::string::npos);
 
-  // A changed campaign file: refused, nothing changed.
-  std::ofstream(campaign, std::ios::app) << "# edited\n";
+  // The directory's copy of the campaign file edited (not the original: the campaign runs from its copies,
+  // docs/campaign.md "Resume semantics"): refused, nothing changed.
+  const io::CampaignPaths paths{directory};
+  const io::CampaignManifest manifest = io::read_manifest(paths);
+  const fs::path copy = io::input_copy(paths, manifest, manifest.campaign_file);
+  ASSERT_EQ(copy, directory / "inputs" / campaign.lexically_relative(manifest.source_root));
+  std::ofstream(copy, std::ios::app) << "# edited\n";
   const std::string before = io::read_text_file(directory / "campaign.h5");
   const Result refused = breakup("resume " + directory.string());
   EXPECT_EQ(refused.code, 2) << refused.output;
-  EXPECT_NE(refused.output.find("the campaign file changed since"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find(copy.string() + ": the campaign directory's copy of the campaign file " +
+                                campaign.string() + " changed since planning"),
+            std::string::npos)
+      << refused.output;
   EXPECT_EQ(io::read_text_file(directory / "campaign.h5"), before);
 }
 
-TEST(Farm, ChangedMaterialsOrTableOfTheCaseIsRefused) {
+TEST(Farm, ChangedMaterialsOrTableOfTheCaseAreReportedAndTheCopiesRun) {
   // The case names a materials file and an atmosphere table (copies in the test's folder): both are hashed
-  // into plan.toml, and resume refuses once either changed (issue 5 §4).
+  // into plan.toml and copied into DIR/inputs (issue 5 §4, issue 23). Edited afterwards, they are named by
+  // `status`, and resume runs from the copies.
   const fs::path folder = test::fresh_temp_dir("farm_dependencies");
   fs::copy_file(test::source_dir() / "configs/materials.toml", folder / "my_materials.toml");
   fs::copy_file(test::source_dir() / "configs/atmospheres/ussa76_composition.csv", folder / "air.csv");
@@ -228,21 +237,98 @@ TEST(Farm, ChangedMaterialsOrTableOfTheCaseIsRefused) {
   const std::string manifest = io::read_text_file(directory / "plan.toml");
   EXPECT_NE(manifest.find((folder / "my_materials.toml").string()), std::string::npos) << manifest;
   EXPECT_NE(manifest.find((folder / "air.csv").string()), std::string::npos) << manifest;
+  // Every input beside the campaign file: the snapshot mirrors the folder.
+  for (const char* input : {"air.csv", "my_materials.toml", "case.toml", "campaign.toml"})
+    EXPECT_EQ(io::read_text_file(directory / "inputs" / input), io::read_text_file(folder / input)) << input;
 
   for (const char* input : {"air.csv", "my_materials.toml"}) {
     const std::string original = io::read_text_file(folder / input);
     std::ofstream(folder / input, std::ios::app) << "# edited\n";
-    const Result refused = breakup("resume " + directory.string());
-    EXPECT_EQ(refused.code, 2) << refused.output;
-    EXPECT_NE(refused.output.find((folder / input).string() + ": the case's input file changed since"),
+    const Result status = breakup("status " + directory.string());
+    EXPECT_EQ(status.code, 0) << status.output;
+    EXPECT_NE(status.output.find("sources   changed since planning; the campaign runs from its copies in " +
+                                 (directory / "inputs").string()),
               std::string::npos)
-        << refused.output;
-    EXPECT_EQ(count_run_files(directory), 0u);
+        << status.output;
+    EXPECT_NE(status.output.find("changed   " + (folder / input).string() + " changed (SHA-256 " +
+                                 io::sha256_hex(original).substr(0, 12) + "... planned, now " +
+                                 io::sha256_hex(original + "# edited\n").substr(0, 12) + "...)"),
+              std::string::npos)
+        << status.output;
     test::write_file(folder / input, original);
   }
+  std::ofstream(folder / "air.csv", std::ios::app) << "# edited\n";
   const Result resumed = breakup("resume " + directory.string() + " --workers 2");
   EXPECT_EQ(resumed.code, 0) << resumed.output;
   EXPECT_EQ(count_run_files(directory), 2u);
+}
+
+/// `folder` holds a copy of configs/materials.toml and configs/examples/point_mass_short.toml as
+/// examples/case.toml, and examples/campaign.toml (write_campaign's, naming case.toml): a checkout in small.
+fs::path write_small_checkout(const fs::path& folder, int runs) {
+  fs::create_directories(folder / "examples");
+  fs::copy_file(test::source_dir() / "configs/materials.toml", folder / "materials.toml");
+  fs::copy_file(test::source_dir() / "configs/examples/point_mass_short.toml", folder / "examples/case.toml");
+  std::string campaign_text = io::read_text_file(write_campaign("farm_checkout_campaign", runs));
+  campaign_text.replace(0, campaign_text.find('\n') + 1, "case = \"case.toml\"\n");
+  return test::write_file(folder / "examples/campaign.toml", campaign_text);
+}
+
+// Issue 23: a campaign directory stands on its own. After (a) a comment added to the source campaign file,
+// (b) a material added to the source materials.toml, (c) the source checkout deleted, resume runs the
+// missing runs from DIR/inputs, and campaign.h5 equals the uninterrupted campaign's (h5diff, /runs/wall_s
+// excluded); `status` names what changed. Two run files are removed before each resume, as an interrupted
+// session leaves them missing.
+TEST(Farm, ResumeRunsFromTheDirectorysCopiesWhenTheSourcesChangeOrGo) {
+  const fs::path root = test::fresh_temp_dir("farm_checkout");
+  const fs::path reference =
+      reference_campaign(write_small_checkout(root / "reference_checkout", 6), "farm_checkout_reference");
+  const fs::path checkout = root / "checkout";
+  const fs::path campaign = write_small_checkout(checkout, 6);
+  const fs::path directory = root / "out";
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + directory.string() + " --workers 2").code, 0);
+  EXPECT_EQ(store_difference(reference / "campaign.h5", directory / "campaign.h5"), "");
+  EXPECT_NE(breakup("status " + directory.string())
+                .output.find("sources   unchanged since planning; the campaign runs from its copies in " +
+                             (directory / "inputs").string()),
+            std::string::npos);
+
+  const auto interrupt_and_resume = [&](const std::string& change, const std::vector<std::string>& reported) {
+    fs::remove(directory / "runs/run_000001.h5");
+    fs::remove(directory / "runs/run_000004.h5");
+    const Result status = breakup("status " + directory.string());
+    EXPECT_NE(status.output.find("sources   changed since planning; the campaign runs from its copies in " +
+                                 (directory / "inputs").string()),
+              std::string::npos)
+        << change << ": " << status.output;
+    for (const std::string& line : reported)
+      EXPECT_NE(status.output.find("changed   " + line), std::string::npos)
+          << change << ": " << status.output;
+    const Result resumed = breakup("resume " + directory.string() + " --workers 2");
+    ASSERT_EQ(resumed.code, 0) << change << ": " << resumed.output;
+    EXPECT_NE(resumed.output.find("6 of 6 runs ended, 6 completed, 0 failed"), std::string::npos)
+        << change << ": " << resumed.output;
+    EXPECT_EQ(count_run_files(directory), 6u) << change;
+    EXPECT_EQ(store_difference(reference / "campaign.h5", directory / "campaign.h5"), "") << change;
+  };
+
+  // (a) A comment in the campaign file.
+  const std::string campaign_text = io::read_text_file(campaign);
+  std::ofstream(campaign, std::ios::app) << "# a comment added after planning\n";
+  interrupt_and_resume("comment", {campaign.string() + " changed (SHA-256 " +
+                                   io::sha256_hex(campaign_text).substr(0, 12) + "... planned, now "});
+  // (b) A material added to the shared library (which the case finds in a parent folder).
+  std::ofstream(checkout / "materials.toml", std::ios::app)
+      << "\n[added_later]\ndensity_kg_m3 = 1000.0\ncp_J_kgK_by_K = [[293.0, 877.5], [906.15, 1131.6]]\n"
+         "emissivity_by_K = [[250.0, 0.105], [800.0, 0.16]]\nmelt_temperature_K = 906.15\n"
+         "latent_heat_J_kg = 361.5e3\n";
+  interrupt_and_resume("material",
+                       {campaign.string() + " changed", (checkout / "materials.toml").string() + " changed"});
+  // (c) The checkout gone (moved away or deleted).
+  fs::remove_all(checkout);
+  interrupt_and_resume("checkout removed",
+                       {campaign.string() + " gone", (checkout / "examples/case.toml").string() + " gone",
+                        (checkout / "materials.toml").string() + " gone"});
 }
 
 TEST(Farm, ResumeWithMoreAttemptsRetriesExhaustedRuns) {

@@ -331,6 +331,47 @@ TEST(Farm, ResumeRunsFromTheDirectorysCopiesWhenTheSourcesChangeOrGo) {
                         (checkout / "materials.toml").string() + " gone"});
 }
 
+// The snapshot holds the case's meshes too, a mesh named relative to the case and one named by absolute path
+// (read from its copy through io::SnapshotReads): with both originals deleted, resume gives the store of the
+// campaign run before the deletion from the same files (h5diff, /runs/wall_s excluded).
+TEST(Farm, MeshesNamedRelativelyOrByAbsolutePathAreReadFromTheCopies) {
+  const fs::path root = test::fresh_temp_dir("farm_meshes");
+  const fs::path campaign = write_small_checkout(root / "checkout", 3);
+  // A unit cube (tests/fuzz/corpus/mesh/cube_stl without its format byte), twice.
+  const std::string cube =
+      io::read_text_file(test::source_dir() / "tests/fuzz/corpus/mesh/cube_stl").substr(1);
+  const fs::path relative_mesh = test::write_file(root / "checkout/meshes/cube.stl", cube);
+  const fs::path absolute_mesh = test::write_file(root / "elsewhere/lid.stl", cube);
+  const fs::path case_file = root / "checkout/examples/case.toml";
+  std::string case_text = io::read_text_file(case_file);
+  case_text.replace(case_text.find("shape = { type = \"sphere\", radius_m = 1.0, subdivisions = 1 }"),
+                    std::string("shape = { type = \"sphere\", radius_m = 1.0, subdivisions = 1 }").size(),
+                    "mesh = \"../meshes/cube.stl\"");
+  case_text.replace(case_text.find("[initial]"), 0,
+                    "[[component]]\nname = \"lid\"\nmesh = \"" + absolute_mesh.string() +
+                        "\"\nmaterial = \"aluminium\"\nmass_kg = 10.0\nposition_m = [3.0, 0.0, 0.0]\n\n");
+  test::write_file(case_file, case_text);
+  const fs::path reference = root / "reference";
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + reference.string() + " --workers 1").code, 0);
+  const fs::path directory = root / "out";
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + directory.string() + " --workers 2").code, 0);
+  EXPECT_EQ(io::read_text_file(directory / "inputs/checkout/meshes/cube.stl"), cube);
+  EXPECT_EQ(io::read_text_file(directory / "inputs/elsewhere/lid.stl"), cube);
+
+  fs::remove_all(root / "checkout/meshes");
+  fs::remove_all(root / "elsewhere");
+  fs::remove(directory / "runs/run_000001.h5");
+  const Result status = breakup("status " + directory.string());
+  EXPECT_NE(status.output.find("changed   " + relative_mesh.string() + " gone"), std::string::npos)
+      << status.output;
+  EXPECT_NE(status.output.find("changed   " + absolute_mesh.string() + " gone"), std::string::npos)
+      << status.output;
+  const Result resumed = breakup("resume " + directory.string() + " --workers 2");
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  EXPECT_EQ(count_run_files(directory), 3u);
+  EXPECT_EQ(store_difference(reference / "campaign.h5", directory / "campaign.h5"), "");
+}
+
 TEST(Farm, ResumeWithMoreAttemptsRetriesExhaustedRuns) {
   // docs/campaign.md: a resume with a larger --max-attempts gives exhausted runs attempts up to it;
   // --retry-failed gives them another --max-attempts. Attempts are numbered on across sessions.

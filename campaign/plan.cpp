@@ -74,7 +74,8 @@ std::vector<std::pair<double, std::string>> extremes(const io::CampaignSpec& spe
 }
 
 /// Whether the snapshot's copies read each other: the copied campaign names the copied case, and the copied
-/// case's inputs are the copies of the original's (not so when one is named by absolute path).
+/// case's inputs are the copies of the original's (relative references resolve among the copies, absolute
+/// ones are redirected to them by io::SnapshotReads: a check that this holds).
 bool snapshot_is_self_contained(const io::CampaignPaths& paths, const io::CampaignManifest& manifest) {
   const io::SnapshotReads copies(paths, manifest);
   const fs::path case_copy = io::input_copy(paths, manifest, manifest.case_file);

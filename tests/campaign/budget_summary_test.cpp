@@ -82,12 +82,7 @@ TEST(BudgetSummary, MergedStoreNamesEachRunsLargestResidual) {
   // The report page's rows (scripts/report.py budget_rows, what index.html shows), from the store: run 2 is
   // the one above the 1e-6 target, the median of (0, 1e-8, 1e-3) is 1e-8.
   std::string output;
-  const std::string script = "import sys, h5py; sys.path.insert(0, '" + (source_dir() / "scripts").string() +
-                             "'); import report\nwith h5py.File('" + (directory / "campaign.h5").string() +
-                             "') as f:\n    summary = []\n    rows = report.budget_rows(f['runs'], summary)\n"
-                             "    print(summary)\n    print(rows)\n";
-  const fs::path script_file = write_file(directory.parent_path() / "rows.py", script);
-  ASSERT_EQ(run_command("/usr/bin/python3 " + script_file.string(), output), 0) << output;
+  ASSERT_TRUE(report_rows(directory / "campaign.h5", "budget_rows", "", output)) << output;
   EXPECT_NE(output.find("median 1e-08, largest 0.001 in run 2 (bay, rotation at t = 20.000 s, most changed: "
                         "work_aero_moment_J); 1 of 3 runs above 1e-06"),
             std::string::npos)

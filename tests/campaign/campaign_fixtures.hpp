@@ -1,6 +1,6 @@
 #pragma once
-// Shared by the campaign suites that drive `breakup` end to end (farm_test.cpp, mpi_test.cpp): a small
-// campaign of the 20 s point-mass case, running the executable, and comparing two stores with h5diff.
+// Shared by the campaign suites that drive `breakup` end to end: a small campaign of the 20 s point-mass
+// case, running the executable, comparing two stores with h5diff, and the report page's rows of a store.
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -66,6 +66,20 @@ inline std::string store_difference(const fs::path& a, const fs::path& b, const 
   const int code = run_command(
       "h5diff --exclude-path /runs/wall_s " + a.string() + " " + b.string() + " " + objects, output);
   return code == 0 ? std::string() : "h5diff exit " + std::to_string(code) + ":\n" + output;
+}
+
+/// What scripts/report.py's `function(f['runs'], summary, *extra)` returns for the store `campaign_h5`,
+/// printed into `output` as Python prints its summary rows and then its table rows; false (the error in
+/// `output`) when the script failed.
+inline bool report_rows(const fs::path& campaign_h5, const std::string& function, const std::string& extra,
+                        std::string& output) {
+  const fs::path script_dir = source_dir() / "scripts";
+  const std::string script = "import sys, h5py; sys.path.insert(0, '" + script_dir.string() +
+                             "'); import report\nwith h5py.File('" + campaign_h5.string() +
+                             "') as f:\n    summary = []\n    rows = report." + function +
+                             "(f['runs'], summary" + extra + ")\n    print(summary)\n    print(rows)\n";
+  const fs::path script_file = write_file(campaign_h5.parent_path().parent_path() / "rows.py", script);
+  return run_command("/usr/bin/python3 " + script_file.string(), output) == 0;
 }
 
 }  // namespace breakup::test

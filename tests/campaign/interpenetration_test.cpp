@@ -160,12 +160,9 @@ TEST(Interpenetration, MergedStoreAndReportCarryTheDeepest) {
   EXPECT_EQ(failures.read_attribute<std::string>("deepest_interpenetration_body_solid"), "equipped_bay");
   // The report page's rows (scripts/report.py interpenetration_rows, what index.html shows), from the store.
   std::string output;
-  const std::string script = "import sys, h5py; sys.path.insert(0, '" + (source_dir() / "scripts").string() +
-                             "'); import report\nwith h5py.File('" + (directory / "campaign.h5").string() +
-                             "') as f:\n    summary = []\n    rows = report.interpenetration_rows(f['runs'], "
-                             "summary, f['stats/failures'].attrs)\n    print(summary)\n    print(rows)\n";
-  const fs::path script_file = write_file(directory.parent_path() / "rows.py", script);
-  ASSERT_EQ(run_command("/usr/bin/python3 " + script_file.string(), output), 0) << output;
+  ASSERT_TRUE(
+      report_rows(directory / "campaign.h5", "interpenetration_rows", ", f['stats/failures'].attrs", output))
+      << output;
   EXPECT_NE(output.find("('failed_interpenetration', '1')"), std::string::npos) << output;
   EXPECT_NE(
       output.find("0.034 m in run 2: propulsion_bay inside equipped_bay at t = 20.5 s; 3 of 4 runs have "

@@ -349,6 +349,20 @@ int command_status(const std::vector<std::string>& args) {
       std::printf("no run file has two bodies inside each other\n");
     }
   }
+  // What the merged store holds, which a merge that dropped a damaged run file makes differ from the files.
+  try {
+    std::string held;
+    std::uint64_t stored = 0;
+    for (const auto& [outcome, count] : io::store_outcomes(paths)) {
+      held += (held.empty() ? "" : ", ") + std::to_string(count) + " " + std::string(io::to_string(outcome));
+      stored += count;
+    }
+    if (stored > 0)
+      std::printf("store     %s holds %s (of %llu runs)\n", paths.store().c_str(), held.c_str(),
+                  static_cast<unsigned long long>(stored));
+  } catch (const io::InputError& error) {
+    std::printf("store     %s\n", error.what());
+  }
   // The originals against what was planned: the campaign runs from DIR/inputs either way (when it has them).
   const std::vector<std::string> changes = io::source_changes(manifest);
   if (manifest.source_root.empty()) {

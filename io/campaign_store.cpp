@@ -833,6 +833,22 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
   return valid_runs;
 }
 
+std::map<RunOutcome, std::uint64_t> store_outcomes(const CampaignPaths& paths) {
+  std::map<RunOutcome, std::uint64_t> counts;
+  if (!fs::exists(paths.store())) return counts;
+  try {
+    const H5File file = H5File::open_read(paths.store());
+    const H5Group runs = file.root().open_group(layout::runs::kGroup);
+    for (const std::int32_t status : runs.open_dataset(layout::runs::kStatus).read_int32())
+      ++counts[static_cast<RunOutcome>(status)];
+  } catch (const std::exception& error) {
+    throw InputError(
+        paths.store().string(), 0, 0, "/runs/status",
+        std::string("unreadable (") + error.what() + "); run `breakup merge " + paths.root.string() + "`");
+  }
+  return counts;
+}
+
 void export_csv(const CampaignPaths& paths, const fs::path& output) {
   const H5File file = H5File::open_read(paths.store());
   const H5Group root = file.root();

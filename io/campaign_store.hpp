@@ -196,6 +196,10 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
 
 /// DIR/campaign.csv (or `output`): run_id, status, attempts, every input column, every /scalars column, from
 /// campaign.h5. Numbers round-trip exactly.
+/// What DIR/campaign.h5 /runs/status holds: the count of each outcome over its runs (empty without a store).
+/// Throws InputError naming the store when it cannot be read.
+std::map<RunOutcome, std::uint64_t> store_outcomes(const CampaignPaths& paths);
+
 void export_csv(const CampaignPaths& paths, const std::filesystem::path& output);
 
 }  // namespace breakup::io

@@ -340,6 +340,13 @@ TEST(Faults, ChangedRunFilesAreFoundByTheirDigestNamedByMergeAndRunAgainByResume
       << result.output;
   // invalid_file = 13 (docs/campaign.md /runs/status).
   EXPECT_EQ(runs_column(out / "campaign.h5", "status"), (std::vector<std::int32_t>{0, 13, 13, 13}));
+  // Status says what the store holds beside what the (unchanged-looking) run files' attributes say.
+  result = breakup("status " + out.string());
+  EXPECT_EQ(result.code, 0) << result.output;
+  EXPECT_NE(result.output.find("store     " + (out / "campaign.h5").string() +
+                               " holds 1 completed, 3 invalid_file (of 4 runs)"),
+            std::string::npos)
+      << result.output;
   // Resume removes them (named), runs them again, and the store is whole.
   result = breakup("resume " + out.string() + " --workers 2");
   EXPECT_EQ(result.code, 0) << result.output;

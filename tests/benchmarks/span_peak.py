@@ -29,8 +29,9 @@ def span_peaks(path, component):
     return peaks
 
 
-component = sys.argv[1]
-columns = [(a.split('=', 1)[0], span_peaks(a.split('=', 1)[1], component)) for a in sys.argv[2:]]
-print('run,' + ','.join(label for label, _ in columns))
-for run in range(len(columns[0][1])):
-    print(f'{run},' + ','.join(f'{peaks[run]:.1f}' for _, peaks in columns))
+if __name__ == '__main__':
+    component = sys.argv[1]
+    columns = [(a.split('=', 1)[0], span_peaks(a.split('=', 1)[1], component)) for a in sys.argv[2:]]
+    print('run,' + ','.join(label for label, _ in columns))
+    for run in range(len(columns[0][1])):
+        print(f'{run},' + ','.join(f'{peaks[run]:.1f}' for _, peaks in columns))

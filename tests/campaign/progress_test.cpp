@@ -5,11 +5,14 @@
 // configs/atv3/campaign.toml.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "io/hdf5.hpp"
 #include "tests/campaign/campaign_fixtures.hpp"
@@ -118,6 +121,26 @@ TEST(Study, StudyCampaignPlans823RunsWithTheReferenceCampaignsDistributions) {
   };
   EXPECT_NE(section(read_text(study)).find("[[parameter]]"), std::string::npos);
   EXPECT_EQ(section(read_text(study)), section(read_text(source_dir() / "configs/atv3/campaign.toml")));
+
+  // The contact-model variant (configs/atv3/README.md): the study's lines, then restitution and friction as
+  // uncertain inputs, whose sampled values lie in their ranges U(0, 1) and U(0, 0.5).
+  const fs::path contact = source_dir() / "configs/atv3/study_contact.toml";
+  const fs::path contact_out = out.parent_path() / "contact";
+  const Result contact_plan = breakup("plan " + contact.string() + " -o " + contact_out.string());
+  ASSERT_EQ(contact_plan.code, 0) << contact_plan.output;
+  const std::string contact_lines = section(read_text(contact));
+  EXPECT_EQ(contact_lines.rfind(section(read_text(study)), 0), 0u) << contact_lines;
+  io::H5File contact_store = io::H5File::open_read(contact_out / "campaign.h5");
+  EXPECT_EQ(contact_store.root().read_attribute<std::int64_t>("run_count"), 823);
+  const io::H5Group inputs = contact_store.root().open_group("inputs");
+  EXPECT_EQ(inputs.child_names().size(), 8u);
+  for (const auto& [name, high] : {std::pair<std::string, double>{"restitution", 1.0}, {"friction", 0.5}}) {
+    const std::vector<double> values = inputs.open_dataset(name).read_doubles();
+    ASSERT_EQ(values.size(), 823u) << name;
+    EXPECT_GE(*std::min_element(values.begin(), values.end()), 0.0) << name;
+    EXPECT_LE(*std::max_element(values.begin(), values.end()), high) << name;
+    EXPECT_GT(*std::max_element(values.begin(), values.end()), 0.9 * high) << name;  // it does vary
+  }
 }
 
 }  // namespace

@@ -2,11 +2,10 @@
 // F failed, ..." lines on stderr (--progress-interval, 0 = none); `breakup run` prints flight time and
 // altitude on stderr every --progress-interval of wall time, none with --quiet, and the run file is the same
 // either way. And the study's campaign (configs/atv3/study.toml) plans its 823 runs with the distributions of
-// configs/atv3/campaign.toml.
+// configs/atv3/campaign.toml, and its contact-model variant with two more.
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <filesystem>
 #include <fstream>
 #include <regex>

@@ -5,8 +5,11 @@ the engine's tolerances: percentiles (50, 84.1, 97.7 %) across runs of |omega| [
 64 km, of the REBR and of the body holding component equipped_bay (stitched through every split, like
 `component:equipped_bay`), each with a 90 % bootstrap interval over runs (2,000 resamples, seed 1), and the
 bootstrap interval of the difference between the two campaigns. Prints CSV."""
-import sys
-import h5py, numpy as np
+import os, sys
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from component_tracks import component_tracks  # noqa: E402
 
 ALTITUDES_KM = [70.0, 68.0, 66.0, 64.0]
 PERCENTILES = [50.0, 84.1, 97.7]
@@ -14,20 +17,12 @@ PERCENTILES = [50.0, 84.1, 97.7]
 
 def rates(path, component):
     """|omega| [deg/s] at ALTITUDES_KM per run, of the body holding `component` at each sample."""
-    f = h5py.File(path + '/campaign.h5', 'r')
-    n = len(f['runs']['run_id'])
-    out = np.full((n, len(ALTITUDES_KM)), np.nan)
-    for run in range(n):
-        h, w = [], []
-        for name, g in f['bodies'].items():
-            if component not in name.split('+'):
-                continue
-            lo, hi = g['run_offset'][run], g['run_offset'][run + 1]
-            h.append(g['altitude_m'][lo:hi] / 1e3)
-            w.append(np.degrees(np.linalg.norm(g['omega_B_rad_s'][lo:hi], axis=1)))
-        if not h or sum(len(x) for x in h) < 2:
-            continue  # a failed run keeps no track
-        h, w = np.concatenate(h), np.concatenate(w)
+    tracks = component_tracks(path, component)
+    out = np.full((len(tracks), len(ALTITUDES_KM)), np.nan)
+    for run, track in enumerate(tracks):
+        if track is None:
+            continue
+        h, w = track
         order = np.argsort(h)
         out[run] = np.interp(ALTITUDES_KM, h[order], w[order], left=np.nan, right=np.nan)
     return out

@@ -506,7 +506,7 @@ int command_rerun(const std::vector<std::string>& args) {
   return on_backend(farm, [&](Backend& backend) {
     const io::CampaignPaths paths = paths_of(directory);
     const io::CampaignManifest manifest = io::read_manifest(paths);
-    verify_sources(paths, manifest);
+    io::verify_inputs(paths, manifest);
     PlanOptions plan;
     plan.only_runs = parse_run_list(runs);
     plan.run_count = manifest.run_count;  // extended runs are part of the campaign
@@ -542,7 +542,7 @@ int command_extend(const std::vector<std::string>& args) {
   return on_backend(farm, [&](Backend& backend) {
     const io::CampaignPaths paths = paths_of(directory);
     io::CampaignManifest manifest = io::read_manifest(paths);
-    verify_sources(paths, manifest);
+    io::verify_inputs(paths, manifest);
     const io::CampaignSpec spec = io::stored_campaign(paths, manifest);
     if (spec.design != samplers::Design::monte_carlo)
       throw UsageError(

@@ -587,29 +587,6 @@ std::unique_ptr<Backend> make_local_backend() {
   return std::make_unique<LocalBackend>();
 }
 
-void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& manifest) {
-  // A directory with a snapshot runs from its copies: the originals may change or go.
-  if (!manifest.source_root.empty()) return io::verify_input_snapshot(paths, manifest);
-  const auto check = [&](const fs::path& original, const std::string& planned_sha256, const char* what) {
-    if (!fs::is_regular_file(original))
-      throw io::InputError(original.string(), 0, 0, "",
-                           std::string("the ") + what + " file of campaign directory " + paths.root.string() +
-                               " is gone; restore it to resume");
-    const std::string now = io::sha256_hex(io::read_text_file(original));
-    if (now != planned_sha256)
-      throw io::InputError(original.string(), 0, 0, "",
-                           std::string("the ") + what + " file changed since " + paths.root.string() +
-                               " was planned (SHA-256 " + planned_sha256.substr(0, 12) + "..., now " +
-                               now.substr(0, 12) +
-                               "...): restore it, or run the changed campaign in a new "
-                               "directory with `breakup resume " +
-                               paths.root.string() + " --new-directory NEW`");
-  };
-  check(manifest.campaign_file, manifest.campaign_sha256, "campaign");
-  check(manifest.case_file, manifest.case_sha256, "case");
-  for (const io::FileDigest& file : manifest.dependencies) check(file.path, file.sha256, "case's input");
-}
-
 void remove_temporaries(const io::CampaignPaths& paths) {
   for (const fs::path& folder : {paths.root, paths.runs()}) {
     if (!fs::is_directory(folder)) continue;
@@ -647,7 +624,7 @@ FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSett
                                   Backend& backend, std::unique_ptr<DirectoryLock> lock) {
   if (!lock) lock = std::make_unique<DirectoryLock>(paths);
   const io::CampaignManifest manifest = io::read_manifest(paths);
-  verify_sources(paths, manifest);
+  io::verify_inputs(paths, manifest);
   const io::CampaignSpec spec = [&] {
     const io::SnapshotReads copies(paths, manifest);
     return io::load_campaign(io::input_copy(paths, manifest, manifest.campaign_file));

@@ -192,10 +192,6 @@ AttemptEnd attempt_end_of_wait_status(int status, double wall_s);
 /// waitpid, a 100 ms timer for timeouts and progress, SIGINT/SIGTERM).
 std::unique_ptr<Backend> make_local_backend();
 
-/// Throws InputError unless the directory's original campaign and case files still have their planned
-/// SHA-256.
-void verify_sources(const io::CampaignPaths& paths, const io::CampaignManifest& manifest);
-
 /// Removes the temporaries a killed driver or worker may leave (hidden ".*.tmp*" files in DIR and DIR/runs).
 void remove_temporaries(const io::CampaignPaths& paths);
 

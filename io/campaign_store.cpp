@@ -459,25 +459,32 @@ void write_input_snapshot(const CampaignPaths& paths, const CampaignManifest& ma
     fs::create_directories(copy.parent_path());
     write_text_atomically(copy, text);
   }
-  verify_input_snapshot(paths, manifest);
+  verify_inputs(paths, manifest);
 }
 
-void verify_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest) {
+void verify_inputs(const CampaignPaths& paths, const CampaignManifest& manifest) {
+  const bool snapshot = !manifest.source_root.empty();
   for (const auto& [file, what] : snapshot_files(manifest)) {
-    const fs::path copy = input_copy(paths, manifest, file.path);
-    if (!fs::is_regular_file(copy))
-      throw InputError(copy.string(), 0, 0, "",
-                       std::string("the copy of the ") + what + " file " + file.path.string() +
-                           " is missing from the campaign directory; restore " + paths.inputs().string());
-    const std::string now = sha256_hex(read_text_file(copy));
+    const fs::path read = input_copy(paths, manifest, file.path);  // the original without a snapshot
+    const std::string named =
+        snapshot ? std::string("the campaign directory's copy of the ") + what + " file " + file.path.string()
+                 : std::string("the ") + what + " file of campaign directory " + paths.root.string();
+    if (!fs::is_regular_file(read))
+      throw InputError(
+          read.string(), 0, 0, "",
+          named + " is gone; " +
+              (snapshot ? "restore " + paths.inputs().string() : std::string("restore it to resume")));
+    const std::string now = sha256_hex(read_text_file(read));
     if (now != file.sha256)
       throw InputError(
-          copy.string(), 0, 0, "",
-          std::string("the campaign directory's copy of the ") + what + " file " + file.path.string() +
-              " changed since planning (SHA-256 " + file.sha256.substr(0, 12) + "..., now " +
-              now.substr(0, 12) +
-              "...): the copies are the campaign's inputs and are not edited; restore it, or plan "
-              "the changed campaign in a new directory");
+          read.string(), 0, 0, "",
+          named + " changed since planning (SHA-256 " + file.sha256.substr(0, 12) + "..., now " +
+              now.substr(0, 12) + "...): " +
+              (snapshot ? std::string("the copies are the campaign's inputs and are not edited; "
+                                      "restore it, or plan the changed campaign in a new directory")
+                        : "restore it, or run the changed campaign in a new directory with "
+                          "`breakup resume " +
+                              paths.root.string() + " --new-directory NEW`"));
   }
 }
 

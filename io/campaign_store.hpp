@@ -126,9 +126,10 @@ class SnapshotReads {
 void write_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest,
                           const std::string& campaign_text, const std::string& case_text);
 
-/// Throws InputError naming the copy unless every file of the snapshot is there with its planned SHA-256
-/// (the copies are the campaign's inputs: editing them would change runs already made).
-void verify_input_snapshot(const CampaignPaths& paths, const CampaignManifest& manifest);
+/// Throws InputError naming the file unless every input the directory runs from is there with its planned
+/// SHA-256: the copies in DIR/inputs (editing them would change runs already made), or, in a directory planned
+/// before snapshots (no source_root), the originals.
+void verify_inputs(const CampaignPaths& paths, const CampaignManifest& manifest);
 
 /// How the original files differ from what was planned, one entry per file ("PATH changed (SHA-256
 /// 1a2b3c4d5e6f... planned, now ...)", "PATH gone"); empty when none changed.

@@ -273,7 +273,7 @@ void percentile_intervals_of_replicates(std::vector<double>& replicates, std::si
 }  // namespace
 
 std::uint32_t bootstrap_slot(std::string_view name) {
-  std::uint64_t hash = 1469598103934665603ull;  // FNV-1a 64
+  std::uint64_t hash = 1469598103934665603ull;  // not FNV's basis: see the header
   for (const char c : name) {
     hash ^= static_cast<unsigned char>(c);
     hash *= 1099511628211ull;

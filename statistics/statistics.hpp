@@ -104,8 +104,10 @@ struct BootstrapSettings {
   std::uint32_t slot = 0;    ///< stream slot, in the post-processing range of samplers::Stream
 };
 
-/// The bootstrap stream slot of a named statistic: samplers::kFirstPostProcessingSlot + FNV-1a 64 of the name
-/// mod 0xFFFF.
+/// The bootstrap stream slot of a named statistic: samplers::kFirstPostProcessingSlot + an FNV-1a-style
+/// 64-bit hash of the name mod 0xFFFF. Its offset basis is 1469598103934665603, not FNV's
+/// 14695981039346656037 (samplers::parameter_slot uses that one): the reports' bootstrap streams are keyed by
+/// this hash, so it stays.
 std::uint32_t bootstrap_slot(std::string_view name);
 
 /// The n indices (< n) of bootstrap resample r, in draw order: the stream bootstrap_intervals draws from.

@@ -127,8 +127,8 @@ void write_input_snapshot(const CampaignPaths& paths, const CampaignManifest& ma
                           const std::string& campaign_text, const std::string& case_text);
 
 /// Throws InputError naming the file unless every input the directory runs from is there with its planned
-/// SHA-256: the copies in DIR/inputs (editing them would change runs already made), or, in a directory planned
-/// before snapshots (no source_root), the originals.
+/// SHA-256: the copies in DIR/inputs (editing them would change runs already made), or, in a directory
+/// planned before snapshots (no source_root), the originals.
 void verify_inputs(const CampaignPaths& paths, const CampaignManifest& manifest);
 
 /// How the original files differ from what was planned, one entry per file ("PATH changed (SHA-256

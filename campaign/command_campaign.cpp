@@ -353,13 +353,23 @@ int command_status(const std::vector<std::string>& args) {
   try {
     std::string held;
     std::uint64_t stored = 0;
-    for (const auto& [outcome, count] : io::store_outcomes(paths)) {
+    const std::map<io::RunOutcome, std::uint64_t> store = io::store_outcomes(paths);
+    for (const auto& [outcome, count] : store) {
       held += (held.empty() ? "" : ", ") + std::to_string(count) + " " + std::string(io::to_string(outcome));
       stored += count;
     }
+    // Runs with a run file that the store counts missing: the last merge did not happen or failed.
+    const auto missing = store.find(io::RunOutcome::missing);
+    const std::uint64_t missing_in_store = missing == store.end() ? 0 : missing->second;
+    const std::uint64_t without_file = set.size() - files;
+    const std::string behind =
+        missing_in_store > without_file
+            ? "; behind the run files: " + std::to_string(missing_in_store - without_file) +
+                  " runs with a run file are missing from it, run `breakup merge " + paths.root.string() + "`"
+            : "";
     if (stored > 0)
-      std::printf("store     %s holds %s (of %llu runs)\n", paths.store().c_str(), held.c_str(),
-                  static_cast<unsigned long long>(stored));
+      std::printf("store     %s holds %s (of %llu runs)%s\n", paths.store().c_str(), held.c_str(),
+                  static_cast<unsigned long long>(stored), behind.c_str());
   } catch (const io::InputError& error) {
     std::printf("store     %s\n", error.what());
   }

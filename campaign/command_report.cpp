@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -12,6 +13,8 @@
 #include "campaign/cli_common.hpp"
 #include "campaign/report_script.hpp"
 #include "io/campaign_layout.hpp"
+#include "io/campaign_store.hpp"
+#include "io/csv.hpp"
 #include "io/errors.hpp"
 #include "io/hdf5.hpp"
 #include "statistics/report.hpp"
@@ -30,6 +33,72 @@ std::vector<std::string> split_list(const std::string& text) {
     if (!item.empty()) items.push_back(item);
   }
   return items;
+}
+
+/// A copy of campaign.h5 taken before the report rewrites its /stats in place, put back when the report
+/// fails (a disk that fills half way through /stats must not damage the merged runs) and removed once it
+/// succeeded. A disk without room for the copy refuses the report before anything changed.
+class StoreBackup {
+ public:
+  explicit StoreBackup(fs::path store)
+      : store_(std::move(store)),
+        copy_(store_.parent_path() / ("." + store_.filename().string() + ".before-report")) {
+    io::copy_file_whole(store_, copy_);
+  }
+  StoreBackup(const StoreBackup&) = delete;
+  StoreBackup& operator=(const StoreBackup&) = delete;
+  ~StoreBackup() {
+    std::error_code ignored;
+    if (kept_new_) {
+      fs::remove(copy_, ignored);
+    } else {
+      fs::rename(copy_, store_, ignored);
+    }
+  }
+  void keep_new() { kept_new_ = true; }
+
+ private:
+  fs::path store_;
+  fs::path copy_;
+  bool kept_new_ = false;
+};
+
+/// Refuses a store that has nothing to report (no completed run), naming what it holds; a store behind its
+/// run files (a merge that did not happen or failed) gets a note, since the report covers only what it holds.
+void check_store_holds_runs(const fs::path& directory) {
+  const io::CampaignPaths paths{directory};
+  std::map<io::RunOutcome, std::uint64_t> held;
+  try {
+    held = io::store_outcomes(paths);
+  } catch (const io::InputError&) {
+    return;  // compute_statistics names what is wrong with the file
+  }
+  std::uint64_t missing = 0, total = 0, completed = 0;
+  std::string counts;
+  for (const auto& [outcome, count] : held) {
+    counts +=
+        (counts.empty() ? "" : ", ") + std::to_string(count) + " " + std::string(io::to_string(outcome));
+    total += count;
+    if (outcome == io::RunOutcome::missing) missing = count;
+    if (outcome == io::RunOutcome::completed) completed = count;
+  }
+  std::uint64_t with_file = 0;
+  if (fs::is_directory(paths.runs())) {
+    for (const auto& entry : fs::directory_iterator(paths.runs()))
+      if (entry.path().extension() == ".h5") ++with_file;
+  }
+  const bool behind = missing + with_file > total;
+  const std::string merge = "run `breakup merge " + directory.string() + "`";
+  if (completed == 0) {
+    throw UsageError(paths.store().string() + " holds no completed run (" + counts + " of " +
+                     std::to_string(total) + " runs): nothing to report" +
+                     (behind ? "; the run files hold more: " + merge : ""));
+  }
+  if (behind) {
+    std::printf("note        %s lacks %llu runs that have a run file: the report covers what it holds; %s\n",
+                paths.store().c_str(), static_cast<unsigned long long>(missing + with_file - total),
+                merge.c_str());
+  }
 }
 
 }  // namespace
@@ -76,8 +145,11 @@ int command_report(const std::vector<std::string>& args) {
     throw UsageError(directory + ": holds neither campaign.h5 nor run.h5");
   }
   if (campaign) {
+    check_store_holds_runs(report.directory);
+    StoreBackup backup(store);
     try {
       const statistics::ReportSummary summary = statistics::compute_statistics(report);
+      backup.keep_new();
       std::printf("statistics  %lld runs (%lld completed), %zu bodies, %zu scalars -> %s /stats, %s\n",
                   static_cast<long long>(summary.runs), static_cast<long long>(summary.completed),
                   summary.bodies, summary.scalars, store.c_str(),
@@ -101,6 +173,7 @@ int command_report(const std::vector<std::string>& args) {
             summary.under_supported_points);
       }
     } catch (const io::H5Error& error) {
+      if (io::is_storage_failure(error.reason)) throw;  // exit 4, the store put back as it was
       throw io::InputError(error.file, 0, 0, error.object, error.reason);
     } catch (const statistics::RequestError& error) {
       throw UsageError(error.what());
@@ -133,6 +206,7 @@ int command_report(const std::vector<std::string>& args) {
   if (no_figures) return kExitOk;
   const int status = run_report_script({report.directory, report.figure_bodies, report.saturation_limit,
                                         script.empty() ? std::nullopt : std::optional<fs::path>(script)});
+  if (status == kExitStorage) return kExitStorage;  // report.py said which write the storage refused
   if (status != 0) {
     std::cerr << "error: report.py exited with status " << status << "\n";
     return kExitBadInput;

@@ -652,14 +652,18 @@ FarmResult run_campaign_directory(const io::CampaignPaths& paths, const FarmSett
     io::merge_campaign(paths, version());
   } catch (const std::exception& error) {
     // The merge writes a temporary and renames it: the previous campaign.h5 stays whole.
-    if (!io::is_storage_failure(error.what()) && dynamic_cast<const fs::filesystem_error*>(&error) == nullptr)
-      throw;
-    std::fprintf(
-        stderr,
-        "error: %s not rebuilt, the previous one is kept (%s); %llu of %llu runs have ended: free space "
-        "and run `breakup resume %s`\n",
-        paths.store().c_str(), error.what(), static_cast<unsigned long long>(counts.ended),
-        static_cast<unsigned long long>(counts.total), paths.root.c_str());
+    const bool file_system = dynamic_cast<const fs::filesystem_error*>(&error) != nullptr;
+    const std::string storage = io::storage_reason(error.what());
+    if (storage.empty() && !file_system) throw;
+    // The merge's temporary is gone again, so the state usually fits where the merge did not.
+    dispatcher.write_progress("stopped_storage");
+    const std::string reason = storage.empty() ? error.what() : "the storage refused a write: " + storage;
+    const char* next = counts.ended < counts.total ? "resume" : "merge";
+    std::fprintf(stderr,
+                 "error: %s not rebuilt, the previous one is kept (%s); %llu of %llu runs have ended: free "
+                 "space and run `breakup %s %s`\n",
+                 paths.store().c_str(), reason.c_str(), static_cast<unsigned long long>(counts.ended),
+                 static_cast<unsigned long long>(counts.total), next, paths.root.c_str());
     return FarmResult::storage_failed;
   }
   std::printf("campaign %s: %llu of %llu runs ended, %llu completed, %llu failed; %s written\n",

@@ -121,10 +121,10 @@ class AppendableColumn {
         H5Pset_shuffle(dcpl.id()) < 0 || H5Pset_deflate(dcpl.id(), kH5DeflateLevel) < 0 ||
         H5Pset_obj_track_times(dcpl.id(), 0) < 0 ||
         H5Pset_attr_creation_order(dcpl.id(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED) < 0)
-      throw H5Error(file_, path_, "creating the dataset properties failed");
+      throw_library_failure(file_, path_, "creating the dataset properties");
     dataset_ = H5ObjectHandle(H5Dcreate2(group.id(), name.c_str(), H5T_IEEE_F64LE, space.id(), H5P_DEFAULT,
                                          dcpl.id(), H5P_DEFAULT));
-    if (dataset_.id() < 0) throw H5Error(file_, path_, "H5Dcreate failed");
+    if (dataset_.id() < 0) throw_library_failure(file_, path_, "H5Dcreate");
   }
 
   /// Appends rows.size() / width rows.
@@ -132,7 +132,7 @@ class AppendableColumn {
     if (values.empty()) return;
     const hsize_t new_rows = values.size() / width_;
     const std::array<hsize_t, 2> size{rows_ + new_rows, width_};
-    if (H5Dset_extent(dataset_.id(), size.data()) < 0) throw H5Error(file_, path_, "H5Dset_extent failed");
+    if (H5Dset_extent(dataset_.id(), size.data()) < 0) throw_library_failure(file_, path_, "H5Dset_extent");
     H5Dataspace file_space(H5Dget_space(dataset_.id()));
     const std::array<hsize_t, 2> start{rows_, 0};
     const std::array<hsize_t, 2> count{new_rows, width_};
@@ -142,7 +142,7 @@ class AppendableColumn {
             0 ||
         H5Dwrite(dataset_.id(), H5T_NATIVE_DOUBLE, memory_space.id(), file_space.id(), H5P_DEFAULT,
                  values.data()) < 0)
-      throw H5Error(file_, path_, "H5Dwrite of a row block failed");
+      throw_library_failure(file_, path_, "H5Dwrite of a row block");
     rows_ += new_rows;
   }
   std::uint64_t rows() const { return rows_; }
@@ -832,6 +832,11 @@ std::uint64_t merge_campaign(const CampaignPaths& paths, const std::string& code
     fsync_path(temporary, O_RDONLY);
     fs::rename(temporary, paths.store());
     fsync_path(paths.root, O_RDONLY | O_DIRECTORY);
+  } catch (const H5Error& error) {
+    // Named as the store the user knows, not as its temporary replacement.
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    throw H5Error(paths.store().string(), error.object, error.reason);
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);

@@ -143,26 +143,75 @@ CsvTable read_csv(const std::filesystem::path& path,
 }
 
 void write_text_file_atomically(const std::filesystem::path& path, const std::string& text) {
+  // A failure is the storage's, not the input's: a filesystem_error with the system's errno (callers map a
+  // full disk to exit 4).
+  const auto refused = [&](const char* what, int code) {
+    return std::filesystem::filesystem_error(what, path, std::error_code(code, std::generic_category()));
+  };
   const std::filesystem::path temporary =
       path.parent_path() / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()));
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw InputError(path.string(), 0, 0, "", std::string("cannot create: ") + std::strerror(errno));
+  if (fd < 0) throw refused("cannot create", errno);
   std::size_t written = 0;
   while (written < text.size()) {
     const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
     if (n < 0) {
+      const int code = errno;
       ::close(fd);
-      std::filesystem::remove(temporary);
-      throw InputError(path.string(), 0, 0, "", std::string("write failed: ") + std::strerror(errno));
+      std::error_code ignored;
+      std::filesystem::remove(temporary, ignored);
+      throw refused("write failed", code);
     }
     written += static_cast<std::size_t>(n);
   }
   const bool synced = ::fsync(fd) == 0;
+  const int sync_code = errno;
   ::close(fd);
   if (!synced || std::rename(temporary.c_str(), path.c_str()) != 0) {
-    std::filesystem::remove(temporary);
-    throw InputError(path.string(), 0, 0, "", std::string("cannot finish writing: ") + std::strerror(errno));
+    const int code = synced ? errno : sync_code;
+    std::error_code ignored;
+    std::filesystem::remove(temporary, ignored);
+    throw refused("cannot finish writing", code);
+  }
+}
+
+void copy_file_whole(const std::filesystem::path& from, const std::filesystem::path& to) {
+  const auto refused = [](const char* what, const std::filesystem::path& path, int code) {
+    return std::filesystem::filesystem_error(what, path, std::error_code(code, std::generic_category()));
+  };
+  const int in = ::open(from.c_str(), O_RDONLY | O_CLOEXEC);
+  if (in < 0) throw refused("cannot open", from, errno);
+  const int out = ::open(to.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (out < 0) {
+    const int code = errno;
+    ::close(in);
+    throw refused("cannot create", to, code);
+  }
+  const auto fail = [&](const char* what, const std::filesystem::path& path, int code) {
+    ::close(in);
+    ::close(out);
+    std::error_code ignored;
+    std::filesystem::remove(to, ignored);
+    return refused(what, path, code);
+  };
+  std::vector<char> buffer(std::size_t{1} << 20);
+  for (;;) {
+    const ssize_t got = ::read(in, buffer.data(), buffer.size());
+    if (got < 0) throw fail("read failed", from, errno);
+    if (got == 0) break;
+    for (ssize_t done = 0; done < got;) {
+      const ssize_t n = ::write(out, buffer.data() + done, static_cast<std::size_t>(got - done));
+      if (n < 0) throw fail("write failed", to, errno);
+      done += n;
+    }
+  }
+  if (::fsync(out) != 0) throw fail("cannot finish writing", to, errno);
+  ::close(in);
+  if (::close(out) != 0) {
+    const int code = errno;
+    std::error_code ignored;
+    std::filesystem::remove(to, ignored);
+    throw refused("cannot finish writing", to, code);
   }
 }
 

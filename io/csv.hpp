@@ -43,7 +43,13 @@ struct CsvTable {
 CsvTable read_csv(const std::filesystem::path& path,
                   const std::function<void(const CsvTable&)>& check_header = {});
 
-/// Writes `text` to `path` through a temporary file in the same directory, fsync and rename.
+/// Writes `text` to `path` through a temporary file in the same directory, fsync and rename. Throws
+/// std::filesystem::filesystem_error with the system's errno when the storage refuses (nothing at `path`
+/// changes).
 void write_text_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+/// Copies `from` to `to` (replaced), fsynced. Throws std::filesystem::filesystem_error with the system's
+/// errno (std::filesystem::copy_file reports a full disk as an I/O error); a partial `to` is removed.
+void copy_file_whole(const std::filesystem::path& from, const std::filesystem::path& to);
 
 }  // namespace breakup::io

@@ -16,13 +16,30 @@ herr_t collect_error_description(unsigned, const H5E_error2_t* error, void* clie
   return 0;
 }
 
-/// The library's error stack of this thread, most specific reason first, then cleared.
+/// The library's error stack of this thread as one line, then cleared. When the file driver names the
+/// system's reason (its description carries "error message = '...'", e.g. 'No space left on device' on a
+/// full disk), that reason alone: the rest of the stack repeats it a dozen times and the driver's own text
+/// holds a time stamp with a line break. Otherwise every distinct description, most specific first.
 std::string library_reason() {
   std::vector<std::string> reasons;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_error_description, &reasons);
   H5Eclear2(H5E_DEFAULT);
+  constexpr std::string_view kSystemMessage = "error message = '";
+  for (const auto& reason : reasons) {
+    const std::size_t start = reason.find(kSystemMessage);
+    if (start == std::string::npos) continue;
+    const std::size_t from = start + kSystemMessage.size();
+    const std::size_t end = reason.find('\'', from);
+    if (end != std::string::npos && end > from) return reason.substr(from, end - from);
+  }
   std::string text;
-  for (const auto& reason : reasons) text += (text.empty() ? "" : "; ") + reason;
+  std::string previous;
+  for (auto reason : reasons) {
+    std::replace(reason.begin(), reason.end(), '\n', ' ');
+    if (reason == previous) continue;
+    text += (text.empty() ? "" : "; ") + reason;
+    previous = reason;
+  }
   return text.empty() ? "no reason given by the HDF5 library" : text;
 }
 
@@ -33,7 +50,7 @@ struct Where {
 };
 
 [[noreturn]] void fail(const Where& where, std::string_view action) {
-  throw H5Error(where.file, where.object, std::string(action) + " failed: " + library_reason());
+  throw_library_failure(where.file, where.object, action);
 }
 
 [[noreturn]] void reject(const Where& where, std::string reason) {
@@ -137,6 +154,10 @@ struct NativeType<std::uint64_t> {
 };
 
 }  // namespace
+
+void throw_library_failure(std::string file, std::string object, std::string_view action) {
+  throw H5Error(std::move(file), std::move(object), std::string(action) + " failed: " + library_reason());
+}
 
 // ---- H5Object: attributes
 // ------------------------------------------------------------------------------------------

@@ -30,6 +30,10 @@ struct H5Error : std::runtime_error {
   std::string reason;  ///< what failed, with the library's own reasons
 };
 
+/// Throws the H5Error of a failed library call: "<action> failed: <the library's reason>", on one line (on a
+/// full disk the reason is the system's, e.g. "No space left on device"). Clears this thread's error stack.
+[[noreturn]] void throw_library_failure(std::string file, std::string object, std::string_view action);
+
 /// Datasets of at least this many bytes are chunked and compressed; smaller ones are stored contiguous.
 inline constexpr std::size_t kH5CompressMinBytes = 16 * 1024;
 /// [bytes] target size of one chunk, well inside HDF5's default 1 MiB chunk cache.

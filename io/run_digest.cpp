@@ -92,7 +92,7 @@ class DigestStream {
   }
 
   [[noreturn]] void fail(const std::string& object, const std::string& action) const {
-    throw H5Error(file_, object, action + " failed");
+    throw_library_failure(file_, object, action);
   }
 
   std::size_t element_count(hid_t space, const std::string& where) const {

@@ -4,6 +4,7 @@ or for one run (DIR/run.h5). Writes DIR/report/*.png and DIR/report/index.html. 
 gives byte-identical files (no dates, no software tag in the PNGs). Layout of /stats: docs/statistics.md; the
 C++ side spells every campaign.h5 name once, in io/campaign_layout.hpp."""
 import argparse
+import errno
 import html
 import os
 import sys
@@ -1059,5 +1060,16 @@ def main():
         handle.write("".join(f"{name}\n" for name in figures))
 
 
+# errno values that mean the storage refused a write (a full disk, a quota, an I/O error, a file-size limit,
+# a read-only file system): exit 4, as breakup does (docs/campaign.md "Exit codes").
+STORAGE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG, errno.EROFS}
+
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except OSError as error:
+        if error.errno not in STORAGE_ERRNOS:
+            raise
+        where = error.filename or "report.py"
+        print(f"error: {where}: the storage refused a write: {os.strerror(error.errno)}", file=sys.stderr)
+        sys.exit(4)

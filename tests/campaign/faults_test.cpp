@@ -458,6 +458,94 @@ TEST(Faults, AJournalOrProgressWriteThatFailsLeavesTheOldFileWhole) {
     EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
 }
 
+// ---- row (continued): the storage fills at the campaign's final merge, after every run ended. The merge
+// said "H5Dwrite of a row block failed" with no reason and exit 2, progress.json kept "finished", `status`
+// said finished over a store holding no run, and `report` on that store failed on a missing body. The fault
+// is a file-size limit between the largest run file and the merged store's size; the report's faults are
+// limits on the copy it keeps of the store and on the /stats it writes into it.
+
+TEST(Faults, AStorageThatFillsAtTheMergeOrTheReportLeavesTheStoreAndSaysSo) {
+  const fs::path campaign = write_campaign("faults_late_storage", 3);
+  const fs::path root = test::fresh_temp_dir("faults_late_storage_out");
+  // The sizes of this case's files, from the same campaign run without a limit.
+  ASSERT_EQ(breakup("campaign " + campaign.string() + " -o " + (root / "reference").string()).code, 0);
+  const std::uintmax_t merged_size = fs::file_size(root / "reference/campaign.h5");
+  std::uintmax_t largest_run_file = 0;
+  for (const auto& entry : fs::directory_iterator(root / "reference/runs"))
+    largest_run_file = std::max(largest_run_file, fs::file_size(entry.path()));
+  const fs::path out = root / "c";
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + out.string()).code, 0);
+  const std::uintmax_t planned_size = fs::file_size(out / "campaign.h5");
+  const std::uintmax_t limit = (std::max(largest_run_file, planned_size) + merged_size) / 2;
+  ASSERT_LT(std::max(largest_run_file, planned_size) + 4096, merged_size) << "no room for the fault";
+  const std::string planned = read_text(out / "campaign.h5");
+
+  Result result =
+      breakup("resume " + out.string() + " --workers 2", "prlimit --fsize=" + std::to_string(limit) + " ");
+  EXPECT_EQ(result.code, 4) << result.output;
+  expect_clean_exit(result);
+  EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+  EXPECT_NE(
+      result.output.find(
+          "campaign.h5 not rebuilt, the previous one is kept (the storage refused a write: File too large); "
+          "3 of 3 runs have ended: free space and run `breakup merge " +
+          out.string() + "`"),
+      std::string::npos)
+      << result.output;
+  EXPECT_EQ(read_text(out / "campaign.h5"), planned);
+  EXPECT_NE(read_text(out / "progress.json").find("\"state\": \"stopped_storage\""), std::string::npos);
+  result = breakup("status " + out.string());
+  EXPECT_NE(result.output.find("state     stopped_storage"), std::string::npos) << result.output;
+  EXPECT_NE(
+      result.output.find("holds 3 missing (of 3 runs); behind the run files: 3 runs with a run file are "
+                         "missing from it, run `breakup merge " +
+                         out.string() + "`"),
+      std::string::npos)
+      << result.output;
+  // The report refuses a store with no completed run, and says the run files hold more.
+  result = breakup("report " + out.string() + " --no-figures");
+  EXPECT_EQ(result.code, 2) << result.output;
+  EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+  EXPECT_NE(
+      result.output.find("campaign.h5 holds no completed run (3 missing of 3 runs): nothing to report; the "
+                         "run files hold more: run `breakup merge " +
+                         out.string() + "`"),
+      std::string::npos)
+      << result.output;
+  EXPECT_EQ(read_text(out / "campaign.h5"), planned);
+
+  ASSERT_EQ(breakup("merge " + out.string()).code, 0);
+  const std::string merged = read_text(out / "campaign.h5");
+  // No room for the report's copy of the store: refused before /stats is touched.
+  result = breakup("report " + out.string() + " --no-figures",
+                   "prlimit --fsize=" + std::to_string(merged.size() / 2) + " ");
+  EXPECT_EQ(result.code, 4) << result.output;
+  EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+  EXPECT_NE(result.output.find("File too large"), std::string::npos) << result.output;
+  EXPECT_EQ(read_text(out / "campaign.h5"), merged);
+  // Room for the copy, not for what the report writes (its /stats, or a CSV copy of a band, whichever
+  // crosses the limit first): the store is put back as it was.
+  result = breakup("report " + out.string() + " --no-figures",
+                   "prlimit --fsize=" + std::to_string(merged.size() + 2048) + " ");
+  EXPECT_EQ(result.code, 4) << result.output;
+  EXPECT_EQ(error_lines(result.output), 1u) << result.output;
+  EXPECT_NE(result.output.find("File too large"), std::string::npos) << result.output;
+  EXPECT_EQ(read_text(out / "campaign.h5"), merged);
+  for (const auto& entry : fs::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().filename().string().find(".before-report"), std::string::npos) << entry.path();
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos) << entry.path();
+  }
+  // With room the statistics are written; report.py on a storage that refuses its figures exits 4 too.
+  ASSERT_EQ(breakup("report " + out.string() + " --no-figures").code, 0);
+  std::string output;
+  const int code =
+      test::run_command("prlimit --fsize=1024 /usr/bin/python3 " +
+                            (test::source_dir() / "scripts/report.py").string() + " " + out.string(),
+                        output);
+  EXPECT_EQ(code, 4) << output;
+  EXPECT_NE(output.find("the storage refused a write: File too large"), std::string::npos) << output;
+}
+
 // ---- row: five `campaign` commands at once on one new directory: "exists ... not a campaign directory", one
 // HDF5 abort.
 

@@ -436,84 +436,92 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   double max_p = 0.0;
   double max_tau = 0.0;
   double max_q = 0.0;
-  const bool rotating = settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3& normal = panels.normal[i];
-    const double sin_theta = -normal.dot(v_hat);
-    const bool windward = sin_theta > 0.0;
-    // The flow the panel's loads see: the freestream, or with rotational damping the air relative to the
-    // moving panel, v_air - omega x r; speed_ratio = local speed / freestream speed. The heat flux, the
-    // wetted area and the shadowing keep the freestream incidence.
-    Vec3 v_hat_load = v_hat;
-    double sin_load = sin_theta;
-    double speed_ratio = 1.0;
-    if (rotating) {
-      const Vec3 v_local =
-          in.v_air_B_m_s - in.omega_air_B_rad_s.cross(panels.centroid_m[i] - in.center_of_mass_B_m);
-      const double local_speed = v_local.norm();
-      if (local_speed > 1e-9 * speed) {  // else the panel moves with the air: its loads are ~0 either way
-        v_hat_load = v_local / local_speed;
-        sin_load = -normal.dot(v_hat_load);
-        speed_ratio = local_speed / speed;
-      }
-    }
-    const bool windward_load = sin_load > 0.0;
-    if (!windward && !windward_load && !load_leeward) continue;
-    const double area = panels.area_m2[i];
-    if (!(area > 0.0)) continue;
-    if (!shadowed.empty() && shadowed[i] != 0) {
-      if (windward) shadowed_area += area;
-      continue;
-    }
-    double p = 0.0;
-    double q = 0.0;
-    double tau = 0.0;
-    Vec3 panel_force = Vec3::Zero();
-    const double load_scale = speed_ratio * speed_ratio;  // local dynamic pressure / q_inf
-    if (windward) {
-      wetted_area += area;
-      q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
-    }
-    if (windward_load && need_cont_p) p = newtonian_p * load_scale * sin_load * sin_load;
-    if (need_fm_p || need_fm_heat) {
-      const double a = s * sin_theta;
-      const double e = std::exp(-a * a);
-      const double f = std::erfc(-a);
-      const double momentum_term = e + sqrt_pi * a * f;
-      if (need_fm_p) {
-        // The same terms at the local speed ratio s * speed_ratio and incidence (equal without rotation).
-        double a_load = a, e_load = e, f_load = f, momentum_load = momentum_term;
-        if (rotating) {
-          a_load = s * speed_ratio * sin_load;
-          e_load = std::exp(-a_load * a_load);
-          f_load = std::erfc(-a_load);
-          momentum_load = e_load + sqrt_pi * a_load * f_load;
+  // The panel loop, compiled once per flow: with rotational damping each panel sees its local flow; without,
+  // the local-flow terms (a division, a second exp and erfc) fold away and the freestream loop remains.
+  const auto panel_loop = [&]<bool kRotating>() {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3& normal = panels.normal[i];
+      const double sin_theta = -normal.dot(v_hat);
+      const bool windward = sin_theta > 0.0;
+      // The flow the panel's loads see: the freestream, or with rotational damping the air relative to the
+      // moving panel, v_air - omega x r; speed_ratio = local speed / freestream speed. The heat flux, the
+      // wetted area and the shadowing keep the freestream incidence.
+      Vec3 v_hat_load = v_hat;
+      double sin_load = sin_theta;
+      double speed_ratio = 1.0;
+      if constexpr (kRotating) {
+        const Vec3 v_local =
+            in.v_air_B_m_s - in.omega_air_B_rad_s.cross(panels.centroid_m[i] - in.center_of_mass_B_m);
+        const double local_speed = v_local.norm();
+        if (local_speed > 1e-9 * speed) {  // else the panel moves with the air: its loads are ~0 either way
+          v_hat_load = v_local / local_speed;
+          sin_load = -normal.dot(v_hat_load);
+          speed_ratio = local_speed / speed;
         }
-        const double cp_fm =
-            inv_s2 / load_scale *
-            ((specular_term * a_load + diffuse_term) * e_load +
-             ((2.0 - sigma_n) * (a_load * a_load + 0.5) + diffuse_term * sqrt_pi * a_load) * f_load);
-        p += b_p * cp_fm * (q_inf * load_scale);
-        // tau t_hat = tau_per_cos * (V_hat + sin(theta) n): V_hat's tangential part has length cos(theta);
-        // the shear scales with q / s, so with the local speed ratio once.
-        const double tau_per_cos = b_p * shear_scale * speed_ratio * momentum_load;
-        tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_load * sin_load));
-        panel_force = tau_per_cos * area * (v_hat_load + sin_load * normal);
       }
-      if (need_fm_heat) q += fm_heat.panel(sin_theta, a, e, f);
+      const bool windward_load = sin_load > 0.0;
+      if (!windward && !windward_load && !load_leeward) continue;
+      const double area = panels.area_m2[i];
+      if (!(area > 0.0)) continue;
+      if (!shadowed.empty() && shadowed[i] != 0) {
+        if (windward) shadowed_area += area;
+        continue;
+      }
+      double p = 0.0;
+      double q = 0.0;
+      double tau = 0.0;
+      Vec3 panel_force = Vec3::Zero();
+      const double load_scale = speed_ratio * speed_ratio;  // local dynamic pressure / q_inf
+      if (windward) {
+        wetted_area += area;
+        q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
+      }
+      if (windward_load && need_cont_p) p = newtonian_p * load_scale * sin_load * sin_load;
+      if (need_fm_p || need_fm_heat) {
+        const double a = s * sin_theta;
+        const double e = std::exp(-a * a);
+        const double f = std::erfc(-a);
+        const double momentum_term = e + sqrt_pi * a * f;
+        if (need_fm_p) {
+          // The same terms at the local speed ratio s * speed_ratio and incidence (equal without rotation).
+          double a_load = a, e_load = e, f_load = f, momentum_load = momentum_term;
+          if constexpr (kRotating) {
+            a_load = s * speed_ratio * sin_load;
+            e_load = std::exp(-a_load * a_load);
+            f_load = std::erfc(-a_load);
+            momentum_load = e_load + sqrt_pi * a_load * f_load;
+          }
+          const double cp_fm =
+              inv_s2 / load_scale *
+              ((specular_term * a_load + diffuse_term) * e_load +
+               ((2.0 - sigma_n) * (a_load * a_load + 0.5) + diffuse_term * sqrt_pi * a_load) * f_load);
+          p += b_p * cp_fm * (q_inf * load_scale);
+          // tau t_hat = tau_per_cos * (V_hat + sin(theta) n): V_hat's tangential part has length cos(theta);
+          // the shear scales with q / s, so with the local speed ratio once.
+          const double tau_per_cos = b_p * shear_scale * speed_ratio * momentum_load;
+          tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_load * sin_load));
+          panel_force = tau_per_cos * area * (v_hat_load + sin_load * normal);
+        }
+        if (need_fm_heat) q += fm_heat.panel(sin_theta, a, e, f);
+      }
+      panel_force -= p * area * normal;
+      force += panel_force;
+      moment += (panels.centroid_m[i] - in.center_of_mass_B_m).cross(panel_force);
+      heat_rate += q * area;
+      max_p = std::max(max_p, p);
+      max_tau = std::max(max_tau, tau);
+      max_q = std::max(max_q, q);
+      if (field != nullptr) {
+        field->pressure_Pa[i] = p;
+        field->shear_Pa[i] = tau;
+        field->heat_flux_W_m2[i] = q;
+      }
     }
-    panel_force -= p * area * normal;
-    force += panel_force;
-    moment += (panels.centroid_m[i] - in.center_of_mass_B_m).cross(panel_force);
-    heat_rate += q * area;
-    max_p = std::max(max_p, p);
-    max_tau = std::max(max_tau, tau);
-    max_q = std::max(max_q, q);
-    if (field != nullptr) {
-      field->pressure_Pa[i] = p;
-      field->shear_Pa[i] = tau;
-      field->heat_flux_W_m2[i] = q;
-    }
+  };
+  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
+    panel_loop.template operator()<true>();
+  } else {
+    panel_loop.template operator()<false>();
   }
   out.force_B_N = force;
   out.moment_B_Nm = moment;

@@ -43,7 +43,12 @@ spheres overlap. At an event time a track's last row before the event (a parent 
 pre-split row of a track that keeps its name) is not a living body; rows with mass 0 (demised) are not.
 Threshold: a body pair deeper than --threshold-m (default 2 mm, the engine's default
 collision.max_interpenetration_m, 4 x the 0.5 mm skin) counts as an overlap; resting contact legitimately
-reaches about the skin."""
+reaches about the skin.
+
+Limits: only what the run recorded is seen (samples every output.interval_s and events), not the steps
+between them, as with the engine's monitor; `mesh` components are refused (primitives only); a body pair's
+depth is per convex piece pair, so a piece straddling two pieces of the other body reads its depth in each
+(a lower bound)."""
 import argparse
 import csv
 import glob
@@ -534,6 +539,23 @@ def self_test():
     # the least translation that frees the box from the wall: half the box and half the wall
     report('box through a 2 cm wall: depth [m]', o['depth'], 0.51, 1e-12)
     report('box through a 2 cm wall: volume [m^3]', o['volume'], 0.02, 1e-12)
+    # 6. the ATV-3 case's own solids at their design positions (configs/atv3/nominal.toml)
+    case = Case(open(os.path.join(REPO, 'configs', 'atv3', 'nominal.toml')).read(),
+                os.path.join(REPO, 'configs', 'materials.toml'))
+    bay = [n for n in case.components if n.startswith(('epm_walls', 'epm_rack', 'eeb_', 'avionics'))]
+    com_bay, bay_pieces, _ = case.body(bay)
+    com_cap, cap_pieces, _ = case.body(['docking_system', 'epm_cap_front_cone', 'epm_cap_rear_cone'])
+    com_rebr, rebr_pieces, _ = case.body(['rebr'])
+    for push, want in ((0.0, 0.0), (0.005, 0.005)):
+        o = pair_overlap(bay_pieces, cap_pieces, np.eye(3), com_cap - com_bay + np.array([push, 0, 0]))
+        report(f'ATV-3: cap pushed {push * 1e3:g} mm along +x into the equipped bay: depth [m]', o['depth'], want,
+               1e-12)
+    # the REBR's base ring (radius 0.15 m at z = -0.98 m) stands 20 mm above rack 3's face at z = -1.15 m
+    for push, want, gap in ((0.019, 0.0, 0.001), (0.025, 0.005, 0.0)):
+        o = pair_overlap(bay_pieces, rebr_pieces, np.eye(3), com_rebr - com_bay + np.array([0, 0, -push]))
+        report(f'ATV-3: REBR moved {push * 1e3:g} mm along -z towards rack 3: depth [m]', o['depth'], want, 1e-12)
+        report(f'ATV-3: REBR moved {push * 1e3:g} mm along -z towards rack 3: gap lower bound [m]', o['gap'], gap,
+               1e-9)
     print('self-test', 'passed' if ok else 'FAILED')
     return ok
 
@@ -548,7 +570,7 @@ def main():
     ap.add_argument('--detail', action='store_true', help='with --run: every pair sample deeper than the skin')
     ap.add_argument('--threshold-m', type=float, default=2e-3)
     ap.add_argument('--materials', default=os.path.join(REPO, 'configs', 'materials.toml'))
-    ap.add_argument('--self-test', action='store_true')
+    ap.add_argument('--self-test', action='store_true', help='closed-form cases, then the ATV-3 design geometry')
     args = ap.parse_args()
     if args.self_test:
         sys.exit(0 if self_test() else 1)

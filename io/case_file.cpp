@@ -13,6 +13,7 @@
 #include "engine/frames.hpp"
 #include "engine/primitives.hpp"
 #include "io/atmosphere_file.hpp"
+#include "io/case_schema.hpp"
 #include "io/config_reader.hpp"
 #include "io/csv.hpp"
 #include "io/materials.hpp"
@@ -436,35 +437,6 @@ EngineInput read_engine(const std::optional<ConfigTable>& table, const fs::path&
 
 // ---- assembly: joints, release mountings, body names ----
 
-/// A string array such as joint[].components. ConfigTable reads no string arrays, so the value comes from
-/// `raw` (the same document parsed by toml++) and the ConfigTable look-up only marks the key as read.
-std::vector<std::pair<std::string, std::pair<int, int>>> read_string_list(const ConfigTable& table,
-                                                                          const toml::table& raw,
-                                                                          std::string_view key) {
-  const toml::array* array = raw[key].as_array();
-  if (array == nullptr) {
-    if (!table.contains(key)) throw table.error(key, "missing required key");
-    throw table.error(key, "expected an array of component names");
-  }
-  try {
-    table.string(key);  // marks the value as read; an array is never a string
-  } catch (const InputError&) {
-  }
-  std::vector<std::pair<std::string, std::pair<int, int>>> names;
-  for (const toml::node& element : *array) {
-    const auto name = element.value<std::string>();
-    const std::pair<int, int> where{static_cast<int>(element.source().begin.line),
-                                    static_cast<int>(element.source().begin.column)};
-    if (!name || name->empty()) {
-      const auto [line, column] = where;
-      throw InputError(table.error(key, "").file, line, column, table.path(key),
-                       "expected a non-empty component name (a string)");
-    }
-    names.emplace_back(*name, where);
-  }
-  return names;
-}
-
 struct AssemblyInput {
   std::map<std::string, std::size_t> component_index;
   std::vector<std::string> component_names;
@@ -531,8 +503,7 @@ struct AssemblyTables {
   double overlap_tolerance_m = 1e-3;
 };
 
-AssemblyTables read_assembly(const ConfigTable& root, const toml::table& raw, const AssemblyInput& input,
-                             engine::CaseSpec& spec) {
+AssemblyTables read_assembly(const ConfigTable& root, const AssemblyInput& input, engine::CaseSpec& spec) {
   AssemblyTables tables{optional_table_array(root, "joint"), optional_table_array(root, "release"),
                         optional_table_array(root, "body_name"), root.optional_table("assembly")};
   if (tables.assembly) {
@@ -549,7 +520,7 @@ AssemblyTables read_assembly(const ConfigTable& root, const toml::table& raw, co
       throw table.error("name",
                         "duplicate joint name (first used on line " + std::to_string(entry->second) + ")");
     }
-    const auto names = read_string_list(table, *raw["joint"][j].as_table(), "components");
+    const auto names = table.string_array("components", "component name");
     for (const auto& [name, where] : names) {
       const std::size_t index = component_named(input, table, "components", name, where);
       if (std::find(joint.components.begin(), joint.components.end(), index) != joint.components.end()) {
@@ -574,7 +545,7 @@ AssemblyTables read_assembly(const ConfigTable& root, const toml::table& raw, co
                         "the component is already released on line " + std::to_string(entry->second));
     }
     if (table.contains("hosts")) {
-      for (const auto& [name, where] : read_string_list(table, *raw["release"][r].as_table(), "hosts")) {
+      for (const auto& [name, where] : table.string_array("hosts", "component name")) {
         const std::size_t host = component_named(input, table, "hosts", name, where);
         if (host == release.component) {
           throw InputError(table.error("hosts", "").file, where.first, where.second, table.path("hosts"),
@@ -701,83 +672,22 @@ void check_assembly(engine::CaseSpec& spec, const AssemblyTables& tables, const 
 
 // ---- overrides (applied to the case text, so that every value goes through the parser's checks) ----
 
-/// Array-of-tables sections whose elements an override addresses by name ("joint.<name>....").
-bool is_named_array(std::string_view key) {
-  return key == "component" || key == "joint" || key == "release" || key == "body_name";
-}
-
-/// The key naming an element of a named array: "component" for [[release]], "name" otherwise.
-std::string_view element_name_key(std::string_view array_key) {
-  return array_key == "release" ? "component" : "name";
-}
-
-/// Case keys that do not take numbers; an override cannot target them.
-bool is_non_numeric_key(std::string_view schema) {
-  static const std::set<std::string, std::less<>> keys{"name",
-                                                       "materials_file",
-                                                       "component",
-                                                       "component[].name",
-                                                       "component[].shape",
-                                                       "component[].shape.type",
-                                                       "component[].shape.open_face",
-                                                       "component[].mesh",
-                                                       "component[].material",
-                                                       "initial",
-                                                       "initial.attitude",
-                                                       "environment",
-                                                       "environment.atmosphere",
-                                                       "environment.atmosphere.table",
-                                                       "environment.gravity",
-                                                       "engine",
-                                                       "engine.integrator",
-                                                       "engine.heat_flux_model",
-                                                       "engine.mean_free_path_model",
-                                                       "engine.viscosity_model",
-                                                       "engine.heat_flux_bridge_ends",
-                                                       "engine.heat_flux_bridge_variable",
-                                                       "engine.shadowing",
-                                                       "engine.rotational_damping",
-                                                       "engine.point_mass",
-                                                       "engine.point_mass.cd_table",
-                                                       "engine.point_mass.table_variable",
-                                                       "termination",
-                                                       "output",
-                                                       "joint",
-                                                       "joint[].name",
-                                                       "joint[].components",
-                                                       "joint[].trigger",
-                                                       "joint[].trigger.component",
-                                                       "release",
-                                                       "release[].component",
-                                                       "release[].hosts",
-                                                       "release[].trigger",
-                                                       "release[].trigger.component",
-                                                       "body_name",
-                                                       "body_name[].name",
-                                                       "body_name[].contains",
-                                                       "assembly",
-                                                       "collision",
-                                                       "collision.stabilisation",
-                                                       "collision.enabled"};
-  return keys.count(schema) != 0;
-}
-
-/// How many numbers a numeric case key takes.
-std::size_t numeric_width(std::string_view schema) {
-  if (schema == "initial.attitude.quaternion_wxyz") return 4;
-  for (std::string_view vector_key : {"initial.angular_velocity_deg_s", "component[].position_m",
-                                      "component[].orientation_deg", "component[].shape.size_m"}) {
-    if (schema == vector_key) return 3;
-  }
-  return 1;
+/// The schema key of an array-of-tables section, whose elements an override addresses by name
+/// ("joint.<name>...."), or nullptr.
+const SchemaKey* named_array(std::string_view schema) {
+  const SchemaKey* key = find_key(case_schema(), schema);
+  return key != nullptr && key->kind == KeyKind::table_array ? key : nullptr;
 }
 
 /// Keys an override of `schema` replaces: the alternatives the parser rejects next to it.
 std::vector<std::string_view> keys_replaced_by(std::string_view schema) {
-  if (schema == "initial.attitude.quaternion_wxyz") return {"roll_deg", "pitch_deg", "yaw_deg"};
-  if (schema == "component[].mass_kg") return {"density_kg_m3"};
-  if (schema == "component[].density_kg_m3") return {"mass_kg"};
-  return {};
+  std::vector<std::string_view> keys;
+  if (const SchemaKey* key = find_key(case_schema(), schema)) {
+    for (std::string_view replaced : key->replaces) {
+      if (!replaced.empty()) keys.push_back(replaced);
+    }
+  }
+  return keys;
 }
 
 std::vector<std::string> split_key_path(std::string_view key_path) {
@@ -814,11 +724,11 @@ OverrideTarget resolve_override(const toml::table& root, const std::string& file
     walked += (walked.empty() ? "" : ".") + key;
     target.schema += (target.schema.empty() ? "" : ".") + key;
     const toml::node* node = target.table->get(key);
-    if (is_named_array(target.schema)) {
+    if (const SchemaKey* array_key = named_array(target.schema)) {
       const toml::array* elements = node == nullptr ? nullptr : node->as_array();
       if (elements == nullptr) throw fail("the case has no [[" + key + "]]");
       // The element is named by the next parts; a name may itself contain dots.
-      const std::string_view name_key = element_name_key(key);
+      const std::string_view name_key = array_key->element_name;
       const toml::table* found = nullptr;
       std::string names;
       for (const toml::node& element : *elements) {
@@ -862,17 +772,15 @@ OverrideTarget resolve_override(const toml::table& root, const std::string& file
     throw fail("names a section, not a value");
   }
 
-  const std::vector<std::string> known = case_keys();
-  if (std::find(known.begin(), known.end(), target.schema) == known.end()) {
-    throw fail("not a case-file key (docs/config.md lists them)");
-  }
-  if (is_non_numeric_key(target.schema)) throw fail("the key does not take numbers");
+  const SchemaKey* schema_key = find_key(case_schema(), target.schema);
+  if (schema_key == nullptr) throw fail("not a case-file key (docs/config.md lists them)");
+  const std::size_t expected = numeric_width(schema_key->kind);
+  if (expected == 0) throw fail("the key does not take numbers");
   // A trigger is one quantity: an override can change its value, not add another quantity.
   if (!target.missing_keys.empty() && (target.schema.rfind("joint[].trigger.", 0) == 0 ||
                                        target.schema.rfind("release[].trigger.", 0) == 0)) {
     throw fail("the trigger in the case is not on " + target.missing_keys.back());
   }
-  const std::size_t expected = numeric_width(target.schema);
   if (width != expected) {
     throw fail("takes " + std::to_string(expected) + (expected == 1 ? " number" : " numbers") + ", not " +
                std::to_string(width));
@@ -1155,6 +1063,7 @@ fs::path find_materials_file(const ConfigTable& root, const fs::path& case_dir) 
 
 engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file) {
   const fs::path case_dir = case_file.has_parent_path() ? case_file.parent_path() : fs::path(".");
+  document.use_schema(case_schema());  // every look-up below is of a schema key, read as its kind
   const ConfigTable root = document.root();
   engine::CaseSpec spec;
   spec.name = root.string("name");
@@ -1179,8 +1088,7 @@ engine::CaseSpec parse_case(ConfigDocument& document, const fs::path& case_file)
     assembly_input.component_index.emplace(components[c].name, c);
     assembly_input.component_names.push_back(components[c].name);
   }
-  const toml::table raw = toml::parse(document.text(), document.file_name());
-  const AssemblyTables assembly_tables = read_assembly(root, raw, assembly_input, spec);
+  const AssemblyTables assembly_tables = read_assembly(root, assembly_input, spec);
 
   const ConfigTable initial = root.table("initial");
   spec.initial = read_initial(initial);
@@ -1300,126 +1208,9 @@ std::vector<std::string> keys_looked_up(const fs::path& case_file) {
 }
 
 std::vector<std::string> case_keys() {
-  return {
-      "name",
-      "materials_file",
-      "component",
-      "component[].name",
-      "component[].shape",
-      "component[].shape.type",
-      "component[].shape.size_m",
-      "component[].shape.wall_thickness_m",
-      "component[].shape.open_face",
-      "component[].shape.radius_m",
-      "component[].shape.length_m",
-      "component[].shape.segments",
-      "component[].shape.collision_segments",
-      "component[].shape.outer_radius_m",
-      "component[].shape.inner_radius_m",
-      "component[].shape.radius_start_m",
-      "component[].shape.radius_end_m",
-      "component[].shape.subdivisions",
-      "component[].shape.nose_radius_m",
-      "component[].shape.base_radius_m",
-      "component[].shape.half_angle_deg",
-      "component[].mesh",
-      "component[].scale_m",
-      "component[].material",
-      "component[].density_kg_m3",
-      "component[].mass_kg",
-      "component[].position_m",
-      "component[].orientation_deg",
-      "initial",
-      "initial.altitude_km",
-      "initial.latitude_deg",
-      "initial.longitude_deg",
-      "initial.velocity_m_s",
-      "initial.flight_path_angle_deg",
-      "initial.heading_deg",
-      "initial.attitude",
-      "initial.attitude.roll_deg",
-      "initial.attitude.pitch_deg",
-      "initial.attitude.yaw_deg",
-      "initial.attitude.quaternion_wxyz",
-      "initial.angular_velocity_deg_s",
-      "initial.temperature_K",
-      "environment",
-      "environment.atmosphere",
-      "environment.atmosphere.table",
-      "environment.density_factor",
-      "environment.gravity",
-      "engine",
-      "engine.integrator",
-      "engine.rtol",
-      "engine.atol",
-      "engine.dt_s",
-      "engine.dt_min_s",
-      "engine.dt_max_s",
-      "engine.event_tolerance_m",
-      "engine.max_steps",
-      "engine.heat_flux_model",
-      "engine.mean_free_path_model",
-      "engine.viscosity_model",
-      "engine.heat_flux_bridge_ends",
-      "engine.heat_flux_bridge_variable",
-      "engine.knudsen_continuum",
-      "engine.knudsen_free_molecular",
-      "engine.knudsen_continuum_heat",
-      "engine.accommodation_normal",
-      "engine.accommodation_tangential",
-      "engine.accommodation_thermal",
-      "engine.lees_floor",
-      "engine.shadowing",
-      "engine.rotational_damping",
-      "engine.nose_radius_m",
-      "engine.point_mass",
-      "engine.point_mass.reference_area_m2",
-      "engine.point_mass.cd",
-      "engine.point_mass.cd_table",
-      "engine.point_mass.table_variable",
-      "joint",
-      "joint[].name",
-      "joint[].components",
-      "joint[].trigger",
-      "joint[].trigger.altitude_km",
-      "joint[].trigger.time_s",
-      "joint[].trigger.temperature_K",
-      "joint[].trigger.component",
-      "release",
-      "release[].component",
-      "release[].hosts",
-      "release[].trigger",
-      "release[].trigger.altitude_km",
-      "release[].trigger.time_s",
-      "release[].trigger.temperature_K",
-      "release[].trigger.component",
-      "body_name",
-      "body_name[].name",
-      "body_name[].contains",
-      "assembly",
-      "assembly.overlap_tolerance_m",
-      "collision",
-      "collision.enabled",
-      "collision.restitution",
-      "collision.friction",
-      "collision.iterations",
-      "collision.tolerance",
-      "collision.stabilisation",
-      "collision.baumgarte_beta",
-      "collision.split_impulse_beta",
-      "collision.slop_m",
-      "collision.margin_m",
-      "collision.skin_m",
-      "collision.max_interpenetration_m",
-      "collision.restitution_threshold_m_s",
-      "collision.max_contacts",
-      "collision.max_candidates",
-      "termination",
-      "termination.altitude_km",
-      "termination.time_s",
-      "output",
-      "output.interval_s",
-  };
+  std::vector<std::string> keys;
+  for (const SchemaKey& key : case_schema()) keys.emplace_back(key.path);
+  return keys;
 }
 
 }  // namespace breakup::io

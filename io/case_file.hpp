@@ -60,11 +60,13 @@ void validate_override_target(const std::filesystem::path& case_file, std::strin
                               std::size_t width);
 
 /// Every key path the case parser accepts ("initial.altitude_km", "component[].shape.radius_m"),
-/// including the section and inline tables themselves ("initial", "component[].shape").
+/// including the section and inline tables themselves ("initial", "component[].shape"): the paths of
+/// io::case_schema(), in its order.
 std::vector<std::string> case_keys();
 
 /// Loads `case_file` like load_case and returns the key paths (as in case_keys()) that the parser looked
-/// up, present in the file or not. Lets a test prove case_keys() is what the parser really reads.
+/// up, present in the file or not. Lets a test prove the schema holds every key the parser reads (a look-up
+/// outside it throws std::logic_error) and no key it never reads.
 std::vector<std::string> keys_looked_up(const std::filesystem::path& case_file);
 
 }  // namespace breakup::io

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <tuple>
 
 namespace breakup::io {
@@ -191,21 +192,61 @@ void ConfigDocument::reject_unread_keys() const {
 
 // ---- ConfigTable: look-ups ----
 
-const toml::node* ConfigTable::look_up(std::string_view key) const {
+bool ConfigTable::reads(Reading reading, KeyKind kind) {
+  switch (reading) {
+    case Reading::presence:
+      return true;
+    case Reading::number:
+      return kind == KeyKind::number;
+    case Reading::integer:
+      return kind == KeyKind::integer;
+    case Reading::boolean:
+      return kind == KeyKind::boolean;
+    case Reading::string:
+      return kind == KeyKind::string || kind == KeyKind::string_or_table;
+    case Reading::string_array:
+      return kind == KeyKind::string_array;
+    case Reading::vector3:
+      return kind == KeyKind::vector3;
+    case Reading::vector4:
+      return kind == KeyKind::vector4;
+    case Reading::pairs:
+      return kind == KeyKind::pairs;
+    case Reading::table:
+      return kind == KeyKind::table || kind == KeyKind::string_or_table;
+    case Reading::table_array:
+      return kind == KeyKind::table_array;
+  }
+  return false;
+}
+
+const toml::node* ConfigTable::look_up(std::string_view key, Reading reading) const {
+  std::string schema_path = schema(key);
+  if (!document_->schema_.empty()) {
+    const SchemaKey* entry = find_key(document_->schema_, schema_path);
+    if (entry == nullptr) {
+      throw std::logic_error(document_->file_name_ + ": the reader looks up " + schema_path +
+                             ", which is not in its schema (io/case_schema.cpp)");
+    }
+    if (!reads(reading, entry->kind)) {
+      throw std::logic_error(document_->file_name_ + ": the reader reads " + schema_path +
+                             " as another kind than its schema's (io/case_schema.cpp)");
+    }
+  }
   document_->tables_.at(table_).looked_up.emplace(key);
-  document_->looked_up_schema_paths_.insert(schema(key));
+  document_->looked_up_schema_paths_.insert(std::move(schema_path));
   return table_->get(key);
 }
 
-const toml::node& ConfigTable::read(std::string_view key) const {
-  const toml::node* node = look_up(key);
+const toml::node& ConfigTable::read(std::string_view key, Reading reading) const {
+  const toml::node* node = look_up(key, reading);
   if (node == nullptr) throw missing(key);
   document_->read_nodes_.insert(node);
   return *node;
 }
 
-const toml::node* ConfigTable::read_optional(std::string_view key) const {
-  const toml::node* node = look_up(key);
+const toml::node* ConfigTable::read_optional(std::string_view key, Reading reading) const {
+  const toml::node* node = look_up(key, reading);
   if (node != nullptr) document_->read_nodes_.insert(node);
   return node;
 }
@@ -264,16 +305,16 @@ std::string ConfigTable::schema(std::string_view key) const {
 }
 
 bool ConfigTable::contains(std::string_view key) const {
-  return look_up(key) != nullptr;
+  return look_up(key, Reading::presence) != nullptr;
 }
 
 bool ConfigTable::is_table(std::string_view key) const {
-  const toml::node* node = look_up(key);
+  const toml::node* node = look_up(key, Reading::presence);
   return node != nullptr && node->is_table();
 }
 
 bool ConfigTable::is_string(std::string_view key) const {
-  const toml::node* node = look_up(key);
+  const toml::node* node = look_up(key, Reading::presence);
   return node != nullptr && node->is_string();
 }
 
@@ -309,32 +350,32 @@ std::int64_t ConfigTable::to_integer(std::string_view key, const toml::node& nod
 }
 
 double ConfigTable::number(std::string_view key, Interval range) const {
-  return to_number(key, read(key), range);
+  return to_number(key, read(key, Reading::number), range);
 }
 
 double ConfigTable::number_or(std::string_view key, double fallback, Interval range) const {
-  const toml::node* node = read_optional(key);
+  const toml::node* node = read_optional(key, Reading::number);
   return node == nullptr ? fallback : to_number(key, *node, range);
 }
 
 std::optional<double> ConfigTable::optional_number(std::string_view key, Interval range) const {
-  const toml::node* node = read_optional(key);
+  const toml::node* node = read_optional(key, Reading::number);
   if (node == nullptr) return std::nullopt;
   return to_number(key, *node, range);
 }
 
 std::int64_t ConfigTable::integer(std::string_view key, std::int64_t min, std::int64_t max) const {
-  return to_integer(key, read(key), min, max);
+  return to_integer(key, read(key, Reading::integer), min, max);
 }
 
 std::int64_t ConfigTable::integer_or(std::string_view key, std::int64_t fallback, std::int64_t min,
                                      std::int64_t max) const {
-  const toml::node* node = read_optional(key);
+  const toml::node* node = read_optional(key, Reading::integer);
   return node == nullptr ? fallback : to_integer(key, *node, min, max);
 }
 
 bool ConfigTable::boolean_or(std::string_view key, bool fallback) const {
-  const toml::node* node = read_optional(key);
+  const toml::node* node = read_optional(key, Reading::boolean);
   if (node == nullptr) return fallback;
   const auto* boolean = node->as_boolean();
   if (boolean == nullptr) throw wrong_type(key, *node, "a boolean (true or false)");
@@ -342,7 +383,7 @@ bool ConfigTable::boolean_or(std::string_view key, bool fallback) const {
 }
 
 std::string ConfigTable::string(std::string_view key) const {
-  const toml::node& node = read(key);
+  const toml::node& node = read(key, Reading::string);
   const auto* text = node.as_string();
   if (text == nullptr) throw wrong_type(key, node, "a string");
   if (text->get().empty()) throw error_at(node, path(key), "must not be empty");
@@ -386,7 +427,7 @@ std::vector<double> ConfigTable::numbers(std::string_view key, const toml::node&
 }
 
 std::array<double, 3> ConfigTable::vector3(std::string_view key, Interval range) const {
-  const std::vector<double> values = numbers(key, read(key), 3, range);
+  const std::vector<double> values = numbers(key, read(key, Reading::vector3), 3, range);
   return {values[0], values[1], values[2]};
 }
 
@@ -397,13 +438,13 @@ std::optional<std::array<double, 3>> ConfigTable::optional_vector3(std::string_v
 }
 
 std::array<double, 4> ConfigTable::vector4(std::string_view key, Interval range) const {
-  const std::vector<double> values = numbers(key, read(key), 4, range);
+  const std::vector<double> values = numbers(key, read(key, Reading::vector4), 4, range);
   return {values[0], values[1], values[2], values[3]};
 }
 
 std::vector<std::pair<double, double>> ConfigTable::ascending_pairs(std::string_view key, Interval x_range,
                                                                     Interval y_range) const {
-  const toml::node& node = read(key);
+  const toml::node& node = read(key, Reading::pairs);
   const toml::array* array = node.as_array();
   if (array == nullptr || array->empty()) throw wrong_type(key, node, "a non-empty array of [x, y] pairs");
   std::vector<std::pair<double, double>> pairs;
@@ -425,10 +466,33 @@ std::vector<std::pair<double, double>> ConfigTable::ascending_pairs(std::string_
   return pairs;
 }
 
+std::vector<std::pair<std::string, std::pair<int, int>>> ConfigTable::string_array(
+    std::string_view key, std::string_view noun) const {
+  const toml::node* node = look_up(key, Reading::string_array);
+  const toml::array* array = node == nullptr ? nullptr : node->as_array();
+  if (array == nullptr) {
+    if (node == nullptr) throw error(key, "missing required key");
+    throw error(key, "expected an array of " + std::string(noun) + "s");
+  }
+  document_->read_nodes_.insert(node);
+  std::vector<std::pair<std::string, std::pair<int, int>>> strings;
+  for (const toml::node& element : *array) {
+    const auto text = element.value<std::string>();
+    const std::pair<int, int> where{as_int(element.source().begin.line),
+                                    as_int(element.source().begin.column)};
+    if (!text || text->empty()) {
+      throw InputError(document_->file_name_, where.first, where.second, path(key),
+                       "expected a non-empty " + std::string(noun) + " (a string)");
+    }
+    strings.emplace_back(*text, where);
+  }
+  return strings;
+}
+
 // ---- ConfigTable: nested tables ----
 
 ConfigTable ConfigTable::table(std::string_view key) const {
-  const toml::node& node = read(key);
+  const toml::node& node = read(key, Reading::table);
   const toml::table* sub_table = node.as_table();
   if (sub_table == nullptr) throw wrong_type(key, node, "a table");
   return document_->make_table(*sub_table, path(key), schema(key));
@@ -440,7 +504,7 @@ std::optional<ConfigTable> ConfigTable::optional_table(std::string_view key) con
 }
 
 std::vector<ConfigTable> ConfigTable::table_array(std::string_view key) const {
-  const toml::node& node = read(key);
+  const toml::node& node = read(key, Reading::table_array);
   const toml::array* array = node.as_array();
   const std::string expected = "a non-empty array of tables ([[" + path(key) + "]])";
   if (array == nullptr || array->empty()) throw wrong_type(key, node, expected);
@@ -457,6 +521,13 @@ std::vector<ConfigTable> ConfigTable::table_array(std::string_view key) const {
 
 std::vector<std::pair<std::string, ConfigTable>> ConfigTable::named_tables(
     std::string_view placeholder) const {
+  if (!document_->schema_.empty()) {
+    const SchemaKey* entry = find_key(document_->schema_, schema(placeholder));
+    if (entry == nullptr || entry->kind != KeyKind::table) {
+      throw std::logic_error(document_->file_name_ + ": the reader reads the tables " + schema(placeholder) +
+                             ", which are not tables of its schema (io/case_schema.cpp)");
+    }
+  }
   std::vector<std::pair<std::string, ConfigTable>> tables;
   for (auto&& [key, value] : *table_) {
     const std::string name(key.str());

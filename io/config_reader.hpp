@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -16,6 +17,7 @@
 
 #include <toml++/toml.h>
 
+#include "io/case_schema.hpp"
 #include "io/errors.hpp"
 
 namespace breakup::io {
@@ -75,6 +77,11 @@ class ConfigTable {
   std::vector<std::pair<double, double>> ascending_pairs(std::string_view key, Interval x_range,
                                                          Interval y_range) const;
 
+  /// A required array of non-empty strings, each with its source (line, column); `noun` names an element
+  /// in errors: "expected an array of <noun>s", "expected a non-empty <noun> (a string)".
+  std::vector<std::pair<std::string, std::pair<int, int>>> string_array(std::string_view key,
+                                                                        std::string_view noun) const;
+
   ConfigTable table(std::string_view key) const;  ///< required (inline or standard table)
   std::optional<ConfigTable> optional_table(std::string_view key) const;
   /// A non-empty array of tables ([[key]] or [{...}, ...]); element i has the path "key[i]".
@@ -102,9 +109,26 @@ class ConfigTable {
   ConfigTable(ConfigDocument& document, const toml::table& table, std::string path, std::string schema_path)
       : document_(&document), table_(&table), path_(std::move(path)), schema_path_(std::move(schema_path)) {}
 
-  const toml::node* look_up(std::string_view key) const;  ///< records the look-up; nullptr if absent
-  const toml::node& read(std::string_view key) const;     ///< required: missing -> InputError
-  const toml::node* read_optional(std::string_view key) const;
+  /// What an accessor reads a key as, checked against the document's schema (ConfigDocument::use_schema).
+  enum class Reading : std::uint8_t {
+    presence,  ///< contains, is_table, is_string: any kind
+    number,
+    integer,
+    boolean,
+    string,
+    string_array,
+    vector3,
+    vector4,
+    pairs,
+    table,
+    table_array,
+  };
+  /// Records the look-up; nullptr if absent. Under a schema, a key path it does not have, or of a kind
+  /// `reading` does not read, is a std::logic_error.
+  static bool reads(Reading reading, KeyKind kind);  ///< true if `reading` reads a value of `kind`
+  const toml::node* look_up(std::string_view key, Reading reading) const;
+  const toml::node& read(std::string_view key, Reading reading) const;  ///< required: missing -> InputError
+  const toml::node* read_optional(std::string_view key, Reading reading) const;
   InputError missing(std::string_view key) const;
   InputError error_at(const toml::node& node, const std::string& key_path, const std::string& message) const;
   std::vector<double> numbers(std::string_view key, const toml::node& node, std::size_t count,
@@ -136,6 +160,11 @@ class ConfigDocument {
   const std::string& file_name() const { return file_name_; }
   const std::string& text() const { return text_; }
 
+  /// Every look-up from now on must be of a key path in `schema`, read as its kind: a reader that asks
+  /// for anything else throws std::logic_error (a bug in the reader, whatever the file holds). The schema
+  /// must outlive the document.
+  void use_schema(std::span<const SchemaKey> schema) { schema_ = schema; }
+
   /// Throws an InputError for the first value (in file order) nobody read: an unknown or misplaced key,
   /// with a "did you mean" from the keys looked up in the same table.
   void reject_unread_keys() const;
@@ -157,6 +186,7 @@ class ConfigDocument {
   std::map<const toml::table*, TableRecord> tables_;  ///< every table handed out
   std::set<const toml::node*> read_nodes_;
   std::set<std::string> looked_up_schema_paths_;
+  std::span<const SchemaKey> schema_;  ///< empty: any key may be looked up
 };
 
 }  // namespace breakup::io

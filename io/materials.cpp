@@ -1,20 +1,19 @@
 #include "io/materials.hpp"
 
+#include "io/case_schema.hpp"
 #include "io/config_reader.hpp"
 
 namespace breakup::io {
 
 std::vector<std::string> material_keys() {
-  return {"<material>",
-          "<material>.density_kg_m3",
-          "<material>.cp_J_kgK_by_K",
-          "<material>.emissivity_by_K",
-          "<material>.melt_temperature_K",
-          "<material>.latent_heat_J_kg"};
+  std::vector<std::string> keys;
+  for (const SchemaKey& key : material_schema()) keys.emplace_back(key.path);
+  return keys;
 }
 
 MaterialLibrary load_materials(const std::filesystem::path& file) {
   const auto document = ConfigDocument::load(file.string());
+  document->use_schema(material_schema());
   MaterialLibrary library;
   for (const auto& [name, table] : document->root().named_tables("<material>")) {
     engine::Material material;

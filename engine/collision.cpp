@@ -103,8 +103,8 @@ struct CollisionWorld::Impl {
   }
 };
 
-CollisionWorld::CollisionWorld(const ContactSettings& settings)
-    : settings_(settings), impl_(std::make_unique<Impl>()) {
+CollisionWorld::CollisionWorld(const ContactSettings& settings, const ContactMethod& method)
+    : settings_(settings), method_(method), impl_(std::make_unique<Impl>()) {
   impl_->candidates.reserve(settings.max_candidates);
   impl_->ghosts.reserve(settings.max_candidates);
   impl_->cluster_of.reserve(settings.max_candidates);
@@ -622,7 +622,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           ++result.touching_reused;
         } else if (!touching_pairs(sa, sb, pose_now, contact_band_m, near,
                                    reach_m(relative_motion(a0, b0, pose_now, horizon_s), horizon_s),
-                                   settings_.max_candidates, settings_.reuse_near_pairs, use_near,
+                                   settings_.max_candidates, method_.reuse_near_pairs, use_near,
                                    result.near_reused, impl_->stack, impl_->posed_b, touching)) {
           result.overflow = true;
         }
@@ -735,7 +735,7 @@ ToiResult CollisionWorld::time_of_impact(std::span<const CollisionBody> bodies, 
           const double needed_m = reach_m(motion, enough_s);
           result.near_reused += traverse_near(
               near, sa, sb, pose, needed_m, needed_m, near_fat_m(contact_band_m), settings_.max_candidates,
-              settings_.reuse_near_pairs, use_near, true, false, impl_->stack, impl_->posed_b, visit, leaf);
+              method_.reuse_near_pairs, use_near, true, false, impl_->stack, impl_->posed_b, visit, leaf);
         } else {
           impl_->posed_b.begin(sb, pose.rotation, pose.translation);
           result.pairs_retested += active.size();
@@ -809,8 +809,8 @@ ContactReport CollisionWorld::find_contacts(std::span<const CollisionBody> bodie
       bool searched_fits = true;
       report.near_reused += traverse_near(
           impl_->near(ia, ib, true), sa, sb, pose, band_m, band_m, near_fat_m(band_m),
-          settings_.max_candidates, settings_.reuse_near_pairs, true, false, true, impl_->stack,
-          impl_->posed_b, [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
+          settings_.max_candidates, method_.reuse_near_pairs, true, false, true, impl_->stack, impl_->posed_b,
+          [&](const auto&, const auto&, double lower_bound) { return lower_bound <= band_m; },
           [&](std::int32_t i, std::int32_t j) {
             const auto si = static_cast<std::size_t>(i);
             const auto sj = static_cast<std::size_t>(j);

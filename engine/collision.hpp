@@ -58,13 +58,17 @@ struct ContactSettings {
   std::size_t max_contacts = 256;                 ///< [-] capacity of the contact list; overflow is reported
   std::size_t max_candidates = 16384;  ///< [-] capacity for triangle pairs within the margin, per call
   int max_toi_iterations = 200;        ///< [-] conservative-advancement iterations per body pair
+};
+
+/// Parts of the contact method that a test or benchmark switches off to compare with and without them.
+/// A run always uses the whole method (ContactMethod{}); these are not settings of a case.
+struct ContactMethod {
   /// Queries take the triangle pairs of a body pair from the last walk of their trees while the relative
   /// pose has moved less than the room that walk left (same answers, bit for bit); false walks the trees
-  /// every time (for checks and comparisons; not a case-file key).
+  /// every time.
   bool reuse_near_pairs = true;
-  /// The engine holds resting_forces on touching bodies over each step (false: impulses alone, the bodies
-  /// closing by a dt^2/2 per step under a steady pressing acceleration; for comparisons, not a case-file
-  /// key).
+  /// The contact phase holds resting_forces on touching bodies over each step (false: impulses alone, the
+  /// bodies closing by a dt^2/2 per step under a steady pressing acceleration).
   bool hold_resting_contacts = true;
 };
 
@@ -191,7 +195,7 @@ struct RestingReport {
 /// index of the body's state in the spans passed to the queries.
 class CollisionWorld {
  public:
-  explicit CollisionWorld(const ContactSettings& settings);
+  explicit CollisionWorld(const ContactSettings& settings, const ContactMethod& method = {});
   ~CollisionWorld();
   CollisionWorld(CollisionWorld&&) noexcept;
   CollisionWorld& operator=(CollisionWorld&&) noexcept;
@@ -253,11 +257,13 @@ class CollisionWorld {
                                std::span<BodyWrench> out) const;
 
   const ContactSettings& settings() const { return settings_; }
+  const ContactMethod& method() const { return method_; }
   std::size_t body_count() const;
 
  private:
   struct Impl;
   ContactSettings settings_;
+  ContactMethod method_;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -17,7 +17,8 @@ std::pair<Vec3, Vec3> held_wrench_at(const BodyWrench& wrench, double held_s) {
   return {force_O, moment_O};
 }
 
-ContactPhase::ContactPhase(const ContactSettings& settings) : world_(settings) {
+ContactPhase::ContactPhase(const ContactSettings& settings, const ContactMethod& method)
+    : world_(settings, method) {
   contacts_.reserve(settings.max_contacts);
 }
 
@@ -75,7 +76,7 @@ void ContactPhase::resolve_and_hold(std::span<CollisionBody> bodies, double dt_s
   counters.restitution_capped += static_cast<std::uint64_t>(report.solved.restitution_capped);
   counters.max_penetration_m = std::max(counters.max_penetration_m, report.solved.max_penetration_m);
   counters.pgs_max_residual_m_s = std::max(counters.pgs_max_residual_m_s, report.solved.residual_m_s);
-  if (!settings().hold_resting_contacts) return;
+  if (!world_.method().hold_resting_contacts) return;
   // Against the accelerations taken before the resolve: its impulses change the loads by ~dv/v (1e-4 at
   // orbital speed).
   report.resting = world_.resting_forces(bodies, contacts_, accelerations, dt_s, held);

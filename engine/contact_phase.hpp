@@ -52,7 +52,7 @@ std::pair<Vec3, Vec3> held_wrench_at(const BodyWrench& wrench, double held_s);
 
 class ContactPhase {
  public:
-  explicit ContactPhase(const ContactSettings& settings);
+  explicit ContactPhase(const ContactSettings& settings, const ContactMethod& method = {});
 
   /// Adds a body (index = its place in the spans of the calls below): its collision mesh and closed solid
   /// (CollisionWorld::add_body), [m] its bounding radius about the centre of mass and its reference length
@@ -61,7 +61,7 @@ class ContactPhase {
                double reference_length_m);
 
   /// Step 1 over the coming step dt_s: find_contacts among the enabled bodies whose bounding spheres come
-  /// within the margin; resolve them; with settings.hold_resting_contacts, resting_forces into `held` (one
+  /// within the margin; resolve them; with method.hold_resting_contacts, resting_forces into `held` (one
   /// per body; zero where nothing rests) and each body's HeldWork set to its island.
   /// `fill_accelerations(touching, out)` writes what accelerates each touching body (touching[i] != 0)
   /// besides its contacts (gravity, loads, frame) into out[i]; it is called only when some contact touches,

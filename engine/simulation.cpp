@@ -691,11 +691,18 @@ double collision_step_limit(const Model& model, State& state, Workspace& workspa
 }  // namespace
 
 Workspace::Workspace(const Model& model, const char* embree_device_config)
+    : Workspace(model, embree_device_config, ContactMethod{}) {}
+
+Workspace::Workspace(const Model& model, const ContactMethod& contact_method)
+    : Workspace(model, nullptr, contact_method) {}
+
+Workspace::Workspace(const Model& model, const char* embree_device_config,
+                     const ContactMethod& contact_method)
     : shadow_scene_(embree_device_config != nullptr ? std::make_unique<ShadowScene>(embree_device_config)
                                                     : std::make_unique<ShadowScene>()),
       stages_(std::make_unique<StageBuffers>(body_capacity(model), model.components.size(),
                                              model.assembly.triggers.size())),
-      contact_phase_(std::make_unique<ContactPhase>(model.collision.contact)),
+      contact_phase_(std::make_unique<ContactPhase>(model.collision.contact, contact_method)),
       collision_buffers_(std::make_unique<CollisionBuffers>(body_capacity(model))) {
   for (const BodyModel& body : model.bodies) {
     shadow_scene_->add_body(body.mesh_B);

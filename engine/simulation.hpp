@@ -24,6 +24,9 @@ class Workspace {
   /// `embree_device_config` goes to the ShadowScene (rtcNewDevice); the default is ShadowScene's. Tests pass
   /// an invalid one to see a run with a failed Embree device end failed_embree.
   explicit Workspace(const Model& model, const char* embree_device_config = nullptr);
+  /// A run without some part of the contact method (ContactMethod), for tests that compare with and
+  /// without it.
+  Workspace(const Model& model, const ContactMethod& contact_method);
   ~Workspace();
   Workspace(const Workspace&) = delete;
   Workspace& operator=(const Workspace&) = delete;
@@ -40,6 +43,8 @@ class Workspace {
   CollisionBuffers& collision_buffers() { return *collision_buffers_; }
 
  private:
+  Workspace(const Model& model, const char* embree_device_config, const ContactMethod& contact_method);
+
   std::unique_ptr<ShadowScene> shadow_scene_;
   std::unique_ptr<StageBuffers> stages_;
   std::unique_ptr<ContactPhase> contact_phase_;

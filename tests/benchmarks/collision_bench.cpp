@@ -21,16 +21,18 @@ using breakup::engine::Vec3;
 
 constexpr double kStep_s = 1e-3;
 
-ContactSettings settings_with_reuse(bool reuse) {
-  ContactSettings settings;
-  settings.reuse_near_pairs = reuse;
-  return settings;
+breakup::engine::ContactMethod method_with_reuse(bool reuse) {
+  breakup::engine::ContactMethod method;
+  method.reuse_near_pairs = reuse;
+  return method;
 }
 
 struct Scene {
-  explicit Scene(bool reuse_near_pairs = true) : settings(settings_with_reuse(reuse_near_pairs)) { setup(); }
+  explicit Scene(bool reuse_near_pairs = true) : world(settings, method_with_reuse(reuse_near_pairs)) {
+    setup();
+  }
   ContactSettings settings;
-  CollisionWorld world{settings};
+  CollisionWorld world;
   std::vector<CollisionBody> bodies;
   std::vector<Contact> contacts;
   void setup() {

@@ -173,8 +173,9 @@ TEST(CollisionDynamics, RestingBoxSettlesAtTheSlopWithoutDriftOrEnergyGain) {
                    (c.gravity ? ", g on" : ", g off"));
       ContactSettings settings;
       settings.restitution = 0.0;
-      settings.hold_resting_contacts = held;
-      Stepper stepper(settings);
+      engine::ContactMethod method;
+      method.hold_resting_contacts = held;
+      Stepper stepper(settings, method);
       stepper.gravity_m_s2 = Vec3(0, 0, c.gravity ? -g : 0.0);
       stepper.add(make_plate(4.0, 3), CollisionBody{});
       const double z_rest = 0.1 + settings.skin_m;

@@ -155,7 +155,7 @@ inline std::uint64_t state_hash(const std::vector<CollisionBody>& bodies) {
 /// resolved, resting forces held), step_limit (the time of impact on the step-average motion), flight; until
 /// dt is used up. Counters accumulate over all steps.
 struct Stepper {
-  explicit Stepper(const ContactSettings& s) : phase(s) {}
+  explicit Stepper(const ContactSettings& s, const engine::ContactMethod& method = {}) : phase(s, method) {}
 
   engine::ContactPhase phase;
   engine::CollisionCounters counters;
@@ -320,7 +320,7 @@ struct ClosedBoxRun {
 /// 20 fragments (icosahedra and boxes) at 2 m/s and 5 rad/s from the draw `seed`, 2,000 steps of 1 ms
 /// instead of 10^4 (at -O1 a case with every fragment resting on the floor costs ~2.5 s, mostly contact
 /// finding). The stepper holds the engine's resting forces over each flight, as the engine does
-/// (ContactSettings::hold_resting_contacts).
+/// (ContactMethod::hold_resting_contacts).
 inline void expect_energy_never_increases(double e, double mu, bool gravity, std::uint64_t seed,
                                           ClosedBoxRun& run) {
   constexpr int kSteps = 2000;

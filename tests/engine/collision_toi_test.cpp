@@ -415,10 +415,10 @@ TEST(CollisionToi, NearPairsGiveTheSameAnswersAsWalkingTheTreesEveryTime) {
       ContactSettings settings;
       settings.restitution = 0.5;
       settings.friction = 0.3;
-      ContactSettings walking = settings;
+      engine::ContactMethod walking;
       walking.reuse_near_pairs = false;
       Stepper reusing(settings);
-      Stepper walks(walking);
+      Stepper walks(settings, walking);
       CollisionBody host;
       host.omega_B_rad_s = Vec3(0.0, 0.0, bay_rate_rad_s);
       CollisionBody thrown =

@@ -19,7 +19,7 @@ namespace {
 // behind it; the bolts fail at t = 0.05 s. 75 km, 7 km/s, level, no rotation: the shield is slowed by
 // ~q S Cd / m = 1.5 m/s^2, and the box, in its wake (its face against the shield's back is shadowed, its
 // sides edge-on), by far less, so the box presses against the shield.
-CaseSpec shield_and_box(bool hold_resting_contacts) {
+CaseSpec shield_and_box() {
   CaseSpec spec;
   spec.name = "shield_and_box";
   spec.components.push_back(test_component("shield", make_box(Vec3(0.5, 2.0, 2.0)), Vec3(0.25, 0.0, 0.0)));
@@ -29,7 +29,6 @@ CaseSpec shield_and_box(bool hold_resting_contacts) {
   spec.initial.speed_m_s = 7000.0;
   spec.initial.flight_path_angle_rad = 0.0;
   spec.collision.contact.restitution_threshold_m_s = 2.0 * 9.80665 * spec.engine.dt_s;  // case-file default
-  spec.collision.contact.hold_resting_contacts = hold_resting_contacts;
   spec.termination.altitude_m = 10e3;
   spec.termination.time_s = 5.0;
   spec.output.interval_s = 1.0;
@@ -45,10 +44,11 @@ struct PressedRun {
   std::uint64_t resting_steps = 0;
 };
 
-PressedRun fly(const CaseSpec& spec) {
+/// `method`: ContactMethod::hold_resting_contacts off flies the pair on impulses alone.
+PressedRun fly(const CaseSpec& spec, const ContactMethod& method = {}) {
   const Model model = build_model(spec);
   State state = initial_state(model);
-  Workspace workspace(model);
+  Workspace workspace(model, method);
   RunRecord record;
   PressedRun run;
   const auto advance = [&] {
@@ -93,11 +93,13 @@ TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps)
   // unbolted (trigger at 1e9 s), one rigid body with the same panels and shadow flags. The pair's centre of
   // mass moves as that body, to 1e-4 of its speed change over the 5 s (3.1 m/s; measured 6.5e-5, the same
   // at rtol 1e-12, so not integration error: each body takes its own Knudsen reference length).
-  const PressedRun held = fly(shield_and_box(true));
-  CaseSpec bolted = shield_and_box(true);
+  const PressedRun held = fly(shield_and_box());
+  CaseSpec bolted = shield_and_box();
   bolted.joints.front().trigger.value = 1e9;
   const PressedRun rigid = fly(bolted);
-  const PressedRun impulses = fly(shield_and_box(false));
+  ContactMethod impulses_alone;
+  impulses_alone.hold_resting_contacts = false;
+  const PressedRun impulses = fly(shield_and_box(), impulses_alone);
   const auto print = [](const char* what, const PressedRun& run) {
     std::printf(
         "  %s: %llu steps (%llu landed on a contact, %llu held resting forces), gap change %.3e m, "
@@ -130,7 +132,7 @@ TEST(MultibodyRestingContact, PressedBodyRidesWithItsShieldAndNeedsNoShortSteps)
 // the positions by up to the slop before the integration, outside the displacement the force acts over).
 // Oracle: the positions before and after each step that held resting forces.
 TEST(MultibodyRestingContact, HeldWorkIsTheHeldForceTimesTheDisplacement) {
-  CaseSpec spec = shield_and_box(true);
+  CaseSpec spec = shield_and_box();
   spec.collision.contact.stabilisation = ContactSettings::Stabilisation::baumgarte;
   const Model model = build_model(spec);
   State state = initial_state(model);

@@ -242,6 +242,9 @@ inline constexpr std::string_view kInsidePrefix = "inside_percentile_";  ///< + 
 inline constexpr std::string_view kLogLikelihood = "log_likelihood";     ///< [+ _low, _high]
 inline constexpr std::string_view kLive = "live";                        ///< [rows] i64 dataset: live runs
 inline constexpr std::string_view kReach = "reach";  ///< [rows] i64 dataset: live runs >= the row's value
+/// [rows, runs] f64 dataset: each run's value at each record row (a span row: its maximum over the span), NaN
+/// where the run is not live
+inline constexpr std::string_view kRunValues = "run_values";
 }  // namespace hypotheses
 
 }  // namespace stats

@@ -88,7 +88,7 @@ OMEGA_FLOOR_DEG_S = 0.1  # the log axis' lower end: |omega| below it is drawn at
 RELATIVE_SPEED_FLOOR_M_S = 1e-3  # likewise for relative speeds
 
 
-def study_figure(stats, out, figures, saturation_limit):
+def study_figure(stats, out, figures, saturation_limit, inputs=None):
     """Per series of /stats/hypotheses: the figure and the rows of its two-hypothesis table."""
     sections = []
     if "hypotheses" not in stats:
@@ -192,9 +192,73 @@ def study_figure(stats, out, figures, saturation_limit):
                  f"{fmt_inf(np.exp(ha['log_ratio_high']))}]); conservative (Clopper-Pearson ends): "
                  f"{fmt_inf(ha['log_ratio_conservative'])}; {int(ha['rows_compared'])} record rows scored, "
                  f"{runs} runs, {int(ha['bootstrap_resamples'])} bootstrap resamples, intervals 95 %")
+        by_input = result_by_input(column, hyp, (a, b), measured["value"][:], bound, inputs, out)
         sections.append((name, table(("hypothesis (track)", "inside P band 1", "inside P band 2", "inside P band 3",
-                                      "ln L", "runs reaching each lower bound"), rows), ratio))
+                                      "ln L", "runs reaching each lower bound"), rows), ratio, by_input))
     return sections
+
+
+INPUT_BINS = 3  # equal-count bins of each sampled input for the result per input
+
+
+def spearman_rho(x, y):
+    """Spearman's rank correlation (ties by their order: the inputs are continuous draws); NaN below 3 pairs."""
+    if len(x) < 3:
+        return float("nan")
+    rank_x = np.argsort(np.argsort(x, kind="stable"), kind="stable")
+    rank_y = np.argsort(np.argsort(y, kind="stable"), kind="stable")
+    return float(np.corrcoef(rank_x, rank_y)[0, 1])
+
+
+def result_by_input(column, hyp, tracks, value, bound, inputs, out):
+    """How the two-hypothesis result moves with each scalar sampled input: per lower-bound row of the record and
+    per input, the runs in each of INPUT_BINS equal-count bins of the input (edges: type-7 quantiles over the runs),
+    each track's live runs there and how many reach the bound, the ratio of the two fractions (the row's likelihood
+    ratio within the bin), and each track's Spearman rho of its per-run value with the input. Rows also go to
+    csv/hypotheses_by_input.csv. Returns the HTML table, or "" when the store has no per-run values."""
+    if inputs is None or any("run_values" not in hyp[t] for t in tracks):
+        return ""
+    per_run = [hyp[t]["run_values"][:] for t in tracks]  # [row, run]
+    scalars = [(name, d[:].reshape(-1)) for name, d in inputs.items()
+               if d.ndim == 1 or (d.ndim == 2 and d.shape[1] == 1)]
+    rows, csv_rows = [], []
+    for r in np.flatnonzero(bound):
+        for name, x in scalars:
+            if len(x) != per_run[0].shape[1]:
+                continue
+            finite = np.isfinite(x)
+            if finite.sum() < INPUT_BINS:
+                continue
+            edges = np.quantile(x[finite], np.linspace(0.0, 1.0, INPUT_BINS + 1))
+            which = np.clip(np.searchsorted(edges[1:-1], x, side="left"), 0, INPUT_BINS - 1)
+            rho = []
+            for values in per_run:
+                live = finite & np.isfinite(values[r])
+                rho.append(spearman_rho(x[live], values[r][live]))
+            for j in range(INPUT_BINS):
+                cells = [html.escape(f"{name} bin {j + 1}: {edges[j]:.4g} .. {edges[j + 1]:.4g}")]
+                fractions = []
+                for t, values in zip(tracks, per_run):
+                    live = finite & (which == j) & np.isfinite(values[r])
+                    reach = int((values[r][live] >= value[r]).sum())
+                    cells.append(f"{reach} of {int(live.sum())}")
+                    fractions.append(reach / live.sum() if live.sum() > 0 else float("nan"))
+                    csv_rows.append(f"{column},{r},{name},{j + 1},{edges[j]!r},{edges[j + 1]!r},{t},"
+                                    f"{int(live.sum())},{reach}")
+                ratio = fractions[0] / fractions[1] if fractions[1] > 0 else (
+                    float("inf") if fractions[0] > 0 else float("nan"))
+                cells.append(fmt_inf(ratio))
+                cells.append(", ".join(fmt(v, 2) for v in rho) if j == 0 else "")
+                rows.append(cells)
+    if not rows:
+        return ""
+    with open(os.path.join(out, "csv", "hypotheses_by_input.csv"), "w", encoding="utf-8") as handle:
+        handle.write("series,row,input,bin,input_low,input_high,track,live_runs,reaching\n")
+        handle.write("".join(line + "\n" for line in csv_rows))
+    a, b = tracks
+    return table((f"record row {column}: sampled input, bin (equal counts)", f"{a}: runs reaching",
+                  f"{b}: runs reaching", "ratio of the fractions (A / B)",
+                  f"Spearman rho of the run's value with the input ({a}, {b})"), rows)
 
 
 MIN_RUNS_FOR_S1 = 64  # below this the report shows no first-order Sobol index (spread ~ 1/sqrt(n) >= 0.125)
@@ -821,7 +885,7 @@ def campaign_report(directory, bodies_option):
                                       *(fmt(ga[f"inside_sigma_{k}"], 3) for k in (1, 2, 3)),
                                       *(fmt(ga[f"inside_percentile_{k}"], 3) for k in (1, 2, 3)),
                                       fmt(ga["log_likelihood"], 6)))
-        study = study_figure(stats, out, figures, SATURATION_LIMIT)
+        study = study_figure(stats, out, figures, SATURATION_LIMIT, f["inputs"] if "inputs" in f else None)
         notes.extend(support_notes(stats))
     parts = []
     completed = int((status == 0).sum())
@@ -836,8 +900,15 @@ def campaign_report(directory, bodies_option):
                      "band (a lower bound is inside when the band's upper edge reaches it), ln L (a lower bound: ln of "
                      "the fraction of runs reaching it; a value: ln of the kernel density), with 95 % bootstrap "
                      "intervals over the runs (docs/statistics.md, &quot;Two hypotheses of one campaign&quot;).</p>")
-        for name, rows_html, ratio in study:
+        for name, rows_html, ratio, by_input in study:
             parts += [figure_html(name), rows_html, f"<p>{html.escape(ratio)}</p>"]
+            if by_input:
+                parts += ["<h3>The result per sampled input</h3>",
+                          f"<p>Each lower bound of the record against the runs in {INPUT_BINS} equal-count bins of each "
+                          "scalar sampled input (e.g. the contact model's restitution and friction where the campaign "
+                          "samples them): how many of each track's runs reach the bound there, and the ratio of the "
+                          "two fractions; with few runs per bin these counts are noisy (csv/hypotheses_by_input.csv)."
+                          "</p>", by_input]
     if inside_rows:
         parts += ["<h2>Interpenetration (deepest per run, runs with any)</h2>",
                   table(("run", "status", "depth [m]", "t [s]", "body inside", "body solid"), inside_rows)]

@@ -434,7 +434,9 @@ TwoHypotheses two_hypotheses_of_campaign(const fs::path& campaign_file, const Me
   settings.resamples = resamples;
   settings.seed = a.seed;
   settings.slot = bootstrap_slot("hypotheses:" + series.column);
-  return compare_two_hypotheses(rows, a.values, b.values, a.runs, settings);
+  TwoHypotheses result = compare_two_hypotheses(rows, a.values, b.values, a.runs, settings);
+  result.run_values = {a.values, b.values};
+  return result;
 }
 
 }  // namespace breakup::statistics

@@ -143,6 +143,9 @@ struct TwoHypotheses {
   double log_ratio_conservative = kNaN;
   int resamples = 0;
   double confidence = 0.95;
+  /// A's and B's per-run values of the record's rows ([row][run], NaN where a run is not live): what each
+  /// run contributes, for the report's result per sampled input (filled by two_hypotheses_of_campaign).
+  std::array<std::vector<double>, 2> run_values;
 };
 
 /// Scores `rows` against the per-run values `values_a`, `values_b` ([row][run], NaN where a run is not live

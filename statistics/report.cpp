@@ -793,6 +793,7 @@ void write_hypotheses(const io::H5Group& stats, const std::vector<MeasuredEvalua
       std::vector<std::int64_t> live = r.score[h].live, reach = r.score[h].reach;
       write_int64(track, hl::kLive, live);
       write_int64(track, hl::kReach, reach);
+      if (r.runs > 0) write_doubles(track, hl::kRunValues, r.run_values[h], r.runs);
       csv << ',' << number(r.score[h].log_likelihood) << ',' << number(r.log_likelihood_interval[h].low)
           << ',' << number(r.log_likelihood_interval[h].high) << ',' << number(r.log_ratio) << ','
           << number(r.log_ratio_interval.low) << ',' << number(r.log_ratio_interval.high) << ','

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "engine/record.hpp"
+#include "io/hdf5.hpp"
 #include "io/run_file.hpp"
 #include "tests/statistics/synthetic_campaign.hpp"
 #include "tests/support/support.hpp"
@@ -139,6 +141,69 @@ TEST(CommandLine, CompareTwoTracksOfOneCampaignSideBySide) {
   EXPECT_NE(table.find(std::string(",") + ln_exact + ","), std::string::npos) << table;
   EXPECT_NE(table.find("capsule.omega_norm_deg_s,bay,1,120,200,0,0,0,0,0,0,0,0,0,-inf,"), std::string::npos)
       << table;
+  // each run's value of the row (its maximum over the span), NaN for a run not live: the formula's top
+  std::vector<double> top(kRuns, std::nan(""));
+  for (std::size_t k = 0; k < kRuns; ++k) {
+    const SyntheticRun run = synthetic_run(k, 1.0);
+    if (!run.failed) top[k] = std::sqrt(6.0) * std::max(std::abs(y_of(run, 10.0)), std::abs(y_of(run, 30.0)));
+  }
+  {
+    const std::vector<double> stored = io::H5File::open_read(directory / "campaign.h5")
+                                           .root()
+                                           .open_group("stats")
+                                           .open_group("hypotheses")
+                                           .open_group("capsule.omega_norm_deg_s")
+                                           .open_group("capsule")
+                                           .open_dataset("run_values")
+                                           .read_doubles();
+    ASSERT_EQ(stored.size(), kRuns);
+    for (std::size_t k = 0; k < kRuns; ++k) {
+      if (std::isnan(top[k])) {
+        EXPECT_TRUE(std::isnan(stored[k])) << k;
+      } else {
+        EXPECT_NEAR(stored[k], top[k], 1e-12 * top[k]) << k;
+      }
+    }
+  }
+  // the report's result per sampled input: the runs in three equal-count bins of the input `a` (edges: type-7
+  // quantiles of its 120 draws), the capsule's live runs there and those reaching 1 deg/s
+  ASSERT_EQ(test::run_command(test::breakup_binary().string() + " report " + directory.string() +
+                                  " --bootstrap 200 --measured " + csv.string() + " --hypotheses capsule,bay",
+                              output),
+            0)
+      << output;
+  std::vector<double> a(kRuns);
+  for (std::size_t k = 0; k < kRuns; ++k) a[k] = synthetic_run(k, 1.0).a;
+  std::vector<double> sorted = a;
+  std::sort(sorted.begin(), sorted.end());
+  const auto quantile = [&](double p) {
+    const double h = (static_cast<double>(kRuns) - 1.0) * p;
+    const auto low = static_cast<std::size_t>(std::floor(h));
+    return sorted[low] +
+           (h - static_cast<double>(low)) * (sorted[std::min(low + 1, kRuns - 1)] - sorted[low]);
+  };
+  const double q1 = quantile(1.0 / 3.0), q2 = quantile(2.0 / 3.0);
+  std::array<int, 3> live_in{}, reach_in{};
+  for (std::size_t k = 0; k < kRuns; ++k) {
+    if (std::isnan(top[k])) continue;
+    const int bin = (a[k] > q1 ? 1 : 0) + (a[k] > q2 ? 1 : 0);
+    ++live_in[static_cast<std::size_t>(bin)];
+    reach_in[static_cast<std::size_t>(bin)] += top[k] >= 1.0 ? 1 : 0;
+  }
+  const std::string by_input = read_all(directory / "report/csv/hypotheses_by_input.csv");
+  for (std::size_t bin = 0; bin < 3; ++bin) {
+    const std::string prefix = "capsule.omega_norm_deg_s,0,a," + std::to_string(bin + 1) + ",";
+    const std::size_t row = by_input.find(prefix);
+    ASSERT_NE(row, std::string::npos) << by_input;
+    const std::size_t line_end = by_input.find('\n', row);
+    const std::string line = by_input.substr(row, line_end - row);
+    EXPECT_NE(line.find(",capsule," + std::to_string(live_in[bin]) + "," + std::to_string(reach_in[bin])),
+              std::string::npos)
+        << line << " expected live " << live_in[bin] << ", reaching " << reach_in[bin];
+  }
+  EXPECT_GT(reach_in[0] + reach_in[2], 0);
+  EXPECT_NE(read_all(directory / "report/index.html").find("The result per sampled input"),
+            std::string::npos);
   // one directory and --bodies, or two directories: not both, and --bodies names two tracks
   EXPECT_EQ(
       test::run_command(test::breakup_binary().string() + " compare " + directory.string() + " " +

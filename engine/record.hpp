@@ -186,7 +186,7 @@ struct RunCounters {
   double pgs_max_residual_m_s = 0.0;     ///< [m/s] largest PGS residual at the end of a contact solve
   double max_penetration_m = 0.0;        ///< [m] deepest penetration met before a contact solve
   double max_interpenetration_m = 0.0;   ///< [m] deepest vertex of one body inside another's solid at a check
-  std::uint64_t interpenetration_checks = 0;  ///< monitor checks (recorded samples and events)
+  std::uint64_t interpenetration_checks = 0;  ///< monitor checks (samples, events, new deepest contacts)
 };
 
 /// One integer counter of RunCounters as a root attribute of the run file (uint64).
@@ -225,7 +225,10 @@ inline constexpr std::array<CountField, 13> kRunCountFields{{
      "short of convergence)",
      true},
     {"interpenetration_checks", &RunCounters::interpenetration_checks,
-     "interpenetration monitor checks (every recorded sample and event)", true},
+     "interpenetration monitor checks (every recorded sample and event, and every step whose contacts "
+     "reached a "
+     "new deepest penetration beyond the skin)",
+     true},
 }};
 
 /// The measured values, in attribute order after the counters.
@@ -233,8 +236,9 @@ inline constexpr std::array<MeasureField, 3> kRunMeasureFields{{
     {"pgs_max_residual_m_s", &RunCounters::pgs_max_residual_m_s,
      "[m/s] largest PGS residual of the normal contact LCP at the end of a solve"},
     {"max_penetration_m", &RunCounters::max_penetration_m,
-     "[m] deepest penetration met before a contact solve (a contact's depth: at most the skin once "
-     "triangles cross)"},
+     "[m] deepest penetration met before a contact solve, along the contact's own normal: beyond the skin"
+     " it can exceed the least distance out of the solid (max_interpenetration_m, which the monitor measures "
+     "at every step that raises this beyond the skin)"},
     {"max_interpenetration_m", &RunCounters::max_interpenetration_m,
      "[m] deepest vertex of one body inside another body's closed collision solid, over the monitor's checks",
      true},

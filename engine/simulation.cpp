@@ -982,11 +982,18 @@ bool begin_step(const Model& model, State& state, Workspace& workspace, RunRecor
   release_held_contacts(state);
   const double contact_dt_s =
       std::min(state.dt_next_s > 0.0 ? state.dt_next_s : settings.dt_s, settings.dt_max_s);
+  const double deepest_contact_before_m = state.counters.collisions.max_penetration_m;
   {
     const PhaseTimer timer(workspace.phase_times.collision_s);
     resolve_contacts(model, state, workspace, contact_dt_s, last_stage_is_now);
   }
   if (collision_capacity_exceeded(model, state, record)) return false;
+  // Contacts deeper than the skin and than any before: the monitor measures the pair now too, so that a run's
+  // deepest interpenetration and its limit do not depend on where the output samples fall.
+  if (state.counters.collisions.max_penetration_m >
+          std::max(deepest_contact_before_m, model.collision.contact.skin_m) &&
+      !check_interpenetration(model, state, record))
+    return false;
   bool flags_changed = false;
   {
     const PhaseTimer timer(workspace.phase_times.shadow_s);

@@ -194,7 +194,8 @@ struct CollisionSpec {
   bool enabled = true;      ///< bodies collide (no effect on a single body)
   ContactSettings contact;  ///< restitution, friction, PGS, stabilisation, margins, capacities
   /// [m] a run whose bodies are found inside each other deeper than this (the interpenetration monitor, at
-  /// every recorded sample and event) ends failed_interpenetration; the case reader's default is 4 x skin_m
+  /// every recorded sample and event, and at a step whose contacts are deeper than the skin and than any
+  /// before) ends failed_interpenetration; the case reader's default is 4 x skin_m
   double max_interpenetration_m = 2e-3;
 };
 

@@ -185,5 +185,46 @@ TEST(Interpenetration, MergedStoreAndReportCarryTheDeepest) {
       << text;
 }
 
+// Between samples: run 33 of the study's contact variant (configs/atv3/study_contact.toml with runs = 64; its
+// seed's restitution 0.0033, friction 0.37). At t = 347.926279 s, a step between output samples, the contacts
+// meet 4.56 mm of penetration along their normals, while at the samples the monitor read at most 0.092 mm:
+// the run reported 0.092 mm before the monitor also measured such steps. Oracle for the depth at that step:
+// the poses of that step through tests/benchmarks/overlap_oracle.py, which rebuilds the collision solids as
+// convex pieces from the case text and takes the separating-axis depth of each piece pair (independent of the
+// engine's geometry code): 1.384716 mm, a vertex of cap's epm_cap_rear_cone in equipped_bay's epm_rack_4 (the
+// depth of that vertex in the union of equipped_bay's pieces, by bisection over 4000 directions: 1.386 mm).
+// A change of the engine's path moves this run: re-derive the oracle's number, do not loosen the bound.
+TEST(Interpenetration, ContactsDeeperThanTheSkinBetweenSamplesAreMeasuredByTheMonitor) {
+  const fs::path root = fresh_temp_dir("interpenetration_between_samples");
+  std::ifstream in(source_dir() / "configs/atv3/study_contact.toml");
+  std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  };
+  replace("\nruns = 823\n", "\nruns = 64\n");
+  replace("\ncase = \"nominal.toml\"\n",
+          "\ncase = \"" + (source_dir() / "configs/atv3/nominal.toml").string() + "\"\n");
+  const fs::path campaign = write_file(root / "contact64.toml", text);
+  ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + (root / "plan").string()).code, 0);
+  const Result rerun = breakup("rerun " + (root / "plan").string() + " --runs 33 -o " +
+                               (root / "r33").string() + " --workers 1");
+  ASSERT_EQ(rerun.code, 0) << rerun.output;
+  const io::H5File file = io::H5File::open_read(root / "r33/runs/run_000033.h5");
+  const io::H5Group top = file.root();
+  const double deepest = top.read_attribute<double>("max_interpenetration_m");
+  const double when = top.read_attribute<double>("deepest_interpenetration_t_s");
+  EXPECT_NEAR(deepest, 1.384716e-3, 2e-9);
+  EXPECT_NEAR(when, 347.926279, 1e-6);
+  EXPECT_GT(std::abs(when - 0.5 * std::round(when / 0.5)), 1e-3) << "not an output sample (0.5 s apart)";
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_inside"), "cap");
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_solid"), "equipped_bay");
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_component_solid"), "epm_rack_4");
+  // The contacts' own measure, along their normals, over-states it (docs/output.md max_penetration_m).
+  EXPECT_GT(top.read_attribute<double>("max_penetration_m"), 3.0 * deepest);
+  EXPECT_EQ(top.read_attribute<std::string>("status"), "completed");
+}
+
 }  // namespace
 }  // namespace breakup::test

@@ -520,11 +520,12 @@ std::vector<ConfigTable> ConfigTable::table_array(std::string_view key) const {
 }
 
 std::vector<std::pair<std::string, ConfigTable>> ConfigTable::named_tables(
-    std::string_view placeholder) const {
+    std::string_view name_in_paths) const {
+  const std::string element_schema = schema(name_in_paths);
   if (!document_->schema_.empty()) {
-    const SchemaKey* entry = find_key(document_->schema_, schema(placeholder));
+    const SchemaKey* entry = find_key(document_->schema_, element_schema);
     if (entry == nullptr || entry->kind != KeyKind::table) {
-      throw std::logic_error(document_->file_name_ + ": the reader reads the tables " + schema(placeholder) +
+      throw std::logic_error(document_->file_name_ + ": the reader reads the tables " + element_schema +
                              ", which are not tables of its schema (io/case_schema.cpp)");
     }
   }
@@ -535,7 +536,7 @@ std::vector<std::pair<std::string, ConfigTable>> ConfigTable::named_tables(
     document_->read_nodes_.insert(&value);
     const toml::table* sub_table = value.as_table();
     if (sub_table == nullptr) throw wrong_type(name, value, "a table");
-    tables.emplace_back(name, document_->make_table(*sub_table, path(name), schema(placeholder)));
+    tables.emplace_back(name, document_->make_table(*sub_table, path(name), element_schema));
   }
   return tables;
 }

@@ -86,9 +86,9 @@ class ConfigTable {
   std::optional<ConfigTable> optional_table(std::string_view key) const;
   /// A non-empty array of tables ([[key]] or [{...}, ...]); element i has the path "key[i]".
   std::vector<ConfigTable> table_array(std::string_view key) const;
-  /// Every entry of this table as a named sub-table, e.g. the materials of a library. `placeholder`
-  /// stands for the name in the looked-up key paths: "<material>.density_kg_m3".
-  std::vector<std::pair<std::string, ConfigTable>> named_tables(std::string_view placeholder) const;
+  /// Every entry of this table as a named sub-table, e.g. the materials of a library. `name_in_paths`
+  /// stands for the entry's name in the schema's key paths: "<material>" in "<material>.density_kg_m3".
+  std::vector<std::pair<std::string, ConfigTable>> named_tables(std::string_view name_in_paths) const;
 
   bool contains(std::string_view key) const;   ///< counts as a look-up, not as a read
   bool is_table(std::string_view key) const;   ///< present and a table

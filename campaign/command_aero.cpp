@@ -81,7 +81,7 @@ AeroEvaluation evaluate_point(const engine::Model& model, engine::Workspace& wor
       .center_of_mass_B_m = engine::Vec3::Zero(),
       .heat_bridge_ends = &body.heat_bridge_ends};
   evaluation.gas = input.gas;
-  engine::evaluate_aerothermo(body.panels_B, shadowed, input, model.engine.aero, evaluation.result,
+  engine::evaluate_aerothermo(body.aero_panels_B, shadowed, input, model.engine.aero, evaluation.result,
                               with_field ? &evaluation.field : nullptr);
   // Reference area: the visible frontal area (windward, unshadowed panels projected on the flow-normal
   // plane).

@@ -2,11 +2,21 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <numbers>
+#include <optional>
+
+#include "engine/lane_math.hpp"
+
+// Lanes (32-byte vectors) pass by value only between always-inlined functions of this file.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 namespace breakup::engine {
 
@@ -178,8 +188,9 @@ Stagnation stagnation_state(const GasState& gas, double speed_m_s) {
 }
 
 /// Free-molecular heat flux with e = exp(-a^2) and f = 1 + erf(a) = erfc(-a) already evaluated (erfc keeps
-/// f accurate on the lee side, where 1 + erf(a) would cancel).
-double fm_heat_flux(double flux_scale_W_m2, double energy_term, double a, double e, double f) {
+/// f accurate on the lee side, where 1 + erf(a) would cancel). T: double or Lanes.
+template <typename T>
+T fm_heat_flux(double flux_scale_W_m2, double energy_term, T a, T e, T f) {
   return flux_scale_W_m2 * (energy_term * (e + sqrt_pi * a * f) - 0.5 * e);
 }
 
@@ -204,12 +215,22 @@ struct FmHeat {
     if (own) flux_scale_W_m2 *= density_ratio;
   }
 
-  /// At inclination sin theta; a, e, f are the freestream panel's (a = s sin theta, exp(-a^2), erfc(-a)).
+  /// At inclination sin theta; a, e, f are the freestream panel's (a = s sin theta, exp(-a^2), erfc(-a)),
+  /// with the C library's exp and erfc (the scalar reference).
   double panel(double sin_theta, double a, double e, double f) const {
     if (own_speed_ratio) {
       a = speed_ratio * sin_theta;
       e = std::exp(-a * a);
       f = std::erfc(-a);
+    }
+    return fm_heat_flux(flux_scale_W_m2, energy_term, a, e, f);
+  }
+  /// The same for four panels, with engine/lane_math.hpp's exp and erfc.
+  [[gnu::always_inline]] Lanes panel(Lanes sin_theta, Lanes a, Lanes e, Lanes f) const {
+    if (own_speed_ratio) {
+      a = speed_ratio * sin_theta;
+      e = exp_nonpositive(-a * a);
+      f = erfc_negated(a, e);
     }
     return fm_heat_flux(flux_scale_W_m2, energy_term, a, e, f);
   }
@@ -333,20 +354,62 @@ HeatBridgeEnds heat_bridge_ends(const Atmosphere& atmosphere, double density_fac
   return ends;
 }
 
-void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
-                         const AeroSettings& settings, AeroResult& out, PanelField* field) {
-  const std::size_t n = panels.area_m2.size();
-  assert(shadowed.empty() || shadowed.size() == n);
-  out = AeroResult{};
-  if (field != nullptr) {
-    field->pressure_Pa.assign(n, 0.0);
-    field->shear_Pa.assign(n, 0.0);
-    field->heat_flux_W_m2.assign(n, 0.0);
+AeroPanels make_aero_panels(const PanelSet& panels) {
+  AeroPanels out;
+  out.count = panels.area_m2.size();
+  const std::size_t padded = (out.count + lane_count - 1) / lane_count * lane_count;
+  for (std::vector<double>* v :
+       {&out.normal_x, &out.normal_y, &out.normal_z, &out.centroid_x, &out.centroid_y, &out.centroid_z,
+        &out.arm_x, &out.arm_y, &out.arm_z, &out.area_m2})
+    v->assign(padded, 0.0);
+  for (std::size_t i = 0; i < out.count; ++i) {
+    const Vec3& n = panels.normal[i];
+    const Vec3& c = panels.centroid_m[i];
+    const Vec3 arm = c.cross(n);
+    out.normal_x[i] = n.x();
+    out.normal_y[i] = n.y();
+    out.normal_z[i] = n.z();
+    out.centroid_x[i] = c.x();
+    out.centroid_y[i] = c.y();
+    out.centroid_z[i] = c.z();
+    out.arm_x[i] = arm.x();
+    out.arm_y[i] = arm.y();
+    out.arm_z[i] = arm.z();
+    out.area_m2[i] = panels.area_m2[i];
   }
+  return out;
+}
+
+namespace {
+
+/// What every panel of one evaluation shares: the flow, the bridges, the free-molecular constants.
+struct PanelConstants {
+  Vec3 v_hat = Vec3::Zero();  // direction the air moves relative to the body, body axes
+  double q_inf = 0.0;         // [Pa]
+  double b_p = 0.0;           // pressure bridge: 0 continuum, 1 free molecular
+  bool need_cont_p = false;
+  bool need_fm_p = false;
+  bool need_fm_heat = false;
+  bool load_leeward = false;
+  double q_cont_stag = 0.0;  // [W/m^2] bridged continuum stagnation heat flux, times the Lees distribution
+  double s = 0.0;            // speed ratio V / sqrt(2 R T)
+  double inv_s2 = 0.0;
+  double sigma_n = 0.0;
+  double diffuse_term = 0.0;
+  double specular_term = 0.0;
+  double shear_scale = 0.0;  // [Pa] times cos(theta) and the momentum term
+  double lees_k = 0.0;
+  double newtonian_p = 0.0;  // [Pa] times sin^2(theta)
+  FmHeat fm_heat;
+};
+
+/// The shared constants, and `out`'s freestream fields. False for a zero speed, density or temperature.
+std::optional<PanelConstants> panel_constants(const AeroInput& in, const AeroSettings& settings,
+                                              AeroResult& out) {
   const GasState& gas = in.gas;
   const double speed = in.v_air_B_m_s.norm();
   if (!(speed > 0.0) || !(gas.density_kg_m3 > 0.0) || !(gas.temperature_K > 0.0) || !std::isfinite(speed))
-    return;
+    return std::nullopt;
 
   const Vec3 v_hat = in.v_air_B_m_s / speed;
   const double q_inf = 0.5 * gas.density_kg_m3 * speed * speed;
@@ -358,7 +421,6 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   const double kn_c = settings.knudsen_continuum;
   const double kn_fm = settings.knudsen_free_molecular;
   const double kn_c_heat = settings.knudsen_continuum_heat;
-  // Pressure bridge: 0 continuum, 1 free molecular.
   double b_p = 0.0;
   if (knudsen >= kn_fm) {
     out.regime = FlowRegime::free_molecular;
@@ -367,8 +429,6 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
     out.regime = FlowRegime::transitional;
     b_p = bridging_factor(knudsen, kn_c, kn_fm);
   }
-  const bool need_cont_p = b_p < 1.0;
-  const bool need_fm_p = b_p > 0.0;
 
   // Heat flux: q = w_cont * q_cont_stag * lees + w_fm * q_fm, lees = max(0, K + (1 - K) sin theta).
   double q_cont_stag = 0.0;
@@ -403,31 +463,44 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
     q_cont_stag = stagnation_heat_flux_continuum(settings.heat_flux_model, gas, speed, in.nose_radius_m,
                                                  in.wall_temperature_K, settings);
   }
-  const bool need_fm_heat = w_fm_heat > 0.0;
-  const bool load_leeward = leeward_panels_loaded(knudsen, settings);
 
   // Free-molecular constants (physics.md §2.2, §3.1).
   const double rt = gas.gas_constant_J_kgK * gas.temperature_K;
   const double s = speed / std::sqrt(2.0 * rt);
-  const double inv_s2 = 1.0 / (s * s);
   const double sigma_n = settings.accommodation_normal;
   const double sqrt_tw = std::sqrt(in.wall_temperature_K / gas.temperature_K);
-  const double diffuse_term = 0.5 * sigma_n * sqrt_tw;
-  const double specular_term = (2.0 - sigma_n) / sqrt_pi;
-  const double shear_scale = settings.accommodation_tangential / (s * sqrt_pi) * q_inf;  // times cos(theta)
-  const FmHeat fm_heat(*fm_heat_gas, speed, in.wall_temperature_K, settings.accommodation_thermal, w_fm_heat,
-                       gas.density_kg_m3 / fm_heat_gas->density_kg_m3, fm_heat_gas != &gas);
   const double cp_max = cp_max_rayleigh(out.mach, gas.gamma);
-  const double lees_k = settings.lees_floor;
-  const double newtonian_p = (1.0 - b_p) * cp_max * q_inf;
+  return PanelConstants{
+      .v_hat = v_hat,
+      .q_inf = q_inf,
+      .b_p = b_p,
+      .need_cont_p = b_p<1.0, .need_fm_p = b_p> 0.0,
+      .need_fm_heat = w_fm_heat > 0.0,
+      .load_leeward = leeward_panels_loaded(knudsen, settings),
+      .q_cont_stag = q_cont_stag,
+      .s = s,
+      .inv_s2 = 1.0 / (s * s),
+      .sigma_n = sigma_n,
+      .diffuse_term = 0.5 * sigma_n * sqrt_tw,
+      .specular_term = (2.0 - sigma_n) / sqrt_pi,
+      .shear_scale = settings.accommodation_tangential / (s * sqrt_pi) * q_inf,
+      .lees_k = settings.lees_floor,
+      .newtonian_p = (1.0 - b_p) * cp_max * q_inf,
+      .fm_heat = FmHeat(*fm_heat_gas, speed, in.wall_temperature_K, settings.accommodation_thermal, w_fm_heat,
+                        gas.density_kg_m3 / fm_heat_gas->density_kg_m3, fm_heat_gas != &gas),
+  };
+}
 
-  // Stagnation heat flux: the panel formula at sin(theta) = 1.
-  {
-    double q = q_cont_stag;
-    if (need_fm_heat) q += fm_heat.panel(1.0, s, std::exp(-s * s), std::erfc(-s));
-    out.stagnation_heat_flux_W_m2 = q;
-  }
-
+/// The scalar panel loop (the definition; what runs with rotational damping), compiled once per flow: with
+/// rotational damping each panel sees its local flow; without, the local-flow terms (a division, a second
+/// exp and erfc) fold away and the freestream loop remains.
+template <bool kRotating>
+void reference_panel_loop(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                          const AeroInput& in, const PanelConstants& c, AeroResult& out, PanelField* field) {
+  const Vec3& v_hat = c.v_hat;
+  const double speed = in.v_air_B_m_s.norm();
+  const double s = c.s;
+  const double sigma_n = c.sigma_n;
   Vec3 force = Vec3::Zero();
   Vec3 moment = Vec3::Zero();
   double heat_rate = 0.0;
@@ -436,92 +509,83 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   double max_p = 0.0;
   double max_tau = 0.0;
   double max_q = 0.0;
-  // The panel loop, compiled once per flow: with rotational damping each panel sees its local flow; without,
-  // the local-flow terms (a division, a second exp and erfc) fold away and the freestream loop remains.
-  const auto panel_loop = [&]<bool kRotating>() {
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3& normal = panels.normal[i];
-      const double sin_theta = -normal.dot(v_hat);
-      const bool windward = sin_theta > 0.0;
-      // The flow the panel's loads see: the freestream, or with rotational damping the air relative to the
-      // moving panel, v_air - omega x r; speed_ratio = local speed / freestream speed. The heat flux, the
-      // wetted area and the shadowing keep the freestream incidence.
-      Vec3 v_hat_load = v_hat;
-      double sin_load = sin_theta;
-      double speed_ratio = 1.0;
-      if constexpr (kRotating) {
-        const Vec3 v_local =
-            in.v_air_B_m_s - in.omega_air_B_rad_s.cross(panels.centroid_m[i] - in.center_of_mass_B_m);
-        const double local_speed = v_local.norm();
-        if (local_speed > 1e-9 * speed) {  // else the panel moves with the air: its loads are ~0 either way
-          v_hat_load = v_local / local_speed;
-          sin_load = -normal.dot(v_hat_load);
-          speed_ratio = local_speed / speed;
-        }
-      }
-      const bool windward_load = sin_load > 0.0;
-      if (!windward && !windward_load && !load_leeward) continue;
-      const double area = panels.area_m2[i];
-      if (!(area > 0.0)) continue;
-      if (!shadowed.empty() && shadowed[i] != 0) {
-        if (windward) shadowed_area += area;
-        continue;
-      }
-      double p = 0.0;
-      double q = 0.0;
-      double tau = 0.0;
-      Vec3 panel_force = Vec3::Zero();
-      const double load_scale = speed_ratio * speed_ratio;  // local dynamic pressure / q_inf
-      if (windward) {
-        wetted_area += area;
-        q = q_cont_stag * std::max(0.0, lees_k + (1.0 - lees_k) * sin_theta);
-      }
-      if (windward_load && need_cont_p) p = newtonian_p * load_scale * sin_load * sin_load;
-      if (need_fm_p || need_fm_heat) {
-        const double a = s * sin_theta;
-        const double e = std::exp(-a * a);
-        const double f = std::erfc(-a);
-        const double momentum_term = e + sqrt_pi * a * f;
-        if (need_fm_p) {
-          // The same terms at the local speed ratio s * speed_ratio and incidence (equal without rotation).
-          double a_load = a, e_load = e, f_load = f, momentum_load = momentum_term;
-          if constexpr (kRotating) {
-            a_load = s * speed_ratio * sin_load;
-            e_load = std::exp(-a_load * a_load);
-            f_load = std::erfc(-a_load);
-            momentum_load = e_load + sqrt_pi * a_load * f_load;
-          }
-          const double cp_fm =
-              inv_s2 / load_scale *
-              ((specular_term * a_load + diffuse_term) * e_load +
-               ((2.0 - sigma_n) * (a_load * a_load + 0.5) + diffuse_term * sqrt_pi * a_load) * f_load);
-          p += b_p * cp_fm * (q_inf * load_scale);
-          // tau t_hat = tau_per_cos * (V_hat + sin(theta) n): V_hat's tangential part has length cos(theta);
-          // the shear scales with q / s, so with the local speed ratio once.
-          const double tau_per_cos = b_p * shear_scale * speed_ratio * momentum_load;
-          tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_load * sin_load));
-          panel_force = tau_per_cos * area * (v_hat_load + sin_load * normal);
-        }
-        if (need_fm_heat) q += fm_heat.panel(sin_theta, a, e, f);
-      }
-      panel_force -= p * area * normal;
-      force += panel_force;
-      moment += (panels.centroid_m[i] - in.center_of_mass_B_m).cross(panel_force);
-      heat_rate += q * area;
-      max_p = std::max(max_p, p);
-      max_tau = std::max(max_tau, tau);
-      max_q = std::max(max_q, q);
-      if (field != nullptr) {
-        field->pressure_Pa[i] = p;
-        field->shear_Pa[i] = tau;
-        field->heat_flux_W_m2[i] = q;
+  for (std::size_t i = 0; i < panels.count; ++i) {
+    const Vec3 normal(panels.normal_x[i], panels.normal_y[i], panels.normal_z[i]);
+    const Vec3 centroid(panels.centroid_x[i], panels.centroid_y[i], panels.centroid_z[i]);
+    const double sin_theta = -normal.dot(v_hat);
+    const bool windward = sin_theta > 0.0;
+    // The flow the panel's loads see: the freestream, or with rotational damping the air relative to the
+    // moving panel, v_air - omega x r; speed_ratio = local speed / freestream speed. The heat flux, the
+    // wetted area and the shadowing keep the freestream incidence.
+    Vec3 v_hat_load = v_hat;
+    double sin_load = sin_theta;
+    double speed_ratio = 1.0;
+    if constexpr (kRotating) {
+      const Vec3 v_local = in.v_air_B_m_s - in.omega_air_B_rad_s.cross(centroid - in.center_of_mass_B_m);
+      const double local_speed = v_local.norm();
+      if (local_speed > 1e-9 * speed) {  // else the panel moves with the air: its loads are ~0 either way
+        v_hat_load = v_local / local_speed;
+        sin_load = -normal.dot(v_hat_load);
+        speed_ratio = local_speed / speed;
       }
     }
-  };
-  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
-    panel_loop.template operator()<true>();
-  } else {
-    panel_loop.template operator()<false>();
+    const bool windward_load = sin_load > 0.0;
+    if (!windward && !windward_load && !c.load_leeward) continue;
+    const double area = panels.area_m2[i];
+    if (!(area > 0.0)) continue;
+    if (!shadowed.empty() && shadowed[i] != 0) {
+      if (windward) shadowed_area += area;
+      continue;
+    }
+    double p = 0.0;
+    double q = 0.0;
+    double tau = 0.0;
+    Vec3 panel_force = Vec3::Zero();
+    const double load_scale = speed_ratio * speed_ratio;  // local dynamic pressure / q_inf
+    if (windward) {
+      wetted_area += area;
+      q = c.q_cont_stag * std::max(0.0, c.lees_k + (1.0 - c.lees_k) * sin_theta);
+    }
+    if (windward_load && c.need_cont_p) p = c.newtonian_p * load_scale * sin_load * sin_load;
+    if (c.need_fm_p || c.need_fm_heat) {
+      const double a = s * sin_theta;
+      const double e = std::exp(-a * a);
+      const double f = std::erfc(-a);
+      const double momentum_term = e + sqrt_pi * a * f;
+      if (c.need_fm_p) {
+        // The same terms at the local speed ratio s * speed_ratio and incidence (equal without rotation).
+        double a_load = a, e_load = e, f_load = f, momentum_load = momentum_term;
+        if constexpr (kRotating) {
+          a_load = s * speed_ratio * sin_load;
+          e_load = std::exp(-a_load * a_load);
+          f_load = std::erfc(-a_load);
+          momentum_load = e_load + sqrt_pi * a_load * f_load;
+        }
+        const double cp_fm =
+            c.inv_s2 / load_scale *
+            ((c.specular_term * a_load + c.diffuse_term) * e_load +
+             ((2.0 - sigma_n) * (a_load * a_load + 0.5) + c.diffuse_term * sqrt_pi * a_load) * f_load);
+        p += c.b_p * cp_fm * (c.q_inf * load_scale);
+        // tau t_hat = tau_per_cos * (V_hat + sin(theta) n): V_hat's tangential part has length cos(theta);
+        // the shear scales with q / s, so with the local speed ratio once.
+        const double tau_per_cos = c.b_p * c.shear_scale * speed_ratio * momentum_load;
+        tau = tau_per_cos * std::sqrt(std::max(0.0, 1.0 - sin_load * sin_load));
+        panel_force = tau_per_cos * area * (v_hat_load + sin_load * normal);
+      }
+      if (c.need_fm_heat) q += c.fm_heat.panel(sin_theta, a, e, f);
+    }
+    panel_force -= p * area * normal;
+    force += panel_force;
+    moment += (centroid - in.center_of_mass_B_m).cross(panel_force);
+    heat_rate += q * area;
+    max_p = std::max(max_p, p);
+    max_tau = std::max(max_tau, tau);
+    max_q = std::max(max_q, q);
+    if (field != nullptr) {
+      field->pressure_Pa[i] = p;
+      field->shear_Pa[i] = tau;
+      field->heat_flux_W_m2[i] = q;
+    }
   }
   out.force_B_N = force;
   out.moment_B_Nm = moment;
@@ -531,6 +595,232 @@ void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> s
   out.max_panel_pressure_Pa = max_p;
   out.max_panel_shear_Pa = max_tau;
   out.max_panel_heat_flux_W_m2 = max_q;
+}
+
+/// The lane kernel's sums over the panels (reduced from per-lane partial sums in a fixed order).
+struct KernelSums {
+  double wetted_area_m2 = 0.0;
+  double shadowed_area_m2 = 0.0;
+  double heat_rate_W = 0.0;
+  double max_p = 0.0;
+  double max_tau = 0.0;
+  double max_q = 0.0;
+  double shear_N = 0.0;     // sum w_i: w_i = tau_i / cos(theta_i) A_i, the force along V_hat
+  Vec3 shear_centroid_N_m;  // sum w_i c_i
+  Vec3 normal_force_N;      // sum u_i n_i, u_i = w_i sin(theta_i) - p_i A_i
+  Vec3 normal_moment_N_m;   // sum u_i (c_i x n_i)
+};
+
+[[gnu::always_inline]] inline Lanes load_lanes(const std::vector<double>& v, std::size_t i) {
+  Lanes out;
+  std::memcpy(&out, v.data() + i, sizeof(out));
+  return out;
+}
+
+/// Panels i..i+3's shadow flags as a mask (flags past the span's end: 0). Most blocks have none set.
+[[gnu::always_inline]] inline LaneMask load_flags(std::span<const std::uint8_t> flags, std::size_t i) {
+  std::array<std::uint8_t, lane_count> bytes{};
+  if (i + lane_count <= flags.size()) {
+    std::memcpy(bytes.data(), flags.data() + i, lane_count);
+  } else {
+    for (std::size_t j = 0; i + j < flags.size(); ++j) bytes[j] = flags[i + j];
+  }
+  if (std::bit_cast<std::uint32_t>(bytes) == 0) return LaneMask{0, 0, 0, 0};
+  return LaneMask{bytes[0], bytes[1], bytes[2], bytes[3]} != 0;
+}
+
+/// The panels, four at a time; kFmPressure / kFmHeat: whether the free-molecular pressure and shear / heat
+/// flux enter. Each lane does the reference loop's arithmetic for the freestream (speed ratio 1, whose
+/// products and quotients by 1 are exact), with masks in place of its `continue`s.
+template <bool kFmPressure, bool kFmHeat>
+[[gnu::always_inline]] inline void lane_panel_loop(const AeroPanels& panels,
+                                                   std::span<const std::uint8_t> shadowed,
+                                                   const PanelConstants& c, PanelField* field,
+                                                   KernelSums& out) {
+  const Lanes zero = broadcast(0.0);
+  const Lanes vx = broadcast(c.v_hat.x());
+  const Lanes vy = broadcast(c.v_hat.y());
+  const Lanes vz = broadcast(c.v_hat.z());
+  const LaneMask load_leeward = c.load_leeward ? LaneMask{-1, -1, -1, -1} : LaneMask{0, 0, 0, 0};
+  const double two_minus_sigma = 2.0 - c.sigma_n;
+  const double diffuse_sqrt_pi = c.diffuse_term * sqrt_pi;
+  const double shear_bridged = c.b_p * c.shear_scale;
+  Lanes wetted = zero, shadowed_area = zero, heat = zero, max_p = zero, max_tau2 = zero, max_q = zero;
+  Lanes shear = zero, wc_x = zero, wc_y = zero, wc_z = zero;
+  Lanes un_x = zero, un_y = zero, un_z = zero, um_x = zero, um_y = zero, um_z = zero;
+  const std::size_t n = panels.count;
+  for (std::size_t i = 0; i < n; i += lane_count) {
+    const Lanes nx = load_lanes(panels.normal_x, i);
+    const Lanes ny = load_lanes(panels.normal_y, i);
+    const Lanes nz = load_lanes(panels.normal_z, i);
+    const Lanes area = load_lanes(panels.area_m2, i);
+    const Lanes sin_theta = -((nx * vx + ny * vy) + nz * vz);
+    const LaneMask windward = sin_theta > 0.0;
+    const LaneMask considered = (windward | load_leeward) & (area > 0.0);
+    // Four panels without a load (leeward in continuum flow, or padding): nothing to add. Neighbouring
+    // panels face alike, so in continuum flow about half of the blocks end here.
+    if (none(considered)) continue;
+    const LaneMask flagged = shadowed.empty() ? LaneMask{0, 0, 0, 0} : load_flags(shadowed, i);
+    const LaneMask live = considered & ~flagged;
+    const LaneMask wet = live & windward;
+    shadowed_area += select(considered & flagged & windward, area, zero);
+    wetted += select(wet, area, zero);
+    Lanes q = select(windward, c.q_cont_stag * lane_max(zero, c.lees_k + (1.0 - c.lees_k) * sin_theta), zero);
+    Lanes p = select(windward, c.newtonian_p * sin_theta * sin_theta, zero);
+    Lanes cos2 = zero;              // cos^2(theta)
+    Lanes tau_per_cos_live = zero;  // tau / cos(theta)
+    Lanes w = zero;                 // tau / cos(theta) A
+    if constexpr (kFmPressure || kFmHeat) {
+      const Lanes a = c.s * sin_theta;
+      const Lanes e = exp_nonpositive(-a * a);
+      const Lanes f = erfc_negated(a, e);
+      if constexpr (kFmPressure) {
+        const Lanes momentum = e + sqrt_pi * a * f;
+        const Lanes cp_fm = c.inv_s2 * ((c.specular_term * a + c.diffuse_term) * e +
+                                        (two_minus_sigma * (a * a + 0.5) + diffuse_sqrt_pi * a) * f);
+        p += c.b_p * cp_fm * c.q_inf;
+        const Lanes tau_per_cos = shear_bridged * momentum;
+        cos2 = lane_max(zero, 1.0 - sin_theta * sin_theta);
+        tau_per_cos_live = tau_per_cos;
+        w = tau_per_cos * area;
+      }
+      if constexpr (kFmHeat) q += c.fm_heat.panel(sin_theta, a, e, f);
+    }
+    p = select(live, p, zero);
+    tau_per_cos_live = select(live, tau_per_cos_live, zero);
+    q = select(live, q, zero);
+    w = select(live, w, zero);
+    const Lanes u = kFmPressure ? w * sin_theta - p * area : -(p * area);
+    if constexpr (kFmPressure) {
+      shear += w;
+      wc_x += w * load_lanes(panels.centroid_x, i);
+      wc_y += w * load_lanes(panels.centroid_y, i);
+      wc_z += w * load_lanes(panels.centroid_z, i);
+      // The largest shear from its square: one square root per evaluation instead of one per panel.
+      max_tau2 = lane_max(max_tau2, tau_per_cos_live * tau_per_cos_live * cos2);
+    }
+    un_x += u * nx;
+    un_y += u * ny;
+    un_z += u * nz;
+    um_x += u * load_lanes(panels.arm_x, i);
+    um_y += u * load_lanes(panels.arm_y, i);
+    um_z += u * load_lanes(panels.arm_z, i);
+    heat += q * area;
+    max_p = lane_max(max_p, p);
+    max_q = lane_max(max_q, q);
+    if (field != nullptr) {
+      for (std::size_t j = 0; j < lane_count && i + j < n; ++j) {
+        field->pressure_Pa[i + j] = p[j];
+        field->shear_Pa[i + j] = tau_per_cos_live[j] * std::sqrt(cos2[j]);
+        field->heat_flux_W_m2[i + j] = q[j];
+      }
+    }
+  }
+  out.wetted_area_m2 = lane_sum(wetted);
+  out.shadowed_area_m2 = lane_sum(shadowed_area);
+  out.heat_rate_W = lane_sum(heat);
+  out.max_p = lane_max(max_p);
+  out.max_tau = std::sqrt(lane_max(max_tau2));
+  out.max_q = lane_max(max_q);
+  out.shear_N = lane_sum(shear);
+  out.shear_centroid_N_m = Vec3(lane_sum(wc_x), lane_sum(wc_y), lane_sum(wc_z));
+  out.normal_force_N = Vec3(lane_sum(un_x), lane_sum(un_y), lane_sum(un_z));
+  out.normal_moment_N_m = Vec3(lane_sum(um_x), lane_sum(um_y), lane_sum(um_z));
+}
+
+// The kernel once per instruction set (GCC function multi-versioning: the loader picks AVX2 where the CPU
+// has it). Both clones give the same bits (engine/lane_math.hpp).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define BREAKUP_KERNEL_CLONES __attribute__((target_clones("avx2", "default"), flatten))
+#else
+#define BREAKUP_KERNEL_CLONES __attribute__((flatten))
+#endif
+
+BREAKUP_KERNEL_CLONES void run_lane_kernel(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                                           const PanelConstants& c, PanelField* field, KernelSums& out) {
+  if (c.need_fm_p) {
+    if (c.need_fm_heat) {
+      lane_panel_loop<true, true>(panels, shadowed, c, field, out);
+    } else {
+      lane_panel_loop<true, false>(panels, shadowed, c, field, out);
+    }
+  } else if (c.need_fm_heat) {
+    lane_panel_loop<false, true>(panels, shadowed, c, field, out);
+  } else {
+    lane_panel_loop<false, false>(panels, shadowed, c, field, out);
+  }
+}
+
+void reset_outputs(std::size_t n, AeroResult& out, PanelField* field) {
+  out = AeroResult{};
+  if (field != nullptr) {
+    field->pressure_Pa.assign(n, 0.0);
+    field->shear_Pa.assign(n, 0.0);
+    field->heat_flux_W_m2.assign(n, 0.0);
+  }
+}
+
+}  // namespace
+
+void evaluate_aerothermo(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                         const AeroInput& in, const AeroSettings& settings, AeroResult& out,
+                         PanelField* field) {
+  assert(shadowed.empty() || shadowed.size() == panels.count);
+  reset_outputs(panels.count, out, field);
+  const std::optional<PanelConstants> constants = panel_constants(in, settings, out);
+  if (!constants) return;
+  const PanelConstants& c = *constants;
+  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
+    out.stagnation_heat_flux_W_m2 =
+        c.q_cont_stag +
+        (c.need_fm_heat ? c.fm_heat.panel(1.0, c.s, std::exp(-c.s * c.s), std::erfc(-c.s)) : 0.0);
+    reference_panel_loop<true>(panels, shadowed, in, c, out, field);
+    return;
+  }
+  // Stagnation heat flux: the panel formula at sin(theta) = 1, with the kernel's exp and erfc.
+  if (c.need_fm_heat) {
+    const double e = exp_nonpositive(-c.s * c.s);
+    out.stagnation_heat_flux_W_m2 =
+        c.q_cont_stag +
+        c.fm_heat.panel(broadcast(1.0), broadcast(c.s), broadcast(e), broadcast(erfc_negated(c.s, e)))[0];
+  } else {
+    out.stagnation_heat_flux_W_m2 = c.q_cont_stag;
+  }
+  KernelSums sums;
+  run_lane_kernel(panels, shadowed, c, field, sums);
+  const Vec3 force = c.v_hat * sums.shear_N + sums.normal_force_N;
+  out.force_B_N = force;
+  out.moment_B_Nm =
+      sums.shear_centroid_N_m.cross(c.v_hat) + sums.normal_moment_N_m - in.center_of_mass_B_m.cross(force);
+  out.heat_rate_W = sums.heat_rate_W;
+  out.wetted_area_m2 = sums.wetted_area_m2;
+  out.shadowed_area_m2 = sums.shadowed_area_m2;
+  out.max_panel_pressure_Pa = sums.max_p;
+  out.max_panel_shear_Pa = sums.max_tau;
+  out.max_panel_heat_flux_W_m2 = sums.max_q;
+}
+
+void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
+                         const AeroSettings& settings, AeroResult& out, PanelField* field) {
+  evaluate_aerothermo(make_aero_panels(panels), shadowed, in, settings, out, field);
+}
+
+void evaluate_aerothermo_reference(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                                   const AeroInput& in, const AeroSettings& settings, AeroResult& out,
+                                   PanelField* field) {
+  assert(shadowed.empty() || shadowed.size() == panels.count);
+  reset_outputs(panels.count, out, field);
+  const std::optional<PanelConstants> constants = panel_constants(in, settings, out);
+  if (!constants) return;
+  const PanelConstants& c = *constants;
+  out.stagnation_heat_flux_W_m2 =
+      c.q_cont_stag +
+      (c.need_fm_heat ? c.fm_heat.panel(1.0, c.s, std::exp(-c.s * c.s), std::erfc(-c.s)) : 0.0);
+  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
+    reference_panel_loop<true>(panels, shadowed, in, c, out, field);
+  } else {
+    reference_panel_loop<false>(panels, shadowed, in, c, out, field);
+  }
 }
 
 }  // namespace breakup::engine

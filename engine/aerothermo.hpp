@@ -105,11 +105,39 @@ struct PanelField {
   std::vector<double> heat_flux_W_m2;  ///< [W/m^2] convective heat flux
 };
 
+/// A body's panels as the load kernel reads them: one array per component (structure of arrays), padded
+/// with zero-area panels to a multiple of lane_count (engine/lane_math.hpp). Built once per body.
+struct AeroPanels {
+  std::size_t count = 0;                                   ///< panels (the arrays hold count rounded up)
+  std::vector<double> normal_x, normal_y, normal_z;        ///< [-] outward unit normal, the mesh's frame
+  std::vector<double> centroid_x, centroid_y, centroid_z;  ///< [m] centroid, the mesh's frame
+  std::vector<double> arm_x, arm_y, arm_z;  ///< [m] centroid x normal: a unit normal force's moment about the
+                                            ///< frame's origin
+  std::vector<double> area_m2;              ///< [m^2] area; 0 for the padding
+};
+
+AeroPanels make_aero_panels(const PanelSet& panels);
+
 /// Loads and heat of one body. `shadowed[i] != 0`: panel i receives no load and no heat; an empty span
 /// means nothing is shadowed (otherwise its size must equal the panel count). A zero speed, density or
 /// temperature gives a zero result. Allocates nothing unless `field` is given.
+///
+/// Without rotational damping the panels go through a four-lane kernel (engine/lane_math.hpp's exp and
+/// erfc; the forces summed as F = V_hat sum w_i + sum u_i n_i and the moment as (sum w_i c_i) x V_hat +
+/// sum u_i (c_i x n_i) - c_m x F, with w_i the shear's and u_i the normal load's share; partial sums per
+/// lane); with rotational damping, and in evaluate_aerothermo_reference, panel by panel with the C
+/// library's exp and erfc. The two agree to about 1e-15 of the sum of the panels' |loads| (the bound and
+/// its test: tests/engine/aerothermo_test.cpp, KernelMatchesTheScalarReference).
+void evaluate_aerothermo(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                         const AeroInput& in, const AeroSettings& settings, AeroResult& out,
+                         PanelField* field = nullptr);
+/// The same for a PanelSet (builds its AeroPanels: allocates).
 void evaluate_aerothermo(const PanelSet& panels, std::span<const std::uint8_t> shadowed, const AeroInput& in,
                          const AeroSettings& settings, AeroResult& out, PanelField* field = nullptr);
+/// The scalar definition: panel by panel, std::exp and std::erfc, forces and moments summed in panel order.
+void evaluate_aerothermo_reference(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
+                                   const AeroInput& in, const AeroSettings& settings, AeroResult& out,
+                                   PanelField* field = nullptr);
 
 /// Whether evaluate_aerothermo loads unflagged leeward panels at this Knudsen number: true when a
 /// free-molecular part enters the pressure (Kn > knudsen_continuum) or the heat flux

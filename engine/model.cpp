@@ -55,6 +55,7 @@ BodyModel build_body(const Model& model, std::span<const std::size_t> components
   transform_mesh(body.mesh_B, Mat3::Identity(), -total.center_of_mass_m);
   transform_mesh(body.collision_mesh_B, Mat3::Identity(), -total.center_of_mass_m);
   body.panels_B = compute_panels(body.mesh_B);
+  body.aero_panels_B = make_aero_panels(body.panels_B);
   for (double area : body.panels_B.area_m2) body.surface_area_m2 += area;
   body.reference_length_m = largest_extent_m(body.mesh_B);
   for (const Vec3& vertex : body.mesh_B.vertices_m)

@@ -27,6 +27,7 @@ struct BodyModel {
   std::vector<std::size_t> components;  ///< indices into the case's components, sorted
   TriangleMesh mesh_B;                  ///< [m] surface in body axes about the centre of mass
   PanelSet panels_B;                    ///< one panel per triangle of mesh_B
+  AeroPanels aero_panels_B;             ///< panels_B laid out for the load kernel
   TriangleMesh collision_mesh_B;  ///< [m] what collides (body axes); mesh_B unless coarser ones are given
   BodySolid solid_B;     ///< its components' closed collision solids (body axes): inside tests and depths
   double mass_kg = 0.0;  ///< [kg] initial mass

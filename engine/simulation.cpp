@@ -109,7 +109,7 @@ BodyLoads loads_for(const Model& model, const BodyModel& body_model, const BodyS
                                  ? Vec3(body.omega_BI_B_rad_s - body.q_FB.conjugate() * earth_rate_F(model))
                                  : Vec3::Zero(),
         .heat_bridge_ends = &body_model.heat_bridge_ends};
-    evaluate_aerothermo(body_model.panels_B, body.shadowed, input, model.engine.aero, loads.aero);
+    evaluate_aerothermo(body_model.aero_panels_B, body.shadowed, input, model.engine.aero, loads.aero);
     ++counters.aero_evaluations;
     force_B = loads.aero.force_B_N;
   }

@@ -9,8 +9,9 @@
 // vertex in front of their plane) are traced; 3 "tandem" puts a second copy of the sphere 3 m upstream,
 // 0.5 m off the axis, so most windward rays and the leeward rays pointing upstream are traced, and part
 // of them blocked.
-// Regimes: Kn = 1e-4 continuum (windward rays only, no erf/exp per panel); Kn = 1 transitional (rays for
-// all panels, both models on windward panels, free-molecular on leeward ones).
+// Regimes: 0 is Kn = 1e-4 continuum (windward rays only, no erf/exp per panel); 1 is Kn = 1 transitional
+// (rays for all panels, both models on windward panels, free-molecular on leeward ones); 2 is Kn = 1e3 free
+// molecular (rays for all panels, Schaaf-Chambre alone).
 // Run: taskset -c 0 ./aerothermo_bench
 #include <benchmark/benchmark.h>
 
@@ -89,18 +90,20 @@ GasState air_70km() {  // physics.md §1.3, USSA-76 at 70 km
 struct Fixture {
   TriangleMesh mesh;
   PanelSet panels;
+  AeroPanels aero_panels;
   ShadowScene scene;
   int body = 0;
   ShadowRays rays = ShadowRays::windward_only;
   std::vector<std::uint8_t> flags;
   AeroInput in;
 
-  Fixture(int frequency, bool transitional, int scene_kind)
+  Fixture(int frequency, int regime, int scene_kind)
       : mesh(geodesic_sphere(1.0, frequency)), panels(compute_panels(mesh)) {
     if (scene_kind == 2) {
       mesh.vertices_m[0] *= 0.99;
       panels = compute_panels(mesh);
     }
+    aero_panels = make_aero_panels(panels);
     body = scene.add_body(mesh);
     in.v_air_B_m_s = Vec3(-0.3, 0.5, -0.81).normalized() * 7500.0;
     if (scene_kind == 1) {
@@ -115,7 +118,7 @@ struct Fixture {
     scene.commit();
     flags.resize(panels.normal.size());
     in.gas = air_70km();
-    const double knudsen = transitional ? 1.0 : 1e-4;
+    const double knudsen = regime == 0 ? 1e-4 : regime == 1 ? 1.0 : 1e3;
     in.reference_length_m = in.gas.mean_free_path_m / knudsen;
     rays =
         leeward_panels_loaded(knudsen, AeroSettings{}) ? ShadowRays::all_panels : ShadowRays::windward_only;
@@ -130,9 +133,11 @@ void report_rays(benchmark::State& state, const Fixture& fx, std::size_t rays, s
       benchmark::Counter(static_cast<double>(traced), benchmark::Counter::kIsRate);
 }
 
-// Arguments: frequency, transitional (0/1), scene (0 alone, 1 pair, 2 dented, 3 tandem).
+// Arguments: frequency, regime (0 continuum, 1 transitional, 2 free molecular), scene (0 alone, 1 pair, 2
+// dented, 3 tandem).
 void BM_FullEvaluation(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
+  Fixture fx(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)),
+             static_cast<int>(state.range(2)));
   const AeroSettings settings;
   AeroResult result;
   std::size_t rays = 0;
@@ -141,15 +146,17 @@ void BM_FullEvaluation(benchmark::State& state) {
     std::size_t traced_now = 0;
     rays += fx.scene.compute_shadowed(fx.body, fx.panels, fx.in.v_air_B_m_s, fx.flags, fx.rays, &traced_now);
     traced += traced_now;
-    evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
+    evaluate_aerothermo(fx.aero_panels, fx.flags, fx.in, settings, result);
     benchmark::DoNotOptimize(result);
   }
   report_rays(state, fx, rays, traced);
 }
 
-// Arguments: frequency, leeward rays too (0/1), scene (1 pair, 2 dented, 3 tandem).
+// Arguments: frequency, regime (0 continuum: windward rays; 1 transitional: leeward rays too), scene (1
+// pair, 2 dented, 3 tandem).
 void BM_ShadowRays(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, static_cast<int>(state.range(2)));
+  Fixture fx(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)),
+             static_cast<int>(state.range(2)));
   std::size_t rays = 0;
   std::size_t traced = 0;
   for (auto _ : state) {
@@ -161,13 +168,13 @@ void BM_ShadowRays(benchmark::State& state) {
   report_rays(state, fx, rays, traced);
 }
 
-// Arguments: frequency, transitional (0/1); nothing shadowed.
+// Arguments: frequency, regime (0 continuum, 1 transitional, 2 free molecular); nothing shadowed.
 void BM_PanelLoads(benchmark::State& state) {
-  Fixture fx(static_cast<int>(state.range(0)), state.range(1) != 0, 0);
+  Fixture fx(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), 0);
   const AeroSettings settings;
   AeroResult result;
   for (auto _ : state) {
-    evaluate_aerothermo(fx.panels, fx.flags, fx.in, settings, result);
+    evaluate_aerothermo(fx.aero_panels, fx.flags, fx.in, settings, result);
     benchmark::DoNotOptimize(result);
   }
   state.counters["facets"] = static_cast<double>(fx.panels.normal.size());
@@ -185,9 +192,9 @@ void BM_AddBody(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(mesh.triangles.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2, 3}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_AddBody)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace

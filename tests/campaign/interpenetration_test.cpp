@@ -186,14 +186,16 @@ TEST(Interpenetration, MergedStoreAndReportCarryTheDeepest) {
 }
 
 // Between samples: run 33 of the study's contact variant (configs/atv3/study_contact.toml with runs = 64; its
-// seed's restitution 0.0033, friction 0.37). At t = 347.926279 s, a step between output samples, the contacts
-// meet 4.56 mm of penetration along their normals, while at the samples the monitor read at most 0.092 mm:
-// the run reported 0.092 mm before the monitor also measured such steps. Oracle for the depth at that step:
-// the poses of that step through tests/benchmarks/overlap_oracle.py, which rebuilds the collision solids as
-// convex pieces from the case text and takes the separating-axis depth of each piece pair (independent of the
-// engine's geometry code): 1.384716 mm, a vertex of cap's epm_cap_rear_cone in equipped_bay's epm_rack_4 (the
-// depth of that vertex in the union of equipped_bay's pieces, by bisection over 4000 directions: 1.386 mm).
-// A change of the engine's path moves this run: re-derive the oracle's number, do not loosen the bound.
+// seed's restitution 0.0033, friction 0.37). At t = 338.311211 s, a step between output samples, the cap and
+// the equipped bay meet 4.2 mm of penetration along the contacts' normals and the monitor, which also
+// measures such steps, finds a vertex of equipped_bay 2.111 mm inside cap's epm_cap_rear_cone, past
+// collision.max_interpenetration_m = 2 mm: the run ends failed_interpenetration there, with that instant as
+// its last sample. Oracle: tests/benchmarks/overlap_oracle.py --run on that run file (it rebuilds the
+// collision solids as convex pieces from the case text, independent of the engine's geometry code): the
+// separating-axis depth of cap's epm_cap_rear_cone and equipped_bay's epm_rack_mount_4 is 2.122 mm, the
+// deepest vertex 2.11103 mm (the engine: 2.1110308 mm). Before issue 25's four-lane panel kernel this run
+// took another path (1.384716 mm at t = 347.926279 s, completed, the oracle agreeing to 1e-9 m). A change of
+// the engine's path moves this run: re-derive the oracle's number, do not loosen the bound.
 TEST(Interpenetration, ContactsDeeperThanTheSkinBetweenSamplesAreMeasuredByTheMonitor) {
   const fs::path root = fresh_temp_dir("interpenetration_between_samples");
   std::ifstream in(source_dir() / "configs/atv3/study_contact.toml");
@@ -210,20 +212,20 @@ TEST(Interpenetration, ContactsDeeperThanTheSkinBetweenSamplesAreMeasuredByTheMo
   ASSERT_EQ(breakup("plan " + campaign.string() + " -o " + (root / "plan").string()).code, 0);
   const Result rerun = breakup("rerun " + (root / "plan").string() + " --runs 33 -o " +
                                (root / "r33").string() + " --workers 1");
-  ASSERT_EQ(rerun.code, 0) << rerun.output;
+  ASSERT_EQ(rerun.code, 1) << rerun.output;  // 1: a run failed
   const io::H5File file = io::H5File::open_read(root / "r33/runs/run_000033.h5");
   const io::H5Group top = file.root();
   const double deepest = top.read_attribute<double>("max_interpenetration_m");
   const double when = top.read_attribute<double>("deepest_interpenetration_t_s");
-  EXPECT_NEAR(deepest, 1.384716e-3, 2e-9);
-  EXPECT_NEAR(when, 347.926279, 1e-6);
+  EXPECT_NEAR(deepest, 2.11103e-3, 1e-8);
+  EXPECT_NEAR(when, 338.311211, 1e-6);
   EXPECT_GT(std::abs(when - 0.5 * std::round(when / 0.5)), 1e-3) << "not an output sample (0.5 s apart)";
-  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_inside"), "cap");
-  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_solid"), "equipped_bay");
-  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_component_solid"), "epm_rack_4");
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_inside"), "equipped_bay");
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_body_solid"), "cap");
+  EXPECT_EQ(top.read_attribute<std::string>("deepest_interpenetration_component_solid"), "epm_cap_rear_cone");
   // The contacts' own measure, along their normals, over-states it (docs/output.md max_penetration_m).
-  EXPECT_GT(top.read_attribute<double>("max_penetration_m"), 3.0 * deepest);
-  EXPECT_EQ(top.read_attribute<std::string>("status"), "completed");
+  EXPECT_GT(top.read_attribute<double>("max_penetration_m"), 1.5 * deepest);
+  EXPECT_EQ(top.read_attribute<std::string>("status"), "failed_interpenetration");
 }
 
 }  // namespace

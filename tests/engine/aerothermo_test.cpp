@@ -9,6 +9,7 @@
 #include <limits>
 #include <new>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -864,10 +865,119 @@ TEST(RotationalDamping, ShearDampsASphereSpinningAboutTheFlowAxis) {
   }
 }
 
+// ---- The four-lane kernel against the scalar reference
+// -----------------------------------------------------
+
+TEST(Kernel, MatchesTheScalarReference) {
+  // evaluate_aerothermo's kernel (engine/lane_math.hpp's exp and erfc, per-lane partial sums, the moment
+  // from per-panel c x n) against evaluate_aerothermo_reference, the panel-by-panel definition with the C
+  // library's exp and erfc. Bound (aerothermo.hpp): 1e-13 of the sum of the panels' |loads|; the special
+  // functions themselves are within 6e-16 (1 + a^2) (lane_math_test), the rest is summation order.
+  // Bodies whose panel counts are and are not multiples of four; every regime; shadow flags none, random
+  // or all; both heat-flux bridge end-point choices; an off-centre moment reference.
+  const std::vector<PanelSet> bodies = {compute_panels(make_sphere(1.0, 3)),
+                                        compute_panels(make_box(Vec3(1.0, 0.6, 0.3))),
+                                        compute_panels(make_cylinder(0.5, 2.0, 37))};
+  HeatBridgeEnds ends;
+  ends.continuum = air(190.0, 3.0e-4);
+  ends.free_molecular = air(250.0, 2.0e-9);
+  std::mt19937_64 rng(25);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::bernoulli_distribution shadow_coin(0.3);
+  int cases = 0;
+  for (const PanelSet& panels : bodies) {
+    const AeroPanels lanes = make_aero_panels(panels);
+    for (const double kn : {1e-5, 2e-3, 3e-2, 1.0, 30.0, 1e3}) {
+      for (int draw = 0; draw < 6; ++draw) {
+        for (const HeatFluxBridgeEnds bridge_ends :
+             {HeatFluxBridgeEnds::density_scaling, HeatFluxBridgeEnds::limit_altitude}) {
+          AeroSettings settings;
+          settings.heat_flux_bridge_ends = bridge_ends;
+          AeroInput in = input_at_knudsen(air(200.0 + 100.0 * (unit(rng) + 1.0), 1e-5), 7000.0, kn);
+          in.v_air_B_m_s =
+              Vec3(unit(rng), unit(rng), unit(rng)).normalized() * (2000.0 + 2900.0 * (unit(rng) + 1.0));
+          in.wall_temperature_K = 300.0 + 600.0 * (unit(rng) + 1.0);
+          in.center_of_mass_B_m = 0.2 * Vec3(unit(rng), unit(rng), unit(rng));
+          in.heat_bridge_ends = &ends;
+          std::vector<std::uint8_t> flags;
+          if (draw % 3 == 1) {
+            for (std::size_t i = 0; i < panels.area_m2.size(); ++i) flags.push_back(shadow_coin(rng) ? 1 : 0);
+          } else if (draw % 3 == 2 && kn > 1.0) {
+            flags.assign(panels.area_m2.size(), 1);
+          }
+          AeroResult fast;
+          AeroResult slow;
+          PanelField fast_field;
+          PanelField slow_field;
+          evaluate_aerothermo(lanes, flags, in, settings, fast, &fast_field);
+          evaluate_aerothermo_reference(lanes, flags, in, settings, slow, &slow_field);
+          AeroResult without_field;
+          evaluate_aerothermo(lanes, flags, in, settings, without_field);
+          double load_scale_N = 0.0;
+          double heat_scale_W = 0.0;
+          double lever_m = in.center_of_mass_B_m.norm();
+          double total_area_m2 = 0.0;
+          for (std::size_t i = 0; i < panels.area_m2.size(); ++i) {
+            load_scale_N +=
+                (std::abs(slow_field.pressure_Pa[i]) + slow_field.shear_Pa[i]) * panels.area_m2[i];
+            heat_scale_W += std::abs(slow_field.heat_flux_W_m2[i]) * panels.area_m2[i];
+            lever_m = std::max(lever_m, panels.centroid_m[i].norm());
+            total_area_m2 += panels.area_m2[i];
+          }
+          const std::string where = "kn " + std::to_string(kn) + " draw " + std::to_string(draw);
+          constexpr double bound = 1e-13;
+          EXPECT_LE((fast.force_B_N - slow.force_B_N).norm(), bound * load_scale_N) << where;
+          EXPECT_LE((fast.moment_B_Nm - slow.moment_B_Nm).norm(), 2.0 * bound * load_scale_N * lever_m)
+              << where;
+          EXPECT_LE(std::abs(fast.heat_rate_W - slow.heat_rate_W), bound * heat_scale_W) << where;
+          // The areas are the same terms summed in another order: the recursive-summation bound (n - 1) u
+          // sum|x_i|, u = eps / 2 (Higham, Accuracy and Stability of Numerical Algorithms, ch. 4), for the
+          // reference's running sum plus about n/4 u for the lanes'; 1.25 n eps covers both.
+          const double order_bound = 1.25 * static_cast<double>(panels.area_m2.size()) *
+                                     std::numeric_limits<double>::epsilon() * total_area_m2;
+          EXPECT_LE(std::abs(fast.wetted_area_m2 - slow.wetted_area_m2), order_bound) << where;
+          EXPECT_LE(std::abs(fast.shadowed_area_m2 - slow.shadowed_area_m2), order_bound) << where;
+          EXPECT_LE(std::abs(fast.stagnation_heat_flux_W_m2 - slow.stagnation_heat_flux_W_m2),
+                    bound * std::abs(slow.stagnation_heat_flux_W_m2))
+              << where;
+          EXPECT_LE(std::abs(fast.max_panel_pressure_Pa - slow.max_panel_pressure_Pa),
+                    bound * slow.max_panel_pressure_Pa)
+              << where;
+          EXPECT_LE(std::abs(fast.max_panel_shear_Pa - slow.max_panel_shear_Pa),
+                    bound * slow.max_panel_shear_Pa)
+              << where;
+          EXPECT_LE(std::abs(fast.max_panel_heat_flux_W_m2 - slow.max_panel_heat_flux_W_m2),
+                    bound * std::abs(slow.max_panel_heat_flux_W_m2))
+              << where;
+          EXPECT_EQ(fast.regime, slow.regime);
+          EXPECT_EQ(fast.knudsen, slow.knudsen);
+          for (std::size_t i = 0; i < panels.area_m2.size(); ++i) {
+            EXPECT_LE(std::abs(fast_field.pressure_Pa[i] - slow_field.pressure_Pa[i]),
+                      bound * slow.max_panel_pressure_Pa)
+                << where << " panel " << i;
+            EXPECT_LE(std::abs(fast_field.shear_Pa[i] - slow_field.shear_Pa[i]),
+                      bound * slow.max_panel_shear_Pa)
+                << where << " panel " << i;
+            EXPECT_LE(std::abs(fast_field.heat_flux_W_m2[i] - slow_field.heat_flux_W_m2[i]),
+                      bound * std::max(std::abs(slow.max_panel_heat_flux_W_m2), heat_scale_W / total_area_m2))
+                << where << " panel " << i;
+          }
+          // The field is output only: the sums are the same bits with or without it.
+          EXPECT_EQ(without_field.force_B_N, fast.force_B_N) << where;
+          EXPECT_EQ(without_field.moment_B_Nm, fast.moment_B_Nm) << where;
+          EXPECT_EQ(without_field.heat_rate_W, fast.heat_rate_W) << where;
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 3 * 6 * 6 * 2);
+}
+
 // ---- Contract ---------------------------------------------------------------------------------------------
 
 TEST(Contract, NoAllocationWithoutFieldAndZeroForVacuum) {
-  const PanelSet panels = compute_panels(make_sphere(1.0, 3));
+  const AeroPanels panels = make_aero_panels(compute_panels(make_sphere(1.0, 3)));
   AeroResult r;
   for (const double kn : {1e-4, 1e-2, 1.0, 1e3}) {
     const AeroInput in = input_at_knudsen(ussa70km(), 7500.0, kn);

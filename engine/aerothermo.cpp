@@ -661,9 +661,11 @@ template <bool kFmPressure, bool kFmHeat>
     // panels face alike, so in continuum flow about half of the blocks end here.
     if (none(considered)) continue;
     const LaneMask flagged = shadowed.empty() ? LaneMask{0, 0, 0, 0} : load_flags(shadowed, i);
-    const LaneMask live = considered & ~flagged;
-    const LaneMask wet = live & windward;
     shadowed_area += select(considered & flagged & windward, area, zero);
+    const LaneMask live = considered & ~flagged;
+    // Likewise four shadowed panels (a body inside another, or in its wake: shadows are coherent too).
+    if (none(live)) continue;
+    const LaneMask wet = live & windward;
     wetted += select(wet, area, zero);
     Lanes q = select(windward, c.q_cont_stag * lane_max(zero, c.lees_k + (1.0 - c.lees_k) * sin_theta), zero);
     Lanes p = select(windward, c.newtonian_p * sin_theta * sin_theta, zero);

@@ -1,7 +1,8 @@
 // One full aerothermal evaluation (shadow rays + panel loads + heat) of a sphere, and its two parts.
 // Issue 2 §10 targets on one core: <= 0.2 ms at 3,164 facets, <= 10 ms at 100,000 facets.
 // Geodesic spheres of frequency f (each icosahedron face cut into f^2 triangles, welded): f = 13 gives
-// 3,380 facets (closest to 3,164), f = 71 gives 100,820.
+// 3,380 facets (closest to 3,164), f = 71 gives 100,820; f = 3 (180) and f = 6 (720) are the sizes of the
+// ATV-3 case's bodies, whose evaluations are dominated by the per-evaluation constants.
 // Scenes: 0 "alone" is the sphere by itself (convex: compute_shadowed casts no ray); 1 "pair" adds a small
 // box 50 m away (as in a multi-body scene): every ray is cast, none is blocked, and the bounds test clears
 // all but the few leeward rays that point at the box; 2 "dented" is the sphere alone with one vertex pushed
@@ -192,9 +193,9 @@ void BM_AddBody(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(mesh.triangles.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{13, 71}, {0, 1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)->ArgsProduct({{3, 13, 71}, {0, 1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2, 3}})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_PanelLoads)->ArgsProduct({{13, 71}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PanelLoads)->ArgsProduct({{3, 6, 13, 71}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_AddBody)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -266,6 +267,7 @@ struct ShadowScene::Impl {
   std::vector<Body> bodies;
   bool needs_commit = true;
   std::string error;
+  std::vector<std::uint32_t>* ray_log = nullptr;  // log_rays_for_test
 
   static void on_error(void* user, RTCError code, const char* message) {
     static_cast<Impl*>(user)->record(static_cast<int>(code), message ? message : "");
@@ -450,18 +452,29 @@ class OcclusionPacket {
  public:
   static constexpr std::size_t width = 16;
 
-  OcclusionPacket(RTCScene scene, std::span<std::uint8_t> flags) : scene_(scene), flags_(flags) {
+  /// `log`, if given, receives every packet as Embree gets it (ShadowScene::log_rays_for_test).
+  OcclusionPacket(RTCScene scene, std::span<std::uint8_t> flags, std::vector<std::uint32_t>* log = nullptr)
+      : scene_(scene), flags_(flags), log_(log) {
     rtcInitIntersectContext(&context_);
   }
 
   void add(std::size_t panel, const Vec3& origin_O, const Vec3& direction_O, unsigned int mask) {
+    add(panel, origin_O,
+        std::array<float, 3>{embree_direction(direction_O.x()), embree_direction(direction_O.y()),
+                             embree_direction(direction_O.z())},
+        mask);
+  }
+
+  /// The same with the direction already as Embree gets it (embree_direction of each component).
+  void add(std::size_t panel, const Vec3& origin_O, const std::array<float, 3>& direction,
+           unsigned int mask) {
     rays_.org_x[count_] = static_cast<float>(origin_O.x());
     rays_.org_y[count_] = static_cast<float>(origin_O.y());
     rays_.org_z[count_] = static_cast<float>(origin_O.z());
     rays_.tnear[count_] = 0.0f;
-    rays_.dir_x[count_] = embree_direction(direction_O.x());
-    rays_.dir_y[count_] = embree_direction(direction_O.y());
-    rays_.dir_z[count_] = embree_direction(direction_O.z());
+    rays_.dir_x[count_] = direction[0];
+    rays_.dir_y[count_] = direction[1];
+    rays_.dir_z[count_] = direction[2];
     rays_.time[count_] = 0.0f;
     rays_.tfar[count_] = std::numeric_limits<float>::infinity();
     rays_.mask[count_] = mask;
@@ -474,6 +487,16 @@ class OcclusionPacket {
   void flush() {
     if (count_ == 0) return;
     for (std::size_t k = 0; k < width; ++k) valid_[k] = k < count_ ? -1 : 0;
+    if (log_ != nullptr) {
+      log_->push_back(static_cast<std::uint32_t>(count_));
+      for (std::size_t k = 0; k < count_; ++k) {
+        for (const float f : {rays_.org_x[k], rays_.org_y[k], rays_.org_z[k], rays_.tnear[k], rays_.dir_x[k],
+                              rays_.dir_y[k], rays_.dir_z[k], rays_.time[k], rays_.tfar[k]})
+          log_->push_back(std::bit_cast<std::uint32_t>(f));
+        log_->insert(log_->end(),
+                     {rays_.mask[k], rays_.id[k], rays_.flags[k], static_cast<std::uint32_t>(panel_[k])});
+      }
+    }
     rtcOccluded16(valid_.data(), scene_, &context_, &rays_);
     for (std::size_t k = 0; k < count_; ++k) {
       if (rays_.tfar[k] < 0.0f) flags_[panel_[k]] = 1;
@@ -484,6 +507,7 @@ class OcclusionPacket {
  private:
   RTCScene scene_;
   std::span<std::uint8_t> flags_;
+  std::vector<std::uint32_t>* log_;
   RTCIntersectContext context_{};
   RTCRay16 rays_{};
   alignas(64) std::array<int, width> valid_{};
@@ -496,6 +520,157 @@ class OcclusionPacket {
 std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                           std::span<std::uint8_t> flags, ShadowRays rays_for,
                                           std::size_t* traced_rays) const {
+  const Impl& s = *impl_;
+  assert(body >= 0 && body < body_count());
+  assert(flags.size() == panels_B.normal.size());
+  std::fill(flags.begin(), flags.end(), std::uint8_t{0});
+  if (traced_rays != nullptr) *traced_rays = 0;
+  if (!s.usable() || s.bodies.empty()) return 0;
+  assert(!s.needs_commit && "ShadowScene::commit() after changes");
+
+  const Body& b = s.bodies[static_cast<std::size_t>(body)];
+  bool others_enabled = false;
+  for (std::size_t k = 0; k < s.bodies.size(); ++k) {
+    if (k != static_cast<std::size_t>(body) && s.bodies[k].enabled_committed) others_enabled = true;
+  }
+  if (!others_enabled && (b.convex || !b.enabled_committed)) return 0;
+
+  const double flow_norm = flow_dir_B.norm();
+  if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return 0;
+  const Vec3 flow_hat_B = flow_dir_B / flow_norm;
+  const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
+  if (!upstream_O.allFinite()) return 0;
+  const double source_scale_m = b.radius_m + b.r_BO_O_m.norm();
+  const double lift_m = origin_lift_relative * source_scale_m;
+  const bool leeward_rays = rays_for == ShadowRays::all_panels;
+
+  // Bounds test (see the header): the other bodies some windward or leeward ray of this body can reach.
+  std::array<Sphere, max_bounds_candidates> windward_reach;
+  std::array<Sphere, max_bounds_candidates> leeward_reach;
+  std::size_t windward_count = 0;
+  std::size_t leeward_count = 0;
+  bool others_bounded = true;  // false: too many bodies within reach, trace every ray
+  {
+    const Vec3 source_center_O = b.R_OB * b.bounds_center_B_m + b.r_BO_O_m;
+    const double source_radius_m = b.bounds_radius_m + lift_m + bounds_margin_relative * source_scale_m;
+    for (std::size_t k = 0; k < s.bodies.size() && others_bounded; ++k) {
+      const Body& other = s.bodies[k];
+      if (k == static_cast<std::size_t>(body) || !other.enabled_committed) continue;
+      const double scale_m = other.radius_m + other.r_BO_O_m.norm();
+      const Sphere sphere{other.R_OB * other.bounds_center_B_m + other.r_BO_O_m,
+                          other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m),
+                          mask_bit(k)};
+      const double reach_m = sphere.radius_m + source_radius_m;
+      if (half_line_within(sphere.center_O_m, reach_m, source_center_O, upstream_O)) {
+        others_bounded = windward_count < max_bounds_candidates;
+        if (others_bounded) windward_reach[windward_count++] = sphere;
+      }
+      // Leeward rays run along normals with n . flow >= 0: they stay downstream of the source sphere's
+      // upstream side.
+      if (leeward_rays && (sphere.center_O_m - source_center_O).dot(upstream_O) <= reach_m) {
+        others_bounded = others_bounded && leeward_count < max_bounds_candidates;
+        if (others_bounded) leeward_reach[leeward_count++] = sphere;
+      }
+    }
+  }
+  // Which rays cannot meet the queried body itself (see the header): all of them when it is convex or
+  // disabled; otherwise those of its own panels that no vertex lies in front of.
+  const bool self_clear_all = b.convex || !b.enabled_committed;
+  const bool own_panels = !self_clear_all && panels_B.normal.size() == b.clear_of_self.size();
+
+  // A ray clear of the queried body skips its instance (mask without its bit) unless a body within reach
+  // shares that bit.
+  const unsigned int own_bit = mask_bit(static_cast<std::size_t>(body));
+  const auto mask_for = [&](std::span<const Sphere> reach) {
+    const bool shared =
+        std::any_of(reach.begin(), reach.end(), [&](const Sphere& sphere) { return sphere.mask == own_bit; });
+    return others_bounded && !shared ? ~own_bit : ~0u;
+  };
+  const std::span<const Sphere> windward_span(windward_reach.data(), windward_count);
+  const std::span<const Sphere> leeward_span(leeward_reach.data(), leeward_count);
+  const unsigned int windward_mask = mask_for(windward_span);
+  const unsigned int leeward_mask = mask_for(leeward_span);
+
+  // The per-ray loop: the same rays as compute_shadowed_reference, in the same order and the same packets,
+  // so Embree sees bit-identical input. The products R_OB (c + lift n) + r and R_OB n are written out in
+  // the order Eigen evaluates them (((R_i0 x0 + R_i1 x1) + R_i2 x2) + r_i, no contraction: -ffp-contract=off)
+  // because the compiler did not inline Eigen's, and the windward direction is converted to float once.
+  const double r00 = b.R_OB(0, 0), r01 = b.R_OB(0, 1), r02 = b.R_OB(0, 2);
+  const double r10 = b.R_OB(1, 0), r11 = b.R_OB(1, 1), r12 = b.R_OB(1, 2);
+  const double r20 = b.R_OB(2, 0), r21 = b.R_OB(2, 1), r22 = b.R_OB(2, 2);
+  const double tx = b.r_BO_O_m.x(), ty = b.r_BO_O_m.y(), tz = b.r_BO_O_m.z();
+  const std::array<float, 3> upstream_f{embree_direction(upstream_O.x()), embree_direction(upstream_O.y()),
+                                        embree_direction(upstream_O.z())};
+  const double upstream_norm2 = upstream_O.squaredNorm();
+  const bool bounds_apply = others_bounded;
+  const std::uint8_t* const clear_flags = own_panels ? b.clear_of_self.data() : nullptr;
+  const auto reaches = [](std::span<const Sphere> spheres, const Vec3& origin, const Vec3& direction,
+                          double direction_norm2) {
+    for (const Sphere& sphere : spheres) {
+      const Vec3 w = sphere.center_O_m - origin;
+      const double along = w.dot(direction);
+      const double distance2 =
+          along > 0.0 ? w.squaredNorm() - along * along / direction_norm2 : w.squaredNorm();
+      if (distance2 <= sphere.radius_m * sphere.radius_m) return true;
+    }
+    return false;
+  };
+
+  FlushDenormalsScope denormals;
+  OcclusionPacket packet(s.top, flags, s.ray_log);
+  std::size_t cast = 0;
+  std::size_t traced = 0;
+  const std::size_t n = panels_B.normal.size();
+  const Vec3* const normals = panels_B.normal.data();
+  const Vec3* const centroids = panels_B.centroid_m.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& normal_B = normals[i];
+    const bool windward = normal_B.dot(flow_hat_B) < 0.0;
+    if ((!windward && !leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
+    const Vec3& c = centroids[i];
+    const double p0 = c.x() + lift_m * normal_B.x();
+    const double p1 = c.y() + lift_m * normal_B.y();
+    const double p2 = c.z() + lift_m * normal_B.z();
+    const Vec3 origin_O(((r00 * p0 + r01 * p1) + r02 * p2) + tx, ((r10 * p0 + r11 * p1) + r12 * p2) + ty,
+                        ((r20 * p0 + r21 * p1) + r22 * p2) + tz);
+    if (!origin_O.allFinite()) continue;
+    Vec3 leeward_O = Vec3::Zero();
+    if (!windward) {
+      const double n0 = normal_B.x(), n1 = normal_B.y(), n2 = normal_B.z();
+      leeward_O = Vec3((r00 * n0 + r01 * n1) + r02 * n2, (r10 * n0 + r11 * n1) + r12 * n2,
+                       (r20 * n0 + r21 * n1) + r22 * n2);
+      if (!leeward_O.allFinite()) continue;
+    }
+    ++cast;
+    unsigned int mask = ~0u;
+    const bool self_clear =
+        self_clear_all || (clear_flags != nullptr && clear_flags[i] != 0 &&
+                           normal_B == b.own_panels_B.normal[i] && c == b.own_panels_B.centroid_m[i]);
+    if (self_clear) {
+      if (bounds_apply && (windward ? !reaches(windward_span, origin_O, upstream_O, upstream_norm2)
+                                    : !reaches(leeward_span, origin_O, leeward_O, leeward_O.squaredNorm())))
+        continue;
+      mask = windward ? windward_mask : leeward_mask;
+    }
+    if (windward) {
+      packet.add(i, origin_O, upstream_f, mask);
+    } else {
+      const std::array<float, 3> leeward_f{embree_direction(leeward_O.x()), embree_direction(leeward_O.y()),
+                                           embree_direction(leeward_O.z())};
+      packet.add(i, origin_O, leeward_f, mask);
+    }
+    ++traced;
+  }
+  packet.flush();
+  if (traced_rays != nullptr) *traced_rays = traced;
+  return cast;
+}
+
+// The code of compute_shadowed before its per-ray loop was rewritten (2026-12-24), kept unchanged as the
+// reference the tests hold the new one to, flag for flag.
+std::size_t ShadowScene::compute_shadowed_reference(int body, const PanelSet& panels_B,
+                                                    const Vec3& flow_dir_B, std::span<std::uint8_t> flags,
+                                                    ShadowRays rays_for, std::size_t* traced_rays) const {
   const Impl& s = *impl_;
   assert(body >= 0 && body < body_count());
   assert(flags.size() == panels_B.normal.size());
@@ -579,7 +754,7 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   const unsigned int leeward_mask = mask_for(leeward_span);
 
   FlushDenormalsScope denormals;
-  OcclusionPacket packet(s.top, flags);
+  OcclusionPacket packet(s.top, flags, s.ray_log);
   std::size_t cast = 0;
   std::size_t traced = 0;
   const std::size_t n = panels_B.normal.size();
@@ -612,6 +787,10 @@ bool ShadowScene::is_convex(int body) const {
 
 std::string_view ShadowScene::first_error() const {
   return impl_->error;
+}
+
+void ShadowScene::log_rays_for_test(std::vector<std::uint32_t>* log) {
+  impl_->ray_log = log;
 }
 
 void ShadowScene::record_error_for_test(int code, std::string_view message) {

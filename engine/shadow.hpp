@@ -61,6 +61,7 @@
 #include <memory>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include "engine/mesh.hpp"
 
@@ -103,6 +104,13 @@ class ShadowScene {
                                std::span<std::uint8_t> flags, ShadowRays rays = ShadowRays::windward_only,
                                std::size_t* traced_rays = nullptr) const;
 
+  /// Test seam: compute_shadowed as it was before its per-ray loop was rewritten for speed (same contract,
+  /// same rays); tests require the two to give identical flags and counts.
+  std::size_t compute_shadowed_reference(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
+                                         std::span<std::uint8_t> flags,
+                                         ShadowRays rays = ShadowRays::windward_only,
+                                         std::size_t* traced_rays = nullptr) const;
+
   /// Whether add_body found the body's mesh convex (see the header comment).
   [[nodiscard]] bool is_convex(int body) const;
   /// The first error Embree reported (empty if none): "Embree error <code> (<RTCError name>): <message>",
@@ -113,6 +121,9 @@ class ShadowScene {
   /// Test seam: records an error exactly as the device's error callback does (rtcSetDeviceErrorFunction), for
   /// a test of what the engine does after a scene error that Embree cannot be made to raise on demand.
   void record_error_for_test(int code, std::string_view message);
+  /// Test seam: while `log` is set (nullptr ends it), every packet handed to rtcOccluded16 is appended to it:
+  /// the ray count, then per ray the bits of its RTCRay16 fields and its panel index.
+  void log_rays_for_test(std::vector<std::uint32_t>* log);
   [[nodiscard]] int body_count() const;
 
  private:

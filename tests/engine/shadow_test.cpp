@@ -733,5 +733,147 @@ TEST(ShadowScene, BodiesSharingTheQueriedBodysMaskBitStillShadowIt) {
   }
 }
 
+TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
+  // compute_shadowed's per-ray loop was rewritten for speed (issue 25); compute_shadowed_reference is the
+  // loop as it was. Same rays in the same packets: every packet handed to Embree (logged through
+  // log_rays_for_test) must be the same bit for bit, and the flags, the cast and the traced counts agree
+  // exactly on every query, over scenes like the benchmark's (a sphere alone, dented, in tandem, beside a far
+  // box), an ATV-like composite (a closed hull with bays, racks and tanks inside, wings outside, a second
+  // body in its wake), soups, a body sealed in a closed box, more than 64 bodies within reach, disabled
+  // bodies, panels other than the body's own, random poses away from the floating origin and both ray sets.
+  std::mt19937 rng(20261224u);
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  const auto random_rotation = [&]() {
+    return rotation(uniform(0.0, 2.0 * pi), Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)));
+  };
+  const auto random_direction = [&]() {
+    const double z = uniform(-1.0, 1.0);
+    const double phi = uniform(0.0, 2.0 * pi);
+    return Vec3(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+  };
+
+  TriangleMesh hull = make_hollow_cylinder(2.25, 2.2, 4.8, 48);
+  append_mesh(hull, [] {
+    TriangleMesh cap = make_frustum(1.1, 2.25, 0.5, 48);
+    transform_mesh(cap, Mat3::Identity(), Vec3(-2.65, 0.0, 0.0));
+    return cap;
+  }());
+  append_mesh(hull, [] {
+    TriangleMesh aft = make_cylinder(2.25, 0.3, 48);
+    transform_mesh(aft, Mat3::Identity(), Vec3(2.55, 0.0, 0.0));
+    return aft;
+  }());
+  for (int k = 0; k < 4; ++k) {
+    TriangleMesh rack = make_box(Vec3(4.6, 1.2, 0.35));
+    transform_mesh(rack, rotation(0.5 * pi * k, Vec3::UnitX()),
+                   rotation(0.5 * pi * k, Vec3::UnitX()) * Vec3(0.0, 0.2, 1.2));
+    append_mesh(hull, rack);
+    TriangleMesh tank = make_sphere(0.25, 1);
+    transform_mesh(tank, Mat3::Identity(), rotation(0.5 * pi * k + 0.3, Vec3::UnitX()) * Vec3(2.3, 1.5, 0.0));
+    append_mesh(hull, tank);
+    TriangleMesh wing = make_box(Vec3(0.08, 6.0, 1.2));
+    transform_mesh(wing, rotation(0.4 + 0.5 * pi * k, Vec3::UnitX()),
+                   rotation(0.4 + 0.5 * pi * k, Vec3::UnitX()) * Vec3(2.0, 5.5, 0.0));
+    append_mesh(hull, wing);
+  }
+  TriangleMesh dented = make_sphere(1.0, 3);
+  dented.vertices_m[7] *= 0.97;
+  std::mt19937 soup_rng(7u);
+  const TriangleMesh soup = random_soup(soup_rng, 120);
+
+  struct Scene {
+    std::vector<TriangleMesh> meshes;
+    double spread_m;  // bodies placed within this distance of the first
+    Vec3 origin_offset_m;
+  };
+  std::vector<Scene> scenes;
+  scenes.push_back({{make_sphere(1.0, 4), make_box(Vec3(0.1, 0.1, 0.1))}, 50.0, Vec3::Zero()});
+  scenes.push_back({{dented}, 0.0, Vec3(0.3, -0.2, 0.1)});
+  scenes.push_back({{make_sphere(1.0, 3), make_sphere(1.0, 3)}, 3.0, Vec3::Zero()});
+  scenes.push_back(
+      {{hull, make_box(Vec3(1.0, 2.0, 2.0)), make_sphere(0.15, 2)}, 12.0, Vec3(20.0, -15.0, 8.0)});
+  scenes.push_back({{soup, soup, make_hollow_cylinder(1.0, 0.8, 2.0, 24)}, 2.0, Vec3::Zero()});
+  scenes.push_back({{make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt), make_sphere(0.3, 3)},
+                    0.0,
+                    Vec3(0.0, 0.0, 0.0)});
+  {
+    Scene many;
+    many.meshes.push_back(make_hollow_cylinder(1.0, 0.9, 1.5, 16));
+    for (int k = 0; k < 70; ++k) many.meshes.push_back(make_box(Vec3(0.2, 0.3, 0.1)));
+    many.spread_m = 4.0;
+    many.origin_offset_m = Vec3(1.0, 2.0, 3.0);
+    scenes.push_back(std::move(many));
+  }
+
+  std::size_t queries = 0;
+  std::size_t rays = 0;
+  std::size_t traced_rays = 0;
+  std::size_t blocked = 0;
+  for (std::size_t sc = 0; sc < scenes.size(); ++sc) {
+    const Scene& scene_spec = scenes[sc];
+    ShadowScene scene;
+    std::vector<PanelSet> panels;
+    for (const TriangleMesh& mesh : scene_spec.meshes) {
+      scene.add_body(mesh);
+      panels.push_back(compute_panels(mesh));
+    }
+    for (int pose = 0; pose < 40; ++pose) {
+      const Vec3 first_r = scene_spec.origin_offset_m * uniform(0.0, 1.0);
+      for (int k = 0; k < scene.body_count(); ++k) {
+        const Vec3 r =
+            k == 0 ? first_r : Vec3(first_r + uniform(0.2, 1.0) * scene_spec.spread_m * random_direction());
+        // Scenes 5 (a body sealed in a box) keep the inner body inside: a small offset only.
+        scene.set_pose(k, random_rotation(), sc == 5 ? Vec3(first_r + 0.02 * random_direction()) : r);
+        scene.set_enabled(k, pose % 4 != 3 || k % 3 != 1);
+      }
+      scene.commit();
+      for (int k = 0; k < scene.body_count(); ++k) {
+        if (sc == 6 && k > 2) break;  // the small boxes of the 70-body scene: a few are enough
+        // Odd poses also query a copy of the panels moved by one ulp-scale step: not the body's own panels.
+        PanelSet query = panels[static_cast<std::size_t>(k)];
+        if (pose % 2 == 1 && !query.centroid_m.empty())
+          query.centroid_m[query.centroid_m.size() / 2].x() += 1e-9;
+        for (int flow = 0; flow < 4; ++flow) {
+          const Vec3 flow_B = flow == 3 ? Vec3(-1.0, 1e-20, -1e-20) : random_direction();
+          for (const ShadowRays mode : {ShadowRays::windward_only, ShadowRays::all_panels}) {
+            std::vector<std::uint8_t> fast(query.normal.size(), 7);
+            std::vector<std::uint8_t> reference(query.normal.size(), 9);
+            std::size_t traced_fast = 0;
+            std::size_t traced_reference = 0;
+            std::vector<std::uint32_t> rays_fast;
+            std::vector<std::uint32_t> rays_reference;
+            scene.log_rays_for_test(&rays_fast);
+            const std::size_t cast_fast = scene.compute_shadowed(k, query, flow_B, fast, mode, &traced_fast);
+            scene.log_rays_for_test(&rays_reference);
+            const std::size_t cast_reference =
+                scene.compute_shadowed_reference(k, query, flow_B, reference, mode, &traced_reference);
+            scene.log_rays_for_test(nullptr);
+            // Embree gets the same packets, bit for bit (so its answers cannot differ), and the flags agree.
+            ASSERT_EQ(rays_fast, rays_reference) << "scene " << sc << " pose " << pose << " body " << k;
+            ASSERT_EQ(fast, reference)
+                << "scene " << sc << " pose " << pose << " body " << k << " flow " << flow;
+            ASSERT_EQ(cast_fast, cast_reference);
+            ASSERT_EQ(traced_fast, traced_reference);
+            ++queries;
+            rays += cast_fast;
+            traced_rays += traced_fast;
+            blocked += static_cast<std::size_t>(std::count(fast.begin(), fast.end(), std::uint8_t{1}));
+          }
+        }
+      }
+    }
+    EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+  }
+  RecordProperty("queries", static_cast<int>(queries));
+  RecordProperty("rays", static_cast<int>(rays));
+  RecordProperty("traced", static_cast<int>(traced_rays));
+  RecordProperty("blocked", static_cast<int>(blocked));
+  EXPECT_GT(rays, 500000u);
+  EXPECT_GT(blocked, rays / 10);
+  EXPECT_LT(traced_rays, rays);  // the bounds and self-clearance shortcuts were exercised too
+}
+
 }  // namespace
 }  // namespace breakup::engine

@@ -123,11 +123,12 @@ AeroPanels make_aero_panels(const PanelSet& panels);
 /// temperature gives a zero result. Allocates nothing unless `field` is given.
 ///
 /// Without rotational damping the panels go through a four-lane kernel (engine/lane_math.hpp's exp and
-/// erfc; the forces summed as F = V_hat sum w_i + sum u_i n_i and the moment as (sum w_i c_i) x V_hat +
-/// sum u_i (c_i x n_i) - c_m x F, with w_i the shear's and u_i the normal load's share; partial sums per
-/// lane); with rotational damping, and in evaluate_aerothermo_reference, panel by panel with the C
-/// library's exp and erfc. The two agree to about 1e-15 of the sum of the panels' |loads| (the bound and
-/// its test: tests/engine/aerothermo_test.cpp, KernelMatchesTheScalarReference).
+/// erfc; blocks of four panels with no load, leeward in continuum flow or shadowed, skipped; the forces
+/// summed as F = V_hat sum w_i + sum u_i n_i and the moment as (sum w_i c_i) x V_hat + sum u_i (c_i x n_i)
+/// - c_m x F, with w_i the shear's and u_i the normal load's share; partial sums per lane); with rotational
+/// damping, and in evaluate_aerothermo_reference, panel by panel with the C library's exp and erfc. The two
+/// agree within 1e-13 of the sum of the panels' |loads| (tests/engine/aerothermo_test.cpp,
+/// Kernel.MatchesTheScalarReference; the special functions alone are within 1e-15 (1 + a^2)).
 void evaluate_aerothermo(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
                          const AeroInput& in, const AeroSettings& settings, AeroResult& out,
                          PanelField* field = nullptr);

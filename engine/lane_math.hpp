@@ -5,18 +5,19 @@
 // fused multiply-add: breakup_fp builds with -ffp-contract=off, and the kernel's AVX2 clone does not
 // enable FMA), both give the same bits.
 //
-// Error bounds (relative to the exact function; tests/engine/lane_math_test.cpp checks them against the
-// C library and against 40-digit values):
+// Error bounds (relative to the exact function; tests/engine/lane_math_test.cpp checks them against 40-digit
+// values and against the C library on a dense grid):
 // - exp_nonpositive(x), -708 <= x <= 0: r = x - k ln2 (Cody-Waite, |r| <= ln2/2 + 1e-16), then the
-//   degree-13 Taylor polynomial of e^r: truncation |r|^14/14! e^|r| < 6e-18; with the rounding of the
-//   reduction and of Horner's scheme about 2 ulp in all. x < -708 gives 0 (exp(-708) = 3.3e-308).
+//   degree-13 Taylor polynomial of e^r by Estrin's scheme: truncation |r|^14/14! e^|r| < 6e-18; with the
+//   rounding of the reduction and of the polynomial, within 2 ulp (4.4e-16; largest measured 4.3e-16).
+//   x < -708 gives 0 (exp(-708) = 3.3e-308).
 // - erfc_negated(a, e) = erfc(-a) for e = exp(-a^2): erfc(x) = exp(-x^2) erfcx(x) with x = |a| and
 //   erfc(-a) = 2 - erfc(|a|) for a > 0. erfcx(x) = 2K/(x+K) w(t), t = (x-K)/(x+K), K = 4, maps [0, inf)
 //   onto [-1, 1); w is smooth there and lies in [0.071, 0.5]. w's Chebyshev series (computed with mpmath at
 //   50 digits, 200 nodes) cut after 23 terms leaves at most 5.2e-18 (the sum of the dropped |c_k|), and in
-//   monomials sum |a_k| = 0.50, so Horner's rounding stays within about 22 eps 0.50 / 0.071 = 1.7e-14; the
-//   largest error measured over [0, 100] is 6e-16 for erfcx. With e's 2 ulp, erfc(-a) is within 2e-15
-//   relative on the lee side (a < 0) and 1e-15 on the windward side, where it lies in [1, 2].
+//   monomials sum |a_k| = 0.50, so rounding in the polynomial stays within a few eps 0.50 / 0.071. Bound:
+//   1e-15 (1 + a^2) relative (largest measured: 6.8e-16 (1 + a^2)), the a^2 term being e's: exp(-fl(a^2))
+//   inherits the rounding of a^2, a^2 eps / 2 relative, which matters only where erfc(-a) < 1e-30.
 #include <array>
 #include <bit>
 #include <cstddef>

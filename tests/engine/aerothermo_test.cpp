@@ -872,7 +872,7 @@ TEST(Kernel, MatchesTheScalarReference) {
   // evaluate_aerothermo's kernel (engine/lane_math.hpp's exp and erfc, per-lane partial sums, the moment
   // from per-panel c x n) against evaluate_aerothermo_reference, the panel-by-panel definition with the C
   // library's exp and erfc. Bound (aerothermo.hpp): 1e-13 of the sum of the panels' |loads|; the special
-  // functions themselves are within 6e-16 (1 + a^2) (lane_math_test), the rest is summation order.
+  // functions themselves are within 1e-15 (1 + a^2) (lane_math_test), the rest is summation order.
   // Bodies whose panel counts are and are not multiples of four; every regime; shadow flags none, random
   // or all; both heat-flux bridge end-point choices; an off-centre moment reference.
   const std::vector<PanelSet> bodies = {compute_panels(make_sphere(1.0, 3)),

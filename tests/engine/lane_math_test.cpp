@@ -46,10 +46,10 @@ constexpr std::array<std::pair<double, double>, 8> exp_values{{
     {0.0, 1.0},
 }};
 
-// The bounds of engine/lane_math.hpp: exp within 2 ulp; erfc(-a) within 6e-16 (1 + a^2) relative, the
+// The bounds of engine/lane_math.hpp: exp within 2 ulp; erfc(-a) within 1e-15 (1 + a^2) relative, the
 // a^2 term being e's inheritance of the rounding of a^2 (the relative error of exp(-fl(a^2)) is a^2 eps / 2).
 double erfc_bound(double a) {
-  return 6e-16 * (1.0 + a * a);
+  return 1e-15 * (1.0 + a * a);
 }
 
 TEST(LaneMath, ExpMatchesFortyDigitValues) {

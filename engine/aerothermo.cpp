@@ -767,18 +767,15 @@ void reset_outputs(std::size_t n, AeroResult& out, PanelField* field) {
 void evaluate_aerothermo(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
                          const AeroInput& in, const AeroSettings& settings, AeroResult& out,
                          PanelField* field) {
+  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
+    evaluate_aerothermo_reference(panels, shadowed, in, settings, out, field);
+    return;
+  }
   assert(shadowed.empty() || shadowed.size() == panels.count);
   reset_outputs(panels.count, out, field);
   const std::optional<PanelConstants> constants = panel_constants(in, settings, out);
   if (!constants) return;
   const PanelConstants& c = *constants;
-  if (settings.rotational_damping && !in.omega_air_B_rad_s.isZero(0.0)) {
-    out.stagnation_heat_flux_W_m2 =
-        c.q_cont_stag +
-        (c.need_fm_heat ? c.fm_heat.panel(1.0, c.s, std::exp(-c.s * c.s), std::erfc(-c.s)) : 0.0);
-    reference_panel_loop<true>(panels, shadowed, in, c, out, field);
-    return;
-  }
   // Stagnation heat flux: the panel formula at sin(theta) = 1, with the kernel's exp and erfc.
   if (c.need_fm_heat) {
     const double e = exp_nonpositive(-c.s * c.s);

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -515,68 +516,86 @@ class OcclusionPacket {
   std::size_t count_ = 0;
 };
 
-}  // namespace
-
-std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
-                                          std::span<std::uint8_t> flags, ShadowRays rays_for,
-                                          std::size_t* traced_rays) const {
-  const Impl& s = *impl_;
-  assert(body >= 0 && body < body_count());
-  assert(flags.size() == panels_B.normal.size());
-  std::fill(flags.begin(), flags.end(), std::uint8_t{0});
-  if (traced_rays != nullptr) *traced_rays = 0;
-  if (!s.usable() || s.bodies.empty()) return 0;
-  assert(!s.needs_commit && "ShadowScene::commit() after changes");
-
-  const Body& b = s.bodies[static_cast<std::size_t>(body)];
-  bool others_enabled = false;
-  for (std::size_t k = 0; k < s.bodies.size(); ++k) {
-    if (k != static_cast<std::size_t>(body) && s.bodies[k].enabled_committed) others_enabled = true;
-  }
-  if (!others_enabled && (b.convex || !b.enabled_committed)) return 0;
-
-  const double flow_norm = flow_dir_B.norm();
-  if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return 0;
-  const Vec3 flow_hat_B = flow_dir_B / flow_norm;
-  const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
-  if (!upstream_O.allFinite()) return 0;
-  const double source_scale_m = b.radius_m + b.r_BO_O_m.norm();
-  const double lift_m = origin_lift_relative * source_scale_m;
-  const bool leeward_rays = rays_for == ShadowRays::all_panels;
-
-  // Bounds test (see the header): the other bodies some windward or leeward ray of this body can reach.
-  std::array<Sphere, max_bounds_candidates> windward_reach;
-  std::array<Sphere, max_bounds_candidates> leeward_reach;
+/// What both per-ray loops of one query share: the flow in body axes and in O, the ray lift, the bodies
+/// within reach of the windward and of the leeward rays, and the instance masks (see the header). No value:
+/// the query casts no ray.
+struct RayPlan {
+  Vec3 flow_hat_B = Vec3::Zero();
+  Vec3 upstream_O = Vec3::Zero();
+  double lift_m = 0.0;
+  bool leeward_rays = false;
+  std::array<Sphere, max_bounds_candidates> windward_reach{};
+  std::array<Sphere, max_bounds_candidates> leeward_reach{};
   std::size_t windward_count = 0;
   std::size_t leeward_count = 0;
   bool others_bounded = true;  // false: too many bodies within reach, trace every ray
+  bool self_clear_all = false;
+  bool own_panels = false;
+  unsigned int windward_mask = ~0u;
+  unsigned int leeward_mask = ~0u;
+
+  [[nodiscard]] std::span<const Sphere> windward_span() const {
+    return {windward_reach.data(), windward_count};
+  }
+  [[nodiscard]] std::span<const Sphere> leeward_span() const { return {leeward_reach.data(), leeward_count}; }
+};
+
+/// Also clears `flags` and `traced_rays` first, as a query's result starts.
+std::optional<RayPlan> plan_rays(bool scene_usable, [[maybe_unused]] bool needs_commit,
+                                 const std::vector<Body>& bodies, int body, const PanelSet& panels_B,
+                                 const Vec3& flow_dir_B, std::span<std::uint8_t> flags, ShadowRays rays_for,
+                                 std::size_t* traced_rays) {
+  assert(flags.size() == panels_B.normal.size());
+  std::fill(flags.begin(), flags.end(), std::uint8_t{0});
+  if (traced_rays != nullptr) *traced_rays = 0;
+  if (!scene_usable) return std::nullopt;
+  assert(!needs_commit && "ShadowScene::commit() after changes");
+  const Body& b = bodies[static_cast<std::size_t>(body)];
+  bool others_enabled = false;
+  for (std::size_t k = 0; k < bodies.size(); ++k) {
+    if (k != static_cast<std::size_t>(body) && bodies[k].enabled_committed) others_enabled = true;
+  }
+  if (!others_enabled && (b.convex || !b.enabled_committed)) return std::nullopt;
+
+  RayPlan plan;
+  const double flow_norm = flow_dir_B.norm();
+  if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return std::nullopt;
+  plan.flow_hat_B = flow_dir_B / flow_norm;
+  plan.upstream_O = -(b.R_OB * plan.flow_hat_B);
+  if (!plan.upstream_O.allFinite()) return std::nullopt;
+  const double source_scale_m = b.radius_m + b.r_BO_O_m.norm();
+  plan.lift_m = origin_lift_relative * source_scale_m;
+  plan.leeward_rays = rays_for == ShadowRays::all_panels;
+
+  // Bounds test (see the header): the other bodies some windward or leeward ray of this body can reach.
   {
     const Vec3 source_center_O = b.R_OB * b.bounds_center_B_m + b.r_BO_O_m;
-    const double source_radius_m = b.bounds_radius_m + lift_m + bounds_margin_relative * source_scale_m;
-    for (std::size_t k = 0; k < s.bodies.size() && others_bounded; ++k) {
-      const Body& other = s.bodies[k];
+    const double source_radius_m = b.bounds_radius_m + plan.lift_m + bounds_margin_relative * source_scale_m;
+    for (std::size_t k = 0; k < bodies.size() && plan.others_bounded; ++k) {
+      const Body& other = bodies[k];
       if (k == static_cast<std::size_t>(body) || !other.enabled_committed) continue;
       const double scale_m = other.radius_m + other.r_BO_O_m.norm();
       const Sphere sphere{other.R_OB * other.bounds_center_B_m + other.r_BO_O_m,
                           other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m),
                           mask_bit(k)};
       const double reach_m = sphere.radius_m + source_radius_m;
-      if (half_line_within(sphere.center_O_m, reach_m, source_center_O, upstream_O)) {
-        others_bounded = windward_count < max_bounds_candidates;
-        if (others_bounded) windward_reach[windward_count++] = sphere;
+      if (half_line_within(sphere.center_O_m, reach_m, source_center_O, plan.upstream_O)) {
+        plan.others_bounded = plan.windward_count < max_bounds_candidates;
+        if (plan.others_bounded) plan.windward_reach[plan.windward_count++] = sphere;
       }
       // Leeward rays run along normals with n . flow >= 0: they stay downstream of the source sphere's
       // upstream side.
-      if (leeward_rays && (sphere.center_O_m - source_center_O).dot(upstream_O) <= reach_m) {
-        others_bounded = others_bounded && leeward_count < max_bounds_candidates;
-        if (others_bounded) leeward_reach[leeward_count++] = sphere;
+      if (plan.leeward_rays && (sphere.center_O_m - source_center_O).dot(plan.upstream_O) <= reach_m) {
+        plan.others_bounded = plan.others_bounded && plan.leeward_count < max_bounds_candidates;
+        if (plan.others_bounded) plan.leeward_reach[plan.leeward_count++] = sphere;
       }
     }
   }
+
   // Which rays cannot meet the queried body itself (see the header): all of them when it is convex or
   // disabled; otherwise those of its own panels that no vertex lies in front of.
-  const bool self_clear_all = b.convex || !b.enabled_committed;
-  const bool own_panels = !self_clear_all && panels_B.normal.size() == b.clear_of_self.size();
+  plan.self_clear_all = b.convex || !b.enabled_committed;
+  plan.own_panels = !plan.self_clear_all && panels_B.normal.size() == b.clear_of_self.size();
 
   // A ray clear of the queried body skips its instance (mask without its bit) unless a body within reach
   // shares that bit.
@@ -584,12 +603,25 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   const auto mask_for = [&](std::span<const Sphere> reach) {
     const bool shared =
         std::any_of(reach.begin(), reach.end(), [&](const Sphere& sphere) { return sphere.mask == own_bit; });
-    return others_bounded && !shared ? ~own_bit : ~0u;
+    return plan.others_bounded && !shared ? ~own_bit : ~0u;
   };
-  const std::span<const Sphere> windward_span(windward_reach.data(), windward_count);
-  const std::span<const Sphere> leeward_span(leeward_reach.data(), leeward_count);
-  const unsigned int windward_mask = mask_for(windward_span);
-  const unsigned int leeward_mask = mask_for(leeward_span);
+  plan.windward_mask = mask_for(plan.windward_span());
+  plan.leeward_mask = mask_for(plan.leeward_span());
+  return plan;
+}
+
+}  // namespace
+
+std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
+                                          std::span<std::uint8_t> flags, ShadowRays rays_for,
+                                          std::size_t* traced_rays) const {
+  assert(body >= 0 && body < body_count());
+  const Impl& s = *impl_;
+  const std::optional<RayPlan> planned = plan_rays(s.usable() && !s.bodies.empty(), s.needs_commit, s.bodies,
+                                                   body, panels_B, flow_dir_B, flags, rays_for, traced_rays);
+  if (!planned) return 0;
+  const RayPlan& plan = *planned;
+  const Body& b = s.bodies[static_cast<std::size_t>(body)];
 
   // The per-ray loop: the same rays as compute_shadowed_reference, in the same order and the same packets,
   // so Embree sees bit-identical input. The products R_OB (c + lift n) + r and R_OB n are written out in
@@ -599,11 +631,12 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   const double r10 = b.R_OB(1, 0), r11 = b.R_OB(1, 1), r12 = b.R_OB(1, 2);
   const double r20 = b.R_OB(2, 0), r21 = b.R_OB(2, 1), r22 = b.R_OB(2, 2);
   const double tx = b.r_BO_O_m.x(), ty = b.r_BO_O_m.y(), tz = b.r_BO_O_m.z();
-  const std::array<float, 3> upstream_f{embree_direction(upstream_O.x()), embree_direction(upstream_O.y()),
-                                        embree_direction(upstream_O.z())};
-  const double upstream_norm2 = upstream_O.squaredNorm();
-  const bool bounds_apply = others_bounded;
-  const std::uint8_t* const clear_flags = own_panels ? b.clear_of_self.data() : nullptr;
+  const std::array<float, 3> upstream_f{embree_direction(plan.upstream_O.x()),
+                                        embree_direction(plan.upstream_O.y()),
+                                        embree_direction(plan.upstream_O.z())};
+  const double upstream_norm2 = plan.upstream_O.squaredNorm();
+  const bool bounds_apply = plan.others_bounded;
+  const std::uint8_t* const clear_flags = plan.own_panels ? b.clear_of_self.data() : nullptr;
   const auto reaches = [](std::span<const Sphere> spheres, const Vec3& origin, const Vec3& direction,
                           double direction_norm2) {
     for (const Sphere& sphere : spheres) {
@@ -625,12 +658,12 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   const Vec3* const centroids = panels_B.centroid_m.data();
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& normal_B = normals[i];
-    const bool windward = normal_B.dot(flow_hat_B) < 0.0;
-    if ((!windward && !leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
+    const bool windward = normal_B.dot(plan.flow_hat_B) < 0.0;
+    if ((!windward && !plan.leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
     const Vec3& c = centroids[i];
-    const double p0 = c.x() + lift_m * normal_B.x();
-    const double p1 = c.y() + lift_m * normal_B.y();
-    const double p2 = c.z() + lift_m * normal_B.z();
+    const double p0 = c.x() + plan.lift_m * normal_B.x();
+    const double p1 = c.y() + plan.lift_m * normal_B.y();
+    const double p2 = c.z() + plan.lift_m * normal_B.z();
     const Vec3 origin_O(((r00 * p0 + r01 * p1) + r02 * p2) + tx, ((r10 * p0 + r11 * p1) + r12 * p2) + ty,
                         ((r20 * p0 + r21 * p1) + r22 * p2) + tz);
     if (!origin_O.allFinite()) continue;
@@ -644,13 +677,14 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     ++cast;
     unsigned int mask = ~0u;
     const bool self_clear =
-        self_clear_all || (clear_flags != nullptr && clear_flags[i] != 0 &&
-                           normal_B == b.own_panels_B.normal[i] && c == b.own_panels_B.centroid_m[i]);
+        plan.self_clear_all || (clear_flags != nullptr && clear_flags[i] != 0 &&
+                                normal_B == b.own_panels_B.normal[i] && c == b.own_panels_B.centroid_m[i]);
     if (self_clear) {
-      if (bounds_apply && (windward ? !reaches(windward_span, origin_O, upstream_O, upstream_norm2)
-                                    : !reaches(leeward_span, origin_O, leeward_O, leeward_O.squaredNorm())))
+      if (bounds_apply &&
+          (windward ? !reaches(plan.windward_span(), origin_O, plan.upstream_O, upstream_norm2)
+                    : !reaches(plan.leeward_span(), origin_O, leeward_O, leeward_O.squaredNorm())))
         continue;
-      mask = windward ? windward_mask : leeward_mask;
+      mask = windward ? plan.windward_mask : plan.leeward_mask;
     }
     if (windward) {
       packet.add(i, origin_O, upstream_f, mask);
@@ -671,87 +705,24 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
 std::size_t ShadowScene::compute_shadowed_reference(int body, const PanelSet& panels_B,
                                                     const Vec3& flow_dir_B, std::span<std::uint8_t> flags,
                                                     ShadowRays rays_for, std::size_t* traced_rays) const {
-  const Impl& s = *impl_;
   assert(body >= 0 && body < body_count());
-  assert(flags.size() == panels_B.normal.size());
-  std::fill(flags.begin(), flags.end(), std::uint8_t{0});
-  if (traced_rays != nullptr) *traced_rays = 0;
-  if (!s.usable() || s.bodies.empty()) return 0;
-  assert(!s.needs_commit && "ShadowScene::commit() after changes");
-
+  const Impl& s = *impl_;
+  const std::optional<RayPlan> planned = plan_rays(s.usable() && !s.bodies.empty(), s.needs_commit, s.bodies,
+                                                   body, panels_B, flow_dir_B, flags, rays_for, traced_rays);
+  if (!planned) return 0;
+  const RayPlan& plan = *planned;
   const Body& b = s.bodies[static_cast<std::size_t>(body)];
-  bool others_enabled = false;
-  for (std::size_t k = 0; k < s.bodies.size(); ++k) {
-    if (k != static_cast<std::size_t>(body) && s.bodies[k].enabled_committed) others_enabled = true;
-  }
-  if (!others_enabled && (b.convex || !b.enabled_committed)) return 0;
 
-  const double flow_norm = flow_dir_B.norm();
-  if (!(flow_norm > 0.0) || !std::isfinite(flow_norm)) return 0;
-  const Vec3 flow_hat_B = flow_dir_B / flow_norm;
-  const Vec3 upstream_O = -(b.R_OB * flow_hat_B);
-  if (!upstream_O.allFinite()) return 0;
-  const double source_scale_m = b.radius_m + b.r_BO_O_m.norm();
-  const double lift_m = origin_lift_relative * source_scale_m;
-  const bool leeward_rays = rays_for == ShadowRays::all_panels;
-
-  // Bounds test (see the header): the other bodies some windward or leeward ray of this body can reach.
-  std::array<Sphere, max_bounds_candidates> windward_reach;
-  std::array<Sphere, max_bounds_candidates> leeward_reach;
-  std::size_t windward_count = 0;
-  std::size_t leeward_count = 0;
-  bool others_bounded = true;  // false: too many bodies within reach, trace every ray
-  {
-    const Vec3 source_center_O = b.R_OB * b.bounds_center_B_m + b.r_BO_O_m;
-    const double source_radius_m = b.bounds_radius_m + lift_m + bounds_margin_relative * source_scale_m;
-    for (std::size_t k = 0; k < s.bodies.size() && others_bounded; ++k) {
-      const Body& other = s.bodies[k];
-      if (k == static_cast<std::size_t>(body) || !other.enabled_committed) continue;
-      const double scale_m = other.radius_m + other.r_BO_O_m.norm();
-      const Sphere sphere{other.R_OB * other.bounds_center_B_m + other.r_BO_O_m,
-                          other.bounds_radius_m + bounds_margin_relative * (scale_m + source_scale_m),
-                          mask_bit(k)};
-      const double reach_m = sphere.radius_m + source_radius_m;
-      if (half_line_within(sphere.center_O_m, reach_m, source_center_O, upstream_O)) {
-        others_bounded = windward_count < max_bounds_candidates;
-        if (others_bounded) windward_reach[windward_count++] = sphere;
-      }
-      // Leeward rays run along normals with n . flow >= 0: they stay downstream of the source sphere's
-      // upstream side.
-      if (leeward_rays && (sphere.center_O_m - source_center_O).dot(upstream_O) <= reach_m) {
-        others_bounded = others_bounded && leeward_count < max_bounds_candidates;
-        if (others_bounded) leeward_reach[leeward_count++] = sphere;
-      }
-    }
-  }
   const auto reaches_a_body = [](std::span<const Sphere> spheres, const Vec3& origin, const Vec3& direction) {
     return std::any_of(spheres.begin(), spheres.end(), [&](const Sphere& sphere) {
       return half_line_within(sphere.center_O_m, sphere.radius_m, origin, direction);
     });
   };
-
-  // Which rays cannot meet the queried body itself (see the header): all of them when it is convex or
-  // disabled; otherwise those of its own panels that no vertex lies in front of.
-  const bool self_clear_all = b.convex || !b.enabled_committed;
-  const bool own_panels = !self_clear_all && panels_B.normal.size() == b.clear_of_self.size();
   const auto clear_of_self = [&](std::size_t i) {
-    return self_clear_all ||
-           (own_panels && b.clear_of_self[i] != 0 && panels_B.normal[i] == b.own_panels_B.normal[i] &&
+    return plan.self_clear_all ||
+           (plan.own_panels && b.clear_of_self[i] != 0 && panels_B.normal[i] == b.own_panels_B.normal[i] &&
             panels_B.centroid_m[i] == b.own_panels_B.centroid_m[i]);
   };
-
-  // A ray clear of the queried body skips its instance (mask without its bit) unless a body within reach
-  // shares that bit.
-  const unsigned int own_bit = mask_bit(static_cast<std::size_t>(body));
-  const auto mask_for = [&](std::span<const Sphere> reach) {
-    const bool shared =
-        std::any_of(reach.begin(), reach.end(), [&](const Sphere& sphere) { return sphere.mask == own_bit; });
-    return others_bounded && !shared ? ~own_bit : ~0u;
-  };
-  const std::span<const Sphere> windward_span(windward_reach.data(), windward_count);
-  const std::span<const Sphere> leeward_span(leeward_reach.data(), leeward_count);
-  const unsigned int windward_mask = mask_for(windward_span);
-  const unsigned int leeward_mask = mask_for(leeward_span);
 
   FlushDenormalsScope denormals;
   OcclusionPacket packet(s.top, flags, s.ray_log);
@@ -760,17 +731,18 @@ std::size_t ShadowScene::compute_shadowed_reference(int body, const PanelSet& pa
   const std::size_t n = panels_B.normal.size();
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& normal_B = panels_B.normal[i];
-    const bool windward = normal_B.dot(flow_hat_B) < 0.0;
-    if ((!windward && !leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
-    const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + lift_m * normal_B) + b.r_BO_O_m;
-    const Vec3 direction_O = windward ? upstream_O : Vec3(b.R_OB * normal_B);
+    const bool windward = normal_B.dot(plan.flow_hat_B) < 0.0;
+    if ((!windward && !plan.leeward_rays) || !(normal_B.squaredNorm() > 0.0)) continue;
+    const Vec3 origin_O = b.R_OB * (panels_B.centroid_m[i] + plan.lift_m * normal_B) + b.r_BO_O_m;
+    const Vec3 direction_O = windward ? plan.upstream_O : Vec3(b.R_OB * normal_B);
     if (!origin_O.allFinite() || !direction_O.allFinite()) continue;
     ++cast;
     unsigned int mask = ~0u;
     if (clear_of_self(i)) {
-      if (others_bounded && !reaches_a_body(windward ? windward_span : leeward_span, origin_O, direction_O))
+      if (plan.others_bounded &&
+          !reaches_a_body(windward ? plan.windward_span() : plan.leeward_span(), origin_O, direction_O))
         continue;
-      mask = windward ? windward_mask : leeward_mask;
+      mask = windward ? plan.windward_mask : plan.leeward_mask;
     }
     packet.add(i, origin_O, direction_O, mask);
     ++traced;

@@ -193,7 +193,9 @@ void BM_AddBody(benchmark::State& state) {
   state.counters["facets"] = static_cast<double>(mesh.triangles.size());
 }
 
-BENCHMARK(BM_FullEvaluation)->ArgsProduct({{3, 13, 71}, {0, 1, 2}, {0, 1, 2, 3}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FullEvaluation)
+    ->ArgsProduct({{3, 13, 71}, {0, 1, 2}, {0, 1, 2, 3}})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ShadowRays)->ArgsProduct({{13, 71}, {0, 1}, {1, 2, 3}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PanelLoads)->ArgsProduct({{3, 6, 13, 71}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_AddBody)->ArgsProduct({{13, 71}, {0, 1}})->Unit(benchmark::kMillisecond);

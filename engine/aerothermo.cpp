@@ -632,7 +632,7 @@ struct KernelSums {
 /// The panels, four at a time; kFmPressure / kFmHeat: whether the free-molecular pressure and shear / heat
 /// flux enter. Each lane does the reference loop's arithmetic for the freestream (speed ratio 1, whose
 /// products and quotients by 1 are exact), with masks in place of its `continue`s.
-template <bool kFmPressure, bool kFmHeat>
+template <bool kFmPressure, bool kFmHeat, bool kField>
 [[gnu::always_inline]] inline void lane_panel_loop(const AeroPanels& panels,
                                                    std::span<const std::uint8_t> shadowed,
                                                    const PanelConstants& c, PanelField* field,
@@ -710,7 +710,7 @@ template <bool kFmPressure, bool kFmHeat>
     heat += q * area;
     max_p = lane_max(max_p, p);
     max_q = lane_max(max_q, q);
-    if (field != nullptr) {
+    if constexpr (kField) {
       for (std::size_t j = 0; j < lane_count && i + j < n; ++j) {
         field->pressure_Pa[i + j] = p[j];
         field->shear_Pa[i + j] = tau_per_cos_live[j] * std::sqrt(cos2[j]);
@@ -740,16 +740,24 @@ template <bool kFmPressure, bool kFmHeat>
 
 BREAKUP_KERNEL_CLONES void run_lane_kernel(const AeroPanels& panels, std::span<const std::uint8_t> shadowed,
                                            const PanelConstants& c, PanelField* field, KernelSums& out) {
+  // One loop per flow (which free-molecular terms enter) and per output (with or without the field).
+  const auto loop = [&]<bool kFmPressure, bool kFmHeat>() {
+    if (field != nullptr) {
+      lane_panel_loop<kFmPressure, kFmHeat, true>(panels, shadowed, c, field, out);
+    } else {
+      lane_panel_loop<kFmPressure, kFmHeat, false>(panels, shadowed, c, nullptr, out);
+    }
+  };
   if (c.need_fm_p) {
     if (c.need_fm_heat) {
-      lane_panel_loop<true, true>(panels, shadowed, c, field, out);
+      loop.template operator()<true, true>();
     } else {
-      lane_panel_loop<true, false>(panels, shadowed, c, field, out);
+      loop.template operator()<true, false>();
     }
   } else if (c.need_fm_heat) {
-    lane_panel_loop<false, true>(panels, shadowed, c, field, out);
+    loop.template operator()<false, true>();
   } else {
-    lane_panel_loop<false, false>(panels, shadowed, c, field, out);
+    loop.template operator()<false, false>();
   }
 }
 

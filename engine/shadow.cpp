@@ -700,8 +700,8 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   return cast;
 }
 
-// The code of compute_shadowed before its per-ray loop was rewritten (2026-12-24), kept unchanged as the
-// reference the tests hold the new one to, flag for flag.
+// The per-ray loop written plainly with Eigen's products: the definition compute_shadowed's loop is held to,
+// ray for ray and flag for flag.
 std::size_t ShadowScene::compute_shadowed_reference(int body, const PanelSet& panels_B,
                                                     const Vec3& flow_dir_B, std::span<std::uint8_t> flags,
                                                     ShadowRays rays_for, std::size_t* traced_rays) const {

@@ -104,8 +104,8 @@ class ShadowScene {
                                std::span<std::uint8_t> flags, ShadowRays rays = ShadowRays::windward_only,
                                std::size_t* traced_rays = nullptr) const;
 
-  /// Test seam: compute_shadowed as it was before its per-ray loop was rewritten for speed (same contract,
-  /// same rays); tests require the two to give identical flags and counts.
+  /// Test seam: compute_shadowed with its per-ray loop written plainly (same contract, same rays); tests
+  /// require the two to give identical flags and counts.
   std::size_t compute_shadowed_reference(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                          std::span<std::uint8_t> flags,
                                          ShadowRays rays = ShadowRays::windward_only,

@@ -193,9 +193,8 @@ TEST(Interpenetration, MergedStoreAndReportCarryTheDeepest) {
 // its last sample. Oracle: tests/benchmarks/overlap_oracle.py --run on that run file (it rebuilds the
 // collision solids as convex pieces from the case text, independent of the engine's geometry code): the
 // separating-axis depth of cap's epm_cap_rear_cone and equipped_bay's epm_rack_mount_4 is 2.122 mm, the
-// deepest vertex 2.11103 mm (the engine: 2.1110308 mm). Before issue 25's four-lane panel kernel this run
-// took another path (1.384716 mm at t = 347.926279 s, completed, the oracle agreeing to 1e-9 m). A change of
-// the engine's path moves this run: re-derive the oracle's number, do not loosen the bound.
+// deepest vertex 2.11103 mm (the engine: 2.1110308 mm). A change of the engine's path moves this run:
+// re-derive the oracle's number, do not loosen the bound.
 TEST(Interpenetration, ContactsDeeperThanTheSkinBetweenSamplesAreMeasuredByTheMonitor) {
   const fs::path root = fresh_temp_dir("interpenetration_between_samples");
   std::ifstream in(source_dir() / "configs/atv3/study_contact.toml");

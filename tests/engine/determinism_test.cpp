@@ -95,8 +95,7 @@ TEST(Determinism, FinalStateMatchesTheCommittedHash) {
   // 0xe081dd561a87c899 before Dormand-Prince FSAL; the same code with FSAL switched off still gives it, and
   // the FSAL run agrees with it to ~1e-13 relative in every state component (127 steps either way).
   // 0xecb537c5e24826e7 before issue 25's VHS mixture mean free path became the default; 0x47da7e573c9c7574
-  // before its four-lane panel kernel (its own exp and erfc, another summation order: the kernel agrees with
-  // the scalar definition to 1e-13 of the loads, tests/engine/aerothermo_test.cpp Kernel.*).
+  // before its four-lane panel kernel (CHANGELOG.md, 2026-12-24 evening).
   constexpr std::uint64_t kCommittedHash = 0x993380bfdc2669f5;
   const std::uint64_t hash = final_state_hash(tumbling_sphere());
   std::printf("final state hash: 0x%016" PRIx64 "\n", hash);
@@ -104,12 +103,10 @@ TEST(Determinism, FinalStateMatchesTheCommittedHash) {
 }
 
 TEST(Determinism, HardSphereMeanFreePathHasItsCommittedHash) {
-  // Issue 25 made the VHS mixture mean free path the default. With the hard sphere (and the other gas-model
-  // keys at their defaults, which are the earlier behaviour) the run was bit-identical to the code before
-  // it (hash 0xecb537c5e24826e7) until issue 25's four-lane panel kernel changed the panels' exp, erfc and
-  // summation order; since then it has its own hash, different from the default's. The sphere flies 60 s
-  // from 100 km with L_ref = 2 m, through transitional pressure and heat flux (Kn 0.07 at the start), so the
-  // Knudsen number, both bridges and van Driest are covered.
+  // The hard-sphere mean free path (the other gas-model keys at their defaults) has its own committed hash,
+  // different from the default VHS mixture's. The sphere flies 60 s from 100 km with L_ref = 2 m, through
+  // transitional pressure and heat flux (Kn 0.07 at the start), so the Knudsen number, both bridges and van
+  // Driest are covered.
   CaseSpec spec = tumbling_sphere();
   spec.engine.aero.gas.mean_free_path = MeanFreePathModel::hard_sphere;
   const std::uint64_t hash = final_state_hash(spec);

@@ -734,8 +734,8 @@ TEST(ShadowScene, BodiesSharingTheQueriedBodysMaskBitStillShadowIt) {
 }
 
 TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
-  // compute_shadowed's per-ray loop was rewritten for speed (issue 25); compute_shadowed_reference is the
-  // loop as it was. Same rays in the same packets: every packet handed to Embree (logged through
+  // compute_shadowed's per-ray loop writes Eigen's products out by hand; compute_shadowed_reference is the
+  // same loop written plainly. Same rays in the same packets: every packet handed to Embree (logged through
   // log_rays_for_test) must be the same bit for bit, and the flags, the cast and the traced counts agree
   // exactly on every query, over scenes like the benchmark's (a sphere alone, dented, in tandem, beside a far
   // box), an ATV-like composite (a closed hull with bays, racks and tanks inside, wings outside, a second

@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace breakup::engine {
@@ -25,11 +26,50 @@ constexpr double convex_tolerance_relative = 1e-6;  // [-] of the largest extent
 constexpr double bounds_margin_relative = 1e-5;     // [-] of the body scales; see the header
 constexpr std::size_t max_bounds_candidates = 64;   // more bodies within reach: trace without the bounds test
 constexpr float tiny_direction = 1e-18f;            // Embree's smallest reciprocal input; see the header
+// Self-hit proofs (see the header).
+constexpr double proof_floor_rad = 1e-5;     // smallest angular margin from the cone's faces worth a proof
+constexpr double proof_float_ulps = 32.0;    // float ulps of the body scale a proof's margin must exceed
+constexpr double proof_storage_sine = 4e-7;  // storing a face's unit normal as float: below 2^-24 sqrt(3)
+constexpr double proof_retry_chord2 = 1e-6;  // after a failed proof: retry once the ray turned 1e-3 rad
+constexpr double proof_shift_factor = 1.01;  // asin(y) <= 1.01 y for y <= 1/6
 
 /// Embree geometry mask of body k's instance: one of 32 bits (see the header).
 unsigned int mask_bit(std::size_t body) {
   return 1u << (body % 32);
 }
+
+/// rtcOccluded16's context with, per lane (the ray's id), the instance and triangle of the hit that blocked
+/// it: record_blocker, each body's occlusion filter, writes them and accepts every hit, so the answers are
+/// Embree's without a filter.
+struct OcclusionContext {
+  RTCIntersectContext embree{};  // first: Embree hands the filter a pointer to it
+  std::array<unsigned int, 16> instance{};
+  std::array<unsigned int, 16> triangle{};
+};
+
+void record_blocker(const RTCFilterFunctionNArguments* args) {
+  auto* context = reinterpret_cast<OcclusionContext*>(args->context);
+  for (unsigned int k = 0; k < args->N; ++k) {
+    if (args->valid[k] == 0) continue;
+    const unsigned int lane = RTCRayN_id(args->ray, args->N, k);
+    if (lane >= context->instance.size()) continue;
+    context->instance[lane] = RTCHitN_instID(args->hit, args->N, k, 0);
+    context->triangle[lane] = RTCHitN_primID(args->hit, args->N, k);
+  }
+}
+
+/// That the ray of one of a body's own panels is blocked by the body itself, in body axes (see the header):
+/// triangle `triangle`'s cone seen from `origin_B`. A direction u whose sine to every face plane,
+/// face[k] (x, y, z) . u, exceeds face[k] w (its rounding, storage and the float margin) plus what a move of
+/// the origin costs points into the cone, and its ray meets the triangle ahead.
+struct SelfHitProof {
+  enum class Kind : std::uint8_t { none, failed, cone };
+  std::array<std::array<float, 4>, 3> face{};  // inward unit normal, margin
+  Vec3 origin_B = Vec3::Zero();                // [m]; kind failed: the direction of the failed attempt
+  float plane_distance_m = 0.0f;               // lower bound, origin to the triangle's plane
+  std::uint32_t triangle = 0;
+  Kind kind = Kind::none;
+};
 
 struct Body {
   RTCScene scene = nullptr;
@@ -44,6 +84,11 @@ struct Body {
   // more than the convexity tolerance in front of its plane (see the header).
   PanelSet own_panels_B;
   std::vector<std::uint8_t> clear_of_self;
+  // Not convex only: the mesh (double, body axes) the self-hit proofs are made on, and per own panel the
+  // latest proof of its windward [0] and of its leeward [1] ray (allocated at the first query).
+  TriangleMesh mesh_B;
+  std::vector<std::array<std::uint32_t, 3>> neighbours;  // edge_neighbours(mesh_B)
+  std::array<std::vector<SelfHitProof>, 2> proofs;
   bool enabled = true;            // as last requested
   bool enabled_committed = true;  // as the committed top-level scene has it
   bool pose_dirty = true;
@@ -224,6 +269,178 @@ std::vector<std::uint8_t> panels_clear_of_mesh(const TriangleMesh& mesh, const P
   return clear;
 }
 
+/// Per triangle and edge k (corners k, k+1), the triangle across that edge, or no_neighbour when the edge is
+/// a boundary or is shared by more than two triangles.
+constexpr std::uint32_t no_neighbour = std::numeric_limits<std::uint32_t>::max();
+
+std::vector<std::array<std::uint32_t, 3>> edge_neighbours(const TriangleMesh& mesh) {
+  struct Edge {
+    std::uint32_t lo, hi, triangle;
+    std::uint8_t edge;
+  };
+  std::vector<Edge> edges;
+  edges.reserve(3 * mesh.triangles.size());
+  for (std::uint32_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (std::uint8_t k = 0; k < 3; ++k) {
+      const std::uint32_t a = mesh.triangles[t][k];
+      const std::uint32_t b = mesh.triangles[t][(k + 1) % 3];
+      edges.push_back({std::min(a, b), std::max(a, b), t, k});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return x.lo != y.lo ? x.lo < y.lo : (x.hi != y.hi ? x.hi < y.hi : x.triangle < y.triangle);
+  });
+  std::vector<std::array<std::uint32_t, 3>> neighbours(mesh.triangles.size(),
+                                                       {no_neighbour, no_neighbour, no_neighbour});
+  for (std::size_t e = 0; e < edges.size();) {
+    std::size_t end = e + 1;
+    while (end < edges.size() && edges[end].lo == edges[e].lo && edges[end].hi == edges[e].hi) ++end;
+    if (end - e == 2 && edges[e].triangle != edges[e + 1].triangle) {
+      neighbours[edges[e].triangle][edges[e].edge] = edges[e + 1].triangle;
+      neighbours[edges[e + 1].triangle][edges[e + 1].edge] = edges[e].triangle;
+    }
+    e = end;
+  }
+  return neighbours;
+}
+
+/// One face plane of a triangle's cone (see make_proof): through o, spanned by x and y (vectors from o),
+/// with m = x cross y turned to the cone's side by `inward` (+1 or -1).
+struct ConeFace {
+  Vec3 m = Vec3::Zero();
+  double inverse_length = 0.0;  // 1 / |m|; 0 for a degenerate face
+  double rounding = 0.0;        // bound on the rounding of the sine to this face (see make_proof)
+};
+
+ConeFace cone_face(const Vec3& x, double x2, const Vec3& y, double y2, double inward) {
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  ConeFace face;
+  face.m = inward * x.cross(y);
+  const double length = face.m.norm();
+  if (!(length > 0.0) || !std::isfinite(length)) return face;
+  face.inverse_length = 1.0 / length;
+  face.rounding = 8.0 * eps * ((x2 + y2) * face.inverse_length + 1.0);
+  return face;
+}
+
+/// The sine of the angle from `u` (unit) to the face plane, positive on the cone's side, less its rounding;
+/// -1 for a degenerate face.
+double face_sine(const ConeFace& face, const Vec3& u) {
+  return face.inverse_length > 0.0 ? face.m.dot(u) * face.inverse_length - face.rounding : -1.0;
+}
+
+/// A lower bound on the distance from o to the plane of a triangle whose corners are o + a_k, from its
+/// orientation a_0 . (a_1 x a_2) and its normal, the sum of its three face normals (a_k x a_(k+1)), both
+/// as computed, and A^2, the largest |a_k|^2 (see make_proof).
+double plane_distance_lower(double orientation, const Vec3& normal, double largest2) {
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  const double largest = std::sqrt(largest2) * (1.0 + 2.0 * eps);
+  const double numerator = std::abs(orientation) - 16.0 * eps * largest2 * largest;
+  const double denominator = normal.norm() * (1.0 + 4.0 * eps) + 24.0 * eps * largest2;
+  return numerator > 0.0 && denominator > 0.0 ? numerator / denominator * (1.0 - 4.0 * eps) : 0.0;
+}
+
+/// The proof that the ray from `o` along `u` (unit) meets `triangle` of `mesh` ahead (kind cone), or none
+/// (kind failed, with `exit_face`, if given, set to the face u's ray passes, or 3). The rays from o that meet
+/// the triangle are those whose direction is a non-negative combination of a_k = v_k - o: a cone bounded by
+/// the three face planes through o and two corners. u lies inside it when its sine to every face plane, on
+/// the inner side, is positive; the proof requires more than its rounding bound plus the margin a direction
+/// Embree rounds to float needs, max(proof_floor_rad, 32 float ulps of the body scale `scale_m` over the
+/// distance to the triangle's plane), so that Embree's ray is blocked too.
+///
+/// Rounding (eps = 2^-52, A = the largest |a_k|): a_k is one subtraction per component; a face normal's
+/// error from a_k and from the cross product is below 4 eps |x| |y|, so a sine's is below
+/// 8 eps ((|x|^2 + |y|^2) / |m| + 1) with the dot product, norm and division; the orientation's below
+/// 16 eps A^3 and the triangle normal's (the three face normals summed) below 24 eps A^2.
+SelfHitProof make_proof(const TriangleMesh& mesh, std::uint32_t triangle, const Vec3& o, const Vec3& u,
+                        double scale_m, std::size_t* exit_face = nullptr) {
+  constexpr double eps = std::numeric_limits<double>::epsilon();
+  SelfHitProof proof;
+  proof.kind = SelfHitProof::Kind::failed;
+  proof.origin_B = u;  // a failed attempt keeps its direction
+  proof.triangle = triangle;
+  if (exit_face != nullptr) *exit_face = 3;
+  if (triangle >= mesh.triangles.size()) return proof;
+  const auto& corners = mesh.triangles[triangle];
+  std::array<Vec3, 3> a;
+  std::array<double, 3> a2{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (corners[k] >= mesh.vertices_m.size()) return proof;
+    a[k] = mesh.vertices_m[corners[k]] - o;
+    a2[k] = a[k].squaredNorm();
+  }
+  const double largest2 = std::max({a2[0], a2[1], a2[2]});
+  const double orientation = a[0].cross(a[1]).dot(a[2]);
+  if (!(std::abs(orientation) > 16.0 * eps * largest2 * std::sqrt(largest2) * (1.0 + 2.0 * eps)))
+    return proof;
+  const double inward = orientation > 0.0 ? 1.0 : -1.0;
+  std::array<ConeFace, 3> faces;
+  std::array<double, 3> sine{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    faces[k] = cone_face(a[k], a2[k], a[(k + 1) % 3], a2[(k + 1) % 3], inward);
+    sine[k] = face_sine(faces[k], u);
+  }
+  const double plane_distance_m =
+      plane_distance_lower(orientation, inward * (faces[0].m + faces[1].m + faces[2].m), largest2);
+  const double needed =
+      plane_distance_m > 0.0
+          ? std::max(proof_floor_rad, proof_float_ulps * 0x1p-24 * scale_m / plane_distance_m)
+          : std::numeric_limits<double>::infinity();
+  const std::size_t weakest =
+      static_cast<std::size_t>(std::min_element(sine.begin(), sine.end()) - sine.begin());
+  if (!(sine[weakest] > needed)) {
+    if (exit_face != nullptr) *exit_face = weakest;
+    return proof;
+  }
+  for (std::size_t k = 0; k < 3; ++k) {
+    const Vec3 unit = faces[k].m * faces[k].inverse_length;
+    const double margin = (faces[k].rounding + needed + proof_storage_sine) * (1.0 + 1e-6);
+    proof.face[k] = {static_cast<float>(unit.x()), static_cast<float>(unit.y()), static_cast<float>(unit.z()),
+                     static_cast<float>(margin)};
+  }
+  proof.origin_B = o;
+  proof.plane_distance_m = static_cast<float>(plane_distance_m * (1.0 - 1e-6));
+  proof.kind = SelfHitProof::Kind::cone;
+  return proof;
+}
+
+/// Whether `proof` shows the ray from `origin_B` along `direction_B` (unit) blocked (see SelfHitProof). An
+/// origin moved by D since the proof: the points o' + s u at s >= d - 2D (d the plane distance, D <= d / 8)
+/// are seen from o within asin(D / (d - 2D)) <= 1.01 D / (d - 2D) of u, and the first of them lies before the
+/// plane; so if that angle is below every face's margin, the ray from o' crosses the plane inside the cone.
+bool proves_blocked(const SelfHitProof& proof, const Vec3& origin_B, const Vec3& direction_B,
+                    std::size_t* weakest_face = nullptr) {
+  if (proof.kind != SelfHitProof::Kind::cone) return false;
+  double shift_sine = 0.0;
+  if (origin_B != proof.origin_B) {
+    const double distance = proof.plane_distance_m;
+    const double shift_m = (origin_B - proof.origin_B).norm() * (1.0 + 1e-15);
+    if (!(8.0 * shift_m <= distance)) return false;
+    shift_sine = proof_shift_factor * shift_m / (distance - 2.0 * shift_m);
+  }
+  double weakest = std::numeric_limits<double>::infinity();
+  std::size_t weakest_k = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto& f = proof.face[k];
+    const double excess = static_cast<double>(f[0]) * direction_B.x() +
+                          static_cast<double>(f[1]) * direction_B.y() +
+                          static_cast<double>(f[2]) * direction_B.z() - static_cast<double>(f[3]);
+    if (excess < weakest) {
+      weakest = excess;
+      weakest_k = k;
+    }
+  }
+  if (weakest_face != nullptr) *weakest_face = weakest_k;
+  return weakest > shift_sine;
+}
+
+/// Whether a ray that `proof` did not prove blocked is worth a new proof once Embree finds it blocked: unless
+/// the last attempt failed at a direction within proof_retry_chord2 of this one.
+bool worth_a_proof(const SelfHitProof& proof, const Vec3& direction_B) {
+  return proof.kind != SelfHitProof::Kind::failed ||
+         (direction_B - proof.origin_B).squaredNorm() > proof_retry_chord2;
+}
+
 /// The RTCError enumerator's name (embree3/rtcore_device.h).
 std::string_view error_name(int code) {
   switch (code) {
@@ -269,6 +486,10 @@ struct ShadowScene::Impl {
   bool needs_commit = true;
   std::string error;
   std::vector<std::uint32_t>* ray_log = nullptr;  // log_rays_for_test
+  bool self_hit_proofs = true;                    // use_self_hit_proofs_for_test
+  std::size_t proved_rays = 0;                    // rays answered by a proof, over the scene's life
+  std::vector<std::pair<std::uint32_t, std::uint8_t>> proof_queue;  // (panel, 0 windward / 1 leeward)
+  std::vector<std::array<unsigned int, 2>> blockers;                // per panel: (instance, triangle)
 
   static void on_error(void* user, RTCError code, const char* message) {
     static_cast<Impl*>(user)->record(static_cast<int>(code), message ? message : "");
@@ -334,6 +555,8 @@ int ShadowScene::add_body(const TriangleMesh& mesh_B) {
   if (!body.convex) {
     body.own_panels_B = compute_panels(mesh_B);
     body.clear_of_self = panels_clear_of_mesh(mesh_B, body.own_panels_B, convex_tolerance_m(mesh_B));
+    body.mesh_B = mesh_B;
+    body.neighbours = edge_neighbours(mesh_B);
   }
   const int index = static_cast<int>(s.bodies.size());
   if (!s.usable()) {
@@ -358,6 +581,7 @@ int ShadowScene::add_body(const TriangleMesh& mesh_B) {
         for (int k = 0; k < 3; ++k) indices[3 * t + k] = mesh_B.triangles[t][k];
       }
     }
+    rtcSetGeometryOccludedFilterFunction(triangles, &record_blocker);
     rtcCommitGeometry(triangles);
     rtcAttachGeometry(body.scene, triangles);
     rtcReleaseGeometry(triangles);  // the scene holds it
@@ -448,15 +672,17 @@ float embree_direction(double component) {
 }
 
 /// Collects occlusion rays and traces them 16 at a time with rtcOccluded16; flush() traces the rest.
-/// flags[panel] = 1 for each blocked ray.
+/// flags[panel] = 1 for each blocked ray; `blockers`, if not empty, receives per blocked panel the
+/// (instance, triangle) that blocked it.
 class OcclusionPacket {
  public:
   static constexpr std::size_t width = 16;
 
   /// `log`, if given, receives every packet as Embree gets it (ShadowScene::log_rays_for_test).
-  OcclusionPacket(RTCScene scene, std::span<std::uint8_t> flags, std::vector<std::uint32_t>* log = nullptr)
-      : scene_(scene), flags_(flags), log_(log) {
-    rtcInitIntersectContext(&context_);
+  OcclusionPacket(RTCScene scene, std::span<std::uint8_t> flags, std::vector<std::uint32_t>* log = nullptr,
+                  std::span<std::array<unsigned int, 2>> blockers = {})
+      : scene_(scene), flags_(flags), log_(log), blockers_(blockers) {
+    rtcInitIntersectContext(&context_.embree);
   }
 
   void add(std::size_t panel, const Vec3& origin_O, const Vec3& direction_O, unsigned int mask) {
@@ -479,7 +705,7 @@ class OcclusionPacket {
     rays_.time[count_] = 0.0f;
     rays_.tfar[count_] = std::numeric_limits<float>::infinity();
     rays_.mask[count_] = mask;
-    rays_.id[count_] = 0;
+    rays_.id[count_] = static_cast<unsigned int>(count_);
     rays_.flags[count_] = 0;
     panel_[count_] = panel;
     if (++count_ == width) flush();
@@ -498,9 +724,12 @@ class OcclusionPacket {
                      {rays_.mask[k], rays_.id[k], rays_.flags[k], static_cast<std::uint32_t>(panel_[k])});
       }
     }
-    rtcOccluded16(valid_.data(), scene_, &context_, &rays_);
+    context_.instance.fill(RTC_INVALID_GEOMETRY_ID);
+    rtcOccluded16(valid_.data(), scene_, &context_.embree, &rays_);
     for (std::size_t k = 0; k < count_; ++k) {
-      if (rays_.tfar[k] < 0.0f) flags_[panel_[k]] = 1;
+      if (!(rays_.tfar[k] < 0.0f)) continue;
+      flags_[panel_[k]] = 1;
+      if (!blockers_.empty()) blockers_[panel_[k]] = {context_.instance[k], context_.triangle[k]};
     }
     count_ = 0;
   }
@@ -509,7 +738,8 @@ class OcclusionPacket {
   RTCScene scene_;
   std::span<std::uint8_t> flags_;
   std::vector<std::uint32_t>* log_;
-  RTCIntersectContext context_{};
+  std::span<std::array<unsigned int, 2>> blockers_;
+  OcclusionContext context_{};
   RTCRay16 rays_{};
   alignas(64) std::array<int, width> valid_{};
   std::array<std::size_t, width> panel_{};
@@ -614,14 +844,24 @@ std::optional<RayPlan> plan_rays(bool scene_usable, [[maybe_unused]] bool needs_
 
 std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                           std::span<std::uint8_t> flags, ShadowRays rays_for,
-                                          std::size_t* traced_rays) const {
+                                          std::size_t* traced_rays) {
   assert(body >= 0 && body < body_count());
-  const Impl& s = *impl_;
+  Impl& s = *impl_;
   const std::optional<RayPlan> planned = plan_rays(s.usable() && !s.bodies.empty(), s.needs_commit, s.bodies,
                                                    body, panels_B, flow_dir_B, flags, rays_for, traced_rays);
   if (!planned) return 0;
   const RayPlan& plan = *planned;
-  const Body& b = s.bodies[static_cast<std::size_t>(body)];
+  Body& b = s.bodies[static_cast<std::size_t>(body)];
+  const std::size_t n = panels_B.normal.size();
+  // Self-hit proofs: rays of the body's own panels that the body itself may block (see the header).
+  const bool proofs_apply = s.self_hit_proofs && plan.own_panels;
+  if (proofs_apply) {
+    for (std::vector<SelfHitProof>& kind : b.proofs) {
+      if (kind.size() != n) kind.assign(n, SelfHitProof{});
+    }
+  }
+  s.proof_queue.clear();
+  const Vec3 upstream_B = -plan.flow_hat_B;
 
   // The per-ray loop: the same rays as compute_shadowed_reference, in the same order and the same packets,
   // so Embree sees bit-identical input. The products R_OB (c + lift n) + r and R_OB n are written out in
@@ -636,6 +876,8 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
                                         embree_direction(plan.upstream_O.z())};
   const double upstream_norm2 = plan.upstream_O.squaredNorm();
   const bool bounds_apply = plan.others_bounded;
+  const bool pose_finite = b.R_OB.allFinite() && b.r_BO_O_m.allFinite();
+  const double scale_m = plan.lift_m / origin_lift_relative;  // the body's scale in O (see plan_rays)
   const std::uint8_t* const clear_flags = plan.own_panels ? b.clear_of_self.data() : nullptr;
   const auto reaches = [](std::span<const Sphere> spheres, const Vec3& origin, const Vec3& direction,
                           double direction_norm2) {
@@ -650,10 +892,13 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   };
 
   FlushDenormalsScope denormals;
-  OcclusionPacket packet(s.top, flags, s.ray_log);
+  if (proofs_apply && s.blockers.size() < n) s.blockers.resize(n);
+  OcclusionPacket packet(s.top, flags, s.ray_log,
+                         proofs_apply ? std::span<std::array<unsigned int, 2>>(s.blockers.data(), n)
+                                      : std::span<std::array<unsigned int, 2>>{});
   std::size_t cast = 0;
   std::size_t traced = 0;
-  const std::size_t n = panels_B.normal.size();
+  std::size_t proved = 0;
   const Vec3* const normals = panels_B.normal.data();
   const Vec3* const centroids = panels_B.centroid_m.data();
   for (std::size_t i = 0; i < n; ++i) {
@@ -664,6 +909,33 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     const double p0 = c.x() + plan.lift_m * normal_B.x();
     const double p1 = c.y() + plan.lift_m * normal_B.y();
     const double p2 = c.z() + plan.lift_m * normal_B.z();
+    // A standing proof answers the ray in body axes: no transform to O, no Embree. (A proof holds only for
+    // finite p and normal, so with a finite pose the ray would have been cast.)
+    if (proofs_apply && pose_finite) {
+      SelfHitProof& proof = b.proofs[windward ? 0 : 1][i];
+      const Vec3 origin_B(p0, p1, p2);
+      const Vec3& direction_B = windward ? upstream_B : normal_B;
+      std::size_t weakest = 3;
+      bool blocked = proves_blocked(proof, origin_B, direction_B, &weakest);
+      if (!blocked && proof.kind == SelfHitProof::Kind::cone && weakest < 3) {
+        // The ray left the triangle's cone (or came near its edge): the neighbour's cone past the weakest
+        // face, else the same triangle's seen from the origin now.
+        const std::uint32_t across = b.neighbours[proof.triangle][weakest];
+        SelfHitProof moved = across != no_neighbour
+                                 ? make_proof(b.mesh_B, across, origin_B, direction_B, scale_m)
+                                 : SelfHitProof{};
+        if (moved.kind != SelfHitProof::Kind::cone)
+          moved = make_proof(b.mesh_B, proof.triangle, origin_B, direction_B, scale_m);
+        blocked = moved.kind == SelfHitProof::Kind::cone;
+        if (blocked) proof = moved;
+      }
+      if (blocked) {
+        ++cast;
+        flags[i] = 1;
+        ++proved;
+        continue;
+      }
+    }
     const Vec3 origin_O(((r00 * p0 + r01 * p1) + r02 * p2) + tx, ((r10 * p0 + r11 * p1) + r12 * p2) + ty,
                         ((r20 * p0 + r21 * p1) + r22 * p2) + tz);
     if (!origin_O.allFinite()) continue;
@@ -679,6 +951,10 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     const bool self_clear =
         plan.self_clear_all || (clear_flags != nullptr && clear_flags[i] != 0 &&
                                 normal_B == b.own_panels_B.normal[i] && c == b.own_panels_B.centroid_m[i]);
+    // Queued for a proof if Embree finds it blocked.
+    if (proofs_apply && !self_clear &&
+        worth_a_proof(b.proofs[windward ? 0 : 1][i], windward ? upstream_B : normal_B))
+      s.proof_queue.emplace_back(static_cast<std::uint32_t>(i), windward ? 0 : 1);
     if (self_clear) {
       if (bounds_apply &&
           (windward ? !reaches(plan.windward_span(), origin_O, plan.upstream_O, upstream_norm2)
@@ -696,6 +972,26 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     ++traced;
   }
   packet.flush();
+
+  // New proofs for the queued rays that the body itself blocked, from the triangle Embree met (make_proof).
+  for (const auto& [panel, leeward] : s.proof_queue) {
+    const Vec3& normal_B = normals[panel];
+    const Vec3& c = centroids[panel];
+    if (flags[panel] == 0) continue;
+    const Vec3 origin_B(c.x() + plan.lift_m * normal_B.x(), c.y() + plan.lift_m * normal_B.y(),
+                        c.z() + plan.lift_m * normal_B.z());
+    const Vec3& direction_B = leeward != 0 ? normal_B : upstream_B;
+    const auto [instance, triangle] = s.blockers[panel];
+    SelfHitProof& proof = b.proofs[leeward][panel];
+    if (instance != static_cast<unsigned int>(body)) {
+      proof = SelfHitProof{};
+      proof.kind = SelfHitProof::Kind::failed;
+      proof.origin_B = direction_B;
+      continue;
+    }
+    proof = make_proof(b.mesh_B, triangle, origin_B, direction_B, scale_m);
+  }
+  s.proved_rays += proved;
   if (traced_rays != nullptr) *traced_rays = traced;
   return cast;
 }
@@ -763,6 +1059,36 @@ std::string_view ShadowScene::first_error() const {
 
 void ShadowScene::log_rays_for_test(std::vector<std::uint32_t>* log) {
   impl_->ray_log = log;
+}
+
+void ShadowScene::use_self_hit_proofs_for_test(bool use) {
+  impl_->self_hit_proofs = use;
+}
+
+std::size_t ShadowScene::proved_rays() const {
+  return impl_->proved_rays;
+}
+
+std::vector<ShadowScene::SelfHitProofView> ShadowScene::self_hit_proofs_for_test(int body) const {
+  assert(body >= 0 && body < body_count());
+  const Body& b = impl_->bodies[static_cast<std::size_t>(body)];
+  std::vector<SelfHitProofView> views;
+  for (std::uint8_t kind = 0; kind < 2; ++kind) {
+    for (std::size_t i = 0; i < b.proofs[kind].size(); ++i) {
+      const SelfHitProof& proof = b.proofs[kind][i];
+      if (proof.kind == SelfHitProof::Kind::cone)
+        views.push_back({i, kind == 1, proof.origin_B, proof.triangle});
+    }
+  }
+  return views;
+}
+
+bool ShadowScene::self_hit_proof_blocks_for_test(int body, std::size_t panel, bool leeward,
+                                                 const Vec3& origin_B, const Vec3& direction_B) const {
+  assert(body >= 0 && body < body_count());
+  const Body& b = impl_->bodies[static_cast<std::size_t>(body)];
+  const std::vector<SelfHitProof>& proofs = b.proofs[leeward ? 1 : 0];
+  return panel < proofs.size() && proves_blocked(proofs[panel], origin_B, direction_B);
 }
 
 void ShadowScene::record_error_for_test(int code, std::string_view message) {

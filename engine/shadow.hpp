@@ -50,6 +50,27 @@
 // 1 << (index % 32); the ray's mask leaves out the queried body's bit unless a body within reach shares
 // it). Every other ray is traced against the whole scene.
 //
+// Self-hit proofs (rays answered in double precision, without Embree): a concave body blocks many of its own
+// rays (the inner walls of a bay, racks and tanks inside a hull), and the same rays again at every query,
+// since its shape does not change. When Embree finds the ray of one of the body's own panels blocked by the
+// body itself (an occlusion filter records the instance and triangle of the blocking hit), compute_shadowed
+// keeps a proof in body axes: the three face planes of that triangle's cone seen from the ray origin (the
+// rays from o meeting triangle v_0 v_1 v_2 are those along non-negative combinations of v_k - o). At a later
+// query the ray, with the flow direction then, is answered blocked without Embree while its direction lies
+// inside the cone with a margin on every face: each sine's rounding bound (a few eps of the geometry, derived
+// in shadow.cpp), plus max(1e-5, 32 float ulps of the body scale / the distance to the triangle's plane) so
+// that Embree's float ray would be blocked too, plus what a move of the origin since the proof costs (its
+// lift changes with the body's distance from O: a move D needs asin(D / (d - 2D)) more, d the plane
+// distance, and D <= d / 8). A windward ray's direction follows the flow; a leeward ray's is the panel's
+// normal, fixed in body axes, so its proof holds as long as the body does. When the direction leaves the
+// cone, the proof moves to the edge neighbour past the weakest face or is remade on the same triangle; if
+// neither holds, Embree traces the ray and a new proof is made from its hit. Proofs are kept per panel and
+// ray kind, only for bodies that are not convex and only while the body is enabled (its instance is in the
+// scene); a ray another body blocks gets none (retried after the ray turned 1e-3 rad). A proved ray is
+// blocked by the body's mesh in double precision, by a margin that Embree's float ray clears too, so the
+// flags do not depend on which proofs are held: shadow_test SelfHitProofs* compare them with the reference
+// loop bit for bit along flown trajectories and check every proof against an exact ray-triangle test.
+//
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's
 // plane, within 1e-6 of the largest bounding-box extent: flatter dents than that are below the ray lift
@@ -98,11 +119,12 @@ class ShadowScene {
   /// flags[i] = 1 if the visibility ray of panel i of `body` is blocked, 0 otherwise (and 0 for every
   /// leeward panel with ShadowRays::windward_only). `flow_dir_B` is the direction the air moves, in body
   /// axes (any length > 0). `flags.size()` must equal the panel count. Returns the number of rays cast
-  /// (0 under the convex shortcut), whether the bounds test or Embree answered them; `traced_rays`, if
-  /// given, receives how many of them Embree traced.
+  /// (0 under the convex shortcut), whether the bounds test, a proof or Embree answered them; `traced_rays`,
+  /// if given, receives how many of them Embree traced (the others were answered by the bounds test or by a
+  /// self-hit proof). Not const: it keeps the body's self-hit proofs.
   std::size_t compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                std::span<std::uint8_t> flags, ShadowRays rays = ShadowRays::windward_only,
-                               std::size_t* traced_rays = nullptr) const;
+                               std::size_t* traced_rays = nullptr);
 
   /// Test seam: compute_shadowed with its per-ray loop written plainly (same contract, same rays); tests
   /// require the two to give identical flags and counts.
@@ -124,6 +146,23 @@ class ShadowScene {
   /// Test seam: while `log` is set (nullptr ends it), every packet handed to rtcOccluded16 is appended to it:
   /// the ray count, then per ray the bits of its RTCRay16 fields and its panel index.
   void log_rays_for_test(std::vector<std::uint32_t>* log);
+  /// Test seam: whether compute_shadowed uses and makes self-hit proofs (on by default).
+  void use_self_hit_proofs_for_test(bool use);
+  /// Rays compute_shadowed answered by a self-hit proof instead of Embree, over the scene's life.
+  [[nodiscard]] std::size_t proved_rays() const;
+  /// A standing self-hit proof (see the header comment), body axes.
+  struct SelfHitProofView {
+    std::size_t panel = 0;
+    bool leeward = false;
+    Vec3 origin_B = Vec3::Zero();  ///< [m] the ray origin the proof was made from
+    std::uint32_t triangle = 0;    ///< the mesh triangle every ray it proves blocked meets
+  };
+  /// Test seam: the standing proofs of `body`'s rays.
+  [[nodiscard]] std::vector<SelfHitProofView> self_hit_proofs_for_test(int body) const;
+  /// Test seam: whether the standing proof of that panel's ray shows the ray from `origin_B` along
+  /// `direction_B` (unit, body axes) blocked.
+  [[nodiscard]] bool self_hit_proof_blocks_for_test(int body, std::size_t panel, bool leeward,
+                                                    const Vec3& origin_B, const Vec3& direction_B) const;
   [[nodiscard]] int body_count() const;
 
  private:

@@ -733,27 +733,8 @@ TEST(ShadowScene, BodiesSharingTheQueriedBodysMaskBitStillShadowIt) {
   }
 }
 
-TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
-  // compute_shadowed's per-ray loop writes Eigen's products out by hand; compute_shadowed_reference is the
-  // same loop written plainly. Same rays in the same packets: every packet handed to Embree (logged through
-  // log_rays_for_test) must be the same bit for bit, and the flags, the cast and the traced counts agree
-  // exactly on every query, over scenes like the benchmark's (a sphere alone, dented, in tandem, beside a far
-  // box), an ATV-like composite (a closed hull with bays, racks and tanks inside, wings outside, a second
-  // body in its wake), soups, a body sealed in a closed box, more than 64 bodies within reach, disabled
-  // bodies, panels other than the body's own, random poses away from the floating origin and both ray sets.
-  std::mt19937 rng(20261224u);
-  const auto uniform = [&rng](double lo, double hi) {
-    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
-  };
-  const auto random_rotation = [&]() {
-    return rotation(uniform(0.0, 2.0 * pi), Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)));
-  };
-  const auto random_direction = [&]() {
-    const double z = uniform(-1.0, 1.0);
-    const double phi = uniform(0.0, 2.0 * pi);
-    return Vec3(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
-  };
-
+/// An ATV-like composite: a closed hull with bays, racks and tanks inside, wings outside.
+TriangleMesh atv_like_hull() {
   TriangleMesh hull = make_hollow_cylinder(2.25, 2.2, 4.8, 48);
   append_mesh(hull, [] {
     TriangleMesh cap = make_frustum(1.1, 2.25, 0.5, 48);
@@ -778,6 +759,31 @@ TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
                    rotation(0.4 + 0.5 * pi * k, Vec3::UnitX()) * Vec3(2.0, 5.5, 0.0));
     append_mesh(hull, wing);
   }
+  return hull;
+}
+
+TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
+  // compute_shadowed's per-ray loop writes Eigen's products out by hand; compute_shadowed_reference is the
+  // same loop written plainly. Same rays in the same packets: every packet handed to Embree (logged through
+  // log_rays_for_test) must be the same bit for bit, and the flags, the cast and the traced counts agree
+  // exactly on every query, over scenes like the benchmark's (a sphere alone, dented, in tandem, beside a far
+  // box), an ATV-like composite (a closed hull with bays, racks and tanks inside, wings outside, a second
+  // body in its wake), soups, a body sealed in a closed box, more than 64 bodies within reach, disabled
+  // bodies, panels other than the body's own, random poses away from the floating origin and both ray sets.
+  std::mt19937 rng(20261224u);
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  const auto random_rotation = [&]() {
+    return rotation(uniform(0.0, 2.0 * pi), Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)));
+  };
+  const auto random_direction = [&]() {
+    const double z = uniform(-1.0, 1.0);
+    const double phi = uniform(0.0, 2.0 * pi);
+    return Vec3(std::sqrt(1.0 - z * z) * std::cos(phi), std::sqrt(1.0 - z * z) * std::sin(phi), z);
+  };
+
+  const TriangleMesh hull = atv_like_hull();
   TriangleMesh dented = make_sphere(1.0, 3);
   dented.vertices_m[7] *= 0.97;
   std::mt19937 soup_rng(7u);
@@ -814,6 +820,7 @@ TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
   for (std::size_t sc = 0; sc < scenes.size(); ++sc) {
     const Scene& scene_spec = scenes[sc];
     ShadowScene scene;
+    scene.use_self_hit_proofs_for_test(false);  // the two loops' packets, without proofs answering rays
     std::vector<PanelSet> panels;
     for (const TriangleMesh& mesh : scene_spec.meshes) {
       scene.add_body(mesh);
@@ -873,6 +880,227 @@ TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
   EXPECT_GT(rays, 500000u);
   EXPECT_GT(blocked, rays / 10);
   EXPECT_LT(traced_rays, rays);  // the bounds and self-clearance shortcuts were exercised too
+}
+
+// ---- Self-hit proofs
+// ------------------------------------------------------------------------------------------
+
+/// A scene flown along a smooth trajectory, as the engine queries it from step to step: every body turns
+/// at its own rate about its own axis and drifts away from the floating origin (so the ray lift, 1e-5 of
+/// the body's scale in O, changes too), under a flow that wobbles slowly.
+struct Flight {
+  std::vector<TriangleMesh> meshes;
+  std::vector<Vec3> start_m;  ///< [m] body origins in O at the first query
+  double turn_per_query_rad;  ///< largest turn of a body between queries
+  double drift_per_query_m;   ///< [m] drift of each body between queries
+};
+
+/// Per body: the rotation axis, the drift direction and the pose of query q.
+struct FlightPoses {
+  std::vector<Vec3> axis;
+  std::vector<Vec3> drift;
+  std::vector<Mat3> start_R;
+  std::vector<double> rate;
+};
+
+FlightPoses flight_poses(const Flight& flight, std::mt19937& rng) {
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  FlightPoses poses;
+  for (std::size_t k = 0; k < flight.meshes.size(); ++k) {
+    poses.axis.push_back(Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)).normalized());
+    poses.drift.push_back(Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)).normalized());
+    poses.start_R.push_back(
+        rotation(uniform(0.0, 2.0 * pi), Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), 1.0)));
+    poses.rate.push_back(uniform(0.2, 1.0) * flight.turn_per_query_rad);
+  }
+  return poses;
+}
+
+TEST(ShadowScene, SelfHitProofsGiveTheReferenceFlagsAlongFlownTrajectories) {
+  // compute_shadowed answers many of a concave body's own rays from the proofs it keeps (see the header);
+  // compute_shadowed_reference answers every ray with Embree. Along trajectories like the engine's steps,
+  // turning by up to 0.3-2 deg per query with both ray sets, the two give the same flags and the same cast
+  // count on every query, while the proofs answer a large share of the rays (26 % of those cast): the
+  // ATV-like hull (bays, racks and tanks inside), that hull beside a second body, a body sealed in a hollow
+  // box, a dented sphere in a hollow cylinder, and a soup (no edge neighbours to move proofs to).
+  std::mt19937 rng(20261224u);
+  const TriangleMesh hull = atv_like_hull();
+  TriangleMesh dented = make_sphere(1.0, 3);
+  dented.vertices_m[7] *= 0.97;
+  std::mt19937 soup_rng(11u);
+  std::vector<Flight> flights;
+  flights.push_back({{hull}, {Vec3(0.0, 0.0, 0.0)}, 0.035, 0.0});
+  flights.push_back(
+      {{hull, make_box(Vec3(1.0, 2.0, 2.0))}, {Vec3(20.0, -15.0, 8.0), Vec3(26.0, -14.0, 8.0)}, 0.02, 0.01});
+  flights.push_back({{make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt), make_sphere(0.3, 3)},
+                     {Vec3::Zero(), Vec3(0.1, 0.0, 0.0)},
+                     0.01,
+                     0.002});
+  flights.push_back({{make_hollow_cylinder(1.5, 1.3, 3.0, 32), dented},
+                     {Vec3(1.0, 2.0, 3.0), Vec3(1.0, 2.0, 3.0)},
+                     0.005,
+                     0.001});
+  flights.push_back({{random_soup(soup_rng, 150)}, {Vec3(0.5, 0.0, 0.0)}, 0.01, 0.003});
+
+  std::size_t queries = 0;
+  std::size_t cast = 0;
+  std::size_t traced_with_proofs = 0;
+  std::size_t traced_reference = 0;
+  std::size_t proved = 0;
+  for (std::size_t f = 0; f < flights.size(); ++f) {
+    const Flight& flight = flights[f];
+    ShadowScene scene;
+    std::vector<PanelSet> panels;
+    for (const TriangleMesh& mesh : flight.meshes) {
+      scene.add_body(mesh);
+      panels.push_back(compute_panels(mesh));
+    }
+    const FlightPoses poses = flight_poses(flight, rng);
+    const Vec3 flow_O = Vec3(-1.0, 0.3, 0.2).normalized();
+    for (int q = 0; q < 150; ++q) {
+      std::vector<Mat3> R(flight.meshes.size());
+      for (std::size_t k = 0; k < flight.meshes.size(); ++k) {
+        R[k] = rotation(poses.rate[k] * q, poses.axis[k]) * poses.start_R[k];
+        scene.set_pose(static_cast<int>(k), R[k],
+                       flight.start_m[k] + flight.drift_per_query_m * q * poses.drift[k]);
+      }
+      scene.commit();
+      const Vec3 wobble_O = rotation(0.002 * q, Vec3(0.0, 0.0, 1.0)) * flow_O;
+      for (std::size_t k = 0; k < flight.meshes.size(); ++k) {
+        const Vec3 flow_B = R[k].transpose() * wobble_O;
+        // Both ray sets, in runs of 25 queries, as a body passes from continuum into rarefied flow.
+        const ShadowRays mode = (q / 25) % 2 == 0 ? ShadowRays::all_panels : ShadowRays::windward_only;
+        std::vector<std::uint8_t> with_proofs(panels[k].normal.size(), 7);
+        std::vector<std::uint8_t> reference(panels[k].normal.size(), 9);
+        std::size_t traced = 0;
+        std::size_t traced_ref = 0;
+        const std::size_t cast_now =
+            scene.compute_shadowed(static_cast<int>(k), panels[k], flow_B, with_proofs, mode, &traced);
+        const std::size_t cast_ref = scene.compute_shadowed_reference(static_cast<int>(k), panels[k], flow_B,
+                                                                      reference, mode, &traced_ref);
+        ASSERT_EQ(with_proofs, reference) << "flight " << f << " query " << q << " body " << k;
+        ASSERT_EQ(cast_now, cast_ref);
+        ASSERT_LE(traced, traced_ref);
+        ++queries;
+        cast += cast_now;
+        traced_with_proofs += traced;
+        traced_reference += traced_ref;
+      }
+    }
+    EXPECT_TRUE(scene.first_error().empty()) << scene.first_error();
+    proved += scene.proved_rays();
+  }
+  RecordProperty("queries", static_cast<int>(queries));
+  RecordProperty("cast", static_cast<int>(cast));
+  RecordProperty("traced_with_proofs", static_cast<int>(traced_with_proofs));
+  RecordProperty("traced_reference", static_cast<int>(traced_reference));
+  RecordProperty("proved", static_cast<int>(proved));
+  // The rays not traced with proofs are the bounds test's (as in the reference) and the proofs'.
+  EXPECT_EQ(traced_reference - traced_with_proofs, proved);
+  EXPECT_GT(proved, cast / 5);  // about a quarter of the rays cast here
+}
+
+/// Whether the ray o + t d (t > 0) meets triangle (v0, v1, v2), in long double (64-bit mantissa): Moller
+/// and Trumbore's barycentric coordinates, all > 0, and t > 0. `inside` receives the smallest coordinate.
+bool exact_ray_hits(const Vec3& o, const Vec3& d, const Vec3& v0, const Vec3& v1, const Vec3& v2,
+                    long double& inside) {
+  using L = long double;
+  const std::array<L, 3> e1{L(v1.x()) - L(v0.x()), L(v1.y()) - L(v0.y()), L(v1.z()) - L(v0.z())};
+  const std::array<L, 3> e2{L(v2.x()) - L(v0.x()), L(v2.y()) - L(v0.y()), L(v2.z()) - L(v0.z())};
+  const std::array<L, 3> dl{L(d.x()), L(d.y()), L(d.z())};
+  const std::array<L, 3> sl{L(o.x()) - L(v0.x()), L(o.y()) - L(v0.y()), L(o.z()) - L(v0.z())};
+  const auto cross = [](const std::array<L, 3>& a, const std::array<L, 3>& b) {
+    return std::array<L, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
+  const auto dot = [](const std::array<L, 3>& a, const std::array<L, 3>& b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
+  const std::array<L, 3> p = cross(dl, e2);
+  const L det = dot(e1, p);
+  if (det == 0.0L) return false;
+  const L u = dot(sl, p) / det;
+  const std::array<L, 3> q = cross(sl, e1);
+  const L v = dot(dl, q) / det;
+  const L t = dot(e2, q) / det;
+  inside = std::min({u, v, 1.0L - u - v});
+  return inside > 0.0L && t > 0.0L;
+}
+
+TEST(ShadowScene, SelfHitProofsHoldAgainstAnExactRayTriangleTest) {
+  // Every standing proof, after flights like the test above, is checked without Embree: directions aimed at
+  // points in and around its triangle, from its own origin and from origins moved by up to 1e-4 m, are
+  // proved blocked only if the ray meets that triangle in long double; directions at the triangle's edges,
+  // or within 1e-7 rad of them, are never proved (a proof keeps at least 1e-5 rad from every face).
+  std::mt19937 rng(4711u);
+  const auto uniform = [&rng](double lo, double hi) {
+    return lo + (hi - lo) * (static_cast<double>(rng()) / 4294967296.0);
+  };
+  const std::vector<TriangleMesh> meshes{atv_like_hull(),
+                                         make_hollow_box(Vec3(2.0, 2.0, 2.0), 0.05, std::nullopt),
+                                         make_hollow_cylinder(1.5, 1.3, 3.0, 32)};
+  std::size_t proofs = 0;
+  std::size_t proved_directions = 0;
+  std::size_t refused_directions = 0;
+  for (const TriangleMesh& mesh : meshes) {
+    ShadowScene scene;
+    const int body = scene.add_body(mesh);
+    const PanelSet panels = compute_panels(mesh);
+    std::vector<std::uint8_t> flags(panels.normal.size());
+    for (int q = 0; q < 120; ++q) {
+      scene.set_pose(body, rotation(0.01 * q, Vec3(0.3, 1.0, -0.2)), Vec3(3.0 + 0.01 * q, 0.0, 0.0));
+      scene.commit();
+      const Vec3 flow_B = rotation(0.05 * (q / 20), Vec3(0.0, 1.0, 1.0)) * Vec3(-1.0, 0.2, 0.1);
+      scene.compute_shadowed(body, panels, flow_B, flags, ShadowRays::all_panels);
+    }
+    for (const ShadowScene::SelfHitProofView& proof : scene.self_hit_proofs_for_test(body)) {
+      ++proofs;
+      const auto& corners = mesh.triangles[proof.triangle];
+      const Vec3& v0 = mesh.vertices_m[corners[0]];
+      const Vec3& v1 = mesh.vertices_m[corners[1]];
+      const Vec3& v2 = mesh.vertices_m[corners[2]];
+      for (int trial = 0; trial < 20; ++trial) {
+        // A point with barycentric coordinates in [-0.3, 1.3]: inside the triangle or around it.
+        const double u = uniform(-0.3, 1.3);
+        const double v = uniform(-0.3, 1.3 - u);
+        const Vec3 target = v0 + u * (v1 - v0) + v * (v2 - v0);
+        const double shift = trial % 2 == 0 ? 0.0 : std::pow(10.0, uniform(-9.0, -4.0));
+        const Vec3 origin =
+            proof.origin_B + shift * Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0));
+        const Vec3 direction = (target - origin).normalized();
+        if (!scene.self_hit_proof_blocks_for_test(body, proof.panel, proof.leeward, origin, direction))
+          continue;
+        ++proved_directions;
+        long double inside = 0.0L;
+        EXPECT_TRUE(exact_ray_hits(origin, direction, v0, v1, v2, inside))
+            << "panel " << proof.panel << " triangle " << proof.triangle << " smallest coordinate "
+            << static_cast<double>(inside);
+      }
+      // At an edge (one coordinate 0), and 1e-7 rad inside it: never proved.
+      for (int edge = 0; edge < 3; ++edge) {
+        const Vec3& a = edge == 0 ? v0 : (edge == 1 ? v1 : v2);
+        const Vec3& b = edge == 0 ? v1 : (edge == 1 ? v2 : v0);
+        const Vec3& c = edge == 0 ? v2 : (edge == 1 ? v0 : v1);
+        const Vec3 on_edge = a + uniform(0.05, 0.95) * (b - a);
+        const Vec3 to_edge = (on_edge - proof.origin_B).normalized();
+        const Vec3 to_inside = (c - on_edge).normalized();
+        const Vec3 slightly_inside =
+            (to_edge + 1e-7 * (to_inside - to_inside.dot(to_edge) * to_edge)).normalized();
+        for (const Vec3& direction : {to_edge, slightly_inside}) {
+          EXPECT_FALSE(scene.self_hit_proof_blocks_for_test(body, proof.panel, proof.leeward, proof.origin_B,
+                                                            direction))
+              << "panel " << proof.panel << " edge " << edge;
+          ++refused_directions;
+        }
+      }
+    }
+  }
+  RecordProperty("proofs", static_cast<int>(proofs));
+  RecordProperty("proved_directions", static_cast<int>(proved_directions));
+  EXPECT_GT(proofs, 500u);  // 796 standing proofs at the end of these flights
+  EXPECT_GT(proved_directions, proofs);
+  EXPECT_EQ(refused_directions, 6 * proofs);
 }
 
 }  // namespace

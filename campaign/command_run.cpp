@@ -45,11 +45,14 @@ void print_run_summary(const engine::CaseSpec& spec, const engine::RunRecord& re
   std::printf("status    %s%s%s\n", std::string(engine::to_string(record.status)).c_str(),
               record.message.empty() ? "" : ": ", record.message.c_str());
   std::printf(
-      "steps     %llu accepted, %llu rejected; %llu aero evaluations, %llu shadow rays; %.3f s wall\n",
+      "steps     %llu accepted, %llu rejected; %llu aero evaluations, %llu shadow rays (%llu traced by "
+      "Embree, %llu answered by self-hit proofs); %.3f s wall\n",
       static_cast<unsigned long long>(record.counters.steps_accepted),
       static_cast<unsigned long long>(record.counters.steps_rejected),
       static_cast<unsigned long long>(record.counters.aero_evaluations),
-      static_cast<unsigned long long>(record.counters.shadow_rays), record.wall_time_s);
+      static_cast<unsigned long long>(record.counters.shadow_rays),
+      static_cast<unsigned long long>(record.counters.shadow_rays_traced),
+      static_cast<unsigned long long>(record.counters.shadow_rays_proved), record.wall_time_s);
   std::printf(
       "time      aero %.3f s, shadowing %.3f s, collisions %.3f s, the rest (integration, events, "
       "output) %.3f s\n",

@@ -174,6 +174,8 @@ struct StepCounters {
   std::uint64_t steps_rejected = 0;       ///< integrator steps rejected by the error control
   std::uint64_t aero_evaluations = 0;     ///< panel-method evaluations
   std::uint64_t shadow_rays = 0;          ///< flow-shadowing rays cast
+  std::uint64_t shadow_rays_traced = 0;   ///< of those, traced by Embree
+  std::uint64_t shadow_rays_proved = 0;   ///< of those, answered by a self-hit proof
   std::uint64_t first_stages_reused = 0;  ///< dopri5 steps that reused the last stage (first same as last)
   CollisionCounters collisions;
 };

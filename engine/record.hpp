@@ -171,13 +171,15 @@ constexpr std::string_view to_string(RunStatus status) {
 
 /// Engine work counters, written with the results (docs/output.md "Root attributes").
 struct RunCounters {
-  std::uint64_t steps_accepted = 0;     ///< integrator steps accepted
-  std::uint64_t steps_rejected = 0;     ///< integrator steps rejected by the error control
-  std::uint64_t aero_evaluations = 0;   ///< aerothermal evaluations (all bodies)
-  std::uint64_t shadow_rays = 0;        ///< flow-shadowing rays cast
-  std::uint64_t contact_steps = 0;      ///< steps that started with contacts to resolve
-  std::uint64_t contacts = 0;           ///< contact points resolved, summed over those steps
-  std::uint64_t pgs_iterations = 0;     ///< PGS sweeps of the velocity solve, summed
+  std::uint64_t steps_accepted = 0;      ///< integrator steps accepted
+  std::uint64_t steps_rejected = 0;      ///< integrator steps rejected by the error control
+  std::uint64_t aero_evaluations = 0;    ///< aerothermal evaluations (all bodies)
+  std::uint64_t shadow_rays = 0;         ///< flow-shadowing rays cast
+  std::uint64_t shadow_rays_traced = 0;  ///< of those, traced by Embree
+  std::uint64_t shadow_rays_proved = 0;  ///< of those, answered blocked by a self-hit proof
+  std::uint64_t contact_steps = 0;       ///< steps that started with contacts to resolve
+  std::uint64_t contacts = 0;            ///< contact points resolved, summed over those steps
+  std::uint64_t pgs_iterations = 0;      ///< PGS sweeps of the velocity solve, summed
   std::uint64_t toi_iterations = 0;     ///< conservative-advancement iterations of the time of impact, summed
   std::uint64_t toi_limited_steps = 0;  ///< steps shortened to land on a first contact
   std::uint64_t resting_steps = 0;      ///< steps that held resting-contact forces
@@ -206,11 +208,15 @@ struct MeasureField {
 };
 
 /// The integer counters, in attribute order.
-inline constexpr std::array<CountField, 13> kRunCountFields{{
+inline constexpr std::array<CountField, 15> kRunCountFields{{
     {"steps_accepted", &RunCounters::steps_accepted, "integrator steps accepted"},
     {"steps_rejected", &RunCounters::steps_rejected, "integrator steps rejected by the error control"},
     {"aero_evaluations", &RunCounters::aero_evaluations, "aerothermal evaluations (all bodies)"},
     {"shadow_rays", &RunCounters::shadow_rays, "flow-shadowing rays cast"},
+    {"shadow_rays_traced", &RunCounters::shadow_rays_traced,
+     "of those, rays Embree traced (the others were answered by the bounds test or a self-hit proof)", true},
+    {"shadow_rays_proved", &RunCounters::shadow_rays_proved,
+     "of those, rays answered blocked by a self-hit proof, without Embree", true},
     {"contact_steps", &RunCounters::contact_steps, "steps that started with contacts to resolve"},
     {"contacts", &RunCounters::contacts, "contact points resolved, summed over the contact steps"},
     {"pgs_iterations", &RunCounters::pgs_iterations, "PGS sweeps of the contact velocity solve, summed"},

@@ -757,6 +757,7 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
   scene.commit();
 
   bool changed = false;
+  const std::size_t proved_before = scene.proved_rays();
   std::vector<std::uint8_t>& previous = workspace.stages().previous_flags;
   for (std::size_t i = 0; i < state.bodies.size(); ++i) {
     BodyState& body = state.bodies[i];
@@ -769,10 +770,13 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
     const ShadowRays rays = leeward_panels_loaded(knudsen, model.engine.aero) ? ShadowRays::all_panels
                                                                               : ShadowRays::windward_only;
     previous.assign(body.shadowed.begin(), body.shadowed.end());
-    state.counters.shadow_rays +=
-        scene.compute_shadowed(static_cast<int>(i), body.model->panels_B, flow_dir_B, body.shadowed, rays);
+    std::size_t traced = 0;
+    state.counters.shadow_rays += scene.compute_shadowed(static_cast<int>(i), body.model->panels_B,
+                                                         flow_dir_B, body.shadowed, rays, &traced);
+    state.counters.shadow_rays_traced += traced;
     changed = changed || previous != body.shadowed;
   }
+  state.counters.shadow_rays_proved += scene.proved_rays() - proved_before;
   return changed;
 }
 
@@ -1264,6 +1268,8 @@ void finish_run(const Model& model, State& state, Workspace& workspace, RunRecor
   record.counters.steps_rejected = counters.steps_rejected;
   record.counters.aero_evaluations = counters.aero_evaluations;
   record.counters.shadow_rays = counters.shadow_rays;
+  record.counters.shadow_rays_traced = counters.shadow_rays_traced;
+  record.counters.shadow_rays_proved = counters.shadow_rays_proved;
   const CollisionCounters& collisions = counters.collisions;
   record.counters.contact_steps = collisions.contact_steps;
   record.counters.contacts = collisions.contacts;

@@ -56,9 +56,24 @@ engine::RunRecord synthetic_record(std::size_t samples, std::size_t events) {
   }
   record.status = engine::RunStatus::failed_step_size;
   record.message = "step size 1e-9 s below dt_min_s";
-  record.counters = {
-      123456, 789,    4242424242ULL, 18446744073709551615ULL, 17, 68, 1234, 5678, 9, 10, 11, 12, 1.0 / 3.0,
-      2.5e-4, 0.0125, 4321};
+  record.counters = {123456,
+                     789,
+                     4242424242ULL,
+                     18446744073709551615ULL,
+                     9876543210ULL,
+                     24680,
+                     17,
+                     68,
+                     1234,
+                     5678,
+                     9,
+                     10,
+                     11,
+                     12,
+                     1.0 / 3.0,
+                     2.5e-4,
+                     0.0125,
+                     4321};
   // The equipped bay's track is two rigid bodies (a split left it fewer components), the REBR's one.
   record.bodies[0].segments = {
       {0.0, {"eeb_frustum", "eeb_cap", "avionics_bay"}, {7.2, 1.0 / 3.0, -0.0}},

@@ -16,6 +16,7 @@
 #include "engine/frames.hpp"
 #include "engine/interpenetration.hpp"
 #include "engine/mesh.hpp"
+#include "engine/shadow.hpp"
 #include "engine/spec.hpp"
 
 namespace breakup::engine {
@@ -195,6 +196,10 @@ struct State {
   bool last_stage_is_now = false;
   bool finished = false;
   StepCounters counters;
+  /// Per body (same index as `bodies`, filled as they appear): the self-hit proofs its shadow rays are
+  /// answered from (engine/shadow.hpp). Carried here, not in the Workspace: which rays Embree traces can
+  /// change its answer for a ray at a shared triangle edge, so a continued run needs the same proofs.
+  std::vector<SelfHitProofs> shadow_proofs;
 };
 
 /// Most bodies a run can have had: every split ends a body and starts at least two, and there are at most

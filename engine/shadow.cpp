@@ -58,19 +58,6 @@ void record_blocker(const RTCFilterFunctionNArguments* args) {
   }
 }
 
-/// That the ray of one of a body's own panels is blocked by the body itself, in body axes (see the header):
-/// triangle `triangle`'s cone seen from `origin_B`. A direction u whose sine to every face plane,
-/// face[k] (x, y, z) . u, exceeds face[k] w (its rounding, storage and the float margin) plus what a move of
-/// the origin costs points into the cone, and its ray meets the triangle ahead.
-struct SelfHitProof {
-  enum class Kind : std::uint8_t { none, failed, cone };
-  std::array<std::array<float, 4>, 3> face{};  // inward unit normal, margin
-  Vec3 origin_B = Vec3::Zero();                // [m]; kind failed: the direction of the failed attempt
-  float plane_distance_m = 0.0f;               // lower bound, origin to the triangle's plane
-  std::uint32_t triangle = 0;
-  Kind kind = Kind::none;
-};
-
 struct Body {
   RTCScene scene = nullptr;
   RTCGeometry instance = nullptr;
@@ -84,13 +71,11 @@ struct Body {
   // more than the convexity tolerance in front of its plane (see the header).
   PanelSet own_panels_B;
   std::vector<std::uint8_t> clear_of_self;
-  // Not convex only: the mesh (double, body axes) the self-hit proofs are made on, and per own panel the
-  // latest proof of its windward [0] and of its leeward [1] ray (allocated at the first query).
+  // Not convex only: the mesh (double, body axes) the self-hit proofs are made on, and its edge adjacency.
   TriangleMesh mesh_B;
   std::vector<std::array<std::uint32_t, 3>> neighbours;  // edge_neighbours(mesh_B)
-  std::array<std::vector<SelfHitProof>, 2> proofs;
-  bool enabled = true;            // as last requested
-  bool enabled_committed = true;  // as the committed top-level scene has it
+  bool enabled = true;                                   // as last requested
+  bool enabled_committed = true;                         // as the committed top-level scene has it
   bool pose_dirty = true;
 };
 
@@ -404,24 +389,25 @@ SelfHitProof make_proof(const TriangleMesh& mesh, std::uint32_t triangle, const 
   return proof;
 }
 
-/// Whether `proof` shows the ray from `origin_B` along `direction_B` (unit) blocked (see SelfHitProof). An
-/// origin moved by D since the proof: the points o' + s u at s >= d - 2D (d the plane distance, D <= d / 8)
+}  // namespace
+
+// An origin moved by D since the proof: the points o' + s u at s >= d - 2D (d the plane distance, D <= d / 8)
 /// are seen from o within asin(D / (d - 2D)) <= 1.01 D / (d - 2D) of u, and the first of them lies before the
 /// plane; so if that angle is below every face's margin, the ray from o' crosses the plane inside the cone.
-bool proves_blocked(const SelfHitProof& proof, const Vec3& origin_B, const Vec3& direction_B,
-                    std::size_t* weakest_face = nullptr) {
-  if (proof.kind != SelfHitProof::Kind::cone) return false;
+bool SelfHitProof::blocks(const Vec3& ray_origin_B, const Vec3& direction_B,
+                          std::size_t* weakest_face) const {
+  if (kind != Kind::cone) return false;
   double shift_sine = 0.0;
-  if (origin_B != proof.origin_B) {
-    const double distance = proof.plane_distance_m;
-    const double shift_m = (origin_B - proof.origin_B).norm() * (1.0 + 1e-15);
+  if (ray_origin_B != origin_B) {
+    const double distance = plane_distance_m;
+    const double shift_m = (ray_origin_B - origin_B).norm() * (1.0 + 1e-15);
     if (!(8.0 * shift_m <= distance)) return false;
     shift_sine = proof_shift_factor * shift_m / (distance - 2.0 * shift_m);
   }
   double weakest = std::numeric_limits<double>::infinity();
   std::size_t weakest_k = 0;
   for (std::size_t k = 0; k < 3; ++k) {
-    const auto& f = proof.face[k];
+    const auto& f = face[k];
     const double excess = static_cast<double>(f[0]) * direction_B.x() +
                           static_cast<double>(f[1]) * direction_B.y() +
                           static_cast<double>(f[2]) * direction_B.z() - static_cast<double>(f[3]);
@@ -433,6 +419,8 @@ bool proves_blocked(const SelfHitProof& proof, const Vec3& origin_B, const Vec3&
   if (weakest_face != nullptr) *weakest_face = weakest_k;
   return weakest > shift_sine;
 }
+
+namespace {
 
 /// Whether a ray that `proof` did not prove blocked is worth a new proof once Embree finds it blocked: unless
 /// the last attempt failed at a direction within proof_retry_chord2 of this one.
@@ -486,7 +474,6 @@ struct ShadowScene::Impl {
   bool needs_commit = true;
   std::string error;
   std::vector<std::uint32_t>* ray_log = nullptr;  // log_rays_for_test
-  bool self_hit_proofs = true;                    // use_self_hit_proofs_for_test
   std::size_t proved_rays = 0;                    // rays answered by a proof, over the scene's life
   std::vector<std::pair<std::uint32_t, std::uint8_t>> proof_queue;  // (panel, 0 windward / 1 leeward)
   std::vector<std::array<unsigned int, 2>> blockers;                // per panel: (instance, triangle)
@@ -844,7 +831,7 @@ std::optional<RayPlan> plan_rays(bool scene_usable, [[maybe_unused]] bool needs_
 
 std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                           std::span<std::uint8_t> flags, ShadowRays rays_for,
-                                          std::size_t* traced_rays) {
+                                          std::size_t* traced_rays, SelfHitProofs* proofs) {
   assert(body >= 0 && body < body_count());
   Impl& s = *impl_;
   const std::optional<RayPlan> planned = plan_rays(s.usable() && !s.bodies.empty(), s.needs_commit, s.bodies,
@@ -854,9 +841,9 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   Body& b = s.bodies[static_cast<std::size_t>(body)];
   const std::size_t n = panels_B.normal.size();
   // Self-hit proofs: rays of the body's own panels that the body itself may block (see the header).
-  const bool proofs_apply = s.self_hit_proofs && plan.own_panels;
+  const bool proofs_apply = proofs != nullptr && plan.own_panels;
   if (proofs_apply) {
-    for (std::vector<SelfHitProof>& kind : b.proofs) {
+    for (std::vector<SelfHitProof>& kind : *proofs) {
       if (kind.size() != n) kind.assign(n, SelfHitProof{});
     }
   }
@@ -912,11 +899,11 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
     // A standing proof answers the ray in body axes: no transform to O, no Embree. (A proof holds only for
     // finite p and normal, so with a finite pose the ray would have been cast.)
     if (proofs_apply && pose_finite) {
-      SelfHitProof& proof = b.proofs[windward ? 0 : 1][i];
+      SelfHitProof& proof = (*proofs)[windward ? 0 : 1][i];
       const Vec3 origin_B(p0, p1, p2);
       const Vec3& direction_B = windward ? upstream_B : normal_B;
       std::size_t weakest = 3;
-      bool blocked = proves_blocked(proof, origin_B, direction_B, &weakest);
+      bool blocked = proof.blocks(origin_B, direction_B, &weakest);
       if (!blocked && proof.kind == SelfHitProof::Kind::cone && weakest < 3) {
         // The ray left the triangle's cone (or came near its edge): the neighbour's cone past the weakest
         // face, else the same triangle's seen from the origin now.
@@ -953,7 +940,7 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
                                 normal_B == b.own_panels_B.normal[i] && c == b.own_panels_B.centroid_m[i]);
     // Queued for a proof if Embree finds it blocked.
     if (proofs_apply && !self_clear &&
-        worth_a_proof(b.proofs[windward ? 0 : 1][i], windward ? upstream_B : normal_B))
+        worth_a_proof((*proofs)[windward ? 0 : 1][i], windward ? upstream_B : normal_B))
       s.proof_queue.emplace_back(static_cast<std::uint32_t>(i), windward ? 0 : 1);
     if (self_clear) {
       if (bounds_apply &&
@@ -982,7 +969,7 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
                         c.z() + plan.lift_m * normal_B.z());
     const Vec3& direction_B = leeward != 0 ? normal_B : upstream_B;
     const auto [instance, triangle] = s.blockers[panel];
-    SelfHitProof& proof = b.proofs[leeward][panel];
+    SelfHitProof& proof = (*proofs)[leeward][panel];
     if (instance != static_cast<unsigned int>(body)) {
       proof = SelfHitProof{};
       proof.kind = SelfHitProof::Kind::failed;
@@ -1061,34 +1048,8 @@ void ShadowScene::log_rays_for_test(std::vector<std::uint32_t>* log) {
   impl_->ray_log = log;
 }
 
-void ShadowScene::use_self_hit_proofs_for_test(bool use) {
-  impl_->self_hit_proofs = use;
-}
-
 std::size_t ShadowScene::proved_rays() const {
   return impl_->proved_rays;
-}
-
-std::vector<ShadowScene::SelfHitProofView> ShadowScene::self_hit_proofs_for_test(int body) const {
-  assert(body >= 0 && body < body_count());
-  const Body& b = impl_->bodies[static_cast<std::size_t>(body)];
-  std::vector<SelfHitProofView> views;
-  for (std::uint8_t kind = 0; kind < 2; ++kind) {
-    for (std::size_t i = 0; i < b.proofs[kind].size(); ++i) {
-      const SelfHitProof& proof = b.proofs[kind][i];
-      if (proof.kind == SelfHitProof::Kind::cone)
-        views.push_back({i, kind == 1, proof.origin_B, proof.triangle});
-    }
-  }
-  return views;
-}
-
-bool ShadowScene::self_hit_proof_blocks_for_test(int body, std::size_t panel, bool leeward,
-                                                 const Vec3& origin_B, const Vec3& direction_B) const {
-  assert(body >= 0 && body < body_count());
-  const Body& b = impl_->bodies[static_cast<std::size_t>(body)];
-  const std::vector<SelfHitProof>& proofs = b.proofs[leeward ? 1 : 0];
-  return panel < proofs.size() && proves_blocked(proofs[panel], origin_B, direction_B);
 }
 
 void ShadowScene::record_error_for_test(int code, std::string_view message) {

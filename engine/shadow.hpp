@@ -54,22 +54,26 @@
 // rays (the inner walls of a bay, racks and tanks inside a hull), and the same rays again at every query,
 // since its shape does not change. When Embree finds the ray of one of the body's own panels blocked by the
 // body itself (an occlusion filter records the instance and triangle of the blocking hit), compute_shadowed
-// keeps a proof in body axes: the three face planes of that triangle's cone seen from the ray origin (the
-// rays from o meeting triangle v_0 v_1 v_2 are those along non-negative combinations of v_k - o). At a later
-// query the ray, with the flow direction then, is answered blocked without Embree while its direction lies
-// inside the cone with a margin on every face: each sine's rounding bound (a few eps of the geometry, derived
-// in shadow.cpp), plus max(1e-5, 32 float ulps of the body scale / the distance to the triangle's plane) so
-// that Embree's float ray would be blocked too, plus what a move of the origin since the proof costs (its
-// lift changes with the body's distance from O: a move D needs asin(D / (d - 2D)) more, d the plane
-// distance, and D <= d / 8). A windward ray's direction follows the flow; a leeward ray's is the panel's
-// normal, fixed in body axes, so its proof holds as long as the body does. When the direction leaves the
-// cone, the proof moves to the edge neighbour past the weakest face or is remade on the same triangle; if
-// neither holds, Embree traces the ray and a new proof is made from its hit. Proofs are kept per panel and
-// ray kind, only for bodies that are not convex and only while the body is enabled (its instance is in the
-// scene); a ray another body blocks gets none (retried after the ray turned 1e-3 rad). A proved ray is
-// blocked by the body's mesh in double precision, by a margin that Embree's float ray clears too, so the
-// flags do not depend on which proofs are held: shadow_test SelfHitProofs* compare them with the reference
-// loop bit for bit along flown trajectories and check every proof against an exact ray-triangle test.
+// makes a SelfHitProof in body axes, kept by the caller (the engine: State::shadow_proofs): the three face
+// planes of that triangle's cone seen from the ray origin (the rays from o meeting triangle v_0 v_1 v_2 are
+// those along non-negative combinations of v_k - o). At a later query the ray, with the flow direction then,
+// is answered blocked without Embree while its direction lies inside the cone with a margin on every face:
+// each sine's rounding bound (a few eps of the geometry, derived in shadow.cpp), plus max(1e-5, 32 float ulps
+// of the body scale / the distance to the triangle's plane) so that Embree's float ray would be blocked too,
+// plus what a move of the origin since the proof costs (its lift changes with the body's distance from O: a
+// move D needs asin(D / (d - 2D)) more, d the plane distance, and D <= d / 8). A windward ray's direction
+// follows the flow; a leeward ray's is the panel's normal, fixed in body axes, so its proof holds as long as
+// the body does. When the direction leaves the cone, the proof moves to the edge neighbour past the weakest
+// face or is remade on the same triangle; if neither holds, Embree traces the ray and a new proof is made
+// from its hit. Proofs are made only for bodies that are not convex and only used while the body is enabled
+// (its instance is in the scene); a ray another body blocks gets none (retried after the ray turned 1e-3
+// rad). A proved ray is blocked by the body's mesh in double precision (shadow_test SelfHitProofs* check
+// every proof against an exact ray-triangle test). The rays left to Embree travel in other packets than they
+// would without proofs, and Embree's answer for a ray that passes within float rounding of an edge shared by
+// two triangles can depend on its packet's other rays: such a ray can flip (in the 823-run study, 20 runs of
+// 823 took another path so; the first flip found, in run 250, was a ray 4.8e-7 m from a shared edge of a
+// flat face). The proofs are therefore part of the run's State, not of the scene: a run continued from a
+// copy traces the same rays in the same packets.
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's
@@ -77,6 +81,7 @@
 // anyway). When the queried body is the only enabled one and convex (or no body is enabled),
 // compute_shadowed returns all-zero flags and casts no ray: a convex body cannot block its own upstream or
 // normal rays.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -93,6 +98,29 @@ enum class ShadowRays {
   windward_only,  ///< continuum: Modified Newtonian loads windward panels only
   all_panels,     ///< transitional and free molecular: leeward panels carry Schaaf-Chambre loads too
 };
+
+/// That the ray of one of a body's own panels is blocked by the body itself, in body axes (see the header
+/// comment): triangle `triangle`'s cone seen from `origin_B`. A direction u whose sine to every face plane,
+/// (face[k][0], face[k][1], face[k][2]) . u, exceeds face[k][3] (its rounding, storage and float margin)
+/// plus what a move of the origin costs points into the cone, and its ray meets the triangle ahead.
+struct SelfHitProof {
+  enum class Kind : std::uint8_t { none, failed, cone };
+  std::array<std::array<float, 4>, 3> face{};  ///< inward unit normal of each face plane, margin
+  Vec3 origin_B = Vec3::Zero();                ///< [m] the ray origin; kind failed: the direction tried
+  float plane_distance_m = 0.0f;               ///< [m] lower bound, origin to the triangle's plane
+  std::uint32_t triangle = 0;                  ///< the triangle of the body's mesh
+  Kind kind = Kind::none;
+
+  /// Whether the proof shows the ray from `ray_origin_B` along `direction_B` (unit) blocked. `weakest_face`,
+  /// if given, receives the face with the least excess over its margin.
+  [[nodiscard]] bool blocks(const Vec3& ray_origin_B, const Vec3& direction_B,
+                            std::size_t* weakest_face = nullptr) const;
+};
+
+/// One body's self-hit proofs, per panel: [0] of its windward rays, [1] of its leeward rays. Part of a run's
+/// State (engine::State::shadow_proofs), so that a run continued from a copy answers the same rays the same
+/// way: Embree's answer for a ray at a shared triangle edge can depend on which rays share its packet.
+using SelfHitProofs = std::array<std::vector<SelfHitProof>, 2>;
 
 class ShadowScene {
  public:
@@ -121,10 +149,12 @@ class ShadowScene {
   /// axes (any length > 0). `flags.size()` must equal the panel count. Returns the number of rays cast
   /// (0 under the convex shortcut), whether the bounds test, a proof or Embree answered them; `traced_rays`,
   /// if given, receives how many of them Embree traced (the others were answered by the bounds test or by a
-  /// self-hit proof). Not const: it keeps the body's self-hit proofs.
+  /// self-hit proof). `proofs`, if given, are the body's self-hit proofs (the engine keeps them in its
+  /// State): used and updated for `panels_B` when it is the body's own panel count; without them Embree
+  /// answers every ray the bounds test does not. Not const: it keeps scratch and proved_rays().
   std::size_t compute_shadowed(int body, const PanelSet& panels_B, const Vec3& flow_dir_B,
                                std::span<std::uint8_t> flags, ShadowRays rays = ShadowRays::windward_only,
-                               std::size_t* traced_rays = nullptr);
+                               std::size_t* traced_rays = nullptr, SelfHitProofs* proofs = nullptr);
 
   /// Test seam: compute_shadowed with its per-ray loop written plainly (same contract, same rays); tests
   /// require the two to give identical flags and counts.
@@ -146,23 +176,8 @@ class ShadowScene {
   /// Test seam: while `log` is set (nullptr ends it), every packet handed to rtcOccluded16 is appended to it:
   /// the ray count, then per ray the bits of its RTCRay16 fields and its panel index.
   void log_rays_for_test(std::vector<std::uint32_t>* log);
-  /// Test seam: whether compute_shadowed uses and makes self-hit proofs (on by default).
-  void use_self_hit_proofs_for_test(bool use);
   /// Rays compute_shadowed answered by a self-hit proof instead of Embree, over the scene's life.
   [[nodiscard]] std::size_t proved_rays() const;
-  /// A standing self-hit proof (see the header comment), body axes.
-  struct SelfHitProofView {
-    std::size_t panel = 0;
-    bool leeward = false;
-    Vec3 origin_B = Vec3::Zero();  ///< [m] the ray origin the proof was made from
-    std::uint32_t triangle = 0;    ///< the mesh triangle every ray it proves blocked meets
-  };
-  /// Test seam: the standing proofs of `body`'s rays.
-  [[nodiscard]] std::vector<SelfHitProofView> self_hit_proofs_for_test(int body) const;
-  /// Test seam: whether the standing proof of that panel's ray shows the ray from `origin_B` along
-  /// `direction_B` (unit, body axes) blocked.
-  [[nodiscard]] bool self_hit_proof_blocks_for_test(int body, std::size_t panel, bool leeward,
-                                                    const Vec3& origin_B, const Vec3& direction_B) const;
   [[nodiscard]] int body_count() const;
 
  private:

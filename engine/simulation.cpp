@@ -771,8 +771,10 @@ bool update_shadowing(const Model& model, State& state, Workspace& workspace) {
                                                                               : ShadowRays::windward_only;
     previous.assign(body.shadowed.begin(), body.shadowed.end());
     std::size_t traced = 0;
-    state.counters.shadow_rays += scene.compute_shadowed(static_cast<int>(i), body.model->panels_B,
-                                                         flow_dir_B, body.shadowed, rays, &traced);
+    if (state.shadow_proofs.size() < state.bodies.size()) state.shadow_proofs.resize(state.bodies.size());
+    state.counters.shadow_rays +=
+        scene.compute_shadowed(static_cast<int>(i), body.model->panels_B, flow_dir_B, body.shadowed, rays,
+                               &traced, &state.shadow_proofs[i]);
     state.counters.shadow_rays_traced += traced;
     changed = changed || previous != body.shadowed;
   }

@@ -99,11 +99,11 @@ void write_run_file(const std::filesystem::path& path, const engine::RunRecord& 
 /// dataset or attribute.
 engine::RunRecord read_run_file(const std::filesystem::path& path, RunFileMetadata* meta = nullptr);
 
-/// Root attributes that run_file_digest leaves out: provenance and work that legitimately differ between two
-/// runs of the same case with the same code (docs/output.md "Content digest" says why, one by one).
-inline constexpr std::array<std::string_view, 9> kDigestExcludedRootAttributes{
-    "code_version",     "case_path",          "wall_time_s",        "aero_time_s",   "shadow_time_s",
-    "collision_time_s", "shadow_rays_traced", "shadow_rays_proved", "content_sha256"};
+/// Root attributes that run_file_digest leaves out: provenance that legitimately differs between two runs of
+/// the same case with the same code (docs/output.md "Content digest" says why, one by one).
+inline constexpr std::array<std::string_view, 7> kDigestExcludedRootAttributes{
+    "code_version",  "case_path",        "wall_time_s",   "aero_time_s",
+    "shadow_time_s", "collision_time_s", "content_sha256"};
 
 /// Root attribute holding run_file_digest of the file as written (write_run_file), checked by
 /// verify_run_file_digest.

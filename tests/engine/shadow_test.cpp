@@ -762,6 +762,21 @@ TriangleMesh atv_like_hull() {
   return hull;
 }
 
+/// A scene holding `meshes` as bodies 0, 1, ... (enabled, identity poses), and their panels.
+struct SceneWithPanels {
+  ShadowScene scene;
+  std::vector<PanelSet> panels;
+};
+
+SceneWithPanels scene_with_panels(const std::vector<TriangleMesh>& meshes) {
+  SceneWithPanels result;
+  for (const TriangleMesh& mesh : meshes) {
+    result.scene.add_body(mesh);
+    result.panels.push_back(compute_panels(mesh));
+  }
+  return result;
+}
+
 TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
   // compute_shadowed's per-ray loop writes Eigen's products out by hand; compute_shadowed_reference is the
   // same loop written plainly. Same rays in the same packets: every packet handed to Embree (logged through
@@ -819,13 +834,8 @@ TEST(ShadowScene, FastLoopGivesTheReferenceFlagsBitForBit) {
   std::size_t blocked = 0;
   for (std::size_t sc = 0; sc < scenes.size(); ++sc) {
     const Scene& scene_spec = scenes[sc];
-    ShadowScene scene;
-    scene.use_self_hit_proofs_for_test(false);  // the two loops' packets, without proofs answering rays
-    std::vector<PanelSet> panels;
-    for (const TriangleMesh& mesh : scene_spec.meshes) {
-      scene.add_body(mesh);
-      panels.push_back(compute_panels(mesh));
-    }
+    auto [scene, panels] = scene_with_panels(scene_spec.meshes);
+    // No self-hit proofs passed: both loops hand every ray past the bounds test to Embree.
     for (int pose = 0; pose < 40; ++pose) {
       const Vec3 first_r = scene_spec.origin_offset_m * uniform(0.0, 1.0);
       for (int k = 0; k < scene.body_count(); ++k) {
@@ -951,12 +961,8 @@ TEST(ShadowScene, SelfHitProofsGiveTheReferenceFlagsAlongFlownTrajectories) {
   std::size_t proved = 0;
   for (std::size_t f = 0; f < flights.size(); ++f) {
     const Flight& flight = flights[f];
-    ShadowScene scene;
-    std::vector<PanelSet> panels;
-    for (const TriangleMesh& mesh : flight.meshes) {
-      scene.add_body(mesh);
-      panels.push_back(compute_panels(mesh));
-    }
+    auto [scene, panels] = scene_with_panels(flight.meshes);
+    std::vector<SelfHitProofs> proofs(flight.meshes.size());  // as the engine keeps them in its State
     const FlightPoses poses = flight_poses(flight, rng);
     const Vec3 flow_O = Vec3(-1.0, 0.3, 0.2).normalized();
     for (int q = 0; q < 150; ++q) {
@@ -976,8 +982,8 @@ TEST(ShadowScene, SelfHitProofsGiveTheReferenceFlagsAlongFlownTrajectories) {
         std::vector<std::uint8_t> reference(panels[k].normal.size(), 9);
         std::size_t traced = 0;
         std::size_t traced_ref = 0;
-        const std::size_t cast_now =
-            scene.compute_shadowed(static_cast<int>(k), panels[k], flow_B, with_proofs, mode, &traced);
+        const std::size_t cast_now = scene.compute_shadowed(static_cast<int>(k), panels[k], flow_B,
+                                                            with_proofs, mode, &traced, &proofs[k]);
         const std::size_t cast_ref = scene.compute_shadowed_reference(static_cast<int>(k), panels[k], flow_B,
                                                                       reference, mode, &traced_ref);
         ASSERT_EQ(with_proofs, reference) << "flight " << f << " query " << q << " body " << k;
@@ -1048,50 +1054,52 @@ TEST(ShadowScene, SelfHitProofsHoldAgainstAnExactRayTriangleTest) {
     const int body = scene.add_body(mesh);
     const PanelSet panels = compute_panels(mesh);
     std::vector<std::uint8_t> flags(panels.normal.size());
+    SelfHitProofs held;
     for (int q = 0; q < 120; ++q) {
       scene.set_pose(body, rotation(0.01 * q, Vec3(0.3, 1.0, -0.2)), Vec3(3.0 + 0.01 * q, 0.0, 0.0));
       scene.commit();
       const Vec3 flow_B = rotation(0.05 * (q / 20), Vec3(0.0, 1.0, 1.0)) * Vec3(-1.0, 0.2, 0.1);
-      scene.compute_shadowed(body, panels, flow_B, flags, ShadowRays::all_panels);
+      scene.compute_shadowed(body, panels, flow_B, flags, ShadowRays::all_panels, nullptr, &held);
     }
-    for (const ShadowScene::SelfHitProofView& proof : scene.self_hit_proofs_for_test(body)) {
-      ++proofs;
-      const auto& corners = mesh.triangles[proof.triangle];
-      const Vec3& v0 = mesh.vertices_m[corners[0]];
-      const Vec3& v1 = mesh.vertices_m[corners[1]];
-      const Vec3& v2 = mesh.vertices_m[corners[2]];
-      for (int trial = 0; trial < 20; ++trial) {
-        // A point with barycentric coordinates in [-0.3, 1.3]: inside the triangle or around it.
-        const double u = uniform(-0.3, 1.3);
-        const double v = uniform(-0.3, 1.3 - u);
-        const Vec3 target = v0 + u * (v1 - v0) + v * (v2 - v0);
-        const double shift = trial % 2 == 0 ? 0.0 : std::pow(10.0, uniform(-9.0, -4.0));
-        const Vec3 origin =
-            proof.origin_B + shift * Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0));
-        const Vec3 direction = (target - origin).normalized();
-        if (!scene.self_hit_proof_blocks_for_test(body, proof.panel, proof.leeward, origin, direction))
-          continue;
-        ++proved_directions;
-        long double inside = 0.0L;
-        EXPECT_TRUE(exact_ray_hits(origin, direction, v0, v1, v2, inside))
-            << "panel " << proof.panel << " triangle " << proof.triangle << " smallest coordinate "
-            << static_cast<double>(inside);
-      }
-      // At an edge (one coordinate 0), and 1e-7 rad inside it: never proved.
-      for (int edge = 0; edge < 3; ++edge) {
-        const Vec3& a = edge == 0 ? v0 : (edge == 1 ? v1 : v2);
-        const Vec3& b = edge == 0 ? v1 : (edge == 1 ? v2 : v0);
-        const Vec3& c = edge == 0 ? v2 : (edge == 1 ? v0 : v1);
-        const Vec3 on_edge = a + uniform(0.05, 0.95) * (b - a);
-        const Vec3 to_edge = (on_edge - proof.origin_B).normalized();
-        const Vec3 to_inside = (c - on_edge).normalized();
-        const Vec3 slightly_inside =
-            (to_edge + 1e-7 * (to_inside - to_inside.dot(to_edge) * to_edge)).normalized();
-        for (const Vec3& direction : {to_edge, slightly_inside}) {
-          EXPECT_FALSE(scene.self_hit_proof_blocks_for_test(body, proof.panel, proof.leeward, proof.origin_B,
-                                                            direction))
-              << "panel " << proof.panel << " edge " << edge;
-          ++refused_directions;
+    for (const std::vector<SelfHitProof>& kind : held) {
+      for (std::size_t panel = 0; panel < kind.size(); ++panel) {
+        const SelfHitProof& proof = kind[panel];
+        if (proof.kind != SelfHitProof::Kind::cone) continue;
+        ++proofs;
+        const auto& corners = mesh.triangles[proof.triangle];
+        const Vec3& v0 = mesh.vertices_m[corners[0]];
+        const Vec3& v1 = mesh.vertices_m[corners[1]];
+        const Vec3& v2 = mesh.vertices_m[corners[2]];
+        for (int trial = 0; trial < 20; ++trial) {
+          // A point with barycentric coordinates in [-0.3, 1.3]: inside the triangle or around it.
+          const double u = uniform(-0.3, 1.3);
+          const double v = uniform(-0.3, 1.3 - u);
+          const Vec3 target = v0 + u * (v1 - v0) + v * (v2 - v0);
+          const double shift = trial % 2 == 0 ? 0.0 : std::pow(10.0, uniform(-9.0, -4.0));
+          const Vec3 origin =
+              proof.origin_B + shift * Vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0));
+          const Vec3 direction = (target - origin).normalized();
+          if (!proof.blocks(origin, direction)) continue;
+          ++proved_directions;
+          long double inside = 0.0L;
+          EXPECT_TRUE(exact_ray_hits(origin, direction, v0, v1, v2, inside))
+              << "panel " << panel << " triangle " << proof.triangle << " smallest coordinate "
+              << static_cast<double>(inside);
+        }
+        // At an edge (one coordinate 0), and 1e-7 rad inside it: never proved.
+        for (int edge = 0; edge < 3; ++edge) {
+          const Vec3& a = edge == 0 ? v0 : (edge == 1 ? v1 : v2);
+          const Vec3& b = edge == 0 ? v1 : (edge == 1 ? v2 : v0);
+          const Vec3& c = edge == 0 ? v2 : (edge == 1 ? v0 : v1);
+          const Vec3 on_edge = a + uniform(0.05, 0.95) * (b - a);
+          const Vec3 to_edge = (on_edge - proof.origin_B).normalized();
+          const Vec3 to_inside = (c - on_edge).normalized();
+          const Vec3 slightly_inside =
+              (to_edge + 1e-7 * (to_inside - to_inside.dot(to_edge) * to_edge)).normalized();
+          for (const Vec3& direction : {to_edge, slightly_inside}) {
+            EXPECT_FALSE(proof.blocks(proof.origin_B, direction)) << "panel " << panel << " edge " << edge;
+            ++refused_directions;
+          }
         }
       }
     }

@@ -59,21 +59,22 @@
 // those along non-negative combinations of v_k - o). At a later query the ray, with the flow direction then,
 // is answered blocked without Embree while its direction lies inside the cone with a margin on every face:
 // each sine's rounding bound (a few eps of the geometry, derived in shadow.cpp), plus max(1e-5, 32 float ulps
-// of the body scale / the distance to the triangle's plane) so that Embree's float ray would be blocked too,
-// plus what a move of the origin since the proof costs (its lift changes with the body's distance from O: a
-// move D needs asin(D / (d - 2D)) more, d the plane distance, and D <= d / 8). A windward ray's direction
-// follows the flow; a leeward ray's is the panel's normal, fixed in body axes, so its proof holds as long as
-// the body does. When the direction leaves the cone, the proof moves to the edge neighbour past the weakest
-// face or is remade on the same triangle; if neither holds, Embree traces the ray and a new proof is made
-// from its hit. Proofs are made only for bodies that are not convex and only used while the body is enabled
-// (its instance is in the scene); a ray another body blocks gets none (retried after the ray turned 1e-3
-// rad). A proved ray is blocked by the body's mesh in double precision (shadow_test SelfHitProofs* check
-// every proof against an exact ray-triangle test). The rays left to Embree travel in other packets than they
-// would without proofs, and Embree's answer for a ray that passes within float rounding of an edge shared by
-// two triangles can depend on its packet's other rays: such a ray can flip (in the 823-run study, 20 runs of
-// 823 took another path so; the first flip found, in run 250, was a ray 4.8e-7 m from a shared edge of a
-// flat face). The proofs are therefore part of the run's State, not of the scene: a run continued from a
-// copy traces the same rays in the same packets.
+// of the body scale / the distance to the triangle's plane) so that Embree's float ray would be blocked too
+// (the scale when the proof was made: a body that later moves much farther from O keeps smaller margins than
+// a new proof would get), plus what a move of the origin since the proof costs (its lift changes with the
+// body's distance from O: a move D needs asin(D / (d - 2D)) more, d the plane distance, and D <= d / 8). A
+// windward ray's direction follows the flow; a leeward ray's is the panel's normal, fixed in body axes, so
+// its proof holds as long as the body does. When the direction leaves the cone, the proof moves to the edge
+// neighbour past the weakest face or is remade on the same triangle; if neither holds, Embree traces the ray
+// and a new proof is made from its hit. Proofs are made only for bodies that are not convex and only used
+// while the body is enabled (its instance is in the scene); a ray another body blocks gets none (retried
+// after the ray turned 1e-3 rad). A proved ray is blocked by the body's mesh in double precision (shadow_test
+// SelfHitProofs* check every proof against an exact ray-triangle test). The rays left to Embree travel in
+// other packets than they would without proofs, and Embree's answer for a ray that passes within float
+// rounding of an edge shared by two triangles can depend on its packet's other rays: such a ray can flip (in
+// the 823-run study, 20 runs of 823 took another path so; the first flip found, in run 250, was a ray 4.8e-7
+// m from a shared edge of a flat face). The proofs are therefore part of the run's State, not of the scene: a
+// run continued from a copy traces the same rays in the same packets.
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's

@@ -850,10 +850,11 @@ std::size_t ShadowScene::compute_shadowed(int body, const PanelSet& panels_B, co
   s.proof_queue.clear();
   const Vec3 upstream_B = -plan.flow_hat_B;
 
-  // The per-ray loop: the same rays as compute_shadowed_reference, in the same order and the same packets,
-  // so Embree sees bit-identical input. The products R_OB (c + lift n) + r and R_OB n are written out in
-  // the order Eigen evaluates them (((R_i0 x0 + R_i1 x1) + R_i2 x2) + r_i, no contraction: -ffp-contract=off)
-  // because the compiler did not inline Eigen's, and the windward direction is converted to float once.
+  // The per-ray loop: without proofs, the same rays as compute_shadowed_reference, in the same order and the
+  // same packets, so Embree sees bit-identical input (with proofs, the proved rays are left out). The
+  // products R_OB (c + lift n) + r and R_OB n are written out in the order Eigen evaluates them (((R_i0 x0 +
+  // R_i1 x1) + R_i2 x2) + r_i, no contraction: -ffp-contract=off) because the compiler did not inline
+  // Eigen's, and the windward direction is converted to float once.
   const double r00 = b.R_OB(0, 0), r01 = b.R_OB(0, 1), r02 = b.R_OB(0, 2);
   const double r10 = b.R_OB(1, 0), r11 = b.R_OB(1, 1), r12 = b.R_OB(1, 2);
   const double r20 = b.R_OB(2, 0), r21 = b.R_OB(2, 1), r22 = b.R_OB(2, 2);

@@ -8,6 +8,7 @@
 #include <assimp/Importer.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
@@ -119,15 +120,43 @@ void check_declared_counts(const std::filesystem::path& path, const std::string&
     std::istringstream header(text);
     long double total = 0.0L;
     bool ended = false;
+    // Every other header line is one of PLY's keywords, and every property type one of PLY's (a property of
+    // type "fteat" and a line "prpply" made assimp read forever, found by tests/fuzz).
+    const auto known_type = [](const std::string& type) {
+      static const std::array<std::string_view, 16> types{
+          "char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
+          "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+      return std::find(types.begin(), types.end(), type) != types.end();
+    };
+    std::size_t line_number = 0;
+    std::string not_ply;  // the first line that is not PLY, reported once the header is known to end
     for (std::string line; !ended && std::getline(header, line);) {
+      ++line_number;
       line.erase(line.find_last_not_of(" \t\r") + 1);
       ended = line == "end_header";
       std::istringstream words(line);
       std::string keyword, name, count;
       words >> keyword >> name >> count;
       if (keyword == "element" && !count.empty()) total += std::strtold(count.c_str(), nullptr);
+      if (ended || line_number == 1 || line.empty()) continue;
+      const auto refuse = [&](const std::string& why) {
+        if (not_ply.empty())
+          not_ply = "line " + std::to_string(line_number) + " of the PLY header " + why + ": '" +
+                    line.substr(0, 80) + "' (a damaged file)";
+      };
+      if (keyword == "property") {
+        std::string last;
+        words >> last;
+        const bool list = name == "list";
+        if (list ? !(known_type(count) && known_type(last)) : !known_type(name))
+          refuse("has a property of no PLY type");
+      } else if (keyword != "format" && keyword != "comment" && keyword != "obj_info" &&
+                 keyword != "element") {
+        refuse("is none of format, comment, obj_info, element, property, end_header");
+      }
     }
     if (!ended) fail(path, "the PLY header has no end_header line (a truncated or damaged file)");
+    if (!not_ply.empty()) fail(path, not_ply);
     too_many(total, "PLY");
   } else if (starts_with("off") || starts_with("coff") || starts_with("noff") || starts_with("stoff")) {
     std::istringstream lines(text);

@@ -348,6 +348,35 @@ TEST(MeshFile, FuzzFoundPlyWithoutEndHeaderIsRefusedNotReadForever) {
             glued.string() + ": the PLY header has no end_header line (a truncated or damaged file)");
 }
 
+// Found by tests/fuzz (fuzz_mesh_loader): a PLY header with end_header but a property of type "fteat" and a
+// line "prpply" kept Debian's assimp reading past the header for more than the fuzzer's 30 s; header lines
+// that are not PLY, and property types that are none of PLY's, are refused first.
+TEST(MeshFile, FuzzFoundPlyHeaderLinesThatAreNotPlyAreRefused) {
+  const auto dir = test::fresh_temp_dir("mesh_fuzz");
+  const auto type =
+      test::write_file(dir / "type.ply",
+                       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty fteat y\n"
+                       "end_header\n0 0\n");
+  EXPECT_EQ(load_error(type),
+            type.string() +
+                ": line 5 of the PLY header has a property of no PLY type: 'property fteat y' (a "
+                "damaged file)");
+  const auto keyword = test::write_file(dir / "keyword.ply",
+                                        "ply\nformat ascii 1.0\nelement vertex 1\nprpply\nproperty float x\n"
+                                        "end_header\n0\n");
+  EXPECT_EQ(load_error(keyword),
+            keyword.string() +
+                ": line 4 of the PLY header is none of format, comment, obj_info, element, "
+                "property, end_header: 'prpply' (a damaged file)");
+  const auto list = test::write_file(dir / "list.ply",
+                                     "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar vade idx\n"
+                                     "end_header\n0\n");
+  EXPECT_EQ(
+      load_error(list).rfind(list.string() + ": line 4 of the PLY header has a property of no PLY type", 0),
+      0U)
+      << load_error(list);
+}
+
 // Found by tests/fuzz (fuzz_mesh_loader): an OFF header declaring 1.2e35 faces. Debian's assimp
 // allocated them as declared and ran out of memory; counts beyond the file's size are refused first.
 TEST(MeshFile, FuzzFoundHeaderCountsBeyondTheFileAreRefused) {

@@ -71,10 +71,9 @@
 // after the ray turned 1e-3 rad). A proved ray is blocked by the body's mesh in double precision (shadow_test
 // SelfHitProofs* check every proof against an exact ray-triangle test). The rays left to Embree travel in
 // other packets than they would without proofs, and Embree's answer for a ray that passes within float
-// rounding of an edge shared by two triangles can depend on its packet's other rays: such a ray can flip (in
-// the 823-run study, 20 runs of 823 took another path so; the first flip found, in run 250, was a ray 4.8e-7
-// m from a shared edge of a flat face). The proofs are therefore part of the run's State, not of the scene: a
-// run continued from a copy traces the same rays in the same packets.
+// rounding of an edge shared by two triangles can depend on its packet's other rays: such a ray can flip
+// (CHANGELOG, issue 25: 20 runs of the 823-run study). The proofs are therefore part of the run's State, not
+// of the scene: a run continued from a copy traces the same rays in the same packets.
 //
 // Convex shortcut: add_body records whether the mesh is one closed, consistently wound shell whose every
 // edge is convex (the opposite vertex of each adjacent triangle lies on or behind the other triangle's
